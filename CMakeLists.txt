@@ -1,0 +1,75 @@
+cmake_minimum_required(VERSION 3.20)
+project(plantkit VERSION 0.1.0 LANGUAGES CXX
+        DESCRIPTION "Nonlinear plant models, linearisation, trim and analysis for control")
+
+option(PLANTKIT_BUILD_TESTS "Build the Catch2 test suite" ${PROJECT_IS_TOP_LEVEL})
+option(PLANTKIT_BUILD_APPS "Build the command-line programs" ${PROJECT_IS_TOP_LEVEL})
+option(PLANTKIT_BUILD_BENCHMARKS "Build the Google Benchmark programs" OFF)
+option(PLANTKIT_WERROR "Treat compiler warnings as errors" OFF)
+
+include(GNUInstallDirs)
+set(CMAKE_CXX_EXTENSIONS OFF)
+
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bin)
+
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+find_package(SUNDIALS 6.4 REQUIRED COMPONENTS generic)
+
+# Warnings for our own targets only (never for consumers).
+add_library(plantkit_warnings INTERFACE)
+target_compile_options(plantkit_warnings INTERFACE
+  $<$<CXX_COMPILER_ID:GNU,Clang>:-Wall -Wextra -Wpedantic -Wshadow -Wconversion -Wno-sign-conversion
+                                 $<$<BOOL:${PLANTKIT_WERROR}>:-Werror>>)
+
+add_library(plantkit
+  src/analysis.cpp
+  src/format.cpp
+  src/version.cpp)
+add_library(plantkit::plantkit ALIAS plantkit)
+target_compile_features(plantkit PUBLIC cxx_std_20)
+set_target_properties(plantkit PROPERTIES CXX_EXTENSIONS OFF POSITION_INDEPENDENT_CODE ON
+                                          VERSION ${PROJECT_VERSION} SOVERSION ${PROJECT_VERSION_MAJOR})
+target_include_directories(plantkit PUBLIC
+  $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include>
+  $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+target_link_libraries(plantkit
+  PUBLIC Eigen3::Eigen
+  PRIVATE SUNDIALS::generic $<BUILD_INTERFACE:plantkit_warnings>)
+target_compile_definitions(plantkit PRIVATE PLANTKIT_VERSION_STRING="${PROJECT_VERSION}")
+
+if(PLANTKIT_BUILD_APPS)
+  add_subdirectory(apps)
+endif()
+
+if(PLANTKIT_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()
+
+if(PLANTKIT_BUILD_BENCHMARKS)
+  add_subdirectory(bench)
+endif()
+
+# ---- install: headers, library, CMake package, pkg-config -------------------------------------
+include(CMakePackageConfigHelpers)
+set(PLANTKIT_CMAKE_DIR ${CMAKE_INSTALL_LIBDIR}/cmake/plantkit)
+
+install(DIRECTORY include/plantkit DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+install(TARGETS plantkit EXPORT plantkitTargets
+        ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
+        LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}
+        RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+install(EXPORT plantkitTargets NAMESPACE plantkit:: DESTINATION ${PLANTKIT_CMAKE_DIR})
+
+configure_package_config_file(cmake/plantkitConfig.cmake.in
+  ${PROJECT_BINARY_DIR}/plantkitConfig.cmake INSTALL_DESTINATION ${PLANTKIT_CMAKE_DIR})
+write_basic_package_version_file(${PROJECT_BINARY_DIR}/plantkitConfigVersion.cmake
+  COMPATIBILITY SameMinorVersion)
+install(FILES ${PROJECT_BINARY_DIR}/plantkitConfig.cmake ${PROJECT_BINARY_DIR}/plantkitConfigVersion.cmake
+        DESTINATION ${PLANTKIT_CMAKE_DIR})
+
+configure_file(cmake/plantkit.pc.in ${PROJECT_BINARY_DIR}/plantkit.pc @ONLY)
+install(FILES ${PROJECT_BINARY_DIR}/plantkit.pc DESTINATION ${CMAKE_INSTALL_LIBDIR}/pkgconfig)

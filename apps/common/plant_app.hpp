@@ -1,0 +1,77 @@
+#pragma once
+// The per-plant program: `plantkit-<plant> linearize ...`, the same for every plant.
+
+#include <iostream>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "common/cli.hpp"
+#include "common/operating_points.hpp"
+#include "common/report.hpp"
+#include "plantkit/analysis.hpp"
+#include "plantkit/linearize.hpp"
+#include "plantkit/version.hpp"
+
+namespace plantkit::apps {
+
+/// What differs between the per-plant programs.
+struct PlantAppSpec {
+  std::string program;      ///< "plantkit-cart-pendulum"
+  std::string description;  ///< one line for --help
+  bool theta_bar = false;   ///< offers --theta-bar (trim at rest at that angle)
+};
+
+template <ParametrizedPlant P>
+int plant_main(int argc, char** argv, const PlantAppSpec& spec) {
+  CLI::App app{spec.description, spec.program};
+  app.set_version_flag("--version", version_line());
+  app.require_subcommand(1);
+
+  std::vector<std::string> params;
+  std::string x0_text, u0_text, theta_bar_text, format = "text";
+  CLI::App* lin = app.add_subcommand("linearize", "linearise at an operating point and analyse A");
+  lin->add_option("--param", params, "set a parameter, NAME=VALUE (repeatable); names: " +
+                                         parameter_names<typename P::Params>());
+  CLI::Option* ox = lin->add_option("--x0", x0_text, "operating state, comma-separated: " +
+                                                         join(names(P::states)));
+  CLI::Option* ou = lin->add_option("--u0", u0_text, "operating input, comma-separated: " +
+                                                         join(names(P::inputs)) + " (default 0 with --x0)");
+  if (spec.theta_bar) {
+    lin->add_option("--theta-bar", theta_bar_text,
+                    "linearise at rest at this angle [rad]; u0 is found by trim")
+        ->excludes(ox)
+        ->excludes(ou);
+  }
+  add_format_option(*lin, format, {"text", "json"});
+
+  return run_program(app, argc, argv, [&]() -> std::string {
+    const P plant(parse_parameters<typename P::Params>(params, P::name));
+    OperatingPoint<P> op = exercise_point(plant);
+    if constexpr (requires { manipulator_at_rest(plant, 0.0); }) {
+      if (!theta_bar_text.empty()) {
+        op = manipulator_at_rest(plant, parse_number(theta_bar_text, "--theta-bar"));
+      }
+    }
+    if (!x0_text.empty()) {
+      op.x0 = parse_vector(x0_text, "--x0", P::nx, names(P::states));
+      op.u0.setZero();
+      op.how = "as given by --x0/--u0";
+    }
+    if (!u0_text.empty()) {
+      op.u0 = parse_vector(u0_text, "--u0", P::nu, names(P::inputs));
+      op.how = "as given by --x0/--u0";
+    }
+    const auto model = linearize(plant, op.x0, op.u0);
+    const auto st = stability(model);
+    if (!model.is_equilibrium()) {
+      std::cerr << spec.program << ": warning: the operating point is not an equilibrium: max |f(x0, u0)| = "
+                << num(model.residual.cwiseAbs().maxCoeff()) << "; A, B describe an affine model\n";
+    }
+    if (format == "json") return linearization_json(plant, model, st).dump(2) + "\n";
+    return std::string(P::name) + ": linearisation " + op.how + "\n" +
+           linearization_text(plant, model, st);
+  });
+}
+
+}  // namespace plantkit::apps

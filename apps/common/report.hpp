@@ -1,0 +1,113 @@
+#pragma once
+// Text and JSON renderings of plants and linear models, shared by the programs.
+
+#include <complex>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include <Eigen/Core>
+#include <nlohmann/json.hpp>
+
+#include "common/signals.hpp"
+#include "plantkit/analysis.hpp"
+#include "plantkit/linearize.hpp"
+#include "plantkit/plant.hpp"
+
+namespace plantkit::apps {
+
+using Json = nlohmann::ordered_json;  // keeps the key order of DESIGN.md
+
+/// A number for people: 6 significant digits, never "-0".
+std::string num(double v);
+/// A complex number for people: "-1.5", "0.25 + 3i".
+std::string num(std::complex<double> z);
+
+Json json_vector(const Eigen::Ref<const Eigen::VectorXd>& v);
+Json json_matrix(const Eigen::Ref<const Eigen::MatrixXd>& M);  // row-major: [[row 0], [row 1], ...]
+Json json_complex(const Eigen::Ref<const Eigen::VectorXcd>& v);
+Json json_names(const std::vector<std::string_view>& names);
+
+/// Throws std::runtime_error naming the first non-finite number in `j` (so that no NaN or
+/// Inf is ever printed as a result).
+void require_finite(const Json& j, const std::string& path = "");
+
+/// "name = value unit, ..." for a vector with signal descriptions.
+std::string text_values(const Eigen::Ref<const Eigen::VectorXd>& v, const std::vector<SignalInfo>& info);
+
+/// A labelled matrix: title line, a header of column labels, one line per row.
+std::string text_matrix(std::string_view title, const Eigen::Ref<const Eigen::MatrixXd>& M,
+                        const std::vector<std::string>& row_labels,
+                        const std::vector<std::string>& col_labels);
+
+/// A real polynomial, highest power first, as text: "s^2 + 0.0046 s - 8.56558" (zero terms left out).
+std::string text_polynomial(const Eigen::Ref<const Eigen::VectorXd>& coeffs, std::string_view var = "s");
+
+/// The eigenvalues and the stability verdict with its reason, as text.
+std::string text_stability(const StabilityReport& s);
+
+template <ParametrizedPlant P>
+Json parameters_json(const typename P::Params& p) {
+  Json j = Json::object();
+  for (const auto& info : P::Params::info()) j[std::string(info.name)] = p.*info.member;
+  return j;
+}
+
+template <ParametrizedPlant P>
+std::string parameters_text(const typename P::Params& p) {
+  std::string out = "parameters:\n";
+  for (const auto& info : P::Params::info()) {
+    std::string v = std::string(info.name) + " = " + num(p.*info.member) + " " + std::string(info.unit);
+    v.resize(std::max<std::size_t>(v.size() + 2, 22), ' ');
+    out += "  " + v + std::string(info.description) + "\n";
+  }
+  return out;
+}
+
+/// The DESIGN.md linearisation object, up to "stability".
+template <ParametrizedPlant P>
+Json linearization_json(const P& plant, const LinearModelOf<P>& m, const StabilityReport& s) {
+  Json j;
+  j["plant"] = std::string(P::name);
+  j["parameters"] = parameters_json<P>(plant.params());
+  j["states"] = json_names(names(P::states));
+  j["inputs"] = json_names(names(P::inputs));
+  j["outputs"] = json_names(names(P::outputs));
+  j["x0"] = json_vector(m.x0);
+  j["u0"] = json_vector(m.u0);
+  j["y0"] = json_vector(m.y0);
+  j["residual"] = json_vector(m.residual);
+  j["equilibrium"] = m.is_equilibrium();
+  j["A"] = json_matrix(m.A);
+  j["B"] = json_matrix(m.B);
+  j["C"] = json_matrix(m.C);
+  j["D"] = json_matrix(m.D);
+  j["eigenvalues"] = json_complex(s.eigenvalues);
+  j["stability"] = std::string(to_string(s.verdict));
+  require_finite(j);
+  return j;
+}
+
+/// The linearisation as a student would want to read it.
+template <ParametrizedPlant P>
+std::string linearization_text(const P& plant, const LinearModelOf<P>& m, const StabilityReport& s) {
+  std::string out = parameters_text<P>(plant.params());
+  out += "operating point:\n";
+  out += "  x0 = [" + text_values(m.x0, infos(P::states)) + "]\n";
+  out += "  u0 = [" + text_values(m.u0, infos(P::inputs)) + "]\n";
+  out += "  y0 = [" + text_values(m.y0, infos(P::outputs)) + "]\n";
+  out += "  f(x0, u0) = [";
+  for (Eigen::Index i = 0; i < m.residual.size(); ++i) out += (i ? ", " : "") + num(m.residual(i));
+  out += m.is_equilibrium() ? "]  (an equilibrium)\n"
+                            : "]  (NOT an equilibrium: the model below is affine, x' ~ f(x0,u0) + A dx + B du)\n";
+  out += "linearised model: dx' = A dx + B du, dy = C dx + D du  (dx = x - x0, du = u - u0, dy = y - y0)\n";
+  const auto xdot = labels(P::states, "'");
+  out += text_matrix("A = df/dx", m.A, xdot, labels(P::states));
+  out += text_matrix("B = df/du", m.B, xdot, labels(P::inputs));
+  out += text_matrix("C = dh/dx", m.C, labels(P::outputs), labels(P::states));
+  out += text_matrix("D = dh/du", m.D, labels(P::outputs), labels(P::inputs));
+  out += text_stability(s);
+  return out;
+}
+
+}  // namespace plantkit::apps

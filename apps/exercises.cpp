@@ -1,0 +1,239 @@
+// plantkit-exercises: every exercise of the seed notes (shared/seed), in order, answered from the
+// models. Every number printed is computed here from the plant classes.
+
+#include <cmath>
+#include <numbers>
+#include <string>
+#include <vector>
+
+#include "common/cli.hpp"
+#include "common/operating_points.hpp"
+#include "common/report.hpp"
+#include "plantkit/plantkit.hpp"
+
+namespace {
+
+using namespace plantkit;
+using namespace plantkit::apps;
+
+/// One answered exercise, in both renderings.
+struct Exercise {
+  std::string id, title, question;
+  std::vector<std::string> equations;  // as the model implements them
+  std::string text;                    // the answer for people (after the equations)
+  Json json = Json::object();          // the answer for programs (extra keys)
+};
+
+std::string section(const Exercise& e) {
+  std::string out = "== Exercise " + e.id + ": " + e.title + " ==\n" + e.question + "\n";
+  if (!e.equations.empty()) {
+    out += "equations of motion (as implemented):\n";
+    for (const auto& eq : e.equations) out += "  " + eq + "\n";
+  }
+  return out + e.text + "\n";
+}
+
+Json exercise_json(const Exercise& e) {
+  Json j;
+  j["id"] = e.id;
+  j["title"] = e.title;
+  j["question"] = e.question;
+  j["equations"] = e.equations;
+  for (const auto& [k, v] : e.json.items()) j[k] = v;
+  return j;
+}
+
+/// An equilibrium found by trim, with its verdict.
+template <DoublePlant P>
+struct Equilibrium {
+  std::string name;
+  TrimResult<P> point;
+  typename P::State residual;  // f at the point
+  StabilityReport stab;
+};
+
+template <ParametrizedPlant P>
+Equilibrium<P> find_equilibrium(const P& plant, std::string name, const TrimSpec<P>& spec) {
+  const auto t = trim(plant, spec);
+  const auto model = linearize(plant, t.x, t.u);
+  return {std::move(name), t, model.residual, stability(model)};
+}
+
+template <ParametrizedPlant P>
+void add_equilibria(Exercise& e, const std::vector<Equilibrium<P>>& eqs) {
+  Json list = Json::array();
+  e.text += "equilibria (found by trim, then linearised):\n";
+  for (const auto& q : eqs) {
+    e.text += "  " + q.name + ": x = [" + text_values(q.point.x, infos(P::states)) + "], u = [" +
+              text_values(q.point.u, infos(P::inputs)) + "], max |f| = " + num(q.point.residual_norm) +
+              "\n    " + std::string(to_string(q.stab.verdict)) + ": " + q.stab.reason + "\n";
+    Json j;
+    j["name"] = q.name;
+    j["x"] = json_vector(q.point.x);
+    j["u"] = json_vector(q.point.u);
+    j["residual"] = json_vector(q.residual);
+    j["eigenvalues"] = json_complex(q.stab.eigenvalues);
+    j["stability"] = std::string(to_string(q.stab.verdict));
+    list.push_back(j);
+  }
+  e.json["equilibria"] = list;
+}
+
+Exercise dc_motor_1_1() {
+  const DcMotor<> plant;
+  const auto& p = plant.params();
+  const auto op = exercise_point(plant);
+  const auto model = linearize(plant, op.x0, op.u0);
+  const auto st = stability(model);
+  Exercise e{"1.1", "DC motor",
+             "Model the armature-driven DC motor (input V, outputs theta and omega) in state space "
+             "and find its transfer functions theta/V and omega/V.",
+             {"J theta'' = K i - b theta'            (torque K i, viscous friction b)",
+              "L i'      = V - R i - K theta'        (back-emf e = K theta'; the notes' e = L theta' is a slip)",
+              "state x = [theta, omega, i], input u = [V], output y = [theta, omega]"},
+             "",
+             Json::object()};
+  e.text = linearization_text(plant, model, st);
+  // The motor is linear: the characteristic polynomial is s ((J s + b)(L s + R) + K^2) / (J L).
+  const Eigen::VectorXd cp = characteristic_polynomial(model.A);
+  e.text += "characteristic polynomial det(sI - A) = " + text_polynomial(cp) + "\n  (= s ((J s + b)(L s + R) + K^2) / (J L), with (J R + b L)/(J L) = " +
+            num((p.J * p.R + p.b * p.L) / (p.J * p.L)) + ", (b R + K^2)/(J L) = " +
+            num((p.b * p.R + p.K * p.K) / (p.J * p.L)) + ")\n";
+  e.json["linearization"] = linearization_json(plant, model, st);
+  e.json["characteristic_polynomial"] = json_vector(cp);
+  return e;
+}
+
+Exercise cart_pendulum_1_2() {
+  const CartPendulum<> plant;
+  Exercise e{"1.2", "Inverted pendulum on a cart",
+             "Derive the equations of motion of the pendulum on a cart (input force u, outputs theta "
+             "and x) by Newton's and by Lagrange's method.",
+             {"(M + m) x'' + m l cos(theta) theta'' - m l sin(theta) theta'^2 = u",
+              "x'' cos(theta) + l theta'' = g sin(theta)",
+              "solved, with D = M + m sin(theta)^2:",
+              "theta'' = ((M + m) g sin(theta) - u cos(theta) - m l sin(theta) cos(theta) theta'^2) / (l D)",
+              "x''     = (u + m l sin(theta) theta'^2 - m g sin(theta) cos(theta)) / D",
+              "state x = [theta, theta_dot, x, x_dot] (theta = 0 upright), input u = [u], output y = [theta, x]",
+              "Newton (free bodies of cart and mass) and Lagrange (L = T - V) give the same f: tested"},
+             parameters_text<CartPendulum<>>(plant.params()),
+             Json::object()};
+  e.json["parameters"] = parameters_json<CartPendulum<>>(plant.params());
+  // Equilibria at u = 0, rest, x = 0: solve for theta from a guess on each side.
+  const auto at = [](double theta_guess) {
+    TrimSpec<CartPendulum<>> s;
+    s.x << theta_guess, 0.0, 0.0, 0.0;
+    s.x_fixed = {false, true, true, true};
+    s.u_fixed = {true};
+    return s;
+  };
+  add_equilibria<CartPendulum<>>(e, {find_equilibrium(plant, "upright (guess theta = 0.3)", at(0.3)),
+                                     find_equilibrium(plant, "hanging (guess theta = 2.8)", at(2.8))});
+  e.text += "  (any cart position x is an equilibrium too: the model does not depend on x; the double\n"
+            "   eigenvalue 0 of the cart's position and velocity makes even the hanging rest unstable)\n";
+  return e;
+}
+
+Exercise manipulator_1_3() {
+  const Manipulator<> plant;
+  const auto& p = plant.params();
+  Exercise e{"1.3", "Single-link manipulator with a load",
+             "Derive the equation of motion of the link (input joint torque u, output theta) with "
+             "Lagrange's method, friction through the dissipation function D = B theta'^2 / 2.",
+             {"(M lc^2 + m l^2) theta'' + (M lc + m l) g cos(theta) + B theta' = u",
+              "theta from the horizontal, > 0 upwards; the link is a point mass M at lc, the load m at l",
+              "state x = [theta, theta_dot], input u = [u], output y = [theta]"},
+             parameters_text<Manipulator<>>(p),
+             Json::object()};
+  e.text += "inertia M lc^2 + m l^2 = " + num(p.inertia()) + " kg m^2, gravity moment (M lc + m l) g = " +
+            num(p.first_moment() * p.g) + " N m (the largest torque that can hold the link at rest)\n";
+  e.json["parameters"] = parameters_json<Manipulator<>>(p);
+  e.json["inertia"] = p.inertia();
+  const auto at = [](double theta_guess) {
+    TrimSpec<Manipulator<>> s;
+    s.x << theta_guess, 0.0;
+    s.x_fixed = {false, true};
+    s.u_fixed = {true};
+    return s;
+  };
+  add_equilibria<Manipulator<>>(e, {find_equilibrium(plant, "up (u = 0, guess theta = 1)", at(1.0)),
+                                    find_equilibrium(plant, "down (u = 0, guess theta = -1)", at(-1.0))});
+  e.text += "  with a torque u the link rests where u = (M lc + m l) g cos(theta); see exercise 1.5\n";
+  return e;
+}
+
+Exercise cart_pendulum_1_4() {
+  const CartPendulum<> plant;
+  const auto& p = plant.params();
+  const auto op = exercise_point(plant);
+  const auto model = linearize(plant, op.x0, op.u0);
+  const auto st = stability(model);
+  Exercise e{"1.4", "Linearisation of the inverted pendulum on a cart",
+             "Linearise the model of exercise 1.2 at the upright equilibrium x = 0, u = 0 and find "
+             "A, B, C, D.",
+             {},
+             linearization_text(plant, model, st),
+             Json::object()};
+  e.text += "closed forms: A21 = (M + m) g / (M l) = " + num((p.M + p.m) * p.g / (p.M * p.l)) +
+            ", A41 = -m g / M = " + num(-p.m * p.g / p.M) + ", B2 = -1 / (M l) = " + num(-1.0 / (p.M * p.l)) +
+            ", B4 = 1 / M = " + num(1.0 / p.M) + "\n";
+  e.json["linearization"] = linearization_json(plant, model, st);
+  return e;
+}
+
+Exercise manipulator_1_5() {
+  const Manipulator<> plant;
+  const auto op = exercise_point(plant);
+  const auto model = linearize(plant, op.x0, op.u0);
+  const auto st = stability(model);
+  const Eigen::VectorXd cp = characteristic_polynomial(model.A);
+  Exercise e{"1.5", "Linearisation of the manipulator",
+             "Find the input u0 that holds the link at rest at theta_bar = pi/4, linearise there, and "
+             "judge the stability of the linear model.",
+             {},
+             "u0 = " + num(op.u0(0)) + " N m holds the link at rest at theta_bar = pi/4 (found by trim)\n" +
+                 linearization_text(plant, model, st),
+             Json::object()};
+  e.text += "characteristic polynomial det(sI - A) = " + text_polynomial(cp) + "\n";
+  e.text += cp(2) < 0 ? "  its constant term is negative, so it has one positive real root: unstable\n"
+                       : "  its constant term is not negative\n";
+  e.text += "  (B acts on the deviation u - u0: u0 shifts the input and never enters B)\n";
+  // The notes' printed numbers follow from M = 3.5, m = 0.6, not from the stated 3.52, 0.66.
+  ManipulatorParams notes;
+  notes.M = 3.5;
+  notes.m = 0.6;
+  const Manipulator<> plant_notes(notes);
+  const auto op_notes = exercise_point(plant_notes);
+  const auto model_notes = linearize(plant_notes, op_notes.x0, op_notes.u0);
+  e.text += "with M = 3.5, m = 0.6 (the values the notes' numbers match): u0 = " + num(op_notes.u0(0)) +
+            ", A21 = " + num(model_notes.A(1, 0)) + ", A22 = " + num(model_notes.A(1, 1)) +
+            ", B2 = " + num(model_notes.B(1, 0)) + "\n";
+  e.json["linearization"] = linearization_json(plant, model, st);
+  e.json["characteristic_polynomial"] = json_vector(cp);
+  return e;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"plantkit-exercises: every exercise of the seed notes, answered from the models",
+               "plantkit-exercises"};
+  app.set_version_flag("--version", version_line());
+  std::string format = "text";
+  add_format_option(app, format, {"text", "json"});
+  return run_program(app, argc, argv, [&]() -> std::string {
+    const std::vector<Exercise> all{dc_motor_1_1(), cart_pendulum_1_2(), manipulator_1_3(),
+                                    cart_pendulum_1_4(), manipulator_1_5()};
+    if (format == "json") {
+      Json list = Json::array();
+      for (const auto& e : all) list.push_back(exercise_json(e));
+      Json out;
+      out["exercises"] = list;
+      require_finite(out);
+      return out.dump(2) + "\n";
+    }
+    std::string out;
+    for (const auto& e : all) out += section(e);
+    return out;
+  });
+}

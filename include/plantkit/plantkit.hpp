@@ -1,0 +1,14 @@
+#pragma once
+/// @file
+/// Umbrella header: every public plantkit header.
+
+#include "plantkit/analysis.hpp"
+#include "plantkit/jacobian_check.hpp"
+#include "plantkit/linearize.hpp"
+#include "plantkit/parameters.hpp"
+#include "plantkit/plant.hpp"
+#include "plantkit/plants/cart_pendulum.hpp"
+#include "plantkit/plants/dc_motor.hpp"
+#include "plantkit/plants/manipulator.hpp"
+#include "plantkit/trim.hpp"
+#include "plantkit/version.hpp"

@@ -1,0 +1,2 @@
+find_package(Catch2 2.13 REQUIRED)
+include(Catch)
