@@ -22,7 +22,9 @@ find_package(SUNDIALS 6.4 REQUIRED COMPONENTS generic)
 add_library(plantkit_warnings INTERFACE)
 target_compile_options(plantkit_warnings INTERFACE
   $<$<CXX_COMPILER_ID:GNU,Clang>:-Wall -Wextra -Wpedantic -Wshadow -Wconversion -Wno-sign-conversion
-                                 $<$<BOOL:${PLANTKIT_WERROR}>:-Werror>>)
+                                 $<$<BOOL:${PLANTKIT_WERROR}>:-Werror>>
+  # GCC 12 -O3 reports std::string concatenation as overlapping memcpy (GCC bug 105651).
+  $<$<AND:$<CXX_COMPILER_ID:GNU>,$<VERSION_LESS:$<CXX_COMPILER_VERSION>,13>>:-Wno-restrict>)
 
 add_library(plantkit
   src/analysis.cpp
