@@ -1,2 +1,29 @@
 find_package(Catch2 2.13 REQUIRED)
 include(Catch)
+set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
+
+set(PLANTKIT_TESTS
+  analysis_test
+  cart_pendulum_test
+  dc_motor_test
+  jacobian_check_test
+  linearize_test
+  manipulator_test
+  parameters_test
+  trim_test)
+
+foreach(test IN LISTS PLANTKIT_TESTS)
+  add_executable(${test} ${test}.cpp)
+  target_link_libraries(${test} PRIVATE plantkit::plantkit Catch2::Catch2WithMain plantkit_warnings)
+  catch_discover_tests(${test})
+endforeach()
+
+if(PLANTKIT_BUILD_APPS)
+  find_package(nlohmann_json 3.11 REQUIRED CONFIG)
+  add_executable(apps_test apps_test.cpp)
+  target_link_libraries(apps_test PRIVATE plantkit::plantkit nlohmann_json::nlohmann_json
+                                          Catch2::Catch2WithMain plantkit_warnings)
+  target_compile_definitions(apps_test PRIVATE PLANTKIT_BIN_DIR="$<TARGET_FILE_DIR:plantkit-exercises>")
+  add_dependencies(apps_test plantkit-dc-motor plantkit-cart-pendulum plantkit-manipulator plantkit-exercises)
+  catch_discover_tests(apps_test)
+endif()

@@ -200,8 +200,8 @@ TrimResult<P> trim(const P& plant, const TrimSpec<P>& spec, const TrimOptions& o
     }
   }
   throw TrimError(TrimFailure::not_converged,
-                  "trim: did not converge in " + std::to_string(opt.max_iterations) +
-                      " iterations (max |f| = " + detail::format_double(norm_inf(F)) + ")");
+                  "trim: did not converge in " + count(opt.max_iterations, "iteration") +
+                      " (max |f| = " + detail::format_double(norm_inf(F)) + ")");
 }
 
 }  // namespace plantkit

@@ -1,0 +1,256 @@
+// The programs, run as a user runs them: JSON checked against closed forms derived independently
+// of the library, and every kind of bad input exits 2 with one line on stderr and nothing on stdout.
+
+#include <sys/wait.h>
+
+#include <cmath>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <numbers>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include <catch2/catch.hpp>
+#include <nlohmann/json.hpp>
+
+#include "plantkit/plantkit.hpp"
+
+using nlohmann::json;
+
+namespace {
+
+struct Run {
+  int rc;
+  std::string out, err;
+};
+
+std::string slurp(const std::filesystem::path& p) {
+  std::ifstream in(p);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+std::string quote(const std::string& arg) {
+  std::string q = "'";
+  for (char c : arg) q += c == '\'' ? std::string("'\\''") : std::string(1, c);
+  return q + "'";
+}
+
+Run run(const std::string& program, const std::vector<std::string>& args) {
+  static const std::filesystem::path dir = [] {
+    char tmpl[] = "/tmp/plantkit_apps_test_XXXXXX";
+    const char* d = mkdtemp(tmpl);
+    REQUIRE(d != nullptr);
+    return std::filesystem::path(d);
+  }();
+  std::string cmd = quote(std::string(PLANTKIT_BIN_DIR) + "/" + program);
+  for (const auto& a : args) cmd += " " + quote(a);
+  cmd += " >" + quote((dir / "out").string()) + " 2>" + quote((dir / "err").string()) + " </dev/null";
+  const int status = std::system(cmd.c_str());
+  REQUIRE(WIFEXITED(status));
+  return {WEXITSTATUS(status), slurp(dir / "out"), slurp(dir / "err")};
+}
+
+json run_json(const std::string& program, const std::vector<std::string>& args) {
+  const Run r = run(program, args);
+  INFO(program << " stderr: " << r.err);
+  REQUIRE(r.rc == 0);
+  return json::parse(r.out);
+}
+
+Eigen::MatrixXd matrix(const json& j) {
+  const auto rows = static_cast<Eigen::Index>(j.size());
+  const auto cols = rows ? static_cast<Eigen::Index>(j[0].size()) : 0;
+  Eigen::MatrixXd M(rows, cols);
+  for (Eigen::Index r = 0; r < rows; ++r)
+    for (Eigen::Index c = 0; c < cols; ++c) M(r, c) = j[static_cast<std::size_t>(r)][static_cast<std::size_t>(c)].get<double>();
+  return M;
+}
+
+void check_close(const Eigen::MatrixXd& actual, const Eigen::MatrixXd& expected, double tol) {
+  INFO("actual:\n" << actual << "\nexpected:\n" << expected);
+  REQUIRE(actual.rows() == expected.rows());
+  REQUIRE(actual.cols() == expected.cols());
+  for (Eigen::Index r = 0; r < actual.rows(); ++r)
+    for (Eigen::Index c = 0; c < actual.cols(); ++c)
+      CHECK(std::abs(actual(r, c) - expected(r, c)) <= tol * std::max(1.0, std::abs(expected(r, c))));
+}
+
+std::vector<double> real_parts(const json& eigs) {
+  std::vector<double> re;
+  for (const auto& e : eigs) re.push_back(e["re"].get<double>());
+  return re;
+}
+
+}  // namespace
+
+TEST_CASE("apps: plantkit-cart-pendulum linearize --format json is the closed-form upright model", "[apps][cart_pendulum]") {
+  const double M = 2.0, m = 0.5, l = 0.8, g = 9.81;
+  const json j = run_json("plantkit-cart-pendulum", {"linearize", "--param", "M=2", "--param", "m=0.5",
+                                                     "--param", "l=0.8", "--format", "json"});
+  CHECK(j["plant"] == "cart_pendulum");
+  CHECK(j["parameters"] == json({{"M", 2.0}, {"m", 0.5}, {"l", 0.8}, {"g", 9.81}}));
+  CHECK(j["states"] == json({"theta", "theta_dot", "x", "x_dot"}));
+  CHECK(j["inputs"] == json({"u"}));
+  CHECK(j["outputs"] == json({"theta", "x"}));
+  CHECK(j["equilibrium"] == true);
+  CHECK(j["residual"] == json({0.0, 0.0, 0.0, 0.0}));
+  Eigen::Matrix4d A;
+  A << 0, 1, 0, 0, (M + m) * g / (M * l), 0, 0, 0, 0, 0, 0, 1, -m * g / M, 0, 0, 0;
+  check_close(matrix(j["A"]), A, 1e-14);
+  check_close(matrix(j["B"]), Eigen::Vector4d(0, -1 / (M * l), 0, 1 / M), 1e-14);
+  Eigen::Matrix<double, 2, 4> C;
+  C << 1, 0, 0, 0, 0, 0, 1, 0;
+  check_close(matrix(j["C"]), C, 0.0);
+  check_close(matrix(j["D"]), Eigen::Vector2d::Zero(), 0.0);
+  const auto re = real_parts(j["eigenvalues"]);
+  REQUIRE(re.size() == 4);
+  CHECK(re[0] == Approx(std::sqrt((M + m) * g / (M * l))).epsilon(1e-12));
+  CHECK(j["stability"] == "unstable");
+}
+
+TEST_CASE("apps: the JSON numbers read back to the library's doubles, bit for bit", "[apps]") {
+  const json j = run_json("plantkit-cart-pendulum", {"linearize", "--x0", "0.3,-1.25,2,0.5", "--u0", "1.5",
+                                                     "--format", "json"});
+  const plantkit::CartPendulum<> plant;
+  const auto m = plantkit::linearize(plant, plantkit::CartPendulum<>::State(0.3, -1.25, 2, 0.5),
+                                     plantkit::CartPendulum<>::Input(1.5));
+  const Eigen::MatrixXd A = matrix(j["A"]);
+  for (int r = 0; r < 4; ++r)
+    for (int c = 0; c < 4; ++c) CHECK(A(r, c) == m.A(r, c) + 0.0);
+  for (int i = 0; i < 4; ++i) CHECK(j["residual"][static_cast<std::size_t>(i)].get<double>() == m.residual(i));
+  CHECK(j["equilibrium"] == false);
+}
+
+TEST_CASE("apps: off an equilibrium the program warns on stderr and still answers", "[apps]") {
+  const Run r = run("plantkit-manipulator", {"linearize", "--x0", "0.5,0"});
+  CHECK(r.rc == 0);
+  CHECK_THAT(r.err, Catch::Contains("warning: the operating point is not an equilibrium"));
+  CHECK_THAT(r.out, Catch::Contains("NOT an equilibrium"));
+}
+
+TEST_CASE("apps: plantkit-manipulator linearize trims u0 at theta_bar and matches the closed forms", "[apps][manipulator]") {
+  // Default: theta_bar = pi/4; the notes' variant M = 3.5, m = 0.6 reproduces their numbers.
+  for (const auto& [M, m] : {std::pair{3.52, 0.66}, std::pair{3.5, 0.6}}) {
+    const double l = 1.4, lc = 0.5, B = 0.01, g = 9.81, th = std::numbers::pi / 4;
+    const double I = M * lc * lc + m * l * l, W = (M * lc + m * l) * g;
+    const json j = run_json("plantkit-manipulator", {"linearize", "--param", "M=" + std::to_string(M), "--param",
+                                                     "m=" + std::to_string(m), "--format", "json"});
+    CHECK(j["x0"][0].get<double>() == Approx(th).epsilon(1e-15));
+    CHECK(j["u0"][0].get<double>() == Approx(W * std::cos(th)).epsilon(1e-13));
+    Eigen::Matrix2d A;
+    A << 0, 1, W * std::sin(th) / I, -B / I;
+    check_close(matrix(j["A"]), A, 1e-13);
+    check_close(matrix(j["B"]), Eigen::Vector2d(0, 1 / I), 1e-14);  // u0 never enters B
+    CHECK(j["equilibrium"] == true);
+    CHECK(j["stability"] == "unstable");
+  }
+  const json notes = run_json("plantkit-manipulator", {"linearize", "--param", "M=3.5", "--param", "m=0.6", "--format", "json"});
+  CHECK(notes["u0"][0].get<double>() == Approx(17.9661).margin(5e-5));
+  CHECK(notes["A"][1][0].get<double>() == Approx(8.7597).margin(5e-5));
+  CHECK(notes["B"][1][0].get<double>() == Approx(0.4876).margin(5e-5));
+  // --theta-bar: at rest straight up no torque is needed.
+  const json up = run_json("plantkit-manipulator", {"linearize", "--theta-bar", "1.5707963267948966", "--format", "json"});
+  CHECK(std::abs(up["u0"][0].get<double>()) <= 1e-12);
+}
+
+TEST_CASE("apps: plantkit-dc-motor linearize is the textbook model and marginally stable", "[apps][dc_motor]") {
+  const double J = 0.02, b = 0.05, K = 0.02, R = 1.0, L = 0.03;
+  const json j = run_json("plantkit-dc-motor", {"linearize", "--format", "json"});
+  Eigen::Matrix3d A;
+  A << 0, 1, 0, 0, -b / J, K / J, 0, -K / L, -R / L;
+  check_close(matrix(j["A"]), A, 1e-15);
+  check_close(matrix(j["B"]), Eigen::Vector3d(0, 0, 1 / L), 1e-15);
+  CHECK(j["stability"] == "marginally_stable");
+  // The roots of J L s^2 + (J R + b L) s + (b R + K^2), and 0.
+  const double a2 = J * L, a1 = J * R + b * L, a0 = b * R + K * K;
+  const double disc = std::sqrt(a1 * a1 - 4 * a2 * a0);
+  const auto re = real_parts(j["eigenvalues"]);
+  REQUIRE(re.size() == 3);
+  CHECK(std::abs(re[0]) <= 1e-12);
+  CHECK(re[1] == Approx((-a1 + disc) / (2 * a2)).epsilon(1e-12));
+  CHECK(re[2] == Approx((-a1 - disc) / (2 * a2)).epsilon(1e-12));
+}
+
+TEST_CASE("apps: plantkit-exercises answers 1.1 to 1.5 in order", "[apps][exercises]") {
+  const json j = run_json("plantkit-exercises", {"--format", "json"});
+  const auto& ex = j["exercises"];
+  REQUIRE(ex.size() == 5);
+  const std::vector<std::string> ids{"1.1", "1.2", "1.3", "1.4", "1.5"};
+  for (std::size_t i = 0; i < ids.size(); ++i) CHECK(ex[i]["id"] == ids[i]);
+  CHECK(ex[0]["linearization"]["stability"] == "marginally_stable");
+  CHECK(ex[3]["linearization"]["stability"] == "unstable");
+  CHECK(ex[4]["linearization"]["stability"] == "unstable");
+  CHECK(ex[3]["linearization"]["A"][1][0].get<double>() == Approx(1.3 * 9.81 / 0.3).epsilon(1e-14));
+  CHECK(ex[4]["linearization"]["u0"][0].get<double>() ==
+        Approx((3.52 * 0.5 + 0.66 * 1.4) * 9.81 * std::cos(std::numbers::pi / 4)).epsilon(1e-13));
+  // 1.2 and 1.3 list the equilibria that trim finds.
+  REQUIRE(ex[1]["equilibria"].size() == 2);
+  CHECK(std::abs(ex[1]["equilibria"][0]["x"][0].get<double>()) <= 1e-12);
+  CHECK(ex[1]["equilibria"][1]["x"][0].get<double>() == Approx(std::numbers::pi).epsilon(1e-12));
+  REQUIRE(ex[2]["equilibria"].size() == 2);
+  CHECK(ex[2]["equilibria"][1]["stability"] == "asymptotically_stable");  // hanging down, with friction
+  const Run text = run("plantkit-exercises", {});
+  CHECK(text.rc == 0);
+  CHECK(text.out.find("Exercise 1.1") < text.out.find("Exercise 1.5"));
+}
+
+TEST_CASE("apps: --help and --version exit 0", "[apps]") {
+  for (const std::string prog : {"plantkit-dc-motor", "plantkit-cart-pendulum", "plantkit-manipulator", "plantkit-exercises"}) {
+    const Run v = run(prog, {"--version"});
+    CHECK(v.rc == 0);
+    CHECK_THAT(v.out, Catch::Contains("plantkit " + plantkit::version()));
+    const Run h = run(prog, {"--help"});
+    CHECK(h.rc == 0);
+    CHECK_THAT(h.out, Catch::Contains("--version"));
+  }
+}
+
+TEST_CASE("apps: every kind of bad input exits 2 with one line on stderr and nothing on stdout", "[apps][errors]") {
+  struct Case {
+    std::string program;
+    std::vector<std::string> args;
+    std::string message;  // part of the one line
+  };
+  const std::vector<Case> cases{
+      {"plantkit-cart-pendulum", {"linearize", "--bogus"}, "--bogus"},
+      {"plantkit-cart-pendulum", {}, "subcommand"},
+      {"plantkit-cart-pendulum", {"linearize", "--param", "q=1"}, "unknown parameter 'q'"},
+      {"plantkit-cart-pendulum", {"linearize", "--param", "M"}, "expected NAME=VALUE"},
+      {"plantkit-cart-pendulum", {"linearize", "--param", "M=abc"}, "'abc' is not a number"},
+      {"plantkit-cart-pendulum", {"linearize", "--param", "M=1kg"}, "'1kg' is not a number"},
+      {"plantkit-cart-pendulum", {"linearize", "--param", "M=nan"}, "not a finite number"},
+      {"plantkit-cart-pendulum", {"linearize", "--param", "m=inf"}, "not a finite number"},
+      {"plantkit-cart-pendulum", {"linearize", "--param", "M=-1"}, "parameter M (cart mass) = -1"},
+      {"plantkit-cart-pendulum", {"linearize", "--param", "l=0"}, "must be finite and > 0"},
+      {"plantkit-dc-motor", {"linearize", "--param", "L=0"}, "parameter L"},
+      {"plantkit-dc-motor", {"linearize", "--param", "b=-0.1"}, ">= 0"},
+      {"plantkit-manipulator", {"linearize", "--param", "lc=3"}, "lc <= l"},
+      {"plantkit-cart-pendulum", {"linearize", "--x0", "0,0,0"}, "expected 4 comma-separated values"},
+      {"plantkit-cart-pendulum", {"linearize", "--x0", "0,0,0,0,0"}, "got 5"},
+      {"plantkit-cart-pendulum", {"linearize", "--x0", "0,,0,0"}, "is not a number"},
+      {"plantkit-cart-pendulum", {"linearize", "--x0", "0,nan,0,0"}, "not a finite number"},
+      {"plantkit-cart-pendulum", {"linearize", "--u0", "1,2"}, "expected 1 value"},
+      {"plantkit-dc-motor", {"linearize", "--u0", "inf"}, "not a finite number"},
+      {"plantkit-manipulator", {"linearize", "--theta-bar", "pi"}, "--theta-bar"},
+      {"plantkit-manipulator", {"linearize", "--theta-bar", "1", "--x0", "1,0"}, "excludes"},
+      {"plantkit-cart-pendulum", {"linearize", "--format", "xml"}, "xml"},
+      {"plantkit-exercises", {"--format", "yaml"}, "yaml"},
+      {"plantkit-exercises", {"extra"}, "extra"},
+  };
+  for (const auto& c : cases) {
+    std::string argv;
+    for (const auto& a : c.args) argv += " " + a;
+    INFO(c.program << argv);
+    const Run r = run(c.program, c.args);
+    INFO("stderr: " << r.err);
+    CHECK(r.rc == 2);
+    CHECK(r.out.empty());
+    CHECK(std::count(r.err.begin(), r.err.end(), '\n') == 1);
+    CHECK_THAT(r.err, Catch::Contains(c.message));
+    CHECK_THAT(r.err, Catch::StartsWith(c.program + ": error: "));
+  }
+}
