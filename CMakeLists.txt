@@ -73,5 +73,7 @@ write_basic_package_version_file(${PROJECT_BINARY_DIR}/plantkitConfigVersion.cma
 install(FILES ${PROJECT_BINARY_DIR}/plantkitConfig.cmake ${PROJECT_BINARY_DIR}/plantkitConfigVersion.cmake
         DESTINATION ${PLANTKIT_CMAKE_DIR})
 
+# Relocatable: the prefix is found from the .pc file's own place, whatever --prefix installs to.
+file(RELATIVE_PATH PLANTKIT_PC_TO_PREFIX "/${CMAKE_INSTALL_LIBDIR}/pkgconfig" "/")
 configure_file(cmake/plantkit.pc.in ${PROJECT_BINARY_DIR}/plantkit.pc @ONLY)
 install(FILES ${PROJECT_BINARY_DIR}/plantkit.pc DESTINATION ${CMAKE_INSTALL_LIBDIR}/pkgconfig)

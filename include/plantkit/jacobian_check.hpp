@@ -7,6 +7,7 @@
 #include <cmath>
 #include <limits>
 #include <string_view>
+#include <type_traits>
 
 #include <Eigen/Core>
 #include <unsupported/Eigen/AutoDiff>
@@ -101,9 +102,12 @@ JacobianCheck check_jacobians(const P& plant, const typename P::State& x, const 
     detail::accumulate(d, "dhdu", D, Jh.template rightCols<nu>(), opt.abs_floor);
   };
 
+  using AD = Eigen::AutoDiffScalar<Eigen::Matrix<double, nz, 1>>;
   if constexpr (RebindablePlant<P>) {
-    using AD = Eigen::AutoDiffScalar<Eigen::Matrix<double, nz, 1>>;
     using PA = typename P::template rebind<AD>;
+    static_assert(std::is_constructible_v<PA, decltype(plant.params())>,
+                  "P::rebind<AD> must be constructible from plant.params(): keep the parameter "
+                  "struct outside the scalar template");
     const PA plant_ad(plant.params());
     typename PA::State xa;
     typename PA::Input ua;
