@@ -28,6 +28,9 @@ target_compile_options(plantkit_warnings INTERFACE
 
 add_library(plantkit
   src/analysis.cpp
+  src/state_space.cpp
+  src/structure.cpp
+  src/transfer_function.cpp
   src/format.cpp
   src/version.cpp)
 add_library(plantkit::plantkit ALIAS plantkit)

@@ -84,7 +84,8 @@ Exercise dc_motor_1_1() {
   const auto& p = plant.params();
   const auto op = exercise_point(plant);
   const auto model = linearize(plant, op.x0, op.u0);
-  const auto st = stability(model);
+  const Analysis a = analyze(StateSpace(model));
+  const std::vector<std::string> names{"G_theta", "G_omega"};
   Exercise e{"1.1", "DC motor",
              "Model the armature-driven DC motor (input V, outputs theta and omega) in state space "
              "and find its transfer functions theta/V and omega/V.",
@@ -93,13 +94,18 @@ Exercise dc_motor_1_1() {
               "state x = [theta, omega, i], input u = [V], output y = [theta, omega]"},
              "",
              Json::object()};
-  e.text = linearization_text(plant, model, st);
+  e.text = linearization_text(plant, model, a, names);
   // The motor is linear: the characteristic polynomial is s ((J s + b)(L s + R) + K^2) / (J L).
   const Eigen::VectorXd cp = characteristic_polynomial(model.A);
   e.text += "characteristic polynomial det(sI - A) = " + text_polynomial(cp) + "\n  (= s ((J s + b)(L s + R) + K^2) / (J L), with (J R + b L)/(J L) = " +
             num((p.J * p.R + p.b * p.L) / (p.J * p.L)) + ", (b R + K^2)/(J L) = " +
             num((p.b * p.R + p.K * p.K) / (p.J * p.L)) + ")\n";
-  e.json["linearization"] = linearization_json(plant, model, st);
+  // The notes' closed forms, evaluated from the parameters (the tests compare them with G).
+  const Eigen::Vector3d q(p.J * p.L, p.J * p.R + p.b * p.L, p.b * p.R + p.K * p.K);  // (L s + R)(J s + b) + K^2
+  e.text += "closed forms: G_theta = K / (s ((L s + R)(J s + b) + K^2)) = " + num(p.K) + " / (s (" +
+            text_polynomial(q) + ")), G_omega = K / ((L s + R)(J s + b) + K^2) = " + num(p.K) + " / (" +
+            text_polynomial(q) + ")\n";
+  e.json["linearization"] = linearization_json(plant, model, a, names);
   e.json["characteristic_polynomial"] = json_vector(cp);
   return e;
 }
@@ -167,17 +173,25 @@ Exercise cart_pendulum_1_4() {
   const auto& p = plant.params();
   const auto op = exercise_point(plant);
   const auto model = linearize(plant, op.x0, op.u0);
-  const auto st = stability(model);
+  const Analysis a = analyze(StateSpace(model));
+  const std::vector<std::string> names{"F1", "F2"};
   Exercise e{"1.4", "Linearisation of the inverted pendulum on a cart",
-             "Linearise the model of exercise 1.2 at the upright equilibrium x = 0, u = 0 and find "
-             "A, B, C, D.",
+             "Linearise the model of exercise 1.2 at the upright equilibrium x = 0, u = 0, find "
+             "A, B, C, D and the transfer functions F1 = theta/u and F2 = x/u.",
              {},
-             linearization_text(plant, model, st),
+             linearization_text(plant, model, a, names),
              Json::object()};
   e.text += "closed forms: A21 = (M + m) g / (M l) = " + num((p.M + p.m) * p.g / (p.M * p.l)) +
             ", A41 = -m g / M = " + num(-p.m * p.g / p.M) + ", B2 = -1 / (M l) = " + num(-1.0 / (p.M * p.l)) +
             ", B4 = 1 / M = " + num(1.0 / p.M) + "\n";
-  e.json["linearization"] = linearization_json(plant, model, st);
+  const double a21 = (p.M + p.m) * p.g / (p.M * p.l);
+  e.text += "  F1 = -(1/(M l)) / (s^2 - (M + m) g/(M l)) = " + num(-1.0 / (p.M * p.l)) + " / (s^2 - " + num(a21) +
+            "): second order, the cart's double pole at 0 cancels (unobservable from theta)\n";
+  e.text += "  F2 = (s^2 - g/l) / (M s^2 (s^2 - (M + m) g/(M l))) = (" +
+            text_polynomial(Eigen::Vector3d(1.0 / p.M, 0.0, -p.g / (p.l * p.M))) + ") / (s^2 (s^2 - " + num(a21) +
+            ")): two real zeros +-sqrt(g/l) = +-" +
+            num(std::sqrt(p.g / p.l)) + "\n";
+  e.json["linearization"] = linearization_json(plant, model, a, names);
   return e;
 }
 
@@ -185,14 +199,15 @@ Exercise manipulator_1_5() {
   const Manipulator<> plant;
   const auto op = exercise_point(plant);
   const auto model = linearize(plant, op.x0, op.u0);
-  const auto st = stability(model);
+  const Analysis a = analyze(StateSpace(model));
+  const std::vector<std::string> names{"G_p"};
   const Eigen::VectorXd cp = characteristic_polynomial(model.A);
   Exercise e{"1.5", "Linearisation of the manipulator",
-             "Find the input u0 that holds the link at rest at theta_bar = pi/4, linearise there, and "
-             "judge the stability of the linear model.",
+             "Find the input u0 that holds the link at rest at theta_bar = pi/4, linearise there, find "
+             "the transfer function G_p = theta/u and judge the stability of the linear model.",
              {},
              "u0 = " + num(op.u0(0)) + " N m holds the link at rest at theta_bar = pi/4 (found by trim)\n" +
-                 linearization_text(plant, model, st),
+                 linearization_text(plant, model, a, names),
              Json::object()};
   e.text += "characteristic polynomial det(sI - A) = " + text_polynomial(cp) + "\n";
   e.text += cp(2) < 0 ? "  its constant term is negative, so it has one positive real root: unstable\n"
@@ -205,10 +220,12 @@ Exercise manipulator_1_5() {
   const Manipulator<> plant_notes(notes);
   const auto op_notes = exercise_point(plant_notes);
   const auto model_notes = linearize(plant_notes, op_notes.x0, op_notes.u0);
+  const TransferFunction gp_notes = transfer_function(StateSpace(model_notes), 0, 0);
   e.text += "with M = 3.5, m = 0.6 (the values the notes' numbers match): u0 = " + num(op_notes.u0(0)) +
             ", A21 = " + num(model_notes.A(1, 0)) + ", A22 = " + num(model_notes.A(1, 1)) +
-            ", B2 = " + num(model_notes.B(1, 0)) + "\n";
-  e.json["linearization"] = linearization_json(plant, model, st);
+            ", B2 = " + num(model_notes.B(1, 0)) + ", G_p = " + num(gp_notes.gain) + " / (" +
+            text_polynomial(gp_notes.den) + ")\n";
+  e.json["linearization"] = linearization_json(plant, model, a, names);
   e.json["characteristic_polynomial"] = json_vector(cp);
   return e;
 }

@@ -8,7 +8,9 @@
 #include <Eigen/Eigenvalues>
 #include <Eigen/SVD>
 
+#include "eigen_clusters.hpp"
 #include "plantkit/detail/format.hpp"
+#include "plantkit/transfer_function.hpp"
 
 namespace plantkit {
 namespace {
@@ -44,20 +46,12 @@ Eigen::VectorXcd eigenvalues(const Eigen::Ref<const Eigen::MatrixXd>& A) {
     throw std::runtime_error("eigenvalues: the QR iteration did not converge");
   }
   Eigen::VectorXcd ev = es.eigenvalues();
-  std::sort(ev.data(), ev.data() + ev.size(), [](std::complex<double> a, std::complex<double> b) {
-    return a.real() != b.real() ? a.real() > b.real() : a.imag() < b.imag();
-  });
+  detail::sort_roots(ev);
   return ev;
 }
 
 Eigen::VectorXd characteristic_polynomial(const Eigen::Ref<const Eigen::MatrixXd>& A) {
-  const Eigen::VectorXcd ev = eigenvalues(A);
-  Eigen::VectorXcd c = Eigen::VectorXcd::Zero(ev.size() + 1);
-  c(0) = 1.0;
-  for (Eigen::Index k = 0; k < ev.size(); ++k) {  // multiply by (s - ev_k)
-    for (Eigen::Index j = k + 1; j >= 1; --j) c(j) -= ev(k) * c(j - 1);
-  }
-  return c.real();  // complex eigenvalues come in conjugate pairs: the imaginary parts cancel
+  return poly_from_roots(eigenvalues(A));
 }
 
 std::string_view to_string(Stability s) {
@@ -85,21 +79,13 @@ StabilityReport stability(const Eigen::Ref<const Eigen::MatrixXd>& A, const Stab
     if (ev.real() > tol) rep.right_half_plane.push_back(ev);
     else if (ev.real() >= -tol) axis.push_back(ev);
   }
-  // Cluster the axis eigenvalues by imaginary part; each cluster is one eigenvalue.
-  std::sort(axis.begin(), axis.end(), [](auto a, auto b) { return a.imag() < b.imag(); });
-  for (std::size_t i = 0; i < axis.size();) {
-    std::size_t j = i + 1;
-    while (j < axis.size() && std::abs(axis[j] - axis[j - 1]) <= tol) ++j;
-    std::complex<double> mean = 0.0;
-    for (std::size_t k = i; k < j; ++k) mean += axis[k];
-    mean /= static_cast<double>(j - i);
-    mean.real(0.0);  // it is on the axis, to the tolerance
+  for (const auto& c : detail::cluster_eigenvalues(axis, tol)) {
+    const std::complex<double> lambda(0.0, c.mean.imag());  // on the axis, to the tolerance
     const Eigen::MatrixXcd shifted =
-        A.cast<std::complex<double>>() - mean * Eigen::MatrixXcd::Identity(n, n);
+        A.cast<std::complex<double>>() - lambda * Eigen::MatrixXcd::Identity(n, n);
     Eigen::JacobiSVD<Eigen::MatrixXcd> svd(shifted);
     const auto rank = (svd.singularValues().array() > tol).count();
-    rep.imaginary_axis.push_back({mean, static_cast<int>(j - i), static_cast<int>(n - rank)});
-    i = j;
+    rep.imaginary_axis.push_back({lambda, c.count, static_cast<int>(n - rank)});
   }
 
   const std::string bound = short_number(tol);
@@ -138,6 +124,15 @@ StabilityReport stability(const Eigen::Ref<const Eigen::MatrixXd>& A, const Stab
   rep.verdict = Stability::asymptotically_stable;
   rep.reason = "every eigenvalue has real part < -" + bound;
   return rep;
+}
+
+Analysis analyze(const StateSpace& sys, const AnalysisOptions& opt) {
+  return {stability(sys.A(), opt.stability),
+          controllability(sys, opt.structure),
+          observability(sys, opt.structure),
+          stabilizability(sys, opt.structure),
+          detectability(sys, opt.structure),
+          transfer_functions(sys, opt.structure)};
 }
 
 }  // namespace plantkit

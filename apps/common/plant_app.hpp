@@ -63,14 +63,14 @@ int plant_main(int argc, char** argv, const PlantAppSpec& spec) {
       op.how = "as given by --x0/--u0";
     }
     const auto model = linearize(plant, op.x0, op.u0);
-    const auto st = stability(model);
+    const Analysis analysis = analyze(StateSpace(model));
     if (!model.is_equilibrium()) {
       std::cerr << spec.program << ": warning: the operating point is not an equilibrium: max |f(x0, u0)| = "
                 << num(model.residual.cwiseAbs().maxCoeff()) << "; A, B describe an affine model\n";
     }
-    if (format == "json") return linearization_json(plant, model, st).dump(2) + "\n";
+    if (format == "json") return linearization_json(plant, model, analysis).dump(2) + "\n";
     return std::string(P::name) + ": linearisation " + op.how + "\n" +
-           linearization_text(plant, model, st);
+           linearization_text(plant, model, analysis);
   });
 }
 

@@ -114,6 +114,134 @@ std::string text_polynomial(const Eigen::Ref<const Eigen::VectorXd>& coeffs, std
   return out;
 }
 
+namespace {
+
+std::string list(const Eigen::VectorXcd& v) {
+  if (v.size() == 0) return "none";
+  std::string out;
+  for (Eigen::Index i = 0; i < v.size(); ++i) {
+    if (i) out += ", ";
+    out += num(v(i));
+  }
+  return out;
+}
+
+// A polynomial with its factor s^k pulled out: "s^2 (s^2 - 42.51)".
+std::string factored(const Eigen::VectorXd& c, bool parenthesise) {
+  Eigen::Index k = 0;
+  while (k + 1 < c.size() && c(c.size() - 1 - k) == 0.0) ++k;
+  const Eigen::VectorXd rest = c.head(c.size() - k);
+  std::string s_part = k == 0 ? "" : (k == 1 ? "s" : "s^" + std::to_string(k));
+  const std::string r = text_polynomial(rest);
+  if (k > 0 && rest.size() == 1 && rest(0) == 1.0) return s_part;
+  const bool several = rest.size() > 1 && (rest.tail(rest.size() - 1).array() != 0.0).any();
+  if (k == 0) return several && parenthesise ? "(" + r + ")" : r;
+  const std::string product = several ? s_part + " (" + r + ")" : r + " " + s_part;
+  return parenthesise ? "(" + product + ")" : product;
+}
+
+std::string yes_no(bool b) { return b ? "yes" : "no"; }
+
+std::string rank_test_text(const RankTest& t) {
+  std::string out = t.method + ": ";
+  if (t.weakest_mode) {
+    out += "smallest sigma_n / scale " + num(t.smallest_singular_value) + " at lambda = " + num(*t.weakest_mode);
+  } else {
+    out += "rank " + std::to_string(t.rank) + " of " + std::to_string(t.required) + ", sigma_min / sigma_max " +
+           num(t.smallest_singular_value);
+  }
+  return out + " (tolerance " + num(t.tolerance) + ")";
+}
+
+Json rank_test_json(const RankTest& t) {
+  Json j;
+  j["method"] = t.method;
+  j["passed"] = t.passed;
+  j["tolerance"] = t.tolerance;
+  j["rank"] = t.rank;
+  j["required"] = t.required;
+  j["smallest_singular_value"] = t.smallest_singular_value;
+  if (t.weakest_mode) j["weakest_mode"] = Json{{"re", t.weakest_mode->real()}, {"im", t.weakest_mode->imag()}};
+  return j;
+}
+
+Json structure_json(const Structure& s) {
+  Json j;
+  j["holds"] = s.holds;
+  if (s.kalman) j["kalman"] = rank_test_json(*s.kalman);
+  j["pbh"] = rank_test_json(s.pbh);
+  return j;
+}
+
+}  // namespace
+
+std::string text_transfer_function(const TransferFunction& tf, const ChannelNames& n) {
+  std::string out = "  " + (n.name.empty() ? "" : n.name + " = ") + n.output + "/" + n.input + " = ";
+  if (tf.is_zero()) {
+    out += "0";
+  } else {
+    out += factored(tf.num, tf.den.size() > 1 && tf.num.size() > 1);
+    if (tf.den.size() > 1) out += " / " + factored(tf.den, true);
+  }
+  out += "\n    zeros: " + list(tf.zeros) + "; poles: " + list(tf.poles) + "; gain " + num(tf.gain) +
+         "; DC gain " + (tf.dc_gain ? num(*tf.dc_gain) : std::string("infinite (pole at 0)")) + "\n";
+  if (!tf.pole_info.empty()) {
+    out += "    poles' natural frequency [rad/s] and damping:";
+    for (std::size_t i = 0; i < tf.pole_info.size(); ++i) {
+      const auto& p = tf.pole_info[i];
+      out += std::string(i ? "," : "") + " " + num(p.natural_frequency) + " (" +
+             (p.damping ? num(*p.damping) : std::string("-")) + ")";
+    }
+    out += "\n";
+  }
+  out += "    cancelled: " + list(tf.cancelled) + "\n";
+  return out;
+}
+
+Json json_transfer_function(const TransferFunction& tf, const ChannelNames& n) {
+  Json j;
+  if (!n.name.empty()) j["name"] = n.name;
+  j["output"] = n.output;
+  j["input"] = n.input;
+  j["num"] = json_vector(tf.num);
+  j["den"] = json_vector(tf.den);
+  j["zeros"] = json_complex(tf.zeros);
+  j["poles"] = json_complex(tf.poles);
+  j["gain"] = tf.gain;
+  j["cancelled"] = json_complex(tf.cancelled);
+  j["relative_degree"] = tf.relative_degree;
+  j["dc_gain"] = tf.dc_gain ? Json(*tf.dc_gain) : Json(nullptr);
+  Json damping = Json::array();
+  for (const auto& p : tf.pole_info) {
+    damping.push_back(Json{{"natural_frequency", p.natural_frequency},
+                           {"damping", p.damping ? Json(*p.damping) : Json(nullptr)}});
+  }
+  j["pole_damping"] = damping;
+  return j;
+}
+
+std::string text_structure(const Analysis& a) {
+  std::string out;
+  const std::pair<const char*, const Structure*> full[] = {{"controllable", &a.controllability},
+                                                           {"observable", &a.observability}};
+  for (const auto& [name, s] : full) {
+    out += std::string(name) + ": " + yes_no(s->holds) + "\n    " + rank_test_text(s->pbh) + "\n";
+    if (s->kalman) out += "    " + rank_test_text(*s->kalman) + (s->tests_agree() ? "" : "  (DISAGREES)") + "\n";
+  }
+  out += "stabilizable: " + yes_no(a.stabilizability.holds) + ", detectable: " + yes_no(a.detectability.holds) +
+         " (PBH on the eigenvalues with Re >= 0)\n";
+  return out;
+}
+
+Json json_structure_tests(const Analysis& a) {
+  Json j;
+  j["controllability"] = structure_json(a.controllability);
+  j["observability"] = structure_json(a.observability);
+  j["stabilizability"] = structure_json(a.stabilizability);
+  j["detectability"] = structure_json(a.detectability);
+  return j;
+}
+
 std::string text_stability(const StabilityReport& s) {
   std::string out = "eigenvalues of A:";
   for (Eigen::Index i = 0; i < s.eigenvalues.size(); ++i) out += (i ? ", " : " ") + num(s.eigenvalues(i));

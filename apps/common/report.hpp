@@ -46,6 +46,21 @@ std::string text_polynomial(const Eigen::Ref<const Eigen::VectorXd>& coeffs, std
 /// The eigenvalues and the stability verdict with its reason, as text.
 std::string text_stability(const StabilityReport& s);
 
+/// Names of one channel for reports: "theta/u", and an optional exercise name ("F1").
+struct ChannelNames {
+  std::string output, input, name;
+};
+
+/// "theta/u = -3.33333 / (s^2 - 42.51)" with its zeros, poles (natural frequency, damping),
+/// gain, DC gain and cancelled modes, as text.
+std::string text_transfer_function(const TransferFunction& tf, const ChannelNames& names);
+/// The DESIGN.md transfer-function object (plus relative_degree, dc_gain, poles' damping, name).
+Json json_transfer_function(const TransferFunction& tf, const ChannelNames& names);
+/// "controllable: yes (PBH ..., Kalman ...)" lines for the four properties.
+std::string text_structure(const Analysis& a);
+/// Details of the rank tests behind controllable/observable/stabilizable/detectable.
+Json json_structure_tests(const Analysis& a);
+
 template <ParametrizedPlant P>
 Json parameters_json(const typename P::Params& p) {
   Json j = Json::object();
@@ -64,9 +79,23 @@ std::string parameters_text(const typename P::Params& p) {
   return out;
 }
 
-/// The DESIGN.md linearisation object, up to "stability".
+/// Names of every channel of P, output-major, with optional exercise names ("" for none).
+template <Plant P>
+std::vector<ChannelNames> channel_names(const std::vector<std::string>& exercise_names = {}) {
+  std::vector<ChannelNames> out;
+  for (const auto& y : P::outputs)
+    for (const auto& u : P::inputs) {
+      const std::size_t k = out.size();
+      out.push_back({std::string(y.name), std::string(u.name), k < exercise_names.size() ? exercise_names[k] : ""});
+    }
+  return out;
+}
+
+/// The DESIGN.md linearisation object.
 template <ParametrizedPlant P>
-Json linearization_json(const P& plant, const LinearModelOf<P>& m, const StabilityReport& s) {
+Json linearization_json(const P& plant, const LinearModelOf<P>& m, const Analysis& a,
+                        const std::vector<std::string>& tf_names = {}) {
+  const StabilityReport& s = a.stability;
   Json j;
   j["plant"] = std::string(P::name);
   j["parameters"] = parameters_json<P>(plant.params());
@@ -84,13 +113,25 @@ Json linearization_json(const P& plant, const LinearModelOf<P>& m, const Stabili
   j["D"] = json_matrix(m.D);
   j["eigenvalues"] = json_complex(s.eigenvalues);
   j["stability"] = std::string(to_string(s.verdict));
+  j["controllable"] = a.controllability.holds;
+  j["observable"] = a.observability.holds;
+  const auto channels = channel_names<P>(tf_names);
+  Json tfs = Json::array();
+  for (std::size_t k = 0; k < a.transfer_functions.size(); ++k) {
+    tfs.push_back(json_transfer_function(a.transfer_functions[k], channels[k]));
+  }
+  j["transfer_functions"] = tfs;
+  j["stabilizable"] = a.stabilizability.holds;
+  j["detectable"] = a.detectability.holds;
+  j["structure_tests"] = json_structure_tests(a);
   require_finite(j);
   return j;
 }
 
 /// The linearisation as a student would want to read it.
 template <ParametrizedPlant P>
-std::string linearization_text(const P& plant, const LinearModelOf<P>& m, const StabilityReport& s) {
+std::string linearization_text(const P& plant, const LinearModelOf<P>& m, const Analysis& a,
+                               const std::vector<std::string>& tf_names = {}) {
   std::string out = parameters_text<P>(plant.params());
   out += "operating point:\n";
   out += "  x0 = [" + text_values(m.x0, infos(P::states)) + "]\n";
@@ -106,7 +147,14 @@ std::string linearization_text(const P& plant, const LinearModelOf<P>& m, const 
   out += text_matrix("B = df/du", m.B, xdot, labels(P::inputs));
   out += text_matrix("C = dh/dx", m.C, labels(P::outputs), labels(P::states));
   out += text_matrix("D = dh/du", m.D, labels(P::outputs), labels(P::inputs));
-  out += text_stability(s);
+  out += text_stability(a.stability);
+  out += text_structure(a);
+  out += "transfer functions (minimal per channel; cancelled = modes uncontrollable from the input or "
+         "unobservable from the output):\n";
+  const auto channels = channel_names<P>(tf_names);
+  for (std::size_t k = 0; k < a.transfer_functions.size(); ++k) {
+    out += text_transfer_function(a.transfer_functions[k], channels[k]);
+  }
   return out;
 }
 

@@ -11,6 +11,9 @@
 #include <Eigen/Core>
 
 #include "plantkit/linearize.hpp"
+#include "plantkit/state_space.hpp"
+#include "plantkit/structure.hpp"
+#include "plantkit/transfer_function.hpp"
 
 namespace plantkit {
 
@@ -71,5 +74,21 @@ template <int NX, int NU, int NY>
 StabilityReport stability(const LinearModel<NX, NU, NY>& model, const StabilityOptions& opt = {}) {
   return stability(model.A, opt);
 }
+
+/// Options of analyze().
+struct AnalysisOptions {
+  StabilityOptions stability;
+  StructureOptions structure;
+};
+
+/// Everything plantkit says about a linear model.
+struct Analysis {
+  StabilityReport stability;
+  Structure controllability, observability, stabilizability, detectability;
+  std::vector<TransferFunction> transfer_functions;  ///< every channel, output-major
+};
+
+/// Stability, the four structural properties and every minimal transfer function of `sys`.
+Analysis analyze(const StateSpace& sys, const AnalysisOptions& opt = {});
 
 }  // namespace plantkit

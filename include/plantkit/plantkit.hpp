@@ -12,3 +12,6 @@
 #include "plantkit/plants/manipulator.hpp"
 #include "plantkit/trim.hpp"
 #include "plantkit/version.hpp"
+#include "plantkit/state_space.hpp"
+#include "plantkit/structure.hpp"
+#include "plantkit/transfer_function.hpp"
