@@ -10,6 +10,8 @@ set(PLANTKIT_TESTS
   linearize_test
   manipulator_test
   parameters_test
+  structure_test
+  transfer_function_test
   trim_test)
 
 foreach(test IN LISTS PLANTKIT_TESTS)

@@ -254,3 +254,54 @@ TEST_CASE("apps: every kind of bad input exits 2 with one line on stderr and not
     CHECK_THAT(r.err, Catch::StartsWith(c.program + ": error: "));
   }
 }
+
+TEST_CASE("apps: the JSON carries controllability, observability and the minimal transfer functions", "[apps][transfer_function]") {
+  const double M = 2.0, m = 0.5, l = 0.8, g = 9.81, a = (M + m) * g / (M * l);
+  const json j = run_json("plantkit-cart-pendulum", {"linearize", "--param", "M=2", "--param", "m=0.5",
+                                                     "--param", "l=0.8", "--format", "json"});
+  CHECK(j["controllable"] == true);
+  CHECK(j["observable"] == true);
+  const auto& tfs = j["transfer_functions"];
+  REQUIRE(tfs.size() == 2);
+  const auto& f1 = tfs[0];
+  CHECK(f1["output"] == "theta");
+  CHECK(f1["input"] == "u");
+  REQUIRE(f1["num"].size() == 1);
+  CHECK(f1["num"][0].get<double>() == Approx(-1 / (M * l)).epsilon(1e-13));
+  REQUIRE(f1["den"].size() == 3);
+  CHECK(f1["den"][0].get<double>() == 1.0);
+  CHECK(std::abs(f1["den"][1].get<double>()) <= 1e-12);
+  CHECK(f1["den"][2].get<double>() == Approx(-a).epsilon(1e-13));
+  CHECK(f1["zeros"].empty());
+  CHECK(f1["cancelled"].size() == 2);  // the cart's double pole at 0
+  const auto& f2 = tfs[1];
+  CHECK(f2["output"] == "x");
+  REQUIRE(f2["zeros"].size() == 2);
+  CHECK(std::abs(f2["zeros"][0]["re"].get<double>()) == Approx(std::sqrt(g / l)).epsilon(1e-12));
+  CHECK(f2["den"].size() == 5);
+  CHECK(f2["cancelled"].empty());
+  CHECK(f2["gain"].get<double>() == Approx(1 / M).epsilon(1e-13));
+}
+
+TEST_CASE("apps: the exercises name their transfer functions as the notes do", "[apps][exercises][transfer_function]") {
+  const json j = run_json("plantkit-exercises", {"--format", "json"});
+  const auto& ex = j["exercises"];
+  const auto tf = [&](std::size_t e, std::size_t k) -> const json& { return ex[e]["linearization"]["transfer_functions"][k]; };
+  CHECK(tf(0, 0)["name"] == "G_theta");
+  CHECK(tf(0, 0)["den"].size() == 4);  // third order
+  CHECK(tf(0, 1)["name"] == "G_omega");
+  CHECK(tf(0, 1)["den"].size() == 3);  // second order: the theta mode cancels
+  CHECK(tf(3, 0)["name"] == "F1");
+  CHECK(tf(3, 0)["den"].size() == 3);
+  CHECK(tf(3, 1)["name"] == "F2");
+  CHECK(tf(3, 1)["den"].size() == 5);
+  CHECK(tf(4, 0)["name"] == "G_p");
+  CHECK(tf(4, 0)["den"].size() == 3);
+  const double I = 3.52 * 0.25 + 0.66 * 1.96;
+  CHECK(tf(4, 0)["num"][0].get<double>() == Approx(1 / I).epsilon(1e-14));  // u0 never enters G_p
+  const Run text = run("plantkit-exercises", {});
+  CHECK_THAT(text.out, Catch::Contains("F1 = theta/u = -3.33333 / (s^2 - 42.51)"));
+  CHECK_THAT(text.out, Catch::Contains("F2 = x/u = (s^2 - 32.7) / (s^2 (s^2 - 42.51))"));
+  CHECK_THAT(text.out, Catch::Contains("G_omega = omega/V = 33.3333 / (s^2 + 35.8333 s + 84)"));
+  CHECK_THAT(text.out, Catch::Contains("G_p = theta/u = 0.460066 / (s^2 + 0.00460066 s - 8.56558)"));
+}

@@ -1,0 +1,116 @@
+#include "plantkit/structure.hpp"
+
+#include <cmath>
+#include <numbers>
+
+#include <catch2/catch.hpp>
+
+#include "plantkit/plants/cart_pendulum.hpp"
+#include "plantkit/plants/dc_motor.hpp"
+#include "plantkit/plants/manipulator.hpp"
+#include "plantkit/trim.hpp"
+
+using namespace plantkit;
+using Eigen::MatrixXd;
+
+namespace {
+
+StateSpace cart_upright() {
+  return StateSpace(linearize(CartPendulum<>{}, CartPendulum<>::State::Zero(), CartPendulum<>::Input::Zero()));
+}
+
+}  // namespace
+
+TEST_CASE("structure: every exercise is controllable and observable from its outputs", "[structure]") {
+  const Manipulator<> arm;
+  const auto t = trim(arm, TrimSpec<Manipulator<>>::hold_state({std::numbers::pi / 4, 0.0}));
+  for (const StateSpace& sys :
+       {StateSpace(linearize(DcMotor<>{}, DcMotor<>::State::Zero(), DcMotor<>::Input::Zero())), cart_upright(),
+        StateSpace(linearize(arm, t.x, t.u))}) {
+    for (const Structure& s : {controllability(sys), observability(sys)}) {
+      CHECK(s.holds);
+      CHECK(s.tests_agree());
+      REQUIRE(s.kalman);
+      CHECK(s.kalman->rank == sys.nx());
+      CHECK(s.pbh.rank == sys.nx());
+      CHECK(s.pbh.smallest_singular_value > 1e-4);
+    }
+    CHECK(stabilizability(sys).holds);
+    CHECK(detectability(sys).holds);
+  }
+}
+
+TEST_CASE("structure: the cart pendulum observed from theta alone is not observable, from x alone it is", "[structure]") {
+  const StateSpace full = cart_upright();
+  const StateSpace from_theta(full.A(), full.B(), full.C().row(0), full.D().row(0));
+  const Structure o = observability(from_theta);
+  CHECK_FALSE(o.holds);
+  REQUIRE(o.kalman);
+  CHECK(o.kalman->rank == 2);  // x and x_dot are invisible in theta
+  CHECK_FALSE(o.kalman->passed);
+  CHECK_FALSE(o.pbh.passed);
+  REQUIRE(o.pbh.weakest_mode);
+  CHECK(std::abs(*o.pbh.weakest_mode) <= 1e-12);  // the cart's mode at 0
+  // The unobservable mode 0 is not asymptotically stable: not detectable either.
+  CHECK_FALSE(detectability(from_theta).holds);
+
+  const StateSpace from_x(full.A(), full.B(), full.C().row(1), full.D().row(1));
+  const Structure ox = observability(from_x);
+  CHECK(ox.holds);
+  CHECK(ox.kalman->rank == 4);
+}
+
+TEST_CASE("structure: a coupling just above and just below the tolerance", "[structure][tolerance]") {
+  // x1' = -x1 + u, x2' = -2 x2 + eps u: controllable iff eps != 0, numerically iff eps is above
+  // rank_tolerance (1e-8) relative to max(1, |A|, |B|).
+  const MatrixXd A = (MatrixXd(2, 2) << -1, 0, 0, -2).finished();
+  for (const double eps : {1e-6, 1e-7}) {
+    const StateSpace sys(A, (MatrixXd(2, 1) << 1, eps).finished(), MatrixXd::Ones(1, 2), MatrixXd::Zero(1, 1));
+    const Structure c = controllability(sys);
+    INFO("eps = " << eps);
+    CHECK(c.holds);
+    CHECK(c.pbh.smallest_singular_value == Approx(eps / A.norm()).epsilon(0.5));
+  }
+  for (const double eps : {1e-10, 0.0}) {
+    const StateSpace sys(A, (MatrixXd(2, 1) << 1, eps).finished(), MatrixXd::Ones(1, 2), MatrixXd::Zero(1, 1));
+    INFO("eps = " << eps);
+    CHECK_FALSE(controllability(sys).holds);
+    CHECK(stabilizability(sys).holds);  // the hidden mode -2 is stable
+  }
+  // The same hidden mode, unstable: not stabilizable.
+  const MatrixXd Au = (MatrixXd(2, 2) << -1, 0, 0, 0.5).finished();
+  const StateSpace unstable(Au, (MatrixXd(2, 1) << 1, 0).finished(), MatrixXd::Ones(1, 2), MatrixXd::Zero(1, 1));
+  CHECK_FALSE(stabilizability(unstable).holds);
+  CHECK(detectability(unstable).holds);
+}
+
+TEST_CASE("structure: the staircase is orthogonal and exposes the uncontrollable block", "[structure]") {
+  // Two decoupled integrators driven by one input through [1; 1]: one direction is unreachable.
+  MatrixXd A = MatrixXd::Zero(3, 3), B(3, 1);
+  A(2, 2) = -1.0;
+  B << 1, 1, 0;
+  const auto st = controllability_staircase(A, B);
+  CHECK(st.controllable == 1);
+  const MatrixXd& Q = st.Q;
+  CHECK((Q.transpose() * Q - MatrixXd::Identity(3, 3)).cwiseAbs().maxCoeff() <= 1e-15);
+  const MatrixXd At = Q.transpose() * A * Q, Bt = Q.transpose() * B;
+  CHECK(At.bottomLeftCorner(2, 1).cwiseAbs().maxCoeff() <= 1e-15);
+  CHECK(Bt.bottomRows(2).cwiseAbs().maxCoeff() <= 1e-15);
+}
+
+TEST_CASE("structure: matrices that do not fit together are refused with their shapes", "[structure][state_space]") {
+  CHECK_THROWS_WITH(StateSpace(MatrixXd::Zero(2, 2), MatrixXd::Zero(3, 1), MatrixXd::Zero(1, 2), MatrixXd::Zero(1, 1)),
+                    Catch::Contains("B must have as many rows as A") && Catch::Contains("B 3x1"));
+  CHECK_THROWS_WITH(StateSpace(MatrixXd::Zero(2, 3), MatrixXd::Zero(2, 1), MatrixXd::Zero(1, 3), MatrixXd::Zero(1, 1)),
+                    Catch::Contains("A must be square"));
+  CHECK_THROWS_WITH(StateSpace(MatrixXd::Zero(2, 2), MatrixXd::Zero(2, 1), MatrixXd::Zero(1, 3), MatrixXd::Zero(1, 1)),
+                    Catch::Contains("C must have as many columns as A"));
+  CHECK_THROWS_WITH(StateSpace(MatrixXd::Zero(2, 2), MatrixXd::Zero(2, 1), MatrixXd::Zero(1, 2), MatrixXd::Zero(2, 1)),
+                    Catch::Contains("D must be"));
+  MatrixXd bad = MatrixXd::Zero(2, 2);
+  bad(0, 1) = std::nan("");
+  CHECK_THROWS_WITH(StateSpace(bad, MatrixXd::Zero(2, 1), MatrixXd::Zero(1, 2), MatrixXd::Zero(1, 1)),
+                    Catch::Contains("A has a non-finite entry"));
+  const StateSpace ok(MatrixXd::Zero(2, 2), MatrixXd::Ones(2, 1), MatrixXd::Ones(1, 2), MatrixXd::Zero(1, 1));
+  CHECK_THROWS_AS(ok.frequency_response(0.0), std::domain_error);  // s = 0 is an eigenvalue
+}

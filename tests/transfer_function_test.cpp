@@ -1,0 +1,285 @@
+#include "plantkit/transfer_function.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <complex>
+#include <numbers>
+#include <vector>
+
+#include <Eigen/QR>
+#include <catch2/catch.hpp>
+
+#include "plantkit/analysis.hpp"
+#include "plantkit/plants/cart_pendulum.hpp"
+#include "plantkit/plants/dc_motor.hpp"
+#include "plantkit/plants/manipulator.hpp"
+#include "plantkit/trim.hpp"
+#include "test_utils.hpp"
+
+using namespace plantkit;
+using namespace plantkit::test;
+using Eigen::MatrixXd;
+using Eigen::VectorXd;
+using cd = std::complex<double>;
+
+namespace {
+
+MatrixXd random_matrix(Random& rng, Eigen::Index r, Eigen::Index c) {
+  MatrixXd M(r, c);
+  for (Eigen::Index i = 0; i < r; ++i)
+    for (Eigen::Index j = 0; j < c; ++j) M(i, j) = rng.uniform(-1, 1);
+  return M;
+}
+
+MatrixXd random_orthogonal(Random& rng, Eigen::Index n) {
+  return Eigen::HouseholderQR<MatrixXd>(random_matrix(rng, n, n)).householderQ() * MatrixXd::Identity(n, n);
+}
+
+// num(s)/den(s) equals C (sI - A)^-1 B + D (a linear solve) at `count` seeded complex s.
+void check_frequency_response(const StateSpace& sys, Random& rng, int count = 40, double tol = 1e-8) {
+  const auto tfs = transfer_functions(sys);
+  for (int k = 0; k < count; ++k) {
+    const cd s(rng.uniform(-5, 5), rng.uniform(-5, 5));
+    const Eigen::MatrixXcd G = sys.frequency_response(s);
+    for (const auto& tf : tfs) {
+      const cd direct = G(tf.output, tf.input), poly = tf(s);
+      INFO("s = " << s << ", channel (" << tf.output << ", " << tf.input << "): direct " << direct << ", polynomials " << poly
+                  << "\nnum " << tf.num.transpose() << "\nden " << tf.den.transpose());
+      CHECK(std::abs(poly - direct) <= tol * std::max(1.0, std::abs(direct)));
+    }
+  }
+}
+
+// Every value of `expected` appears in `actual` (to tol), and the counts match.
+void check_same_roots(const Eigen::VectorXcd& actual, std::vector<cd> expected, double tol) {
+  INFO("actual " << actual.transpose());
+  REQUIRE(actual.size() == static_cast<Eigen::Index>(expected.size()));
+  for (const cd& a : actual) {
+    const auto it = std::min_element(expected.begin(), expected.end(),
+                                     [&](cd x, cd y) { return std::abs(x - a) < std::abs(y - a); });
+    INFO("root " << a);
+    REQUIRE(it != expected.end());
+    CHECK(std::abs(*it - a) <= tol * std::max(1.0, std::abs(*it)));
+    expected.erase(it);
+  }
+}
+
+// The SISO system with transfer function num/den (den monic), in controllable canonical form.
+StateSpace canonical(const VectorXd& num, const VectorXd& den) {
+  const Eigen::Index n = den.size() - 1;
+  MatrixXd A = MatrixXd::Zero(n, n), B = MatrixXd::Zero(n, 1), C(1, n), D(1, 1);
+  for (Eigen::Index i = 0; i + 1 < n; ++i) A(i, i + 1) = 1.0;
+  for (Eigen::Index j = 0; j < n; ++j) A(n - 1, j) = -den(n - j);
+  B(n - 1, 0) = 1.0;
+  VectorXd b = VectorXd::Zero(n + 1);  // num padded to degree n
+  b.tail(num.size()) = num;
+  D(0, 0) = b(0);
+  for (Eigen::Index j = 0; j < n; ++j) C(0, j) = b(n - j) - b(0) * den(n - j);
+  return StateSpace(A, B, C, D);
+}
+
+void check_poly(const VectorXd& actual, const VectorXd& expected, double tol) {
+  INFO("actual " << actual.transpose() << "\nexpected " << expected.transpose());
+  REQUIRE(actual.size() == expected.size());
+  for (Eigen::Index i = 0; i < actual.size(); ++i)
+    CHECK(std::abs(actual(i) - expected(i)) <= tol * std::max(1.0, expected.cwiseAbs().maxCoeff()));
+}
+
+}  // namespace
+
+TEST_CASE("transfer functions: num/den equals C (sI - A)^-1 B + D on the exercises", "[transfer_function]") {
+  Random rng(31);
+  check_frequency_response(StateSpace(linearize(DcMotor<>{}, DcMotor<>::State::Zero(), DcMotor<>::Input::Zero())), rng);
+  check_frequency_response(
+      StateSpace(linearize(CartPendulum<>{}, CartPendulum<>::State::Zero(), CartPendulum<>::Input::Zero())), rng);
+  const Manipulator<> arm;
+  const auto t = trim(arm, TrimSpec<Manipulator<>>::hold_state({std::numbers::pi / 4, 0.0}));
+  check_frequency_response(StateSpace(linearize(arm, t.x, t.u)), rng);
+}
+
+TEST_CASE("transfer functions: num/den equals the frequency response on random systems of order 1 to 8", "[transfer_function]") {
+  Random rng(2718);
+  for (int n = 1; n <= 8; ++n) {
+    for (int trial = 0; trial < 5; ++trial) {
+      const Eigen::Index m = 1 + trial % 2, p = 1 + (trial / 2) % 2;
+      MatrixXd D = trial % 3 == 0 ? random_matrix(rng, p, m) : MatrixXd::Zero(p, m);
+      INFO("n = " << n << ", trial " << trial);
+      check_frequency_response(StateSpace(random_matrix(rng, n, n), random_matrix(rng, n, m), random_matrix(rng, p, n), D),
+                               rng, 20);
+    }
+  }
+}
+
+TEST_CASE("transfer functions: known uncontrollable and unobservable modes are cancelled and reported", "[transfer_function]") {
+  Random rng(161);
+  for (int n1 = 1; n1 <= 4; ++n1) {
+    for (int n2 = 1; n2 <= 3; ++n2) {
+      const int n = n1 + n2;
+      // Uncontrollable: A = [A11 A12; 0 A22], B = [B1; 0], hidden by a random orthogonal T.
+      MatrixXd A = random_matrix(rng, n, n);
+      A.bottomLeftCorner(n2, n1).setZero();
+      A.bottomRightCorner(n2, n2) = Eigen::VectorXd::LinSpaced(n2, -0.5, -3.0).asDiagonal();  // known modes
+      MatrixXd B = MatrixXd::Zero(n, 1);
+      B.topRows(n1) = random_matrix(rng, n1, 1);
+      const MatrixXd T = random_orthogonal(rng, n);
+      const StateSpace hidden(T * A * T.transpose(), T * B, random_matrix(rng, 1, n) * T.transpose(), MatrixXd::Zero(1, 1));
+      const TransferFunction tf = transfer_function(hidden, 0, 0);
+      std::vector<cd> modes;
+      for (int k = 0; k < n2; ++k) modes.emplace_back(A(n1 + k, n1 + k), 0.0);
+      INFO("uncontrollable: n1 = " << n1 << ", n2 = " << n2);
+      CHECK(tf.poles.size() == n1);
+      check_same_roots(tf.cancelled, modes, 1e-8);
+      CHECK_FALSE(controllability(hidden).holds);
+      check_frequency_response(hidden, rng, 10);
+
+      // Unobservable: the dual construction.
+      const StateSpace dual(T * A.transpose() * T.transpose(), random_matrix(rng, n, 1),
+                            B.transpose() * T.transpose(), MatrixXd::Zero(1, 1));
+      const TransferFunction tf2 = transfer_function(dual, 0, 0);
+      INFO("unobservable");
+      CHECK(tf2.poles.size() == n1);
+      check_same_roots(tf2.cancelled, modes, 1e-8);
+      CHECK_FALSE(observability(dual).holds);
+      check_frequency_response(dual, rng, 10);
+    }
+  }
+}
+
+TEST_CASE("transfer functions: known zeros, poles and gain come back from a hidden realisation", "[transfer_function]") {
+  Random rng(4);
+  // G = 2.5 (s + 1)(s - 3)(s^2 + 2 s + 5) / ((s + 2)(s + 4)(s^2 + s + 10)(s + 0.5)(s - 1))
+  const std::vector<cd> zeros{-1.0, 3.0, cd(-1, 2), cd(-1, -2)};
+  const std::vector<cd> poles{-2.0, -4.0, cd(-0.5, std::sqrt(9.75)), cd(-0.5, -std::sqrt(9.75)), -0.5, 1.0};
+  const Eigen::VectorXcd z = Eigen::Map<const Eigen::VectorXcd>(zeros.data(), 4);
+  const Eigen::VectorXcd p = Eigen::Map<const Eigen::VectorXcd>(poles.data(), 6);
+  const StateSpace c = canonical(poly_from_roots(z, 2.5), poly_from_roots(p));
+  const MatrixXd T = random_orthogonal(rng, 6);
+  const StateSpace sys(T * c.A() * T.transpose(), T * c.B(), c.C() * T.transpose(), c.D());
+  const TransferFunction tf = transfer_function(sys, 0, 0);
+  check_same_roots(tf.zeros, zeros, 1e-9);
+  check_same_roots(tf.poles, poles, 1e-9);
+  CHECK(tf.gain == Approx(2.5).epsilon(1e-12));
+  CHECK(tf.relative_degree == 2);
+  CHECK(tf.cancelled.size() == 0);
+  // DC gain from the factors: 2.5 * (1)(-3)(5) / ((2)(4)(10)(0.5)(-1)).
+  REQUIRE(tf.dc_gain);
+  CHECK(*tf.dc_gain == Approx(2.5 * 1 * -3 * 5 / (2 * 4 * 10 * 0.5 * -1)).epsilon(1e-10));
+}
+
+TEST_CASE("transfer functions: the cases the usual tools get wrong", "[transfer_function][regression]") {
+  SECTION("a DC motor with theta and omega outputs: no spurious zeros near the origin") {
+    const auto m = linearize(DcMotor<>{}, DcMotor<>::State::Zero(), DcMotor<>::Input::Zero());
+    const auto tfs = transfer_functions(StateSpace(m));
+    REQUIRE(tfs.size() == 2);
+    CHECK(tfs[0].poles.size() == 3);  // G_theta third order
+    CHECK(tfs[0].zeros.size() == 0);
+    CHECK(tfs[0].cancelled.size() == 0);
+    CHECK(!tfs[0].dc_gain);          // integrator
+    CHECK(tfs[1].poles.size() == 2);  // G_omega second order: the theta mode cancels
+    CHECK(tfs[1].zeros.size() == 0);
+    check_same_roots(tfs[1].cancelled, {0.0}, 1e-12);
+  }
+  SECTION("a double integrator: 1/s^2 with no false zero; its velocity 1/s") {
+    MatrixXd A(2, 2), B(2, 1), C(1, 2);
+    A << 0, 1, 0, 0;
+    B << 0, 1;
+    C << 1, 0;
+    const TransferFunction pos = transfer_function(StateSpace(A, B, C, MatrixXd::Zero(1, 1)), 0, 0);
+    check_poly(pos.num, (VectorXd(1) << 1).finished(), 0);
+    check_poly(pos.den, (VectorXd(3) << 1, 0, 0).finished(), 0);
+    CHECK(pos.zeros.size() == 0);
+    C << 0, 1;
+    const TransferFunction vel = transfer_function(StateSpace(A, B, C, MatrixXd::Zero(1, 1)), 0, 0);
+    check_poly(vel.den, (VectorXd(2) << 1, 0).finished(), 1e-15);
+    check_same_roots(vel.cancelled, {0.0}, 1e-12);
+  }
+  SECTION("a zero exactly at the origin: s / ((s + 1)(s + 2)), DC gain 0") {
+    const TransferFunction tf =
+        transfer_function(canonical((VectorXd(2) << 1, 0).finished(), (VectorXd(3) << 1, 3, 2).finished()), 0, 0);
+    REQUIRE(tf.zeros.size() == 1);
+    CHECK(tf.zeros(0) == cd(0.0, 0.0));
+    REQUIRE(tf.dc_gain);
+    CHECK(std::abs(*tf.dc_gain) <= 1e-15);
+    check_poly(tf.num, (VectorXd(2) << 1, 0).finished(), 1e-14);
+  }
+  SECTION("poles exactly on the imaginary axis: 1 / (s^2 + 4)") {
+    const TransferFunction tf =
+        transfer_function(canonical((VectorXd(1) << 1).finished(), (VectorXd(3) << 1, 0, 4).finished()), 0, 0);
+    check_same_roots(tf.poles, {cd(0, 2), cd(0, -2)}, 1e-14);
+    for (const auto& p : tf.poles) CHECK(p.real() == 0.0);
+    CHECK(tf.pole_info[0].damping.value() == 0.0);
+    CHECK(tf.pole_info[0].natural_frequency == Approx(2.0));
+    CHECK(*tf.dc_gain == Approx(0.25));
+  }
+  SECTION("D != 0: (s + 3) / (s + 1) = 1 + 2 / (s + 1)") {
+    const TransferFunction tf = transfer_function(
+        StateSpace(MatrixXd::Constant(1, 1, -1), MatrixXd::Ones(1, 1), MatrixXd::Constant(1, 1, 2), MatrixXd::Ones(1, 1)), 0, 0);
+    CHECK(tf.relative_degree == 0);
+    CHECK(tf.gain == 1.0);
+    check_same_roots(tf.zeros, {-3.0}, 1e-14);
+    check_poly(tf.num, (VectorXd(2) << 1, 3).finished(), 1e-14);
+    CHECK(*tf.dc_gain == Approx(3.0));
+  }
+  SECTION("no transfer at all: C = 0 or B = 0") {
+    const MatrixXd A = (MatrixXd(2, 2) << -1, 1, 0, -2).finished();
+    for (const auto& sys : {StateSpace(A, MatrixXd::Ones(2, 1), MatrixXd::Zero(1, 2), MatrixXd::Zero(1, 1)),
+                            StateSpace(A, MatrixXd::Zero(2, 1), MatrixXd::Ones(1, 2), MatrixXd::Zero(1, 1))}) {
+      const TransferFunction tf = transfer_function(sys, 0, 0);
+      CHECK(tf.is_zero());
+      check_poly(tf.num, VectorXd::Zero(1), 0);
+      check_poly(tf.den, VectorXd::Ones(1), 0);
+      CHECK(tf.poles.size() == 0);
+      check_same_roots(tf.cancelled, {-1.0, -2.0}, 1e-14);
+      CHECK(*tf.dc_gain == 0.0);
+    }
+  }
+  SECTION("a pure gain: no states") {
+    const TransferFunction tf = transfer_function(
+        StateSpace(MatrixXd(0, 0), MatrixXd(0, 1), MatrixXd(1, 0), MatrixXd::Constant(1, 1, 4.0)), 0, 0);
+    CHECK(tf.gain == 4.0);
+    check_poly(tf.num, VectorXd::Constant(1, 4.0), 0);
+    CHECK(*tf.dc_gain == 4.0);
+  }
+}
+
+TEST_CASE("transfer functions: the exercises' equal their closed forms for several parameter sets", "[transfer_function][exercises]") {
+  for (const CartPendulumParams& p : {CartPendulumParams{}, CartPendulumParams{2.0, 0.5, 0.8, 9.81},
+                                      CartPendulumParams{0.4, 1.7, 0.25, 1.62}}) {
+    const auto tfs = transfer_functions(
+        StateSpace(linearize(CartPendulum<>(p), CartPendulum<>::State::Zero(), CartPendulum<>::Input::Zero())));
+    const double a = (p.M + p.m) * p.g / (p.M * p.l);
+    // F1 = -(1/(M l)) / (s^2 - a): second order after the double pole-zero pair at 0 cancels.
+    check_poly(tfs[0].num, VectorXd::Constant(1, -1 / (p.M * p.l)), 1e-13);
+    check_poly(tfs[0].den, (VectorXd(3) << 1, 0, -a).finished(), 1e-13);
+    check_same_roots(tfs[0].cancelled, {0.0, 0.0}, 1e-12);
+    // F2 = (s^2 - g/l) / (M s^2 (s^2 - a)): fourth order, two real zeros.
+    check_poly(tfs[1].num, (VectorXd(3) << 1 / p.M, 0, -p.g / (p.l * p.M)).finished(), 1e-12);
+    check_poly(tfs[1].den, (VectorXd(5) << 1, 0, -a, 0, 0).finished(), 1e-12);
+    check_same_roots(tfs[1].zeros, {std::sqrt(p.g / p.l), -std::sqrt(p.g / p.l)}, 1e-12);
+  }
+  for (const DcMotorParams& p : {DcMotorParams{}, DcMotorParams{0.01, 0.1, 0.01, 1.0, 0.5}}) {
+    const auto tfs = transfer_functions(StateSpace(linearize(DcMotor<>(p), DcMotor<>::State::Zero(), DcMotor<>::Input::Zero())));
+    // K / (s ((L s + R)(J s + b) + K^2)) and K / ((L s + R)(J s + b) + K^2), made monic.
+    const double jl = p.J * p.L;
+    const VectorXd q = (VectorXd(3) << 1, (p.J * p.R + p.b * p.L) / jl, (p.b * p.R + p.K * p.K) / jl).finished();
+    check_poly(tfs[0].num, VectorXd::Constant(1, p.K / jl), 1e-13);
+    check_poly(tfs[0].den, (VectorXd(4) << q, 0).finished(), 1e-13);
+    check_poly(tfs[1].num, VectorXd::Constant(1, p.K / jl), 1e-13);
+    check_poly(tfs[1].den, q, 1e-13);
+  }
+  for (const ManipulatorParams& p : {ManipulatorParams{}, ManipulatorParams{3.5, 0.6, 1.4, 0.5, 0.01, 9.81}}) {
+    const Manipulator<> arm(p);
+    const double th = std::numbers::pi / 4, I = p.M * p.lc * p.lc + p.m * p.l * p.l;
+    const auto t = trim(arm, TrimSpec<Manipulator<>>::hold_state({th, 0.0}));
+    const TransferFunction gp = transfer_function(StateSpace(linearize(arm, t.x, t.u)), 0, 0);
+    // G_p = (1/I) / (s^2 + (B/I) s - (M lc + m l) g sin(theta_bar) / I): u0 never enters it.
+    check_poly(gp.num, VectorXd::Constant(1, 1 / I), 1e-14);
+    check_poly(gp.den, (VectorXd(3) << 1, p.B / I, -(p.M * p.lc + p.m * p.l) * p.g * std::sin(th) / I).finished(), 1e-13);
+  }
+}
+
+TEST_CASE("transfer functions: a channel out of range is refused", "[transfer_function]") {
+  const StateSpace sys(MatrixXd::Identity(2, 2), MatrixXd::Ones(2, 1), MatrixXd::Ones(1, 2), MatrixXd::Zero(1, 1));
+  CHECK_THROWS_AS(transfer_function(sys, 1, 0), std::out_of_range);
+  CHECK_THROWS_WITH(transfer_function(sys, 0, 3), Catch::Contains("outside 1 outputs x 1 inputs"));
+}
