@@ -16,7 +16,8 @@ endif()
 set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bin)
 
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
-find_package(SUNDIALS 6.4 REQUIRED COMPONENTS generic)
+set(PLANTKIT_SUNDIALS_COMPONENTS cvode nvecserial sunmatrixdense sunlinsoldense sunnonlinsolfixedpoint)
+find_package(SUNDIALS 6.4 REQUIRED COMPONENTS ${PLANTKIT_SUNDIALS_COMPONENTS})
 
 # Warnings for our own targets only (never for consumers).
 add_library(plantkit_warnings INTERFACE)
@@ -32,6 +33,7 @@ add_library(plantkit
   src/structure.cpp
   src/transfer_function.cpp
   src/format.cpp
+  src/integrator.cpp
   src/version.cpp)
 add_library(plantkit::plantkit ALIAS plantkit)
 target_compile_features(plantkit PUBLIC cxx_std_20)
@@ -42,7 +44,8 @@ target_include_directories(plantkit PUBLIC
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 target_link_libraries(plantkit
   PUBLIC Eigen3::Eigen
-  PRIVATE SUNDIALS::generic $<BUILD_INTERFACE:plantkit_warnings>)
+  PRIVATE SUNDIALS::cvode SUNDIALS::nvecserial SUNDIALS::sunmatrixdense SUNDIALS::sunlinsoldense
+          SUNDIALS::sunnonlinsolfixedpoint $<BUILD_INTERFACE:plantkit_warnings>)
 target_compile_definitions(plantkit PRIVATE PLANTKIT_VERSION_STRING="${PROJECT_VERSION}")
 
 if(PLANTKIT_BUILD_APPS)

@@ -134,8 +134,7 @@ TransferFunction transfer_function(const StateSpace& sys, Index output, Index in
 
   const bool pole_at_origin = (tf.poles.array().abs() == 0.0).any();
   if (!pole_at_origin) {
-    Eigen::FullPivLU<MatrixXd> lu(m.A());
-    tf.dc_gain = n == 0 ? d : d - m.C().row(0).dot(lu.solve(m.B().col(0)));
+    tf.dc_gain = n == 0 ? d : d - m.C().row(0).dot(Eigen::FullPivLU<MatrixXd>(m.A()).solve(m.B().col(0)));
   }
   for (const auto& p : tf.poles) {
     const double wn = std::abs(p);

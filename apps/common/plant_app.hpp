@@ -11,11 +11,36 @@
 #include "common/report.hpp"
 #include "plantkit/analysis.hpp"
 #include "plantkit/linearize.hpp"
+#include "plantkit/simulate.hpp"
 #include "plantkit/version.hpp"
 
 namespace plantkit::apps {
 
 /// What differs between the per-plant programs.
+/// The options of `simulate`, as typed.
+struct SimulateArgs {
+  std::vector<std::string> params;
+  std::string x0, u, t_end, dt, rtol = "1e-8", atol = "1e-10", method = "bdf", format = "csv";
+};
+
+/// Adds the `simulate` subcommand to `app`, its options bound to `args`.
+CLI::App* add_simulate_command(CLI::App& app, SimulateArgs& args, const std::vector<std::string_view>& states,
+                               const std::vector<std::string_view>& inputs, const std::string& parameters);
+
+/// Output times and options from the typed arguments. @throws UsageError naming a bad one.
+struct SimulationSetup {
+  std::vector<double> times;
+  SimulationOptions options;
+  bool csv = true;
+};
+SimulationSetup simulation_setup(const SimulateArgs& args);
+
+/// "t,<states>,<inputs>" and one row per output time, numbers in shortest round-trip form.
+std::string trajectory_csv(const Trajectory& tr, const std::vector<std::string_view>& states,
+                           const std::vector<std::string_view>& inputs);
+/// {"t": [...], "x": [[...]...], "u": [[...]...], "stats": {...}}: one row of x and u per time.
+Json trajectory_json(const Trajectory& tr);
+
 struct PlantAppSpec {
   std::string program;      ///< "plantkit-cart-pendulum"
   std::string description;  ///< one line for --help
@@ -45,7 +70,20 @@ int plant_main(int argc, char** argv, const PlantAppSpec& spec) {
   }
   add_format_option(*lin, format, {"text", "json"});
 
+  SimulateArgs sim_args;
+  CLI::App* sim = add_simulate_command(app, sim_args, names(P::states), names(P::inputs),
+                                       parameter_names<typename P::Params>());
+
   return run_program(app, argc, argv, [&]() -> std::string {
+    if (sim->parsed()) {
+      const P plant(parse_parameters<typename P::Params>(sim_args.params, P::name));
+      const typename P::State x0 = parse_vector(sim_args.x0, "--x0", P::nx, names(P::states));
+      typename P::Input u = P::Input::Zero();
+      if (!sim_args.u.empty()) u = parse_vector(sim_args.u, "--u", P::nu, names(P::inputs));
+      const SimulationSetup setup = simulation_setup(sim_args);
+      const Trajectory tr = simulate(plant, x0, constant_input<P>(u), setup.times, setup.options);
+      return setup.csv ? trajectory_csv(tr, names(P::states), names(P::inputs)) : trajectory_json(tr).dump(2) + "\n";
+    }
     const P plant(parse_parameters<typename P::Params>(params, P::name));
     OperatingPoint<P> op = exercise_point(plant);
     if constexpr (requires { manipulator_at_rest(plant, 0.0); }) {

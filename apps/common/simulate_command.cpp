@@ -1,0 +1,72 @@
+#include <cmath>
+
+#include "common/plant_app.hpp"
+#include "plantkit/detail/format.hpp"
+
+namespace plantkit::apps {
+
+CLI::App* add_simulate_command(CLI::App& app, SimulateArgs& args, const std::vector<std::string_view>& states,
+                               const std::vector<std::string_view>& inputs, const std::string& parameters) {
+  CLI::App* sim = app.add_subcommand("simulate", "integrate the nonlinear model with CVODE from --x0 under a constant input");
+  sim->add_option("--param", args.params, "set a parameter, NAME=VALUE (repeatable); names: " + parameters);
+  sim->add_option("--x0", args.x0, "initial state, comma-separated: " + join(states))->required();
+  sim->add_option("--u", args.u, "constant input, comma-separated: " + join(inputs) + " (default 0)");
+  sim->add_option("--t-end", args.t_end, "end time [s], > 0; the start time is 0")->required();
+  sim->add_option("--dt", args.dt, "output interval [s] (default t_end / 100)");
+  sim->add_option("--rtol", args.rtol, "relative tolerance")->capture_default_str();
+  sim->add_option("--atol", args.atol, "absolute tolerance")->capture_default_str();
+  sim->add_option("--method", args.method, "integration method: bdf (stiff or not) or adams (non-stiff)")
+      ->check(CLI::IsMember({"bdf", "adams"}))
+      ->capture_default_str();
+  add_format_option(*sim, args.format, {"csv", "json"});
+  return sim;
+}
+
+SimulationSetup simulation_setup(const SimulateArgs& args) {
+  SimulationSetup s;
+  const double t_end = parse_number(args.t_end, "--t-end");
+  if (!(t_end > 0.0)) throw UsageError("--t-end: " + args.t_end + " must be > 0");
+  const double dt = args.dt.empty() ? t_end / 100.0 : parse_number(args.dt, "--dt");
+  if (!(dt > 0.0)) throw UsageError("--dt: " + args.dt + " must be > 0");
+  if (t_end / dt > 1e6) throw UsageError("--dt: " + args.dt + " gives more than 10^6 output times up to --t-end");
+  s.times = output_times(0.0, t_end, dt);
+  s.options.rtol = parse_number(args.rtol, "--rtol");
+  s.options.atol = parse_number(args.atol, "--atol");
+  if (!(s.options.rtol > 0.0)) throw UsageError("--rtol: " + args.rtol + " must be > 0");
+  if (!(s.options.atol > 0.0)) throw UsageError("--atol: " + args.atol + " must be > 0");
+  s.options.method = args.method == "adams" ? Method::adams : Method::bdf;
+  s.csv = args.format == "csv";
+  return s;
+}
+
+std::string trajectory_csv(const Trajectory& tr, const std::vector<std::string_view>& states,
+                           const std::vector<std::string_view>& inputs) {
+  if (!tr.x.allFinite() || !tr.u.allFinite()) throw std::runtime_error("the trajectory is not finite");
+  std::string out = "t," + join(states) + "," + join(inputs) + "\n";
+  for (std::size_t k = 0; k < tr.t.size(); ++k) {
+    const auto c = static_cast<Eigen::Index>(k);
+    out += detail::format_double(tr.t[k]);
+    for (Eigen::Index i = 0; i < tr.x.rows(); ++i) out += "," + detail::format_double(tr.x(i, c) + 0.0);
+    for (Eigen::Index i = 0; i < tr.u.rows(); ++i) out += "," + detail::format_double(tr.u(i, c) + 0.0);
+    out += "\n";
+  }
+  return out;
+}
+
+Json trajectory_json(const Trajectory& tr) {
+  Json j;
+  j["t"] = tr.t;
+  j["x"] = json_matrix(tr.x.transpose());
+  j["u"] = json_matrix(tr.u.transpose());
+  const auto& s = tr.stats;
+  j["stats"] = Json{{"steps", s.steps},
+                    {"rhs_evals", s.rhs_evals},
+                    {"jac_evals", s.jac_evals},
+                    {"error_test_failures", s.error_test_failures},
+                    {"nonlinear_iterations", s.nonlinear_iterations},
+                    {"nonlinear_convergence_failures", s.nonlinear_convergence_failures}};
+  require_finite(j);
+  return j;
+}
+
+}  // namespace plantkit::apps

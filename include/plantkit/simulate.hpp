@@ -1,0 +1,184 @@
+#pragma once
+/// @file
+/// Simulation of any Plant with CVODE: the template glue from a plant and an input to the
+/// compiled integrator (integrator.hpp, src/integrator.cpp).
+
+#include <functional>
+#include <string>
+#include <type_traits>
+#include <utility>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "plantkit/detail/checks.hpp"
+#include "plantkit/integrator.hpp"
+#include "plantkit/plant.hpp"
+
+namespace plantkit {
+
+/// An event: the simulation notes (or stops at) each zero crossing of g(t, x) in `direction`.
+template <Plant P>
+struct Event {
+  std::function<double(double, const typename P::State&)> g;
+  Direction direction = Direction::both;
+  EventAction action = EventAction::stop;
+  std::string name;  ///< for reports
+};
+
+/// A piecewise-constant input: values[0] before switch_times[0], values[k] from switch_times[k-1]
+/// on. It names its switching times, so that simulate() stops and restarts exactly there.
+template <Plant P>
+class PiecewiseConstantInput {
+ public:
+  /// @throws std::invalid_argument unless values.size() == switch_times.size() + 1 and the
+  ///         switching times increase strictly.
+  PiecewiseConstantInput(std::vector<double> switch_times, std::vector<typename P::Input> values)
+      : times_(std::move(switch_times)), values_(std::move(values)) {
+    if (values_.size() != times_.size() + 1) {
+      throw std::invalid_argument("PiecewiseConstantInput: need one more value than switching times");
+    }
+    for (std::size_t k = 1; k < times_.size(); ++k) {
+      if (!(times_[k] > times_[k - 1])) throw std::invalid_argument("PiecewiseConstantInput: switching times must increase");
+    }
+  }
+  typename P::Input operator()(double t, const typename P::State& /*x*/) const {
+    std::size_t k = 0;
+    while (k < times_.size() && t >= times_[k]) ++k;
+    return values_[k];
+  }
+  const std::vector<double>& breakpoints() const { return times_; }
+
+ private:
+  std::vector<double> times_;
+  std::vector<typename P::Input> values_;
+};
+
+/// u = before for t < t_step, after from t_step on (right-continuous), with its breakpoint.
+template <Plant P>
+PiecewiseConstantInput<P> step_input(double t_step, const typename P::Input& before, const typename P::Input& after) {
+  return PiecewiseConstantInput<P>({t_step}, {before, after});
+}
+
+/// A constant input.
+template <Plant P>
+auto constant_input(const typename P::Input& u) {
+  return [u](double, const typename P::State&) { return u; };
+}
+
+/// Output times t0, t0 + dt, ..., up to and including t_end (t_end is the last even when it is
+/// not a multiple of dt). @throws std::invalid_argument unless dt > 0 and t_end > t0, finite.
+std::vector<double> output_times(double t0, double t_end, double dt);
+
+namespace detail {
+
+// The glue: plain functions that CVODE's callbacks reach through OdeSystem.
+template <DoublePlant P, class InputFn>
+struct PlantSystem {
+  using State = typename P::State;
+  using Input = typename P::Input;
+  const P* plant;
+  const InputFn* input;
+  const std::vector<Event<P>>* events;
+
+  static Input input_at(const PlantSystem& s, double t, const State& x) {
+    if constexpr (std::is_convertible_v<std::invoke_result_t<const InputFn&, double, const State&>, double> && P::nu == 1) {
+      return Input::Constant(static_cast<double>((*s.input)(t, x)));
+    } else {
+      return (*s.input)(t, x);
+    }
+  }
+  static void rhs(void* c, double t, const double* x, double* xdot) {
+    const auto& s = *static_cast<const PlantSystem*>(c);
+    const State xs = Eigen::Map<const State>(x);
+    Eigen::Map<State> out(xdot);
+    out = s.plant->f(xs, input_at(s, t, xs));
+  }
+  static void jac(void* c, double t, const double* x, double* J) {
+    const auto& s = *static_cast<const PlantSystem*>(c);
+    const State xs = Eigen::Map<const State>(x);
+    Eigen::Map<Eigen::Matrix<double, P::nx, P::nx>> out(J);  // column-major, as CVODE's dense matrix
+    out = s.plant->dfdx(xs, input_at(s, t, xs));
+  }
+  static void input_fn(void* c, double t, const double* x, double* u) {
+    const auto& s = *static_cast<const PlantSystem*>(c);
+    Eigen::Map<Input> out(u);
+    out = input_at(s, t, Eigen::Map<const State>(x));
+  }
+  static void events_fn(void* c, double t, const double* x, double* g) {
+    const auto& s = *static_cast<const PlantSystem*>(c);
+    const State xs = Eigen::Map<const State>(x);
+    for (std::size_t i = 0; i < s.events->size(); ++i) g[i] = (*s.events)[i].g(t, xs);
+  }
+};
+
+}  // namespace detail
+
+/// Simulates one plant many times, keeping its CVODE memory: each run re-initialises it
+/// (CVodeReInit) instead of allocating again, and gives the same result as a fresh simulate().
+template <DoublePlant P>
+class Simulator {
+ public:
+  using State = typename P::State;
+
+  explicit Simulator(P plant, SimulationOptions options = {}) : plant_(std::move(plant)), options_(std::move(options)) {}
+
+  const SimulationOptions& options() const { return options_; }
+  SimulationOptions& options() { return options_; }
+
+  /// Integrates x' = f(x, input(t, x)) from x0 at times[0] and reports x and u at every time.
+  /// @param x0 initial state, finite.
+  /// @param input callable (double t, const State& x) -> Input (or -> double when nu = 1): an
+  ///        open-loop signal and a state-feedback controller alike. If it has breakpoints() (as
+  ///        PiecewiseConstantInput), the integration stops and restarts at each of them.
+  /// @param times output times, strictly increasing; times[0] is the start time.
+  /// @param events zero crossings to record or to stop at.
+  /// @throws std::invalid_argument for non-finite x0, times not increasing, tolerances <= 0 and
+  ///         other bad options (the message names the argument);
+  ///         SimulationError (CVODE's flag, the time reached, the partial trajectory) if CVODE fails;
+  ///         whatever `input`, the plant or an event function throws, unchanged.
+  template <class InputFn>
+  Trajectory run(const State& x0, const InputFn& input, const std::vector<double>& times,
+                 const std::vector<Event<P>>& events = {}) {
+    using Glue = detail::PlantSystem<P, InputFn>;
+    static_assert(std::is_invocable_v<const InputFn&, double, const State&>,
+                  "input must be callable as input(double t, const State& x)");
+    detail::require_finite(x0, P::states, "simulate: x0");
+    Glue glue{&plant_, &input, &events};
+    detail::OdeSystem sys;
+    sys.nx = P::nx;
+    sys.nu = P::nu;
+    sys.context = &glue;
+    sys.rhs = &Glue::rhs;
+    sys.jac = &Glue::jac;
+    sys.input = &Glue::input_fn;
+    if (!events.empty()) sys.events = &Glue::events_fn;
+    for (const auto& e : events) {
+      if (!e.g) throw std::invalid_argument("simulate: event '" + e.name + "' has no function");
+      sys.event_directions.push_back(e.direction);
+      sys.event_actions.push_back(e.action);
+    }
+    if constexpr (requires { input.breakpoints(); }) {
+      SimulationOptions opt = options_;
+      for (double b : input.breakpoints()) opt.breakpoints.push_back(b);
+      return integrator_.run(sys, x0.data(), times, opt);
+    } else {
+      return integrator_.run(sys, x0.data(), times, options_);
+    }
+  }
+
+ private:
+  P plant_;
+  SimulationOptions options_;
+  detail::Integrator integrator_;
+};
+
+/// Simulates `plant` once: Simulator(plant, options).run(x0, input, times, events).
+template <DoublePlant P, class InputFn>
+Trajectory simulate(const P& plant, const typename P::State& x0, const InputFn& input,
+                    const std::vector<double>& times, const SimulationOptions& options = {},
+                    const std::vector<Event<P>>& events = {}) {
+  return Simulator<P>(plant, options).run(x0, input, times, events);
+}
+
+}  // namespace plantkit
