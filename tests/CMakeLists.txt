@@ -6,10 +6,12 @@ set(PLANTKIT_TESTS
   analysis_test
   cart_pendulum_test
   dc_motor_test
+  integrator_test
   jacobian_check_test
   linearize_test
   manipulator_test
   parameters_test
+  simulate_test
   structure_test
   transfer_function_test
   trim_test)

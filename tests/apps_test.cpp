@@ -305,3 +305,75 @@ TEST_CASE("apps: the exercises name their transfer functions as the notes do", "
   CHECK_THAT(text.out, Catch::Contains("G_omega = omega/V = 33.3333 / (s^2 + 35.8333 s + 84)"));
   CHECK_THAT(text.out, Catch::Contains("G_p = theta/u = 0.460066 / (s^2 + 0.00460066 s - 8.56558)"));
 }
+
+TEST_CASE("apps: simulate prints CSV with a header and one row per output time", "[apps][simulate]") {
+  const Run r = run("plantkit-cart-pendulum", {"simulate", "--x0", "0.1,0,0,0", "--t-end", "1", "--dt", "0.25"});
+  REQUIRE(r.rc == 0);
+  CHECK(r.err.empty());
+  std::istringstream in(r.out);
+  std::string line;
+  std::vector<std::string> lines;
+  while (std::getline(in, line)) lines.push_back(line);
+  REQUIRE(lines.size() == 6);
+  CHECK(lines[0] == "t,theta,theta_dot,x,x_dot,u");
+  CHECK(lines[1] == "0,0.1,0,0,0,0");
+  CHECK(lines[5].rfind("1,", 0) == 0);
+  // The values are the library's, to the last bit.
+  const auto tr = plantkit::simulate(plantkit::CartPendulum<>{}, plantkit::CartPendulum<>::State(0.1, 0, 0, 0),
+                                     plantkit::constant_input<plantkit::CartPendulum<>>(plantkit::CartPendulum<>::Input::Zero()),
+                                     plantkit::output_times(0.0, 1.0, 0.25));
+  std::istringstream row(lines[5]);
+  std::string cell;
+  std::getline(row, cell, ',');
+  for (int i = 0; i < 4; ++i) {
+    std::getline(row, cell, ',');
+    CHECK(std::stod(cell) == tr.x(i, 4));
+  }
+}
+
+TEST_CASE("apps: simulate --format json carries t, x, u and the statistics", "[apps][simulate]") {
+  const json j = run_json("plantkit-dc-motor", {"simulate", "--x0", "0,0,0", "--u", "1", "--t-end", "2", "--dt", "0.5",
+                                                "--rtol", "1e-10", "--atol", "1e-12", "--method", "adams", "--format", "json"});
+  CHECK(j["t"] == json({0.0, 0.5, 1.0, 1.5, 2.0}));
+  REQUIRE(j["x"].size() == 5);
+  CHECK(j["x"][0] == json({0.0, 0.0, 0.0}));
+  CHECK(j["u"][4] == json({1.0}));
+  CHECK(j["stats"]["steps"].get<long>() > 0);
+  CHECK(j["stats"]["rhs_evals"].get<long>() > 0);
+  CHECK(j["stats"]["jac_evals"].get<long>() == 0);  // Adams: fixed-point iteration
+  // Steady speed under 1 V: K / (b R + K^2).
+  const json slow = run_json("plantkit-dc-motor", {"simulate", "--x0", "0,0,0", "--u", "1", "--t-end", "10", "--format", "json"});
+  CHECK(slow["x"].back()[1].get<double>() == Approx(0.02 / (0.05 + 0.0004)).epsilon(1e-6));
+}
+
+TEST_CASE("apps: simulate refuses bad arguments with exit 2, and a CVODE failure exits 1", "[apps][simulate][errors]") {
+  const std::vector<std::pair<std::vector<std::string>, std::string>> cases{
+      {{"simulate", "--t-end", "1"}, "--x0"},
+      {{"simulate", "--x0", "0,0,0,0"}, "--t-end"},
+      {{"simulate", "--x0", "0,0,0", "--t-end", "1"}, "expected 4"},
+      {{"simulate", "--x0", "0,0,0,0", "--t-end", "0"}, "--t-end: 0 must be > 0"},
+      {{"simulate", "--x0", "0,0,0,0", "--t-end", "1", "--dt", "-1"}, "--dt"},
+      {{"simulate", "--x0", "0,0,0,0", "--t-end", "1", "--dt", "1e-9"}, "10^6"},
+      {{"simulate", "--x0", "0,0,0,0", "--t-end", "1", "--rtol", "0"}, "--rtol"},
+      {{"simulate", "--x0", "0,0,0,0", "--t-end", "1", "--atol", "nan"}, "not a finite number"},
+      {{"simulate", "--x0", "0,0,0,0", "--t-end", "1", "--method", "rk4"}, "rk4"},
+      {{"simulate", "--x0", "0,0,0,0", "--t-end", "1", "--format", "text"}, "text"},
+      {{"simulate", "--x0", "0,0,0,0", "--t-end", "1", "--u", "1,2"}, "--u"},
+      {{"simulate", "--x0", "0,0,0,0", "--t-end", "1", "--param", "M=0"}, "parameter M"},
+  };
+  for (const auto& [args, message] : cases) {
+    INFO([&] { std::string s; for (const auto& a : args) s += a + " "; return s; }());
+    const Run r = run("plantkit-cart-pendulum", args);
+    INFO("stderr: " << r.err);
+    CHECK(r.rc == 2);
+    CHECK(r.out.empty());
+    CHECK(std::count(r.err.begin(), r.err.end(), '\n') == 1);
+    CHECK_THAT(r.err, Catch::Contains(message));
+  }
+  const Run fail = run("plantkit-cart-pendulum", {"simulate", "--x0", "0.1,0,0,0", "--t-end", "1", "--rtol", "1e-30", "--atol", "1e-300"});
+  INFO("stderr: " << fail.err);
+  CHECK(fail.rc == 1);
+  CHECK(fail.out.empty());
+  CHECK(std::count(fail.err.begin(), fail.err.end(), '\n') == 1);
+  CHECK_THAT(fail.err, Catch::Contains("CV_TOO_MUCH_ACC"));
+}
