@@ -70,6 +70,16 @@ int main() {
   const auto t = plantkit::trim(arm, plantkit::TrimSpec<plantkit::Manipulator<>>::hold_state({std::numbers::pi / 4, 0.0}));
   const auto& p = arm.params();
   expect(std::abs(t.u(0) - p.first_moment() * p.g * std::cos(std::numbers::pi / 4)) < 1e-9, "trim finds u0");
+  // CVODE through the installed library: the DC motor settles at K / (b R + K^2) under 1 V.
+  const plantkit::DcMotor<> motor;
+  const auto tr = plantkit::simulate(motor, plantkit::DcMotor<>::State::Zero(),
+                                     plantkit::constant_input<plantkit::DcMotor<>>(plantkit::DcMotor<>::Input(1.0)),
+                                     plantkit::output_times(0.0, 10.0, 1.0));
+  const auto& q = motor.params();
+  expect(std::abs(tr.x(1, tr.x.cols() - 1) - q.K / (q.b * q.R + q.K * q.K)) < 1e-6, "simulate reaches the steady speed");
+  const auto free_msd = plantkit::simulate(msd, {1.0, 0.0}, [](double, const MassSpringDamper<>::State&) { return 0.0; },
+                                           plantkit::output_times(0.0, 30.0, 15.0));
+  expect(free_msd.x.col(2).norm() < 0.01 && free_msd.stats.steps > 0, "a user's plant simulates and decays");
   std::printf("%s\n", plantkit::version_line().c_str());
   return failures == 0 ? 0 : 1;
 }
