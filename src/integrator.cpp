@@ -91,40 +91,41 @@ struct Integrator::Impl {
   // ends on a breakpoint still sees the input from before it.
   double input_time(double t) const { return t < segment_end ? t : before_segment_end; }
 
+  // x * 0 is 0 for finite x and NaN for NaN or Inf: one test for the whole vector, no branch per entry.
+  static bool all_finite(const double* d, int n) {
+    double probe = 0.0;
+    for (int i = 0; i < n; ++i) probe += d[i] * 0.0;
+    return probe == 0.0;
+  }
+
   static int rhs(sunrealtype t, N_Vector y, N_Vector ydot, void* user) {
     auto* self = static_cast<Impl*>(user);
+    double* out = NV_DATA_S(ydot);  // serial vectors: direct access, no call through the ops table
     try {
-      self->sys->rhs(self->sys->context, self->input_time(t), N_VGetArrayPointer(y), N_VGetArrayPointer(ydot));
+      self->sys->rhs(self->sys->context, self->input_time(t), NV_DATA_S(y), out);
     } catch (...) {
       self->error = std::current_exception();
       return -1;  // unrecoverable: never unwind through C
     }
-    const double* d = N_VGetArrayPointer(ydot);
-    for (int i = 0; i < self->nx; ++i) {
-      if (!std::isfinite(d[i])) return 1;  // recoverable: CVODE retries with a smaller step
-    }
-    return 0;
+    return all_finite(out, self->nx) ? 0 : 1;  // NaN/Inf is recoverable: CVODE retries with a smaller step
   }
 
   static int jac(sunrealtype t, N_Vector y, N_Vector /*fy*/, SUNMatrix J, void* user, N_Vector, N_Vector, N_Vector) {
     auto* self = static_cast<Impl*>(user);
+    double* out = SM_DATA_D(J);  // column-major nx x nx
     try {
-      self->sys->jac(self->sys->context, self->input_time(t), N_VGetArrayPointer(y), SUNDenseMatrix_Data(J));
+      self->sys->jac(self->sys->context, self->input_time(t), NV_DATA_S(y), out);
     } catch (...) {
       self->error = std::current_exception();
       return -1;
     }
-    const double* d = SUNDenseMatrix_Data(J);
-    for (int i = 0; i < self->nx * self->nx; ++i) {
-      if (!std::isfinite(d[i])) return 1;
-    }
-    return 0;
+    return all_finite(out, self->nx * self->nx) ? 0 : 1;
   }
 
   static int roots(sunrealtype t, N_Vector y, sunrealtype* g, void* user) {
     auto* self = static_cast<Impl*>(user);
     try {
-      self->sys->events(self->sys->context, t, N_VGetArrayPointer(y), g);
+      self->sys->events(self->sys->context, t, NV_DATA_S(y), g);
     } catch (...) {
       self->error = std::current_exception();
       return -1;

@@ -1,0 +1,144 @@
+#pragma once
+// Hand-written baselines: the models as plain fixed-size Eigen code, and the same simulation
+// written directly on the CVODE C API (BDF, dense solver, analytic Jacobian). Nothing from
+// plantkit is used here, so that the ratios measure plantkit's overhead.
+
+#include <cmath>
+#include <vector>
+
+#include <Eigen/Core>
+#include <cvode/cvode.h>
+#include <nvector/nvector_serial.h>
+#include <sundials/sundials_context.h>
+#include <sunlinsol/sunlinsol_dense.h>
+#include <sunmatrix/sunmatrix_dense.h>
+
+namespace baseline {
+
+// The cart pendulum, M = 1, m = 0.3, l = 0.3, g = 9.81.
+struct Cart {
+  static constexpr int nx = 4;
+  static constexpr double M = 1.0, m = 0.3, l = 0.3, g = 9.81;
+  static void f(const double* x, double u, double* xd) {
+    const double s = std::sin(x[0]), c = std::cos(x[0]), w2 = x[1] * x[1], D = M + m * s * s;
+    xd[0] = x[1];
+    xd[1] = ((M + m) * g * s - u * c - m * l * s * c * w2) / (l * D);
+    xd[2] = x[3];
+    xd[3] = (u + m * l * s * w2 - m * g * s * c) / D;
+  }
+  static void jac(const double* x, double u, double* J) {  // column-major 4x4
+    const double s = std::sin(x[0]), c = std::cos(x[0]), w = x[1], w2 = w * w, c2 = c * c - s * s;
+    const double D = M + m * s * s, dD = 2 * m * s * c;
+    const double N2 = (M + m) * g * s - u * c - m * l * s * c * w2, N4 = u + m * l * s * w2 - m * g * s * c;
+    const double dN2 = (M + m) * g * c + u * s - m * l * c2 * w2, dN4 = m * l * c * w2 - m * g * c2;
+    for (int i = 0; i < 16; ++i) J[i] = 0.0;
+    J[1] = (dN2 * D - N2 * dD) / (l * D * D);
+    J[3] = (dN4 * D - N4 * dD) / (D * D);
+    J[4] = 1.0;
+    J[5] = -2 * m * s * c * w / D;
+    J[7] = 2 * m * l * s * w / D;
+    J[14] = 1.0;
+  }
+};
+
+// The DC motor, J = 0.02, b = 0.05, K = 0.02, R = 1, L = 0.03.
+struct Motor {
+  static constexpr int nx = 3;
+  static constexpr double Jm = 0.02, b = 0.05, K = 0.02, R = 1.0, L = 0.03;
+  static void f(const double* x, double u, double* xd) {
+    xd[0] = x[1];
+    xd[1] = (K * x[2] - b * x[1]) / Jm;
+    xd[2] = (u - R * x[2] - K * x[1]) / L;
+  }
+  static void jac(const double*, double, double* J) {
+    const double A[9] = {0, 0, 0, 1, -b / Jm, -K / L, 0, K / Jm, -R / L};  // column-major
+    for (int i = 0; i < 9; ++i) J[i] = A[i];
+  }
+};
+
+// The manipulator, M = 3.52, m = 0.66, l = 1.4, lc = 0.5, B = 0.01, g = 9.81.
+struct Arm {
+  static constexpr int nx = 2;
+  static constexpr double I = 3.52 * 0.25 + 0.66 * 1.96, W = (3.52 * 0.5 + 0.66 * 1.4) * 9.81, B = 0.01;
+  static void f(const double* x, double u, double* xd) {
+    xd[0] = x[1];
+    xd[1] = (u - B * x[1] - W * std::cos(x[0])) / I;
+  }
+  static void jac(const double* x, double, double* J) {
+    J[0] = 0.0;
+    J[1] = W * std::sin(x[0]) / I;
+    J[2] = 1.0;
+    J[3] = -B / I;
+  }
+};
+
+struct RawStats {
+  long steps = 0, rhs = 0, jac = 0;
+};
+
+// A raw CVODE BDF/dense setup for Model with a constant input, kept for re-initialisation.
+template <class Model>
+class RawCvode {
+ public:
+  RawCvode(double rtol, double atol) {
+    SUNContext_Create(nullptr, &ctx_);
+    y_ = N_VNew_Serial(Model::nx, ctx_);
+    A_ = SUNDenseMatrix(Model::nx, Model::nx, ctx_);
+    ls_ = SUNLinSol_Dense(y_, A_, ctx_);
+    mem_ = CVodeCreate(CV_BDF, ctx_);
+    N_VConst(0.0, y_);
+    CVodeInit(mem_, rhs, 0.0, y_);
+    CVodeSetUserData(mem_, &u_);
+    CVodeSStolerances(mem_, rtol, atol);
+    CVodeSetLinearSolver(mem_, ls_, A_);
+    CVodeSetJacFn(mem_, jac);
+    CVodeSetMaxNumSteps(mem_, 100000);
+  }
+  ~RawCvode() {
+    CVodeFree(&mem_);
+    SUNLinSolFree(ls_);
+    SUNMatDestroy(A_);
+    N_VDestroy(y_);
+    SUNContext_Free(&ctx_);
+  }
+  RawCvode(const RawCvode&) = delete;
+  RawCvode& operator=(const RawCvode&) = delete;
+
+  // Integrates from x0 at 0 through `times` (times[0] = 0), storing the states in `out`.
+  RawStats run(const double* x0, double u, const std::vector<double>& times, std::vector<double>& out) {
+    u_ = u;
+    double* y = N_VGetArrayPointer(y_);
+    for (int i = 0; i < Model::nx; ++i) y[i] = x0[i];
+    CVodeReInit(mem_, times[0], y_);
+    out.assign(y, y + Model::nx);
+    double t = 0.0;
+    for (std::size_t k = 1; k < times.size(); ++k) {
+      if (CVode(mem_, times[k], y_, &t, CV_NORMAL) < 0) break;
+      out.insert(out.end(), y, y + Model::nx);
+    }
+    RawStats s;
+    CVodeGetNumSteps(mem_, &s.steps);
+    CVodeGetNumRhsEvals(mem_, &s.rhs);
+    CVodeGetNumJacEvals(mem_, &s.jac);
+    return s;
+  }
+
+ private:
+  static int rhs(sunrealtype, N_Vector y, N_Vector yd, void* user) {
+    Model::f(N_VGetArrayPointer(y), *static_cast<double*>(user), N_VGetArrayPointer(yd));
+    return 0;
+  }
+  static int jac(sunrealtype, N_Vector y, N_Vector, SUNMatrix J, void* user, N_Vector, N_Vector, N_Vector) {
+    Model::jac(N_VGetArrayPointer(y), *static_cast<double*>(user), SUNDenseMatrix_Data(J));
+    return 0;
+  }
+
+  SUNContext ctx_ = nullptr;
+  N_Vector y_ = nullptr;
+  SUNMatrix A_ = nullptr;
+  SUNLinearSolver ls_ = nullptr;
+  void* mem_ = nullptr;
+  double u_ = 0.0;
+};
+
+}  // namespace baseline
