@@ -6,6 +6,7 @@ option(PLANTKIT_BUILD_TESTS "Build the Catch2 test suite" ${PROJECT_IS_TOP_LEVEL
 option(PLANTKIT_BUILD_APPS "Build the command-line programs" ${PROJECT_IS_TOP_LEVEL})
 option(PLANTKIT_BUILD_BENCHMARKS "Build the Google Benchmark programs" OFF)
 option(PLANTKIT_WERROR "Treat compiler warnings as errors" OFF)
+option(PLANTKIT_WITH_ODEINT "Offer the Dormand-Prince method through Boost.Odeint, if Boost is found" ON)
 
 include(GNUInstallDirs)
 set(CMAKE_CXX_EXTENSIONS OFF)
@@ -47,6 +48,18 @@ target_link_libraries(plantkit
   PRIVATE SUNDIALS::cvode SUNDIALS::nvecserial SUNDIALS::sunmatrixdense SUNDIALS::sunlinsoldense
           SUNDIALS::sunnonlinsolfixedpoint $<BUILD_INTERFACE:plantkit_warnings>)
 target_compile_definitions(plantkit PRIVATE PLANTKIT_VERSION_STRING="${PROJECT_VERSION}")
+
+# Boost.Odeint (header-only) for Method::dopri5: optional; without it the method is refused.
+set(PLANTKIT_HAS_ODEINT 0)
+if(PLANTKIT_WITH_ODEINT)
+  find_package(Boost 1.74 CONFIG)
+  if(Boost_FOUND)
+    set(PLANTKIT_HAS_ODEINT 1)
+    target_link_libraries(plantkit PUBLIC Boost::headers)
+  endif()
+endif()
+target_compile_definitions(plantkit PUBLIC PLANTKIT_HAS_ODEINT=${PLANTKIT_HAS_ODEINT})
+message(STATUS "plantkit: Dormand-Prince through Boost.Odeint: ${PLANTKIT_HAS_ODEINT}")
 
 if(PLANTKIT_BUILD_APPS)
   add_subdirectory(apps)

@@ -1,6 +1,7 @@
 #include "plantkit/simulate.hpp"
 
 #include <cmath>
+#include <limits>
 #include <numbers>
 
 #include <catch2/catch.hpp>
@@ -234,3 +235,86 @@ TEST_CASE("simulate: a state-feedback controller stabilises the upright pendulum
   CHECK(tr.x.col(tr.x.cols() - 1).norm() < 1e-3);
   CHECK(tr.u(0, 0) == Approx(-K.dot(Cart::State(0.1, 0, 0, 0))));
 }
+
+#if PLANTKIT_HAS_ODEINT
+TEST_CASE("simulate: Dormand-Prince matches the exact DC motor and CVODE to the tolerance asked", "[simulate][dopri5]") {
+  const Motor motor;
+  SimulationOptions o;
+  o.method = Method::dopri5;
+  o.rtol = 1e-10;
+  o.atol = 1e-12;
+  const Eigen::Vector3d x0(0.3, -1.0, 0.5);
+  const auto tr = simulate(motor, x0, constant_input<Motor>(Motor::Input(1.0)), output_times(0.0, 5.0, 0.05), o);
+  REQUIRE(tr.t.size() == 101);
+  double worst = 0.0;
+  for (std::size_t k = 0; k < tr.t.size(); ++k) {
+    worst = std::max(worst, (tr.x.col(static_cast<Eigen::Index>(k)) - motor_exact(motor, x0, 1.0, tr.t[k])).cwiseAbs().maxCoeff());
+  }
+  INFO("worst error " << worst << ", steps " << tr.stats.steps);
+  CHECK(worst <= 1e-7);
+  CHECK(tr.stats.steps > 0);
+  CHECK(tr.stats.rhs_evals >= 6 * tr.stats.steps);  // six stages per step with FSAL
+  CHECK(tr.stats.jac_evals == 0);
+
+  // The cart pendulum swinging about the hanging rest, against CVODE BDF at a tight tolerance.
+  const Cart cart;
+  const Cart::State c0(std::numbers::pi - 0.5, 0.0, 0.0, 0.2);
+  const auto times = output_times(0.0, 10.0, 0.1);
+  const auto reference = simulate(cart, c0, constant_input<Cart>(Cart::Input::Zero()), times, tight());
+  for (const double rtol : {1e-6, 1e-9}) {
+    SimulationOptions d;
+    d.method = Method::dopri5;
+    d.rtol = rtol;
+    d.atol = rtol * 1e-2;
+    const auto dp = simulate(cart, c0, constant_input<Cart>(Cart::Input::Zero()), times, d);
+    const double err = (dp.x - reference.x).cwiseAbs().maxCoeff();
+    INFO("rtol " << rtol << ": largest difference from CVODE " << err);
+    CHECK(err <= 1e3 * rtol);
+  }
+}
+
+TEST_CASE("simulate: Dormand-Prince honours breakpoints and refuses events", "[simulate][dopri5]") {
+  const Motor motor;
+  SimulationOptions o;
+  o.method = Method::dopri5;
+  o.rtol = 1e-11;
+  o.atol = 1e-13;
+  const auto tr = simulate(motor, Motor::State::Zero(), step_input<Motor>(1.0, Motor::Input(0.0), Motor::Input(2.0)),
+                           output_times(0.0, 4.0, 0.25), o);
+  CHECK(tr.stats.restarts == 1);
+  double worst = 0.0;
+  for (std::size_t k = 0; k < tr.t.size(); ++k) {
+    const double t = tr.t[k];
+    const Eigen::Vector3d exact = t < 1.0 ? Eigen::Vector3d::Zero() : motor_exact(motor, Eigen::Vector3d::Zero(), 2.0, t - 1.0);
+    worst = std::max(worst, (tr.x.col(static_cast<Eigen::Index>(k)) - exact).cwiseAbs().maxCoeff());
+  }
+  INFO("worst error " << worst);
+  CHECK(worst <= 1e-8);
+  std::vector<Event<Motor>> events{{[](double, const Motor::State& x) { return x(0) - 0.1; }, Direction::rising,
+                                    EventAction::stop, "theta"}};
+  CHECK_THROWS_WITH(simulate(motor, Motor::State::Zero(), constant_input<Motor>(Motor::Input(1.0)), {0.0, 1.0}, o, events),
+                    Catch::Contains("events need a CVODE method"));
+  o.atol_per_state = {1e-9, 1e-9, 1e-9};
+  CHECK_THROWS_WITH(simulate(motor, Motor::State::Zero(), constant_input<Motor>(Motor::Input(1.0)), {0.0, 1.0}, o),
+                    Catch::Contains("per-state absolute tolerances"));
+}
+
+TEST_CASE("simulate: Dormand-Prince reports NaN and too much work as SimulationError", "[simulate][dopri5]") {
+  SimulationOptions o;
+  o.method = Method::dopri5;
+  const auto poisoned = [](double t, const Cart::State&) {
+    return Cart::Input(t < 0.5 ? 0.0 : std::numeric_limits<double>::quiet_NaN());
+  };
+  try {
+    simulate(Cart{}, Cart::State(0.1, 0, 0, 0), poisoned, output_times(0.0, 1.0, 0.1), o);
+    FAIL("no SimulationError");
+  } catch (const SimulationError& e) {
+    CHECK(e.flag() == "DOPRI5_RHS_NOT_FINITE");
+    CHECK(e.trajectory().x.allFinite());
+    CHECK(e.trajectory().t.size() == 5);  // 0 .. 0.4: reaching 0.5 needs f at 0.5, which is NaN
+  }
+  o.max_steps = 3;
+  CHECK_THROWS_AS(simulate(Cart{}, Cart::State(0.1, 0, 0, 0), constant_input<Cart>(Cart::Input::Zero()), {0.0, 10.0}, o),
+                  SimulationError);
+}
+#endif

@@ -15,8 +15,12 @@ CLI::App* add_simulate_command(CLI::App& app, SimulateArgs& args, const std::vec
   sim->add_option("--dt", args.dt, "output interval [s] (default t_end / 100)");
   sim->add_option("--rtol", args.rtol, "relative tolerance")->capture_default_str();
   sim->add_option("--atol", args.atol, "absolute tolerance")->capture_default_str();
-  sim->add_option("--method", args.method, "integration method: bdf (stiff or not) or adams (non-stiff)")
-      ->check(CLI::IsMember({"bdf", "adams"}))
+  std::vector<std::string> methods{"bdf", "adams"};
+  if (PLANTKIT_HAS_ODEINT) methods.push_back("dopri5");
+  sim->add_option("--method", args.method,
+                  "integration method: bdf (stiff or not), adams (non-stiff)" +
+                      std::string(PLANTKIT_HAS_ODEINT ? ", dopri5 (explicit Dormand-Prince, small non-stiff plants)" : ""))
+      ->check(CLI::IsMember(methods))
       ->capture_default_str();
   add_format_option(*sim, args.format, {"csv", "json"});
   return sim;
@@ -34,7 +38,7 @@ SimulationSetup simulation_setup(const SimulateArgs& args) {
   s.options.atol = parse_number(args.atol, "--atol");
   if (!(s.options.rtol > 0.0)) throw UsageError("--rtol: " + args.rtol + " must be > 0");
   if (!(s.options.atol > 0.0)) throw UsageError("--atol: " + args.atol + " must be > 0");
-  s.options.method = args.method == "adams" ? Method::adams : Method::bdf;
+  s.options.method = args.method == "adams" ? Method::adams : args.method == "dopri5" ? Method::dopri5 : Method::bdf;
   s.csv = args.format == "csv";
   return s;
 }

@@ -22,6 +22,9 @@ namespace plantkit {
 enum class Method {
   bdf,    ///< CVODE BDF (orders 1-5), Newton iteration with the dense solver and the plant's dfdx: stiff or not
   adams,  ///< CVODE Adams-Moulton (orders 1-12), fixed-point iteration: non-stiff problems
+  /// Dormand-Prince 5(4) with dense output (Boost.Odeint), explicit: small non-stiff plants.
+  /// Present when plantkit was built with Boost (PLANTKIT_HAS_ODEINT); refuses events.
+  dopri5,
 };
 
 /// Options of simulate(). Tolerances follow CVODE: the local error in x_i is kept below

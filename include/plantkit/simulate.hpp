@@ -15,6 +15,10 @@
 #include "plantkit/integrator.hpp"
 #include "plantkit/plant.hpp"
 
+#if PLANTKIT_HAS_ODEINT
+#include "plantkit/detail/dopri5.hpp"
+#endif
+
 namespace plantkit {
 
 /// An event: the simulation notes (or stops at) each zero crossing of g(t, x) in `direction`.
@@ -161,13 +165,37 @@ class Simulator {
     if constexpr (requires { input.breakpoints(); }) {
       SimulationOptions opt = options_;
       for (double b : input.breakpoints()) opt.breakpoints.push_back(b);
-      return integrator_.run(sys, x0.data(), times, opt);
+      return dispatch(glue, x0, times, events, opt, sys);
     } else {
-      return integrator_.run(sys, x0.data(), times, options_);
+      return dispatch(glue, x0, times, events, options_, sys);
     }
   }
 
  private:
+  template <class Glue>
+  Trajectory dispatch(const Glue& glue, const State& x0, const std::vector<double>& times,
+                      const std::vector<Event<P>>& events, const SimulationOptions& opt,
+                      const detail::OdeSystem& sys) {
+    if (opt.method != Method::dopri5) return integrator_.run(sys, x0.data(), times, opt);
+#if PLANTKIT_HAS_ODEINT
+    if (!events.empty()) {
+      throw std::invalid_argument("simulate: events need a CVODE method (bdf or adams); dopri5 does not locate them");
+    }
+    const auto rhs = [&glue](double t, const State& x, State& dxdt) {
+      dxdt = glue.plant->f(x, Glue::input_at(glue, t, x));
+    };
+    const auto record = [&glue](double t, const State& x, double* u) {
+      Eigen::Map<typename P::Input> out(u);
+      out = Glue::input_at(glue, t, x);
+    };
+    return detail::run_dopri5<State>(rhs, record, P::nu, x0, times, opt);
+#else
+    (void)glue;
+    (void)events;
+    throw std::invalid_argument("simulate: method dopri5 needs plantkit built with Boost.Odeint (libboost-dev)");
+#endif
+  }
+
   P plant_;
   SimulationOptions options_;
   detail::Integrator integrator_;

@@ -1,0 +1,162 @@
+#pragma once
+// Dormand-Prince 5(4) with dense output on the plant's fixed-size Eigen state, built on
+// Boost.Odeint's runge_kutta_dopri5 and its controlled stepper. Included by simulate.hpp only when
+// plantkit was configured with Boost (PLANTKIT_HAS_ODEINT). Not API: use Method::dopri5.
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include <boost/numeric/odeint.hpp>
+#include <boost/numeric/odeint/external/eigen/eigen.hpp>
+
+#include "plantkit/detail/format.hpp"
+#include "plantkit/integrator.hpp"
+
+namespace plantkit::detail {
+
+// Odeint copies its steppers, whose fixed-size Eigen work vectors are uninitialised until the
+// first step: GCC 12 reports the copy as a use of uninitialised storage (a false positive).
+#if defined(__GNUC__) && !defined(__clang__)
+#pragma GCC diagnostic push
+#pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
+#endif
+
+/// Integrates x' = rhs(t, x) (rhs: (double, const State&, State&)) through `times` with
+/// breakpoints, recording x and input(t, x) at each output time.
+template <class State, class Rhs, class Record>
+Trajectory run_dopri5(const Rhs& rhs, const Record& record_input, int nu, const State& x0,
+                      const std::vector<double>& times, const SimulationOptions& opt) {
+  namespace odeint = boost::numeric::odeint;
+  using Stepper = odeint::runge_kutta_dopri5<State, double, State, double, odeint::vector_space_algebra>;
+  const auto bad = [](const std::string& what) { throw std::invalid_argument("simulate (dopri5): " + what); };
+  if (times.empty()) bad("times must hold at least the start time");
+  for (std::size_t k = 0; k < times.size(); ++k) {
+    if (!std::isfinite(times[k]) || (k > 0 && !(times[k] > times[k - 1]))) bad("times must be finite and increase strictly");
+  }
+  if (!(opt.rtol > 0.0) || !std::isfinite(opt.rtol)) bad("rtol = " + format_double(opt.rtol) + " must be finite and > 0");
+  if (!(opt.atol > 0.0) || !std::isfinite(opt.atol)) bad("atol = " + format_double(opt.atol) + " must be finite and > 0");
+  if (!opt.atol_per_state.empty()) bad("per-state absolute tolerances need a CVODE method (bdf or adams)");
+  if (opt.max_steps <= 0) bad("max_steps must be > 0");
+  if (!(opt.max_step >= 0.0) || !(opt.initial_step >= 0.0) || !std::isfinite(opt.initial_step)) {
+    bad("max_step and initial_step must be >= 0");
+  }
+  if (opt.stop_time && (!std::isfinite(*opt.stop_time) || *opt.stop_time < times.back())) {
+    bad("stop_time must be finite and not before the last output time");
+  }
+
+  const double t0 = times.front(), t_last = times.back();
+  std::vector<double> ends;  // segment ends: breakpoints inside (t0, t_last), then t_last
+  for (double b : opt.breakpoints) {
+    if (!std::isfinite(b)) bad("breakpoint " + format_double(b) + " is not finite");
+    if (b > t0 && b < t_last) ends.push_back(b);
+  }
+  std::sort(ends.begin(), ends.end());
+  ends.erase(std::unique(ends.begin(), ends.end()), ends.end());
+  ends.push_back(t_last);
+
+  Trajectory tr;
+  const auto n_out = static_cast<Eigen::Index>(times.size());
+  tr.x.resize(x0.size(), n_out);
+  tr.u.resize(nu, n_out);
+  tr.t.reserve(times.size());
+  const auto record = [&](double t, const State& x) {
+    const auto k = static_cast<Eigen::Index>(tr.t.size());
+    tr.t.push_back(t);
+    tr.x.col(k) = x;
+    record_input(t, x, tr.u.col(k).data());
+  };
+  const auto fail = [&](const std::string& flag, const std::string& why, double t) {
+    tr.x.conservativeResize(Eigen::NoChange, static_cast<Eigen::Index>(tr.t.size()));
+    tr.u.conservativeResize(Eigen::NoChange, static_cast<Eigen::Index>(tr.t.size()));
+    throw SimulationError("simulate: Dormand-Prince failed at t = " + format_double(t) + " with " + flag + ": " + why,
+                          flag, t, std::move(tr));
+  };
+
+  double segment_end = ends.front();
+  double before_end = std::nextafter(segment_end, -HUGE_VAL);
+  // The step that ends on a breakpoint still sees the input from before it (as with CVODE).
+  const auto system = [&](const State& x, State& dxdt, double t) {
+    ++tr.stats.rhs_evals;
+    rhs(t < segment_end ? t : before_end, x, dxdt);
+  };
+
+  auto controlled = opt.max_step > 0.0 ? odeint::make_controlled(opt.atol, opt.rtol, opt.max_step, Stepper())
+                                       : odeint::make_controlled(opt.atol, opt.rtol, Stepper());
+  State x = x0, dxdt, x_new, dxdt_new, x_out;
+  double t = t0;
+  system(x, dxdt, t);
+  if (!dxdt.allFinite()) fail("DOPRI5_RHS_NOT_FINITE", "f is not finite at the initial state", t);
+  // Initial step: Hairer-Norsett-Wanner's estimate 0.01 |x|_w / |f|_w, w_i = atol + rtol |x_i|.
+  double dt = opt.initial_step;
+  if (dt == 0.0) {
+    const State w = (opt.atol + opt.rtol * x.array().abs()).matrix();
+    const double d0 = (x.array() / w.array()).matrix().norm(), d1 = (dxdt.array() / w.array()).matrix().norm();
+    dt = (d0 < 1e-5 || d1 < 1e-5) ? 1e-6 : 0.01 * d0 / d1;
+  }
+  std::size_t next = 0;
+  if (times[0] == t0) record(t0, x), ++next;
+  long steps_since_output = 0;
+  for (std::size_t seg = 0; seg < ends.size(); ++seg) {
+    segment_end = ends[seg];
+    before_end = std::nextafter(segment_end, -HUGE_VAL);
+    if (seg > 0) {  // restart after a breakpoint: the derivative changes with the input
+      system(x, dxdt, t);
+      ++tr.stats.restarts;
+    }
+    while (t < segment_end) {
+      const bool last = dt >= segment_end - t;
+      double h = last ? segment_end - t : dt;
+      const double t_old = t, h_tried = h;
+      const auto result = controlled.try_step(system, x, dxdt, t, x_new, dxdt_new, h);
+      if (result == odeint::fail) {
+        ++tr.stats.error_test_failures;
+        dt = h;
+        if (h < 16 * std::numeric_limits<double>::epsilon() * std::max(1.0, std::abs(t))) {
+          fail("DOPRI5_STEP_TOO_SMALL", "the step size fell below rounding", t);
+        }
+        continue;
+      }
+      if (!x_new.allFinite() || !dxdt_new.allFinite()) {  // a NaN error estimate passes the test: reject by hand
+        t = t_old;
+        dt = 0.25 * h_tried;
+        ++tr.stats.error_test_failures;
+        if (dt < 16 * std::numeric_limits<double>::epsilon() * std::max(1.0, std::abs(t))) {
+          fail("DOPRI5_RHS_NOT_FINITE", "f is not finite and the step cannot be reduced further", t);
+        }
+        continue;
+      }
+      ++tr.stats.steps;
+      if (last) t = segment_end;  // land exactly
+      if (!last || h > dt) dt = h;  // keep the controller's proposal unless the step was truncated
+      // Every output time passed by this step, by the method's dense output.
+      while (next < times.size() && times[next] <= t) {
+        if (times[next] == t) {
+          record(t, x_new);
+        } else {
+          controlled.stepper().calc_state(times[next], x_out, x, dxdt, t_old, x_new, dxdt_new, t);
+          record(times[next], x_out);
+        }
+        ++next;
+        steps_since_output = 0;
+      }
+      x.swap(x_new);
+      dxdt.swap(dxdt_new);
+      if (++steps_since_output > opt.max_steps) {
+        fail("DOPRI5_TOO_MUCH_WORK", std::to_string(opt.max_steps) + " steps taken before the next output time", t);
+      }
+    }
+  }
+  tr.x.conservativeResize(Eigen::NoChange, static_cast<Eigen::Index>(tr.t.size()));
+  tr.u.conservativeResize(Eigen::NoChange, static_cast<Eigen::Index>(tr.t.size()));
+  return tr;
+}
+
+#if defined(__GNUC__) && !defined(__clang__)
+#pragma GCC diagnostic pop
+#endif
+
+}  // namespace plantkit::detail
