@@ -4,3 +4,6 @@ find_package(benchmark 1.7 REQUIRED)
 add_executable(plantkit_bench kernels_bench.cpp simulate_bench.cpp alloc_counter.cpp)
 target_link_libraries(plantkit_bench PRIVATE plantkit::plantkit benchmark::benchmark benchmark::benchmark_main
                       SUNDIALS::cvode SUNDIALS::nvecserial SUNDIALS::sunmatrixdense SUNDIALS::sunlinsoldense)
+
+add_executable(plantkit_work_precision work_precision.cpp)
+target_link_libraries(plantkit_work_precision PRIVATE plantkit::plantkit)

@@ -7,6 +7,10 @@
 #include <vector>
 
 #include "baselines.hpp"
+#if PLANTKIT_HAS_ODEINT
+#include <boost/numeric/odeint.hpp>
+#include <boost/numeric/odeint/external/eigen/eigen.hpp>
+#endif
 #include "plantkit/plantkit.hpp"
 
 namespace {
@@ -121,8 +125,67 @@ void baseline_batch_reinit(benchmark::State& st) {
   }
 }
 
+#if PLANTKIT_HAS_ODEINT
+// --- explicit Dormand-Prince: plantkit's against Boost.Odeint's own dense-output driver ----------
+template <class Model, class Vec>
+void odeint_case(benchmark::State& st, const Vec& x0, double u, double t_end) {
+  namespace odeint = boost::numeric::odeint;
+  using Stepper = odeint::runge_kutta_dopri5<Vec, double, Vec, double, odeint::vector_space_algebra>;
+  const auto times = plantkit::output_times(0.0, t_end, 0.01);
+  std::vector<Vec> out;
+  out.reserve(times.size());
+  long rhs = 0, steps = 0;
+  for (auto _ : st) {
+    out.clear();
+    rhs = 0;
+    Vec x = x0;
+    const auto sys = [&](const Vec& y, Vec& dydt, double) {
+      ++rhs;
+      Model::f(y.data(), u, dydt.data());
+    };
+    steps = static_cast<long>(odeint::integrate_times(odeint::make_dense_output(atol, rtol, Stepper()), sys, x,
+                                                      times.begin(), times.end(), 1e-3,
+                                                      [&](const Vec& y, double) { out.push_back(y); }));
+    benchmark::DoNotOptimize(out.data());
+  }
+  st.counters["steps"] = static_cast<double>(steps);
+  st.counters["rhs_evals"] = static_cast<double>(rhs);
+}
+
+void plantkit_dopri5_cart_near_upright(benchmark::State& st) {
+  plantkit_case<Cart>(st, {0.1, 0, 0, 0}, 0.0, 10.0, plantkit::Method::dopri5);
+}
+void baseline_dopri5_cart_near_upright(benchmark::State& st) {
+  odeint_case<baseline::Cart>(st, Eigen::Vector4d(0.1, 0, 0, 0), 0.0, 10.0);
+}
+void plantkit_dopri5_cart_swing(benchmark::State& st) {
+  plantkit_case<Cart>(st, {std::numbers::pi - 0.5, 0, 0, 0}, 0.0, 10.0, plantkit::Method::dopri5);
+}
+void baseline_dopri5_cart_swing(benchmark::State& st) {
+  odeint_case<baseline::Cart>(st, Eigen::Vector4d(std::numbers::pi - 0.5, 0, 0, 0), 0.0, 10.0);
+}
+void plantkit_dopri5_motor_step(benchmark::State& st) { plantkit_case<Motor>(st, {0, 0, 0}, 1.0, 5.0, plantkit::Method::dopri5); }
+void baseline_dopri5_motor_step(benchmark::State& st) { odeint_case<baseline::Motor>(st, Eigen::Vector3d(0, 0, 0), 1.0, 5.0); }
+void plantkit_dopri5_arm_swing(benchmark::State& st) {
+  plantkit_case<Arm>(st, {std::numbers::pi - 0.5, 0}, 0.0, 10.0, plantkit::Method::dopri5);
+}
+void baseline_dopri5_arm_swing(benchmark::State& st) {
+  odeint_case<baseline::Arm>(st, Eigen::Vector2d(std::numbers::pi - 0.5, 0), 0.0, 10.0);
+}
+#endif
+
 }  // namespace
 
+#if PLANTKIT_HAS_ODEINT
+BENCHMARK(plantkit_dopri5_cart_near_upright)->Unit(benchmark::kMillisecond);
+BENCHMARK(baseline_dopri5_cart_near_upright)->Unit(benchmark::kMillisecond);
+BENCHMARK(plantkit_dopri5_cart_swing)->Unit(benchmark::kMillisecond);
+BENCHMARK(baseline_dopri5_cart_swing)->Unit(benchmark::kMillisecond);
+BENCHMARK(plantkit_dopri5_motor_step)->Unit(benchmark::kMillisecond);
+BENCHMARK(baseline_dopri5_motor_step)->Unit(benchmark::kMillisecond);
+BENCHMARK(plantkit_dopri5_arm_swing)->Unit(benchmark::kMillisecond);
+BENCHMARK(baseline_dopri5_arm_swing)->Unit(benchmark::kMillisecond);
+#endif
 BENCHMARK(plantkit_sim_cart_near_upright)->Unit(benchmark::kMillisecond);
 BENCHMARK(baseline_sim_cart_near_upright)->Unit(benchmark::kMillisecond);
 BENCHMARK(plantkit_sim_cart_swing)->Unit(benchmark::kMillisecond);

@@ -90,12 +90,23 @@ Trajectory run_dopri5(const Rhs& rhs, const Record& record_input, int nu, const 
   double t = t0;
   system(x, dxdt, t);
   if (!dxdt.allFinite()) fail("DOPRI5_RHS_NOT_FINITE", "f is not finite at the initial state", t);
-  // Initial step: Hairer-Norsett-Wanner's estimate 0.01 |x|_w / |f|_w, w_i = atol + rtol |x_i|.
+  // Initial step: Hairer, Norsett and Wanner's algorithm (Solving ODEs I, II.4) for order 5,
+  // in the weighted RMS norm with w_i = atol + rtol |x_i|. Costs one evaluation of f.
   double dt = opt.initial_step;
   if (dt == 0.0) {
-    const State w = (opt.atol + opt.rtol * x.array().abs()).matrix();
-    const double d0 = (x.array() / w.array()).matrix().norm(), d1 = (dxdt.array() / w.array()).matrix().norm();
-    dt = (d0 < 1e-5 || d1 < 1e-5) ? 1e-6 : 0.01 * d0 / d1;
+    const auto w = (opt.atol + opt.rtol * x.array().abs()).eval();
+    const double n = static_cast<double>(x.size());
+    const auto wnorm = [&](const State& v) { return std::sqrt((v.array() / w).square().sum() / n); };
+    const double d0 = wnorm(x), d1 = wnorm(dxdt);
+    const double h0 = (d0 < 1e-5 || d1 < 1e-5) ? 1e-6 : 0.01 * d0 / d1;
+    const State x1 = x + h0 * dxdt;
+    State f1;
+    system(x1, f1, t + h0);
+    const double d2 = f1.allFinite() ? wnorm((f1 - dxdt).eval()) / h0 : HUGE_VAL;
+    const double dmax = std::max(d1, d2);
+    const double h1 = dmax <= 1e-15 ? std::max(1e-6, h0 * 1e-3) : std::pow(0.01 / dmax, 1.0 / 5.0);
+    dt = std::min(100 * h0, h1);
+    if (opt.max_step > 0.0) dt = std::min(dt, opt.max_step);
   }
   std::size_t next = 0;
   if (times[0] == t0) record(t0, x), ++next;
