@@ -45,10 +45,11 @@ struct Cart {
 struct Motor {
   static constexpr int nx = 3;
   static constexpr double Jm = 0.02, b = 0.05, K = 0.02, R = 1.0, L = 0.03;
+  static constexpr double a22 = -b / Jm, a23 = K / Jm, a32 = -K / L, a33 = -R / L, b3 = 1.0 / L;
   static void f(const double* x, double u, double* xd) {
     xd[0] = x[1];
-    xd[1] = (K * x[2] - b * x[1]) / Jm;
-    xd[2] = (u - R * x[2] - K * x[1]) / L;
+    xd[1] = a22 * x[1] + a23 * x[2];
+    xd[2] = a32 * x[1] + a33 * x[2] + b3 * u;
   }
   static void jac(const double*, double, double* J) {
     const double A[9] = {0, 0, 0, 1, -b / Jm, -K / L, 0, K / Jm, -R / L};  // column-major
@@ -59,16 +60,17 @@ struct Motor {
 // The manipulator, M = 3.52, m = 0.66, l = 1.4, lc = 0.5, B = 0.01, g = 9.81.
 struct Arm {
   static constexpr int nx = 2;
-  static constexpr double I = 3.52 * 0.25 + 0.66 * 1.96, W = (3.52 * 0.5 + 0.66 * 1.4) * 9.81, B = 0.01;
+  static constexpr double I = 3.52 * 0.5 * 0.5 + 0.66 * 1.4 * 1.4, W = (3.52 * 0.5 + 0.66 * 1.4) * 9.81, B = 0.01;
+  static constexpr double inv_I = 1.0 / I, cB = B * inv_I, cW = W * inv_I;
   static void f(const double* x, double u, double* xd) {
     xd[0] = x[1];
-    xd[1] = (u - B * x[1] - W * std::cos(x[0])) / I;
+    xd[1] = inv_I * u - cB * x[1] - cW * std::cos(x[0]);
   }
   static void jac(const double* x, double, double* J) {
     J[0] = 0.0;
-    J[1] = W * std::sin(x[0]) / I;
+    J[1] = cW * std::sin(x[0]);
     J[2] = 1.0;
-    J[3] = -B / I;
+    J[3] = -cB;
   }
 };
 

@@ -3,12 +3,15 @@
 /// Analysis of a linear model: eigenvalues, characteristic polynomial and stability.
 /// Compiled (src/analysis.cpp); works on any real square matrix, fixed-size or dynamic.
 
+#include <algorithm>
 #include <complex>
+#include <stdexcept>
 #include <string>
 #include <string_view>
 #include <vector>
 
 #include <Eigen/Core>
+#include <Eigen/Eigenvalues>
 
 #include "plantkit/linearize.hpp"
 #include "plantkit/state_space.hpp"
@@ -22,6 +25,20 @@ namespace plantkit {
 /// @throws std::invalid_argument if A is not square or has a non-finite entry.
 /// @throws std::runtime_error if the QR iteration did not converge.
 Eigen::VectorXcd eigenvalues(const Eigen::Ref<const Eigen::MatrixXd>& A);
+
+/// The same for a fixed-size matrix (a LinearModel's A), without heap allocation.
+template <int N>
+  requires(N > 0)
+Eigen::Matrix<std::complex<double>, N, 1> eigenvalues(const Eigen::Matrix<double, N, N>& A) {
+  if (!A.allFinite()) throw std::invalid_argument("eigenvalues: A has a non-finite entry");
+  const Eigen::EigenSolver<Eigen::Matrix<double, N, N>> es(A, /*computeEigenvectors=*/false);
+  if (es.info() != Eigen::Success) throw std::runtime_error("eigenvalues: the QR iteration did not converge");
+  Eigen::Matrix<std::complex<double>, N, 1> ev = es.eigenvalues();
+  std::sort(ev.data(), ev.data() + N, [](std::complex<double> a, std::complex<double> b) {
+    return a.real() != b.real() ? a.real() > b.real() : a.imag() < b.imag();
+  });
+  return ev;
+}
 
 /// Coefficients of det(sI - A), highest power first, monic (size n + 1). Built from the
 /// eigenvalues (as numpy.poly does), so the roots are accurate even where the coefficients are not.

@@ -8,6 +8,7 @@
 #include <Eigen/Core>
 
 #include "plantkit/detail/checks.hpp"
+#include "plantkit/detail/macros.hpp"
 #include "plantkit/plant.hpp"
 
 namespace plantkit {
@@ -57,20 +58,21 @@ using LinearModelOf = LinearModel<P::nx, P::nu, P::ny>;
 /// @param x0 operating state, size P::nx, finite.
 /// @param u0 operating input, size P::nu, finite.
 /// @returns A, B, C, D, the operating point, y0 = h(x0, u0) and the residual f(x0, u0).
+/// The plant's values are not checked here (linearize sits in control loops): the analysis
+/// functions (eigenvalues, stability, StateSpace, ...) refuse a non-finite matrix with a clear
+/// error, and check_jacobians tests a plant's derivatives.
 /// @throws std::invalid_argument if x0 or u0 has a non-finite entry (the message names it).
-/// @throws std::domain_error if the plant returns a non-finite value there.
 template <DoublePlant P>
-LinearModelOf<P> linearize(const P& plant, const typename P::State& x0,
-                           const typename P::Input& u0) {
+PLANTKIT_ALWAYS_INLINE LinearModelOf<P> linearize(const P& plant, const typename P::State& x0,
+                                                  const typename P::Input& u0) {
   detail::require_finite(x0, P::states, "linearize: x0");
   detail::require_finite(u0, P::inputs, "linearize: u0");
-  LinearModelOf<P> m{plant.dfdx(x0, u0), plant.dfdu(x0, u0), plant.dhdx(x0, u0),
-                     plant.dhdu(x0, u0), x0, u0, plant.h(x0, u0), plant.f(x0, u0)};
-  if (!(m.A.allFinite() && m.B.allFinite() && m.C.allFinite() && m.D.allFinite() &&
-        m.y0.allFinite() && m.residual.allFinite())) {
-    throw std::domain_error("linearize: the plant returned a non-finite value at the operating point");
-  }
-  return m;
+  // Local copies: the result cannot alias them, so the compiler may share sin/cos and other
+  // common terms between f and the Jacobians.
+  const typename P::State x = x0;
+  const typename P::Input u = u0;
+  return {plant.dfdx(x, u), plant.dfdu(x, u), plant.dhdx(x, u), plant.dhdu(x, u),
+          x,                u,                plant.h(x, u),    plant.f(x, u)};
 }
 
 }  // namespace plantkit

@@ -64,13 +64,21 @@ class DcMotor {
   }};
 
   /// @throws std::invalid_argument naming the parameter, if one is non-finite or out of range.
-  explicit DcMotor(const Params& p = {}) : p_(p) { validate_parameters(p_, name); }
+  explicit DcMotor(const Params& p = {}) : p_(p) {
+    validate_parameters(p_, name);
+    // The model's coefficients, divided once here rather than in every call of f and dfdx.
+    a22_ = -p_.b / p_.J;
+    a23_ = p_.K / p_.J;
+    a32_ = -p_.K / p_.L;
+    a33_ = -p_.R / p_.L;
+    b3_ = 1.0 / p_.L;
+  }
 
   const Params& params() const { return p_; }
 
   State f(const State& x, const Input& u) const {
     State xdot;
-    xdot << x(1), (p_.K * x(2) - p_.b * x(1)) / p_.J, (u(0) - p_.R * x(2) - p_.K * x(1)) / p_.L;
+    xdot << x(1), a22_ * x(1) + a23_ * x(2), a32_ * x(1) + a33_ * x(2) + b3_ * u(0);
     return xdot;
   }
 
@@ -78,15 +86,15 @@ class DcMotor {
 
   Eigen::Matrix<T, nx, nx> dfdx(const State& /*x*/, const Input& /*u*/) const {
     Eigen::Matrix<T, nx, nx> A;
-    A << T(0), T(1), T(0),                  //
-        T(0), T(-p_.b / p_.J), T(p_.K / p_.J),  //
-        T(0), T(-p_.K / p_.L), T(-p_.R / p_.L);
+    A << T(0), T(1), T(0),        //
+        T(0), T(a22_), T(a23_),  //
+        T(0), T(a32_), T(a33_);
     return A;
   }
 
   Eigen::Matrix<T, nx, nu> dfdu(const State& /*x*/, const Input& /*u*/) const {
     Eigen::Matrix<T, nx, nu> B;
-    B << T(0), T(0), T(1.0 / p_.L);
+    B << T(0), T(0), T(b3_);
     return B;
   }
 
@@ -103,6 +111,7 @@ class DcMotor {
 
  private:
   Params p_;
+  double a22_, a23_, a32_, a33_, b3_;  // -b/J, K/J, -K/L, -R/L, 1/L
 };
 
 }  // namespace plantkit

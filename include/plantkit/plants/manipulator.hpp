@@ -79,6 +79,10 @@ class Manipulator {
                                   " is not allowed: the centre of gravity must lie on the link, "
                                   "lc <= l = " + detail::format_double(p_.l) + " [m]");
     }
+    // theta'' = (u - B theta' - (M lc + m l) g cos(theta)) / I, with the divisions done once.
+    inv_inertia_ = 1.0 / p_.inertia();
+    friction_ = p_.B * inv_inertia_;
+    gravity_ = p_.first_moment() * p_.g * inv_inertia_;
   }
 
   const Params& params() const { return p_; }
@@ -87,7 +91,7 @@ class Manipulator {
     using std::cos;
     State xdot;
     xdot(0) = x(1);
-    xdot(1) = (u(0) - p_.B * x(1) - p_.first_moment() * p_.g * cos(x(0))) / p_.inertia();
+    xdot(1) = inv_inertia_ * u(0) - friction_ * x(1) - gravity_ * cos(x(0));
     return xdot;
   }
 
@@ -95,16 +99,15 @@ class Manipulator {
 
   Eigen::Matrix<T, nx, nx> dfdx(const State& x, const Input& /*u*/) const {
     using std::sin;
-    const double I = p_.inertia();
     Eigen::Matrix<T, nx, nx> A;
     A << T(0), T(1),  //
-        p_.first_moment() * p_.g * sin(x(0)) / I, T(-p_.B / I);
+        gravity_ * sin(x(0)), T(-friction_);
     return A;
   }
 
   Eigen::Matrix<T, nx, nu> dfdu(const State& /*x*/, const Input& /*u*/) const {
     Eigen::Matrix<T, nx, nu> B;
-    B << T(0), T(1.0 / p_.inertia());
+    B << T(0), T(inv_inertia_);
     return B;
   }
 
@@ -120,6 +123,7 @@ class Manipulator {
 
  private:
   Params p_;
+  double inv_inertia_, friction_, gravity_;  // 1/I, B/I, (M lc + m l) g / I
 };
 
 }  // namespace plantkit
