@@ -377,3 +377,20 @@ TEST_CASE("apps: simulate refuses bad arguments with exit 2, and a CVODE failure
   CHECK(std::count(fail.err.begin(), fail.err.end(), '\n') == 1);
   CHECK_THAT(fail.err, Catch::Contains("CV_TOO_MUCH_ACC"));
 }
+
+#if PLANTKIT_HAS_ODEINT
+TEST_CASE("apps: simulate --method dopri5 agrees with CVODE", "[apps][simulate][dopri5]") {
+  const std::vector<std::string> common{"simulate", "--x0", "2.6,0,0,0", "--t-end", "2", "--dt", "1",
+                                        "--rtol", "1e-10", "--atol", "1e-12", "--format", "json"};
+  auto with = [&](const std::string& method) {
+    auto args = common;
+    args.insert(args.end(), {"--method", method});
+    return run_json("plantkit-cart-pendulum", args);
+  };
+  const json dp = with("dopri5"), bdf = with("bdf");
+  CHECK(dp["stats"]["jac_evals"].get<long>() == 0);
+  for (std::size_t i = 0; i < 4; ++i) {
+    CHECK(dp["x"][2][i].get<double>() == Approx(bdf["x"][2][i].get<double>()).margin(1e-6));
+  }
+}
+#endif
