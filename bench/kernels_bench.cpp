@@ -14,8 +14,8 @@
 namespace {
 
 using Cart = plantkit::CartPendulum<>;
-using Motor = plantkit::DcMotor<>;
-using Arm = plantkit::Manipulator<>;
+using Motor_ = plantkit::DcMotor<>;
+using Arm_ = plantkit::Manipulator<>;
 
 // A state that the optimiser cannot see through, changed a little every iteration.
 template <class V>
@@ -32,147 +32,81 @@ void with_allocation_counter(benchmark::State& state, Body body) {
       benchmark::Counter(static_cast<double>(bench::allocations() - before), benchmark::Counter::kAvgIterations);
 }
 
-// --- f ---------------------------------------------------------------------------------------
-void plantkit_cart_f(benchmark::State& st) {
-  const Cart plant;
-  Cart::State x(0.3, -1.0, 0.2, 0.5);
-  const Cart::Input u(1.5);
+// plantkit's kernel `call(plant, x, u)` with the allocations it makes per call, and the
+// hand-written one `call(x)`, both on a state the optimiser cannot see through.
+template <class Plant, class Call>
+void plantkit_kernel(benchmark::State& st, typename Plant::State x, Call call) {
+  const Plant plant;
+  const typename Plant::Input u(1.5);
   with_allocation_counter(st, [&] {
     perturb(x);
-    benchmark::DoNotOptimize(plant.f(x, u));
+    benchmark::DoNotOptimize(call(plant, x, u));
   });
 }
-void baseline_cart_f(benchmark::State& st) {
-  Eigen::Vector4d x(0.3, -1.0, 0.2, 0.5), xd;
+template <class Vec, class Call>
+void baseline_kernel(benchmark::State& st, Vec x, Call call) {
   for (auto _ : st) {
     perturb(x);
-    baseline::Cart::f(x.data(), 1.5, xd.data());
-    benchmark::DoNotOptimize(xd);
+    benchmark::DoNotOptimize(call(x));
   }
 }
-void plantkit_cart_dfdx(benchmark::State& st) {
-  const Cart plant;
-  Cart::State x(0.3, -1.0, 0.2, 0.5);
-  const Cart::Input u(1.5);
-  with_allocation_counter(st, [&] {
-    perturb(x);
-    benchmark::DoNotOptimize(plant.dfdx(x, u));
+
+const auto f = [](const auto& p, const auto& x, const auto& u) { return p.f(x, u); };
+const auto h = [](const auto& p, const auto& x, const auto& u) { return p.h(x, u); };
+const auto dfdx = [](const auto& p, const auto& x, const auto& u) { return p.dfdx(x, u); };
+const auto dfdu = [](const auto& p, const auto& x, const auto& u) { return p.dfdu(x, u); };
+
+// Calls a baseline model's f or jac (pointer interface) and returns the result by value.
+template <class Model, int Rows, int Cols, void (*Fn)(const double*, double, double*)>
+Eigen::Matrix<double, Rows, Cols> by_value(const Eigen::Matrix<double, Model::nx, 1>& x) {
+  Eigen::Matrix<double, Rows, Cols> out;
+  Fn(x.data(), 1.5, out.data());
+  return out;
+}
+
+const Eigen::Vector4d cart_x(0.3, -1.0, 0.2, 0.5);
+const Eigen::Vector3d motor_x(0.3, -1.0, 0.2);
+const Eigen::Vector2d arm_x(0.3, -1.0);
+
+[[maybe_unused]] const bool kernels_registered = [] {
+  using benchmark::RegisterBenchmark;
+  using baseline::Arm;
+  using baseline::Motor;
+  RegisterBenchmark("plantkit_cart_f", [](benchmark::State& st) { plantkit_kernel<Cart>(st, cart_x, f); });
+  RegisterBenchmark("baseline_cart_f", [](benchmark::State& st) {
+    baseline_kernel(st, cart_x, by_value<baseline::Cart, 4, 1, &baseline::Cart::f>);
   });
-}
-void baseline_cart_dfdx(benchmark::State& st) {
-  Eigen::Vector4d x(0.3, -1.0, 0.2, 0.5);
-  Eigen::Matrix4d J;
-  for (auto _ : st) {
-    perturb(x);
-    baseline::Cart::jac(x.data(), 1.5, J.data());
-    benchmark::DoNotOptimize(J);
-  }
-}
-void plantkit_cart_dfdu(benchmark::State& st) {
-  const Cart plant;
-  Cart::State x(0.3, -1.0, 0.2, 0.5);
-  const Cart::Input u(1.5);
-  with_allocation_counter(st, [&] {
-    perturb(x);
-    benchmark::DoNotOptimize(plant.dfdu(x, u));
+  RegisterBenchmark("plantkit_cart_h", [](benchmark::State& st) { plantkit_kernel<Cart>(st, cart_x, h); });
+  RegisterBenchmark("baseline_cart_h", [](benchmark::State& st) {
+    baseline_kernel(st, cart_x, [](const Eigen::Vector4d& x) { return Eigen::Vector2d(x(0), x(2)); });
   });
-}
-void baseline_cart_dfdu(benchmark::State& st) {
-  Eigen::Vector4d x(0.3, -1.0, 0.2, 0.5);
-  for (auto _ : st) {
-    perturb(x);
-    const double s = std::sin(x(0)), c = std::cos(x(0)), D = baseline::Cart::M + baseline::Cart::m * s * s;
-    Eigen::Vector4d B(0.0, -c / (baseline::Cart::l * D), 0.0, 1.0 / D);
-    benchmark::DoNotOptimize(B);
-  }
-}
-void plantkit_cart_h(benchmark::State& st) {
-  const Cart plant;
-  Cart::State x(0.3, -1.0, 0.2, 0.5);
-  const Cart::Input u(1.5);
-  with_allocation_counter(st, [&] {
-    perturb(x);
-    benchmark::DoNotOptimize(plant.h(x, u));
+  RegisterBenchmark("plantkit_cart_dfdx", [](benchmark::State& st) { plantkit_kernel<Cart>(st, cart_x, dfdx); });
+  RegisterBenchmark("baseline_cart_dfdx", [](benchmark::State& st) {
+    baseline_kernel(st, cart_x, by_value<baseline::Cart, 4, 4, &baseline::Cart::jac>);
   });
-}
-void baseline_cart_h(benchmark::State& st) {
-  Eigen::Vector4d x(0.3, -1.0, 0.2, 0.5);
-  for (auto _ : st) {
-    perturb(x);
-    Eigen::Vector2d y(x(0), x(2));
-    benchmark::DoNotOptimize(y);
-  }
-}
-void plantkit_motor_f(benchmark::State& st) {
-  const Motor plant;
-  Motor::State x(0.3, -1.0, 0.2);
-  const Motor::Input u(1.5);
-  with_allocation_counter(st, [&] {
-    perturb(x);
-    benchmark::DoNotOptimize(plant.f(x, u));
+  RegisterBenchmark("plantkit_cart_dfdu", [](benchmark::State& st) { plantkit_kernel<Cart>(st, cart_x, dfdu); });
+  RegisterBenchmark("baseline_cart_dfdu", [](benchmark::State& st) {
+    baseline_kernel(st, cart_x, [](const Eigen::Vector4d& x) {
+      const double s = std::sin(x(0)), c = std::cos(x(0)), D = baseline::Cart::M + baseline::Cart::m * s * s;
+      return Eigen::Vector4d(0.0, -c / (baseline::Cart::l * D), 0.0, 1.0 / D);
+    });
   });
-}
-void baseline_motor_f(benchmark::State& st) {
-  Eigen::Vector3d x(0.3, -1.0, 0.2), xd;
-  for (auto _ : st) {
-    perturb(x);
-    baseline::Motor::f(x.data(), 1.5, xd.data());
-    benchmark::DoNotOptimize(xd);
-  }
-}
-void plantkit_motor_dfdx(benchmark::State& st) {
-  const Motor plant;
-  Motor::State x(0.3, -1.0, 0.2);
-  const Motor::Input u(1.5);
-  with_allocation_counter(st, [&] {
-    perturb(x);
-    benchmark::DoNotOptimize(plant.dfdx(x, u));
+  RegisterBenchmark("plantkit_motor_f", [](benchmark::State& st) { plantkit_kernel<Motor_>(st, motor_x, f); });
+  RegisterBenchmark("baseline_motor_f", [](benchmark::State& st) {
+    baseline_kernel(st, motor_x, by_value<Motor, 3, 1, &Motor::f>);
   });
-}
-void baseline_motor_dfdx(benchmark::State& st) {
-  Eigen::Vector3d x(0.3, -1.0, 0.2);
-  Eigen::Matrix3d J;
-  for (auto _ : st) {
-    perturb(x);
-    baseline::Motor::jac(x.data(), 1.5, J.data());
-    benchmark::DoNotOptimize(J);
-  }
-}
-void plantkit_arm_f(benchmark::State& st) {
-  const Arm plant;
-  Arm::State x(0.3, -1.0);
-  const Arm::Input u(1.5);
-  with_allocation_counter(st, [&] {
-    perturb(x);
-    benchmark::DoNotOptimize(plant.f(x, u));
+  RegisterBenchmark("plantkit_motor_dfdx", [](benchmark::State& st) { plantkit_kernel<Motor_>(st, motor_x, dfdx); });
+  RegisterBenchmark("baseline_motor_dfdx", [](benchmark::State& st) {
+    baseline_kernel(st, motor_x, by_value<Motor, 3, 3, &Motor::jac>);
   });
-}
-void baseline_arm_f(benchmark::State& st) {
-  Eigen::Vector2d x(0.3, -1.0), xd;
-  for (auto _ : st) {
-    perturb(x);
-    baseline::Arm::f(x.data(), 1.5, xd.data());
-    benchmark::DoNotOptimize(xd);
-  }
-}
-void plantkit_arm_dfdx(benchmark::State& st) {
-  const Arm plant;
-  Arm::State x(0.3, -1.0);
-  const Arm::Input u(1.5);
-  with_allocation_counter(st, [&] {
-    perturb(x);
-    benchmark::DoNotOptimize(plant.dfdx(x, u));
+  RegisterBenchmark("plantkit_arm_f", [](benchmark::State& st) { plantkit_kernel<Arm_>(st, arm_x, f); });
+  RegisterBenchmark("baseline_arm_f", [](benchmark::State& st) { baseline_kernel(st, arm_x, by_value<Arm, 2, 1, &Arm::f>); });
+  RegisterBenchmark("plantkit_arm_dfdx", [](benchmark::State& st) { plantkit_kernel<Arm_>(st, arm_x, dfdx); });
+  RegisterBenchmark("baseline_arm_dfdx", [](benchmark::State& st) {
+    baseline_kernel(st, arm_x, by_value<Arm, 2, 2, &Arm::jac>);
   });
-}
-void baseline_arm_dfdx(benchmark::State& st) {
-  Eigen::Vector2d x(0.3, -1.0);
-  Eigen::Matrix2d J;
-  for (auto _ : st) {
-    perturb(x);
-    baseline::Arm::jac(x.data(), 1.5, J.data());
-    benchmark::DoNotOptimize(J);
-  }
-}
+  return true;
+}();
 
 // --- linearize, analysis, Jacobian check ------------------------------------------------------
 void plantkit_cart_linearize(benchmark::State& st) {
@@ -232,22 +166,6 @@ void plantkit_cart_check_jacobians(benchmark::State& st) {
 
 }  // namespace
 
-BENCHMARK(plantkit_cart_f);
-BENCHMARK(baseline_cart_f);
-BENCHMARK(plantkit_cart_h);
-BENCHMARK(baseline_cart_h);
-BENCHMARK(plantkit_cart_dfdx);
-BENCHMARK(baseline_cart_dfdx);
-BENCHMARK(plantkit_cart_dfdu);
-BENCHMARK(baseline_cart_dfdu);
-BENCHMARK(plantkit_motor_f);
-BENCHMARK(baseline_motor_f);
-BENCHMARK(plantkit_motor_dfdx);
-BENCHMARK(baseline_motor_dfdx);
-BENCHMARK(plantkit_arm_f);
-BENCHMARK(baseline_arm_f);
-BENCHMARK(plantkit_arm_dfdx);
-BENCHMARK(baseline_arm_dfdx);
 BENCHMARK(plantkit_cart_linearize);
 BENCHMARK(baseline_cart_linearize);
 BENCHMARK(plantkit_cart_eigenvalues);

@@ -48,6 +48,18 @@ double cart_momentum(const CartPendulumParams& p, const Cart::State& x) {
   return (p.M + p.m) * x(3) + p.m * p.l * std::cos(x(0)) * x(1);
 }
 
+// Largest error of a DC motor trajectory from rest under a 2 V step at t = 1, against the exact
+// piecewise solution (0 before the step, the matrix exponential after it).
+double step_response_error(const Motor& motor, const Trajectory& tr) {
+  double worst = 0.0;
+  for (std::size_t k = 0; k < tr.t.size(); ++k) {
+    const double t = tr.t[k];
+    const Eigen::Vector3d exact = t < 1.0 ? Eigen::Vector3d::Zero() : motor_exact(motor, Eigen::Vector3d::Zero(), 2.0, t - 1.0);
+    worst = std::max(worst, (tr.x.col(static_cast<Eigen::Index>(k)) - exact).cwiseAbs().maxCoeff());
+  }
+  return worst;
+}
+
 }  // namespace
 
 TEST_CASE("simulate: the DC motor's step response equals the matrix-exponential solution", "[simulate][dc_motor]") {
@@ -165,13 +177,10 @@ TEST_CASE("simulate: a step at t = 1 with its breakpoint gives the exact piecewi
   const auto step = step_input<Motor>(1.0, Motor::Input(0.0), Motor::Input(2.0));
   const auto tr = simulate(motor, Motor::State::Zero(), step, output_times(0.0, 4.0, 0.25), tight());
   CHECK(tr.stats.restarts == 1);
-  double worst = 0.0;
   for (std::size_t k = 0; k < tr.t.size(); ++k) {
-    const double t = tr.t[k];
-    const Eigen::Vector3d exact = t < 1.0 ? Eigen::Vector3d::Zero() : motor_exact(motor, Eigen::Vector3d::Zero(), 2.0, t - 1.0);
-    worst = std::max(worst, (tr.x.col(static_cast<Eigen::Index>(k)) - exact).cwiseAbs().maxCoeff());
-    CHECK(tr.u(0, static_cast<Eigen::Index>(k)) == (t < 1.0 ? 0.0 : 2.0));  // right-continuous
+    CHECK(tr.u(0, static_cast<Eigen::Index>(k)) == (tr.t[k] < 1.0 ? 0.0 : 2.0));  // right-continuous
   }
+  const double worst = step_response_error(motor, tr);
   INFO("worst error " << worst);
   CHECK(worst <= 1e-9);
 }
@@ -282,12 +291,7 @@ TEST_CASE("simulate: Dormand-Prince honours breakpoints and refuses events", "[s
   const auto tr = simulate(motor, Motor::State::Zero(), step_input<Motor>(1.0, Motor::Input(0.0), Motor::Input(2.0)),
                            output_times(0.0, 4.0, 0.25), o);
   CHECK(tr.stats.restarts == 1);
-  double worst = 0.0;
-  for (std::size_t k = 0; k < tr.t.size(); ++k) {
-    const double t = tr.t[k];
-    const Eigen::Vector3d exact = t < 1.0 ? Eigen::Vector3d::Zero() : motor_exact(motor, Eigen::Vector3d::Zero(), 2.0, t - 1.0);
-    worst = std::max(worst, (tr.x.col(static_cast<Eigen::Index>(k)) - exact).cwiseAbs().maxCoeff());
-  }
+  const double worst = step_response_error(motor, tr);
   INFO("worst error " << worst);
   CHECK(worst <= 1e-8);
   std::vector<Event<Motor>> events{{[](double, const Motor::State& x) { return x(0) - 0.1; }, Direction::rising,
