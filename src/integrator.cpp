@@ -195,13 +195,19 @@ struct Integrator::Impl {
 
 namespace {
 
-void validate(const OdeSystem& sys, const double* x0, const std::vector<double>& times, const SimulationOptions& opt) {
-  using detail::format_double;
+void validate_system(const OdeSystem& sys, const SimulationOptions& opt) {
   const auto bad = [](const std::string& what) { throw std::invalid_argument("simulate: " + what); };
   if (sys.nx <= 0 || !sys.rhs || !sys.input || (opt.method == Method::bdf && !sys.jac)) bad("incomplete system");
   if (sys.event_directions.size() != sys.event_actions.size() || (!sys.event_directions.empty() && !sys.events)) {
     bad("incomplete event list");
   }
+}
+
+}  // namespace
+
+void validate_simulation(int nx, const double* x0, const std::vector<double>& times, const SimulationOptions& opt) {
+  using detail::format_double;
+  const auto bad = [](const std::string& what) { throw std::invalid_argument("simulate: " + what); };
   if (times.empty()) bad("times must hold at least the start time");
   for (std::size_t k = 0; k < times.size(); ++k) {
     if (!std::isfinite(times[k])) bad("times[" + std::to_string(k) + "] = " + format_double(times[k]) + " is not finite");
@@ -210,7 +216,7 @@ void validate(const OdeSystem& sys, const double* x0, const std::vector<double>&
           " after " + format_double(times[k - 1]));
     }
   }
-  for (int i = 0; i < sys.nx; ++i) {
+  for (int i = 0; i < nx; ++i) {
     if (!std::isfinite(x0[i])) bad("x0[" + std::to_string(i) + "] = " + format_double(x0[i]) + " is not finite");
   }
   const auto positive = [&](double v, const std::string& name) {
@@ -220,9 +226,9 @@ void validate(const OdeSystem& sys, const double* x0, const std::vector<double>&
   if (opt.atol_per_state.empty()) {
     positive(opt.atol, "atol");
   } else {
-    if (static_cast<int>(opt.atol_per_state.size()) != sys.nx) {
+    if (static_cast<int>(opt.atol_per_state.size()) != nx) {
       bad("atol_per_state has " + std::to_string(opt.atol_per_state.size()) + " entries for " +
-          std::to_string(sys.nx) + " states");
+          std::to_string(nx) + " states");
     }
     for (std::size_t i = 0; i < opt.atol_per_state.size(); ++i) positive(opt.atol_per_state[i], "atol_per_state[" + std::to_string(i) + "]");
   }
@@ -231,7 +237,7 @@ void validate(const OdeSystem& sys, const double* x0, const std::vector<double>&
   if (!(opt.initial_step >= 0.0) || !std::isfinite(opt.initial_step)) {
     bad("initial_step = " + format_double(opt.initial_step) + " must be finite and >= 0");
   }
-  const int top = opt.method == Method::bdf ? 5 : 12;
+  const int top = opt.method == Method::bdf ? 5 : opt.method == Method::adams ? 12 : 0;
   if (opt.max_order < 0 || opt.max_order > top) {
     bad("max_order = " + std::to_string(opt.max_order) + " must be in [0, " + std::to_string(top) + "] for this method");
   }
@@ -244,8 +250,6 @@ void validate(const OdeSystem& sys, const double* x0, const std::vector<double>&
   }
 }
 
-}  // namespace
-
 Integrator::Integrator() : impl_(std::make_unique<Impl>()) {}
 Integrator::~Integrator() = default;
 Integrator::Integrator(Integrator&&) noexcept = default;
@@ -253,7 +257,8 @@ Integrator& Integrator::operator=(Integrator&&) noexcept = default;
 
 Trajectory Integrator::run(const OdeSystem& sys, const double* x0, const std::vector<double>& times,
                            const SimulationOptions& opt) {
-  validate(sys, x0, times, opt);
+  validate_system(sys, opt);
+  validate_simulation(sys.nx, x0, times, opt);
   Impl& im = *impl_;
   const double t0 = times.front();
 

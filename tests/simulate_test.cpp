@@ -48,16 +48,25 @@ double cart_momentum(const CartPendulumParams& p, const Cart::State& x) {
   return (p.M + p.m) * x(3) + p.m * p.l * std::cos(x(0)) * x(1);
 }
 
-// Largest error of a DC motor trajectory from rest under a 2 V step at t = 1, against the exact
-// piecewise solution (0 before the step, the matrix exponential after it).
-double step_response_error(const Motor& motor, const Trajectory& tr) {
+// Largest max-norm error of a trajectory against exact(t) at its output times; relative to
+// max(1, |exact(t)|) if asked.
+template <class Exact>
+double worst_error(const Trajectory& tr, const Exact& exact, bool relative = false) {
   double worst = 0.0;
   for (std::size_t k = 0; k < tr.t.size(); ++k) {
-    const double t = tr.t[k];
-    const Eigen::Vector3d exact = t < 1.0 ? Eigen::Vector3d::Zero() : motor_exact(motor, Eigen::Vector3d::Zero(), 2.0, t - 1.0);
-    worst = std::max(worst, (tr.x.col(static_cast<Eigen::Index>(k)) - exact).cwiseAbs().maxCoeff());
+    const Eigen::VectorXd e = exact(tr.t[k]);
+    const double err = (tr.x.col(static_cast<Eigen::Index>(k)) - e).cwiseAbs().maxCoeff();
+    worst = std::max(worst, relative ? err / std::max(1.0, e.norm()) : err);
   }
   return worst;
+}
+
+// Error of a DC motor trajectory from rest under a 2 V step at t = 1, against the exact
+// piecewise solution (0 before the step, the matrix exponential after it).
+double step_response_error(const Motor& motor, const Trajectory& tr) {
+  return worst_error(tr, [&](double t) -> Eigen::Vector3d {
+    return t < 1.0 ? Eigen::Vector3d::Zero() : motor_exact(motor, Eigen::Vector3d::Zero(), 2.0, t - 1.0);
+  });
 }
 
 }  // namespace
@@ -68,11 +77,7 @@ TEST_CASE("simulate: the DC motor's step response equals the matrix-exponential 
     const Eigen::Vector3d x0(0.3, -1.0, 0.5);
     const auto tr = simulate(motor, x0, constant_input<Motor>(Motor::Input(1.0)), output_times(0.0, 5.0, 0.05), tight(method));
     REQUIRE(tr.t.size() == 101);
-    double worst = 0.0;
-    for (std::size_t k = 0; k < tr.t.size(); ++k) {
-      const Eigen::Vector3d exact = motor_exact(motor, x0, 1.0, tr.t[k]);
-      worst = std::max(worst, (tr.x.col(static_cast<Eigen::Index>(k)) - exact).cwiseAbs().maxCoeff() / std::max(1.0, exact.norm()));
-    }
+    const double worst = worst_error(tr, [&](double t) { return motor_exact(motor, x0, 1.0, t); }, /*relative=*/true);
     INFO("method " << (method == Method::bdf ? "bdf" : "adams") << ": worst relative error " << worst);
     CHECK(worst <= 1e-9);  // rtol 1e-12: global error a small multiple of it
     CHECK(tr.u.row(0).isConstant(1.0));
@@ -255,10 +260,7 @@ TEST_CASE("simulate: Dormand-Prince matches the exact DC motor and CVODE to the 
   const Eigen::Vector3d x0(0.3, -1.0, 0.5);
   const auto tr = simulate(motor, x0, constant_input<Motor>(Motor::Input(1.0)), output_times(0.0, 5.0, 0.05), o);
   REQUIRE(tr.t.size() == 101);
-  double worst = 0.0;
-  for (std::size_t k = 0; k < tr.t.size(); ++k) {
-    worst = std::max(worst, (tr.x.col(static_cast<Eigen::Index>(k)) - motor_exact(motor, x0, 1.0, tr.t[k])).cwiseAbs().maxCoeff());
-  }
+  const double worst = worst_error(tr, [&](double t) { return motor_exact(motor, x0, 1.0, t); });
   INFO("worst error " << worst << ", steps " << tr.stats.steps);
   CHECK(worst <= 1e-7);
   CHECK(tr.stats.steps > 0);

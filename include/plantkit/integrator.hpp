@@ -123,6 +123,11 @@ struct OdeSystem {
   std::vector<EventAction> event_actions;
 };
 
+/// Checks what every method needs: x0 finite, times finite and strictly increasing, tolerances
+/// finite and > 0, step options >= 0, max_order within the method's, stop time not before the end.
+/// @throws std::invalid_argument naming the argument.
+void validate_simulation(int nx, const double* x0, const std::vector<double>& times, const SimulationOptions& opt);
+
 /// Owns every SUNDIALS object of one simulation setup and re-initialises it for each run
 /// (CVodeReInit), so that many runs share one allocation.
 class Integrator {

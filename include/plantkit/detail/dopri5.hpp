@@ -32,26 +32,14 @@ Trajectory run_dopri5(const Rhs& rhs, const Record& record_input, int nu, const 
                       const std::vector<double>& times, const SimulationOptions& opt) {
   namespace odeint = boost::numeric::odeint;
   using Stepper = odeint::runge_kutta_dopri5<State, double, State, double, odeint::vector_space_algebra>;
-  const auto bad = [](const std::string& what) { throw std::invalid_argument("simulate (dopri5): " + what); };
-  if (times.empty()) bad("times must hold at least the start time");
-  for (std::size_t k = 0; k < times.size(); ++k) {
-    if (!std::isfinite(times[k]) || (k > 0 && !(times[k] > times[k - 1]))) bad("times must be finite and increase strictly");
-  }
-  if (!(opt.rtol > 0.0) || !std::isfinite(opt.rtol)) bad("rtol = " + format_double(opt.rtol) + " must be finite and > 0");
-  if (!(opt.atol > 0.0) || !std::isfinite(opt.atol)) bad("atol = " + format_double(opt.atol) + " must be finite and > 0");
-  if (!opt.atol_per_state.empty()) bad("per-state absolute tolerances need a CVODE method (bdf or adams)");
-  if (opt.max_steps <= 0) bad("max_steps must be > 0");
-  if (!(opt.max_step >= 0.0) || !(opt.initial_step >= 0.0) || !std::isfinite(opt.initial_step)) {
-    bad("max_step and initial_step must be >= 0");
-  }
-  if (opt.stop_time && (!std::isfinite(*opt.stop_time) || *opt.stop_time < times.back())) {
-    bad("stop_time must be finite and not before the last output time");
+  validate_simulation(static_cast<int>(x0.size()), x0.data(), times, opt);
+  if (!opt.atol_per_state.empty()) {
+    throw std::invalid_argument("simulate: per-state absolute tolerances need a CVODE method (bdf or adams)");
   }
 
   const double t0 = times.front(), t_last = times.back();
   std::vector<double> ends;  // segment ends: breakpoints inside (t0, t_last), then t_last
   for (double b : opt.breakpoints) {
-    if (!std::isfinite(b)) bad("breakpoint " + format_double(b) + " is not finite");
     if (b > t0 && b < t_last) ends.push_back(b);
   }
   std::sort(ends.begin(), ends.end());
