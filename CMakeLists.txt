@@ -30,7 +30,7 @@ target_compile_options(plantkit_warnings INTERFACE
 
 add_library(plantkit
   src/analysis.cpp
-  src/state_space.cpp
+  src/linear_model.cpp
   src/structure.cpp
   src/transfer_function.cpp
   src/format.cpp

@@ -65,7 +65,7 @@ void add_equilibria(Exercise& e, const std::vector<Equilibrium<P>>& eqs) {
   e.text += "equilibria (found by trim, then linearised):\n";
   for (const auto& q : eqs) {
     e.text += "  " + q.name + ": x = [" + text_values(q.point.x, infos(P::states)) + "], u = [" +
-              text_values(q.point.u, infos(P::inputs)) + "], max |f| = " + num(q.point.residual_norm) +
+              text_values(q.point.u, infos(P::inputs)) + "], max |f| = " + format_short(q.point.residual_norm) +
               "\n    " + std::string(to_string(q.stab.verdict)) + ": " + q.stab.reason + "\n";
     Json j;
     j["name"] = q.name;
@@ -97,14 +97,14 @@ Exercise dc_motor_1_1() {
   e.text = linearization_text(plant, model, a, names);
   // The motor is linear: the characteristic polynomial is s ((J s + b)(L s + R) + K^2) / (J L).
   const Eigen::VectorXd cp = characteristic_polynomial(model.A);
-  e.text += "characteristic polynomial det(sI - A) = " + text_polynomial(cp) + "\n  (= s ((J s + b)(L s + R) + K^2) / (J L), with (J R + b L)/(J L) = " +
-            num((p.J * p.R + p.b * p.L) / (p.J * p.L)) + ", (b R + K^2)/(J L) = " +
-            num((p.b * p.R + p.K * p.K) / (p.J * p.L)) + ")\n";
+  e.text += "characteristic polynomial det(sI - A) = " + format_polynomial(cp) + "\n  (= s ((J s + b)(L s + R) + K^2) / (J L), with (J R + b L)/(J L) = " +
+            format_short((p.J * p.R + p.b * p.L) / (p.J * p.L)) + ", (b R + K^2)/(J L) = " +
+            format_short((p.b * p.R + p.K * p.K) / (p.J * p.L)) + ")\n";
   // The notes' closed forms, evaluated from the parameters (the tests compare them with G).
   const Eigen::Vector3d q(p.J * p.L, p.J * p.R + p.b * p.L, p.b * p.R + p.K * p.K);  // (L s + R)(J s + b) + K^2
-  e.text += "closed forms: G_theta = K / (s ((L s + R)(J s + b) + K^2)) = " + num(p.K) + " / (s (" +
-            text_polynomial(q) + ")), G_omega = K / ((L s + R)(J s + b) + K^2) = " + num(p.K) + " / (" +
-            text_polynomial(q) + ")\n";
+  e.text += "closed forms: G_theta = K / (s ((L s + R)(J s + b) + K^2)) = " + format_short(p.K) + " / (s (" +
+            format_polynomial(q) + ")), G_omega = K / ((L s + R)(J s + b) + K^2) = " + format_short(p.K) + " / (" +
+            format_polynomial(q) + ")\n";
   e.json["linearization"] = linearization_json(plant, model, a, names);
   e.json["characteristic_polynomial"] = json_vector(cp);
   return e;
@@ -151,8 +151,8 @@ Exercise manipulator_1_3() {
               "state x = [theta, theta_dot], input u = [u], output y = [theta]"},
              parameters_text<Manipulator<>>(p),
              Json::object()};
-  e.text += "inertia M lc^2 + m l^2 = " + num(p.inertia()) + " kg m^2, gravity moment (M lc + m l) g = " +
-            num(p.first_moment() * p.g) + " N m (the largest torque that can hold the link at rest)\n";
+  e.text += "inertia M lc^2 + m l^2 = " + format_short(p.inertia()) + " kg m^2, gravity moment (M lc + m l) g = " +
+            format_short(p.first_moment() * p.g) + " N m (the largest torque that can hold the link at rest)\n";
   e.json["parameters"] = parameters_json<Manipulator<>>(p);
   e.json["inertia"] = p.inertia();
   const auto at = [](double theta_guess) {
@@ -181,16 +181,16 @@ Exercise cart_pendulum_1_4() {
              {},
              linearization_text(plant, model, a, names),
              Json::object()};
-  e.text += "closed forms: A21 = (M + m) g / (M l) = " + num((p.M + p.m) * p.g / (p.M * p.l)) +
-            ", A41 = -m g / M = " + num(-p.m * p.g / p.M) + ", B2 = -1 / (M l) = " + num(-1.0 / (p.M * p.l)) +
-            ", B4 = 1 / M = " + num(1.0 / p.M) + "\n";
+  e.text += "closed forms: A21 = (M + m) g / (M l) = " + format_short((p.M + p.m) * p.g / (p.M * p.l)) +
+            ", A41 = -m g / M = " + format_short(-p.m * p.g / p.M) + ", B2 = -1 / (M l) = " + format_short(-1.0 / (p.M * p.l)) +
+            ", B4 = 1 / M = " + format_short(1.0 / p.M) + "\n";
   const double a21 = (p.M + p.m) * p.g / (p.M * p.l);
-  e.text += "  F1 = -(1/(M l)) / (s^2 - (M + m) g/(M l)) = " + num(-1.0 / (p.M * p.l)) + " / (s^2 - " + num(a21) +
+  e.text += "  F1 = -(1/(M l)) / (s^2 - (M + m) g/(M l)) = " + format_short(-1.0 / (p.M * p.l)) + " / (s^2 - " + format_short(a21) +
             "): second order, the cart's double pole at 0 cancels (unobservable from theta)\n";
   e.text += "  F2 = (s^2 - g/l) / (M s^2 (s^2 - (M + m) g/(M l))) = (" +
-            text_polynomial(Eigen::Vector3d(1.0 / p.M, 0.0, -p.g / (p.l * p.M))) + ") / (s^2 (s^2 - " + num(a21) +
+            format_polynomial(Eigen::Vector3d(1.0 / p.M, 0.0, -p.g / (p.l * p.M))) + ") / (s^2 (s^2 - " + format_short(a21) +
             ")): two real zeros +-sqrt(g/l) = +-" +
-            num(std::sqrt(p.g / p.l)) + "\n";
+            format_short(std::sqrt(p.g / p.l)) + "\n";
   e.json["linearization"] = linearization_json(plant, model, a, names);
   return e;
 }
@@ -206,10 +206,10 @@ Exercise manipulator_1_5() {
              "Find the input u0 that holds the link at rest at theta_bar = pi/4, linearise there, find "
              "the transfer function G_p = theta/u and judge the stability of the linear model.",
              {},
-             "u0 = " + num(op.u0(0)) + " N m holds the link at rest at theta_bar = pi/4 (found by trim)\n" +
+             "u0 = " + format_short(op.u0(0)) + " N m holds the link at rest at theta_bar = pi/4 (found by trim)\n" +
                  linearization_text(plant, model, a, names),
              Json::object()};
-  e.text += "characteristic polynomial det(sI - A) = " + text_polynomial(cp) + "\n";
+  e.text += "characteristic polynomial det(sI - A) = " + format_polynomial(cp) + "\n";
   e.text += cp(2) < 0 ? "  its constant term is negative, so it has one positive real root: unstable\n"
                        : "  its constant term is not negative\n";
   e.text += "  (B acts on the deviation u - u0: u0 shifts the input and never enters B)\n";
@@ -221,10 +221,10 @@ Exercise manipulator_1_5() {
   const auto op_notes = exercise_point(plant_notes);
   const auto model_notes = linearize(plant_notes, op_notes.x0, op_notes.u0);
   const TransferFunction gp_notes = transfer_function(StateSpace(model_notes), 0, 0);
-  e.text += "with M = 3.5, m = 0.6 (the values the notes' numbers match): u0 = " + num(op_notes.u0(0)) +
-            ", A21 = " + num(model_notes.A(1, 0)) + ", A22 = " + num(model_notes.A(1, 1)) +
-            ", B2 = " + num(model_notes.B(1, 0)) + ", G_p = " + num(gp_notes.gain) + " / (" +
-            text_polynomial(gp_notes.den) + ")\n";
+  e.text += "with M = 3.5, m = 0.6 (the values the notes' numbers match): u0 = " + format_short(op_notes.u0(0)) +
+            ", A21 = " + format_short(model_notes.A(1, 0)) + ", A22 = " + format_short(model_notes.A(1, 1)) +
+            ", B2 = " + format_short(model_notes.B(1, 0)) + ", G_p = " + format_short(gp_notes.gain) + " / (" +
+            format_polynomial(gp_notes.den) + ")\n";
   e.json["linearization"] = linearization_json(plant, model, a, names);
   e.json["characteristic_polynomial"] = json_vector(cp);
   return e;

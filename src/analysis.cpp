@@ -9,7 +9,7 @@
 #include <Eigen/SVD>
 
 #include "eigen_clusters.hpp"
-#include "plantkit/detail/format.hpp"
+#include "plantkit/format.hpp"
 #include "plantkit/transfer_function.hpp"
 
 namespace plantkit {
@@ -66,7 +66,7 @@ std::string_view to_string(Stability s) {
 StabilityReport stability(const Eigen::Ref<const Eigen::MatrixXd>& A, const StabilityOptions& opt) {
   if (!(opt.tolerance > 0.0) || !std::isfinite(opt.tolerance)) {
     throw std::invalid_argument("stability: tolerance must be finite and > 0, got " +
-                                detail::format_double(opt.tolerance));
+                                format_double(opt.tolerance));
   }
   StabilityReport rep;
   rep.eigenvalues = eigenvalues(A);

@@ -1,10 +1,11 @@
-#include "plantkit/detail/format.hpp"
+#include "plantkit/format.hpp"
 
 #include <array>
 #include <charconv>
 #include <cmath>
+#include <cstdio>
 
-namespace plantkit::detail {
+namespace plantkit {
 
 std::string format_double(double v) {
   if (std::isnan(v)) return "nan";
@@ -14,4 +15,35 @@ std::string format_double(double v) {
   return std::string(buf.data(), res.ptr);
 }
 
-}  // namespace plantkit::detail
+std::string format_short(double v, int digits) {
+  if (v == 0.0) v = 0.0;  // no "-0"
+  std::array<char, 40> buf{};
+  std::snprintf(buf.data(), buf.size(), "%.*g", digits, v);
+  return buf.data();
+}
+
+std::string format_short(std::complex<double> z, int digits) {
+  if (z.imag() == 0.0) return format_short(z.real(), digits);
+  const std::string im = format_short(std::abs(z.imag()), digits) + "i";
+  if (z.real() == 0.0) return (z.imag() < 0 ? "-" : "") + im;
+  return format_short(z.real(), digits) + (z.imag() < 0 ? " - " : " + ") + im;
+}
+
+std::string format_polynomial(const Eigen::Ref<const Eigen::VectorXd>& coeffs, std::string_view var, int digits) {
+  std::string out;
+  const Eigen::Index n = coeffs.size() - 1;
+  for (Eigen::Index k = 0; k <= n; ++k) {
+    const double c = coeffs(k);
+    if (c == 0.0 && !(k == n && out.empty())) continue;
+    const Eigen::Index power = n - k;
+    const double mag = std::abs(c);
+    if (out.empty()) out += c < 0 ? "-" : "";
+    else out += c < 0 ? " - " : " + ";
+    if (mag != 1.0 || power == 0) out += format_short(mag, digits) + (power ? " " : "");
+    if (power >= 1) out += std::string(var);
+    if (power >= 2) out += "^" + std::to_string(power);
+  }
+  return out.empty() ? "0" : out;
+}
+
+}  // namespace plantkit

@@ -16,7 +16,7 @@
 #include <sunmatrix/sunmatrix_dense.h>
 #include <sunnonlinsol/sunnonlinsol_fixedpoint.h>
 
-#include "plantkit/detail/format.hpp"
+#include "plantkit/format.hpp"
 
 namespace plantkit::detail {
 namespace {
@@ -206,7 +206,6 @@ void validate_system(const OdeSystem& sys, const SimulationOptions& opt) {
 }  // namespace
 
 void validate_simulation(int nx, const double* x0, const std::vector<double>& times, const SimulationOptions& opt) {
-  using detail::format_double;
   const auto bad = [](const std::string& what) { throw std::invalid_argument("simulate: " + what); };
   if (times.empty()) bad("times must hold at least the start time");
   for (std::size_t k = 0; k < times.size(); ++k) {
@@ -376,7 +375,6 @@ Trajectory Integrator::run(const OdeSystem& sys, const double* x0, const std::ve
 namespace plantkit {
 
 std::vector<double> output_times(double t0, double t_end, double dt) {
-  using detail::format_double;
   if (!std::isfinite(t0) || !std::isfinite(t_end) || !(t_end > t0)) {
     throw std::invalid_argument("output_times: need finite t0 < t_end, got t0 = " + format_double(t0) +
                                 ", t_end = " + format_double(t_end));

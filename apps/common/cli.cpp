@@ -6,7 +6,7 @@
 #include <system_error>
 
 #include "common/signals.hpp"
-#include "plantkit/detail/format.hpp"
+#include "plantkit/format.hpp"
 
 namespace plantkit::apps {
 

@@ -104,7 +104,7 @@ int plant_main(int argc, char** argv, const PlantAppSpec& spec) {
     const Analysis analysis = analyze(StateSpace(model));
     if (!model.is_equilibrium()) {
       std::cerr << spec.program << ": warning: the operating point is not an equilibrium: max |f(x0, u0)| = "
-                << num(model.residual.cwiseAbs().maxCoeff()) << "; A, B describe an affine model\n";
+                << format_short(model.residual.cwiseAbs().maxCoeff()) << "; A, B describe an affine model\n";
     }
     if (format == "json") return linearization_json(plant, model, analysis).dump(2) + "\n";
     return std::string(P::name) + ": linearisation " + op.how + "\n" +

@@ -6,20 +6,6 @@
 
 namespace plantkit::apps {
 
-std::string num(double v) {
-  if (v == 0.0) v = 0.0;  // no "-0"
-  char buf[32];
-  std::snprintf(buf, sizeof buf, "%.6g", v);
-  return buf;
-}
-
-std::string num(std::complex<double> z) {
-  if (z.imag() == 0.0) return num(z.real());
-  const std::string im = num(std::abs(z.imag())) + "i";
-  if (z.real() == 0.0) return (z.imag() < 0 ? "-" : "") + im;
-  return num(z.real()) + (z.imag() < 0 ? " - " : " + ") + im;
-}
-
 namespace {
 double clean(double v) { return v == 0.0 ? 0.0 : v; }  // JSON: 0.0, never -0.0
 }  // namespace
@@ -70,7 +56,7 @@ std::string text_values(const Eigen::Ref<const Eigen::VectorXd>& v, const std::v
   std::string out;
   for (Eigen::Index i = 0; i < v.size(); ++i) {
     const auto& s = info[static_cast<std::size_t>(i)];
-    out += (i ? ", " : "") + std::string(s.name) + " = " + num(v(i)) + " " + std::string(s.unit);
+    out += (i ? ", " : "") + std::string(s.name) + " = " + format_short(v(i)) + " " + std::string(s.unit);
   }
   return out;
 }
@@ -91,25 +77,8 @@ std::string text_matrix(std::string_view title, const Eigen::Ref<const Eigen::Ma
     std::string label = "  " + row_labels[static_cast<std::size_t>(r)];
     label.resize(label_width, ' ');
     out += label;
-    for (Eigen::Index c = 0; c < M.cols(); ++c) out += pad_left(num(M(r, c)), width);
+    for (Eigen::Index c = 0; c < M.cols(); ++c) out += pad_left(format_short(M(r, c)), width);
     out += "\n";
-  }
-  return out;
-}
-
-std::string text_polynomial(const Eigen::Ref<const Eigen::VectorXd>& coeffs, std::string_view var) {
-  std::string out;
-  const Eigen::Index n = coeffs.size() - 1;
-  for (Eigen::Index k = 0; k <= n; ++k) {
-    const double c = coeffs(k);
-    if (c == 0.0 && !(k == n && out.empty())) continue;
-    const Eigen::Index power = n - k;
-    const double mag = std::abs(c);
-    if (out.empty()) out += c < 0 ? "-" : "";
-    else out += c < 0 ? " - " : " + ";
-    if (mag != 1.0 || power == 0) out += num(mag) + (power ? " " : "");
-    if (power >= 1) out += std::string(var);
-    if (power >= 2) out += "^" + std::to_string(power);
   }
   return out;
 }
@@ -121,7 +90,7 @@ std::string list(const Eigen::VectorXcd& v) {
   std::string out;
   for (Eigen::Index i = 0; i < v.size(); ++i) {
     if (i) out += ", ";
-    out += num(v(i));
+    out += format_short(v(i));
   }
   return out;
 }
@@ -132,7 +101,7 @@ std::string factored(const Eigen::VectorXd& c, bool parenthesise) {
   while (k + 1 < c.size() && c(c.size() - 1 - k) == 0.0) ++k;
   const Eigen::VectorXd rest = c.head(c.size() - k);
   std::string s_part = k == 0 ? "" : (k == 1 ? "s" : "s^" + std::to_string(k));
-  const std::string r = text_polynomial(rest);
+  const std::string r = format_polynomial(rest);
   if (k > 0 && rest.size() == 1 && rest(0) == 1.0) return s_part;
   const bool several = rest.size() > 1 && (rest.tail(rest.size() - 1).array() != 0.0).any();
   if (k == 0) return several && parenthesise ? "(" + r + ")" : r;
@@ -145,12 +114,12 @@ std::string yes_no(bool b) { return b ? "yes" : "no"; }
 std::string rank_test_text(const RankTest& t) {
   std::string out = t.method + ": ";
   if (t.weakest_mode) {
-    out += "smallest sigma_n / scale " + num(t.smallest_singular_value) + " at lambda = " + num(*t.weakest_mode);
+    out += "smallest sigma_n / scale " + format_short(t.smallest_singular_value) + " at lambda = " + format_short(*t.weakest_mode);
   } else {
     out += "rank " + std::to_string(t.rank) + " of " + std::to_string(t.required) + ", sigma_min / sigma_max " +
-           num(t.smallest_singular_value);
+           format_short(t.smallest_singular_value);
   }
-  return out + " (tolerance " + num(t.tolerance) + ")";
+  return out + " (tolerance " + format_short(t.tolerance) + ")";
 }
 
 Json rank_test_json(const RankTest& t) {
@@ -183,14 +152,14 @@ std::string text_transfer_function(const TransferFunction& tf, const ChannelName
     out += factored(tf.num, tf.den.size() > 1 && tf.num.size() > 1);
     if (tf.den.size() > 1) out += " / " + factored(tf.den, true);
   }
-  out += "\n    zeros: " + list(tf.zeros) + "; poles: " + list(tf.poles) + "; gain " + num(tf.gain) +
-         "; DC gain " + (tf.dc_gain ? num(*tf.dc_gain) : std::string("infinite (pole at 0)")) + "\n";
+  out += "\n    zeros: " + list(tf.zeros) + "; poles: " + list(tf.poles) + "; gain " + format_short(tf.gain) +
+         "; DC gain " + (tf.dc_gain ? format_short(*tf.dc_gain) : std::string("infinite (pole at 0)")) + "\n";
   if (!tf.pole_info.empty()) {
     out += "    poles' natural frequency [rad/s] and damping:";
     for (std::size_t i = 0; i < tf.pole_info.size(); ++i) {
       const auto& p = tf.pole_info[i];
-      out += std::string(i ? "," : "") + " " + num(p.natural_frequency) + " (" +
-             (p.damping ? num(*p.damping) : std::string("-")) + ")";
+      out += std::string(i ? "," : "") + " " + format_short(p.natural_frequency) + " (" +
+             (p.damping ? format_short(*p.damping) : std::string("-")) + ")";
     }
     out += "\n";
   }
@@ -244,7 +213,7 @@ Json json_structure_tests(const Analysis& a) {
 
 std::string text_stability(const StabilityReport& s) {
   std::string out = "eigenvalues of A:";
-  for (Eigen::Index i = 0; i < s.eigenvalues.size(); ++i) out += (i ? ", " : " ") + num(s.eigenvalues(i));
+  for (Eigen::Index i = 0; i < s.eigenvalues.size(); ++i) out += (i ? ", " : " ") + format_short(s.eigenvalues(i));
   out += "\nstability: " + std::string(to_string(s.verdict)) + ": " + s.reason + "\n";
   return out;
 }

@@ -11,17 +11,13 @@
 
 #include "common/signals.hpp"
 #include "plantkit/analysis.hpp"
+#include "plantkit/format.hpp"
 #include "plantkit/linearize.hpp"
 #include "plantkit/plant.hpp"
 
 namespace plantkit::apps {
 
 using Json = nlohmann::ordered_json;  // keeps the key order of DESIGN.md
-
-/// A number for people: 6 significant digits, never "-0".
-std::string num(double v);
-/// A complex number for people: "-1.5", "0.25 + 3i".
-std::string num(std::complex<double> z);
 
 Json json_vector(const Eigen::Ref<const Eigen::VectorXd>& v);
 Json json_matrix(const Eigen::Ref<const Eigen::MatrixXd>& M);  // row-major: [[row 0], [row 1], ...]
@@ -39,9 +35,6 @@ std::string text_values(const Eigen::Ref<const Eigen::VectorXd>& v, const std::v
 std::string text_matrix(std::string_view title, const Eigen::Ref<const Eigen::MatrixXd>& M,
                         const std::vector<std::string>& row_labels,
                         const std::vector<std::string>& col_labels);
-
-/// A real polynomial, highest power first, as text: "s^2 + 0.0046 s - 8.56558" (zero terms left out).
-std::string text_polynomial(const Eigen::Ref<const Eigen::VectorXd>& coeffs, std::string_view var = "s");
 
 /// The eigenvalues and the stability verdict with its reason, as text.
 std::string text_stability(const StabilityReport& s);
@@ -72,7 +65,7 @@ template <ParametrizedPlant P>
 std::string parameters_text(const typename P::Params& p) {
   std::string out = "parameters:\n";
   for (const auto& info : P::Params::info()) {
-    std::string v = std::string(info.name) + " = " + num(p.*info.member) + " " + std::string(info.unit);
+    std::string v = std::string(info.name) + " = " + format_short(p.*info.member) + " " + std::string(info.unit);
     v.resize(std::max<std::size_t>(v.size() + 2, 22), ' ');
     out += "  " + v + std::string(info.description) + "\n";
   }
@@ -138,7 +131,7 @@ std::string linearization_text(const P& plant, const LinearModelOf<P>& m, const 
   out += "  u0 = [" + text_values(m.u0, infos(P::inputs)) + "]\n";
   out += "  y0 = [" + text_values(m.y0, infos(P::outputs)) + "]\n";
   out += "  f(x0, u0) = [";
-  for (Eigen::Index i = 0; i < m.residual.size(); ++i) out += (i ? ", " : "") + num(m.residual(i));
+  for (Eigen::Index i = 0; i < m.residual.size(); ++i) out += (i ? ", " : "") + format_short(m.residual(i));
   out += m.is_equilibrium() ? "]  (an equilibrium)\n"
                             : "]  (NOT an equilibrium: the model below is affine, x' ~ f(x0,u0) + A dx + B du)\n";
   out += "linearised model: dx' = A dx + B du, dy = C dx + D du  (dx = x - x0, du = u - u0, dy = y - y0)\n";

@@ -1,7 +1,7 @@
 #include <cmath>
 
 #include "common/plant_app.hpp"
-#include "plantkit/detail/format.hpp"
+#include "plantkit/format.hpp"
 
 namespace plantkit::apps {
 
@@ -49,9 +49,9 @@ std::string trajectory_csv(const Trajectory& tr, const std::vector<std::string_v
   std::string out = "t," + join(states) + "," + join(inputs) + "\n";
   for (std::size_t k = 0; k < tr.t.size(); ++k) {
     const auto c = static_cast<Eigen::Index>(k);
-    out += detail::format_double(tr.t[k]);
-    for (Eigen::Index i = 0; i < tr.x.rows(); ++i) out += "," + detail::format_double(tr.x(i, c) + 0.0);
-    for (Eigen::Index i = 0; i < tr.u.rows(); ++i) out += "," + detail::format_double(tr.u(i, c) + 0.0);
+    out += format_double(tr.t[k]);
+    for (Eigen::Index i = 0; i < tr.x.rows(); ++i) out += "," + format_double(tr.x(i, c) + 0.0);
+    for (Eigen::Index i = 0; i < tr.u.rows(); ++i) out += "," + format_double(tr.u(i, c) + 0.0);
     out += "\n";
   }
   return out;

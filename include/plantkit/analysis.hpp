@@ -14,7 +14,7 @@
 #include <Eigen/Eigenvalues>
 
 #include "plantkit/linearize.hpp"
-#include "plantkit/state_space.hpp"
+#include "plantkit/linear_model.hpp"
 #include "plantkit/structure.hpp"
 #include "plantkit/transfer_function.hpp"
 

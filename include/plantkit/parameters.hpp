@@ -8,7 +8,7 @@
 #include <string>
 #include <string_view>
 
-#include "plantkit/detail/format.hpp"
+#include "plantkit/format.hpp"
 #include "plantkit/plant.hpp"
 
 namespace plantkit {
@@ -27,7 +27,7 @@ void validate_parameters(const Params& p, std::string_view plant) {
     if (!ok) {
       throw std::invalid_argument(std::string(plant) + " parameter " + std::string(info.name) +
                                   " (" + std::string(info.description) + ") = " +
-                                  detail::format_double(v) + " is not allowed: it must be finite and " +
+                                  format_double(v) + " is not allowed: it must be finite and " +
                                   std::string(to_string(info.bound)) + " [" +
                                   std::string(info.unit) + "]");
     }

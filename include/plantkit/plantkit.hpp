@@ -14,6 +14,6 @@
 #include "plantkit/simulate.hpp"
 #include "plantkit/trim.hpp"
 #include "plantkit/version.hpp"
-#include "plantkit/state_space.hpp"
+#include "plantkit/linear_model.hpp"
 #include "plantkit/structure.hpp"
 #include "plantkit/transfer_function.hpp"

@@ -9,7 +9,7 @@
 
 #include <Eigen/Core>
 
-#include "plantkit/state_space.hpp"
+#include "plantkit/linear_model.hpp"
 
 namespace plantkit {
 

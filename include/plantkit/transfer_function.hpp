@@ -12,7 +12,7 @@
 
 #include <Eigen/Core>
 
-#include "plantkit/state_space.hpp"
+#include "plantkit/linear_model.hpp"
 #include "plantkit/structure.hpp"
 
 namespace plantkit {

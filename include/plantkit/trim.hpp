@@ -14,7 +14,7 @@
 #include <Eigen/SVD>
 
 #include "plantkit/detail/checks.hpp"
-#include "plantkit/detail/format.hpp"
+#include "plantkit/format.hpp"
 #include "plantkit/plant.hpp"
 
 namespace plantkit {
@@ -161,7 +161,7 @@ TrimResult<P> trim(const P& plant, const TrimSpec<P>& spec, const TrimOptions& o
       return TrimResult<P>{x, u, r, it};
     }
     const auto stationary = [&](const std::string& why) {
-      const std::string res = detail::format_double(r);
+      const std::string res = format_double(r);
       if (nz < nx) {
         return TrimError(TrimFailure::overdetermined,
                          "trim: over-determined: " + count(nx, "equation") + " f(x, u) = 0 in " +
@@ -201,7 +201,7 @@ TrimResult<P> trim(const P& plant, const TrimSpec<P>& spec, const TrimOptions& o
   }
   throw TrimError(TrimFailure::not_converged,
                   "trim: did not converge in " + count(opt.max_iterations, "iteration") +
-                      " (max |f| = " + detail::format_double(norm_inf(F)) + ")");
+                      " (max |f| = " + format_double(norm_inf(F)) + ")");
 }
 
 }  // namespace plantkit

@@ -10,7 +10,7 @@
 
 #include <Eigen/Core>
 
-#include "plantkit/detail/format.hpp"
+#include "plantkit/format.hpp"
 #include "plantkit/plant.hpp"
 
 namespace plantkit::detail {

@@ -13,7 +13,7 @@
 #include <boost/numeric/odeint.hpp>
 #include <boost/numeric/odeint/external/eigen/eigen.hpp>
 
-#include "plantkit/detail/format.hpp"
+#include "plantkit/format.hpp"
 #include "plantkit/integrator.hpp"
 
 namespace plantkit::detail {

@@ -75,9 +75,9 @@ class Manipulator {
   explicit Manipulator(const Params& p = {}) : p_(p) {
     validate_parameters(p_, name);
     if (p_.lc > p_.l) {
-      throw std::invalid_argument("manipulator parameter lc = " + detail::format_double(p_.lc) +
+      throw std::invalid_argument("manipulator parameter lc = " + format_double(p_.lc) +
                                   " is not allowed: the centre of gravity must lie on the link, "
-                                  "lc <= l = " + detail::format_double(p_.l) + " [m]");
+                                  "lc <= l = " + format_double(p_.l) + " [m]");
     }
     // theta'' = (u - B theta' - (M lc + m l) g cos(theta)) / I, with the divisions done once.
     inv_inertia_ = 1.0 / p_.inertia();

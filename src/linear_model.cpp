@@ -1,4 +1,4 @@
-#include "plantkit/state_space.hpp"
+#include "plantkit/linear_model.hpp"
 
 #include <stdexcept>
 #include <string>
