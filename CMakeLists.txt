@@ -19,6 +19,9 @@ set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bin)
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 set(PLANTKIT_SUNDIALS_COMPONENTS cvode nvecserial sunmatrixdense sunlinsoldense sunnonlinsolfixedpoint)
 find_package(SUNDIALS 6.4 REQUIRED COMPONENTS ${PLANTKIT_SUNDIALS_COMPONENTS})
+# LAPACK (Debian's liblapack-dev) through its C interface LAPACKE (liblapacke-dev).
+list(APPEND CMAKE_MODULE_PATH ${PROJECT_SOURCE_DIR}/cmake)
+find_package(LAPACKE REQUIRED)
 
 # Warnings for our own targets only (never for consumers).
 add_library(plantkit_warnings INTERFACE)
@@ -30,12 +33,19 @@ target_compile_options(plantkit_warnings INTERFACE
 
 add_library(plantkit
   src/analysis.cpp
-  src/linear_model.cpp
-  src/structure.cpp
-  src/transfer_function.cpp
+  src/balance.cpp
+  src/eigenvalues.cpp
   src/format.cpp
   src/integrator.cpp
-  src/version.cpp)
+  src/lapack.cpp
+  src/linear_model.cpp
+  src/polynomial.cpp
+  src/stability.cpp
+  src/structure.cpp
+  src/tolerances.cpp
+  src/transfer_function.cpp
+  src/version.cpp
+  src/zeros.cpp)
 add_library(plantkit::plantkit ALIAS plantkit)
 target_compile_features(plantkit PUBLIC cxx_std_20)
 set_target_properties(plantkit PROPERTIES CXX_EXTENSIONS OFF POSITION_INDEPENDENT_CODE ON
@@ -45,7 +55,7 @@ target_include_directories(plantkit PUBLIC
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 target_link_libraries(plantkit
   PUBLIC Eigen3::Eigen
-  PRIVATE SUNDIALS::cvode SUNDIALS::nvecserial SUNDIALS::sunmatrixdense SUNDIALS::sunlinsoldense
+  PRIVATE LAPACKE::LAPACKE SUNDIALS::cvode SUNDIALS::nvecserial SUNDIALS::sunmatrixdense SUNDIALS::sunlinsoldense
           SUNDIALS::sunnonlinsolfixedpoint $<BUILD_INTERFACE:plantkit_warnings>)
 target_compile_definitions(plantkit PRIVATE PLANTKIT_VERSION_STRING="${PROJECT_VERSION}")
 
@@ -90,6 +100,7 @@ configure_package_config_file(cmake/plantkitConfig.cmake.in
 write_basic_package_version_file(${PROJECT_BINARY_DIR}/plantkitConfigVersion.cmake
   COMPATIBILITY SameMinorVersion)
 install(FILES ${PROJECT_BINARY_DIR}/plantkitConfig.cmake ${PROJECT_BINARY_DIR}/plantkitConfigVersion.cmake
+              cmake/FindLAPACKE.cmake
         DESTINATION ${PLANTKIT_CMAKE_DIR})
 
 # Relocatable: the prefix is found from the .pc file's own place, whatever --prefix installs to.

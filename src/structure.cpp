@@ -3,31 +3,122 @@
 #include <algorithm>
 #include <cmath>
 
-#include <Eigen/Eigenvalues>
 #include <Eigen/SVD>
 
-#include "eigen_clusters.hpp"
-#include "plantkit/analysis.hpp"
+#include "numeric.hpp"
+#include "plantkit/balance.hpp"
+#include "plantkit/eigenvalues.hpp"
+#include "plantkit/format.hpp"
+#include "plantkit/stability.hpp"
+#include "staircase.hpp"
 
 namespace plantkit {
-namespace {
 
 using Eigen::Index;
 using Eigen::MatrixXd;
+using cd = std::complex<double>;
 
-double scale_of(const MatrixXd& A, const MatrixXd& B) {
-  return std::max({1.0, A.norm(), B.norm()});
+namespace detail {
+
+Compression compress_rows(const MatrixXd& M, double threshold) {
+  const Index r = M.rows();
+  Compression out{MatrixXd::Zero(r, r), 0};
+  std::vector<Index> nonzero, zero;
+  for (Index i = 0; i < r; ++i) (M.cols() > 0 && (M.row(i).array() != 0.0).any() ? nonzero : zero).push_back(i);
+  const auto k = static_cast<Index>(nonzero.size());
+  for (Index j = 0; j < static_cast<Index>(zero.size()); ++j) out.U(zero[static_cast<std::size_t>(j)], k + j) = 1.0;
+  if (k == 0) return out;
+  MatrixXd sub(k, M.cols());
+  for (Index i = 0; i < k; ++i) sub.row(i) = M.row(nonzero[static_cast<std::size_t>(i)]);
+  MatrixXd Us = MatrixXd::Identity(k, k);
+  Eigen::VectorXd sv;
+  if (k == 1) {
+    sv = Eigen::VectorXd::Constant(1, sub.norm());  // one row: no rotation at all
+  } else {
+    const Eigen::JacobiSVD<MatrixXd> svd(sub, Eigen::ComputeFullU);
+    Us = svd.matrixU();
+    sv = svd.singularValues();
+  }
+  out.rank = (sv.array() > threshold).count();
+  for (Index i = 0; i < k; ++i) out.U.row(nonzero[static_cast<std::size_t>(i)]).head(k) = Us.row(i);
+  return out;
 }
 
-// Kalman rank test of (A, B): rank [B, aB, a^2 B, ...] with a = A / max(1, |A|_F).
-RankTest kalman_test(const MatrixXd& A, const MatrixXd& B, const StructureOptions& opt) {
+Staircase staircase(const MatrixXd& A, const MatrixXd& B, const Tolerances& tol) {
+  const Index n = A.rows();
+  Staircase s{A, B, MatrixXd::Identity(n, n), 0, {}};
+  MatrixXd AB(n, n + B.cols());
+  AB << A, B;
+  const double noise = 16.0 * static_cast<double>(n) * eps * AB.stableNorm();
+  Index k = 0, pk = 0;
+  bool first = true;
+  while (k < n) {
+    const Index w = first ? B.cols() : k - pk;
+    if (w == 0) break;
+    const MatrixXd blk = first ? s.Bt : MatrixXd(s.At.block(k, pk, n - k, w));
+    const double scale = first ? s.Bt.stableNorm() : s.At.block(k, pk, n - k, n - pk).stableNorm();
+    const Compression c = compress_rows(blk, std::max(tol.rank * scale, noise));
+    const Index r = n - k;
+    s.At.bottomRows(r) = c.U.transpose() * s.At.bottomRows(r);
+    s.At.rightCols(r) = s.At.rightCols(r) * c.U;
+    s.Bt.bottomRows(r) = c.U.transpose() * s.Bt.bottomRows(r);
+    s.Q.rightCols(r) = s.Q.rightCols(r) * c.U;
+    // What the compression left below the significant rows is zero to the tolerance: make it exact.
+    if (first) s.Bt.bottomRows(r - c.rank).setZero();
+    else s.At.block(k + c.rank, pk, r - c.rank, w).setZero();
+    if (c.rank == 0) break;
+    s.blocks.push_back(c.rank);
+    pk = k;
+    k += c.rank;
+    first = false;
+  }
+  s.order = k;
+  return s;
+}
+
+Minimal minimal(const MatrixXd& A, const MatrixXd& B, const MatrixXd& C, const MatrixXd& D, const Tolerances& tol) {
+  const Index n = A.rows();
+  Minimal m{A, B, C, D, {}, {}};
+  const Staircase c = staircase(A, B, tol);
+  const Index nc = c.order;
+  if (nc < n) {  // when nothing is removed the original coordinates are kept
+    m.A = c.At.topLeftCorner(nc, nc);
+    m.B = c.Bt.topRows(nc);
+    m.C = C * c.Q.leftCols(nc);
+    m.uncontrollable = eigenvalues(c.At.bottomRightCorner(n - nc, n - nc));
+  }
+  const Staircase o = staircase(m.A.transpose(), m.C.transpose(), tol);
+  const Index no = o.order;
+  if (no < nc) {
+    m.unobservable = eigenvalues(o.At.bottomRightCorner(nc - no, nc - no));
+    m.B = o.Q.leftCols(no).transpose() * m.B;
+    m.C = o.Bt.topRows(no).transpose();
+    m.A = o.At.topLeftCorner(no, no).transpose();
+  }
+  return m;
+}
+
+}  // namespace detail
+
+namespace {
+
+Eigen::VectorXcd unscaled(Eigen::VectorXcd v, int e) {
+  for (auto& z : v) {
+    z = detail::ldexp(z, e);
+    if (!detail::is_finite(z)) throw std::overflow_error("structure: a mode is outside the double range");
+  }
+  return v;
+}
+
+// Kalman rank of [B, aB, a^2 B, ...] with a = A / max(1, |A|_F) (A balanced).
+RankTest kalman_test(const MatrixXd& A, const MatrixXd& B, const Tolerances& tol, const char* method) {
   const Index n = A.rows(), m = B.cols();
   RankTest t;
-  t.method = "Kalman rank of [B AB ... A^(n-1) B]";
-  t.tolerance = opt.rank_tolerance;
+  t.method = method;
+  t.tolerance = tol.rank;
   t.required = static_cast<int>(n);
   if (n == 0) return t;
-  const MatrixXd As = A / std::max(1.0, A.norm());
+  const MatrixXd As = A / std::max(1.0, A.stableNorm());
   MatrixXd K(n, n * m);
   MatrixXd block = B;
   for (Index k = 0; k < n; ++k) {
@@ -36,137 +127,142 @@ RankTest kalman_test(const MatrixXd& A, const MatrixXd& B, const StructureOption
   }
   const Eigen::VectorXd sv = Eigen::JacobiSVD<MatrixXd>(K).singularValues();
   const double top = sv.size() ? sv(0) : 0.0;
-  t.rank = top > 0 ? static_cast<int>((sv.array() > opt.rank_tolerance * top).count()) : 0;
+  t.rank = top > 0 ? static_cast<int>((sv.array() > tol.rank * top).count()) : 0;
   t.smallest_singular_value = top > 0 && sv.size() >= n ? sv(n - 1) / top : 0.0;
-  t.passed = t.rank == n;
   return t;
 }
 
-// PBH test of (A, B) at the (clustered) eigenvalues of A that `select` picks.
+// PBH figures of (A, B) (balanced, frequency exponent e) at the clusters `select` picks.
 template <class Select>
-RankTest pbh_test(const MatrixXd& A, const MatrixXd& B, const StructureOptions& opt, Select select,
-                  const char* method) {
+RankTest pbh_test(const MatrixXd& A, const MatrixXd& B, int e, const Tolerances& tol, Select select, const char* method) {
   const Index n = A.rows(), m = B.cols();
   RankTest t;
   t.method = method;
-  t.tolerance = opt.rank_tolerance;
+  t.tolerance = tol.rank;
   t.required = static_cast<int>(n);
   t.rank = static_cast<int>(n);
   if (n == 0) return t;
-  const double scale = scale_of(A, B);
-  const double cluster_tol = opt.cluster_tolerance * std::max(1.0, A.norm());
-  for (const auto& c : detail::cluster_eigenvalues(detail::to_vector(eigenvalues(A)), cluster_tol)) {
-    if (!select(c.mean, cluster_tol)) continue;
+  MatrixXd AB(n, n + m);
+  AB << A, B;
+  const double scale = AB.stableNorm();
+  if (scale == 0.0) return t;
+  for (const EigenvalueCluster& c : spectrum(A, tol).clusters) {
+    if (!select(c)) continue;
     Eigen::MatrixXcd M(n, n + m);
-    M.leftCols(n) = A.cast<std::complex<double>>() - c.mean * Eigen::MatrixXcd::Identity(n, n);
-    M.rightCols(m) = B.cast<std::complex<double>>();
+    M.leftCols(n) = A.cast<cd>() - c.value * Eigen::MatrixXcd::Identity(n, n);
+    M.rightCols(m) = B.cast<cd>();
     const Eigen::VectorXd sv = Eigen::JacobiSVD<Eigen::MatrixXcd>(M).singularValues();
     const double smallest = sv(n - 1) / scale;
-    const int rank = static_cast<int>((sv.array() > opt.rank_tolerance * scale).count());
     if (smallest < t.smallest_singular_value) {
       t.smallest_singular_value = smallest;
-      t.weakest_mode = c.mean;
+      t.weakest_mode = detail::ldexp(c.value, e);
     }
-    t.rank = std::min(t.rank, rank);
+    t.rank = std::min(t.rank, static_cast<int>((sv.array() > tol.rank * scale).count()));
   }
-  t.passed = t.rank == n;
   return t;
 }
 
-void check_options(const StructureOptions& opt) {
-  if (!(opt.rank_tolerance > 0 && opt.rank_tolerance < 1) || !(opt.cluster_tolerance > 0)) {
-    throw std::invalid_argument("StructureOptions: rank_tolerance must be in (0, 1) and cluster_tolerance > 0");
+std::string list_modes(const Eigen::VectorXcd& v) {
+  std::string out;
+  for (const auto& z : v) out += (out.empty() ? "" : ", ") + format_short(z);
+  return out;
+}
+
+enum class Kind { controllable, stabilizable };
+
+// The staircase verdict on (A, B) (balanced, frequency exponent e), with its evidence.
+// `subject` names the property's pair in messages: "the inputs" or "the outputs".
+Structure decide(const MatrixXd& A, const MatrixXd& B, int e, Kind kind, const Tolerances& tol, bool dual) {
+  validate(tol);
+  const Index n = A.rows();
+  const detail::Staircase st = detail::staircase(A, B, tol);
+  Structure s;
+  s.order = st.order;
+  s.required = n;
+  const char* verb = dual ? "observable from the outputs" : "reachable from the inputs";
+  if (st.order < n) {
+    const MatrixXd hidden = st.At.bottomRightCorner(n - st.order, n - st.order);
+    s.hidden_modes = unscaled(eigenvalues(hidden), e);
+    if (kind == Kind::controllable) {
+      s.holds = false;
+    } else {
+      s.holds = stability(hidden, tol).verdict == Stability::asymptotically_stable;
+    }
   }
-}
-
-Structure full_test(const MatrixXd& A, const MatrixXd& B, const StructureOptions& opt, const char* pbh_method) {
-  check_options(opt);
-  Structure s;
-  s.kalman = kalman_test(A, B, opt);
-  s.pbh = pbh_test(A, B, opt, [](std::complex<double>, double) { return true; }, pbh_method);
-  s.holds = s.pbh.passed;
+  const std::string space = dual ? "observable" : "controllable";
+  if (st.order == n) {
+    s.reason = n == 0 ? std::string("no states") : "all " + std::to_string(n) + " states are " + verb;
+  } else {
+    s.reason = "the " + space + " subspace has dimension " + std::to_string(st.order) + " of " + std::to_string(n) +
+               "; the modes not " + verb + " are " + list_modes(s.hidden_modes);
+    if (kind == Kind::stabilizable) {
+      s.reason += s.holds ? ", all asymptotically stable" : ", not all asymptotically stable";
+    }
+  }
+  if (kind == Kind::controllable) {
+    s.kalman = kalman_test(A, B, tol, dual ? "Kalman rank of [C; CA; ...; CA^(n-1)]" : "Kalman rank of [B AB ... A^(n-1) B]");
+    s.pbh = pbh_test(A, B, e, tol, [](const EigenvalueCluster&) { return true; },
+                     dual ? "PBH: rank [A - lambda I; C] at every eigenvalue" : "PBH: rank [A - lambda I, B] at every eigenvalue");
+  } else {
+    s.pbh = pbh_test(A, B, e, tol, [](const EigenvalueCluster& c) { return c.value.real() >= -c.uncertainty; },
+                     dual ? "PBH: rank [A - lambda I; C] at every eigenvalue with Re >= 0"
+                          : "PBH: rank [A - lambda I, B] at every eigenvalue with Re >= 0");
+  }
   return s;
 }
 
-Structure unstable_modes_test(const MatrixXd& A, const MatrixXd& B, const StructureOptions& opt,
-                              const char* pbh_method) {
-  check_options(opt);
-  Structure s;
-  s.pbh = pbh_test(A, B, opt, [](std::complex<double> l, double tol) { return l.real() >= -tol; }, pbh_method);
-  s.holds = s.pbh.passed;
-  return s;
+Structure test_pair(const StateSpace& sys, Kind kind, bool dual, const Tolerances& tol) {
+  const BalancedSystem b = balance(sys);
+  const StateSpace& s = b.system;
+  if (dual) return decide(s.A().transpose(), s.C().transpose(), b.scaling.frequency_exponent, kind, tol, true);
+  return decide(s.A(), s.B(), b.scaling.frequency_exponent, kind, tol, false);
 }
 
 }  // namespace
 
-Structure controllability(const StateSpace& sys, const StructureOptions& opt) {
-  return full_test(sys.A(), sys.B(), opt, "PBH: rank [A - lambda I, B] = n at every eigenvalue");
+bool Structure::tests_agree() const {
+  const bool pbh_says = pbh.rank == pbh.required;
+  if (kalman) return pbh_says == holds && (kalman->rank == order);
+  return pbh_says == holds;
 }
 
-Structure observability(const StateSpace& sys, const StructureOptions& opt) {
-  Structure s = full_test(sys.A().transpose(), sys.C().transpose(), opt,
-                          "PBH: rank [A - lambda I; C] = n at every eigenvalue");
-  s.kalman->method = "Kalman rank of [C; CA; ...; CA^(n-1)]";
-  return s;
+Structure controllability(const StateSpace& sys, const Tolerances& tol) {
+  return test_pair(sys, Kind::controllable, false, tol);
 }
-
-Structure stabilizability(const StateSpace& sys, const StructureOptions& opt) {
-  return unstable_modes_test(sys.A(), sys.B(), opt, "PBH: rank [A - lambda I, B] = n at every eigenvalue with Re >= 0");
+Structure observability(const StateSpace& sys, const Tolerances& tol) {
+  return test_pair(sys, Kind::controllable, true, tol);
 }
-
-Structure detectability(const StateSpace& sys, const StructureOptions& opt) {
-  return unstable_modes_test(sys.A().transpose(), sys.C().transpose(), opt,
-                             "PBH: rank [A - lambda I; C] = n at every eigenvalue with Re >= 0");
+Structure stabilizability(const StateSpace& sys, const Tolerances& tol) {
+  return test_pair(sys, Kind::stabilizable, false, tol);
+}
+Structure detectability(const StateSpace& sys, const Tolerances& tol) {
+  return test_pair(sys, Kind::stabilizable, true, tol);
 }
 
 ControllabilityStaircase controllability_staircase(const Eigen::Ref<const MatrixXd>& A,
-                                                   const Eigen::Ref<const MatrixXd>& B,
-                                                   const StructureOptions& opt) {
-  check_options(opt);
+                                                   const Eigen::Ref<const MatrixXd>& B, const Tolerances& tol) {
+  validate(tol);
   const Index n = A.rows();
   if (A.cols() != n || B.rows() != n) {
     throw std::invalid_argument("controllability_staircase: A must be square and B have as many rows");
   }
-  const double tol = opt.rank_tolerance * scale_of(A, B);
-  MatrixXd At = A;
-  MatrixXd Q = MatrixXd::Identity(n, n);
-  MatrixXd Bk = B;  // the block to compress, in rows k.. of the current coordinates
-  Index k = 0;
-  while (k < n && Bk.cols() > 0) {
-    Eigen::JacobiSVD<MatrixXd> svd(Bk, Eigen::ComputeFullU);
-    const Index rho = (svd.singularValues().array() > tol).count();
-    if (rho == 0) break;
-    const MatrixXd U = svd.matrixU();  // (n - k) x (n - k), orthogonal
-    At.bottomRows(n - k) = U.transpose() * At.bottomRows(n - k);
-    At.rightCols(n - k) = At.rightCols(n - k) * U;
-    Q.rightCols(n - k) = Q.rightCols(n - k) * U;
-    // The next block to compress maps the new controllable directions into the rest.
-    Bk = At.block(k + rho, k, n - k - rho, rho);
-    k += rho;
-  }
-  return {Q, k};
+  if (!A.allFinite() || !B.allFinite()) throw std::invalid_argument("controllability_staircase: a non-finite entry");
+  detail::Staircase s = detail::staircase(A, B, tol);
+  return {std::move(s.Q), s.order, std::move(s.blocks)};
 }
 
-MinimalRealization minimal_realization(const StateSpace& sys, const StructureOptions& opt) {
-  const auto empty = Eigen::VectorXcd(0);
-  // Controllable part: Q^T A Q = [Ac *; 0 Au].
-  const ControllabilityStaircase c = controllability_staircase(sys.A(), sys.B(), opt);
-  const Index nc = c.controllable, n = sys.nx();
-  // When nothing is removed the original coordinates are kept, so that exact zeros survive.
-  const MatrixXd Qc = nc < n ? MatrixXd(c.Q.leftCols(nc)) : MatrixXd::Identity(n, n);
-  const MatrixXd At = c.Q.transpose() * sys.A() * c.Q;
-  const Eigen::VectorXcd uncontrollable = nc < n ? eigenvalues(At.bottomRightCorner(n - nc, n - nc)) : empty;
-  const MatrixXd Ac = nc < n ? MatrixXd(At.topLeftCorner(nc, nc)) : sys.A();
-  const MatrixXd Bc = Qc.transpose() * sys.B(), Cc = sys.C() * Qc;
-  // Observable part of that: the controllable subspace of the dual (Ac^T, Cc^T).
-  const ControllabilityStaircase o = controllability_staircase(Ac.transpose(), Cc.transpose(), opt);
-  const Index no = o.controllable;
-  if (no == nc) return {StateSpace(Ac, Bc, Cc, sys.D()), uncontrollable, empty};
-  const MatrixXd Qo = o.Q.leftCols(no);
-  const MatrixXd Ao = o.Q.transpose() * Ac * o.Q;
-  const Eigen::VectorXcd unobservable = eigenvalues(Ao.bottomRightCorner(nc - no, nc - no));
-  return {StateSpace(Ao.topLeftCorner(no, no), Qo.transpose() * Bc, Cc * Qo, sys.D()), uncontrollable,
-          unobservable};
+MinimalRealization minimal_realization(const StateSpace& sys, const Tolerances& tol) {
+  validate(tol);
+  const BalancedSystem b = balance(sys);
+  const SystemScaling& sc = b.scaling;
+  detail::Minimal m = detail::minimal(b.system.A(), b.system.B(), b.system.C(), b.system.D(), tol);
+  // Back to the original input, output and time units (the state basis is free).
+  detail::ldexp_in_place(m.A, sc.frequency_exponent);
+  detail::ldexp_in_place(m.B, sc.frequency_exponent);
+  m.B = m.B * sc.input.cwiseInverse().asDiagonal();
+  m.C = sc.output.asDiagonal() * m.C;
+  return {StateSpace(std::move(m.A), std::move(m.B), std::move(m.C), sys.D()),
+          unscaled(m.uncontrollable, sc.frequency_exponent), unscaled(m.unobservable, sc.frequency_exponent)};
 }
 
 }  // namespace plantkit

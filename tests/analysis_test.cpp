@@ -6,6 +6,7 @@
 
 #include <catch2/catch.hpp>
 
+#include "plantkit/linearize.hpp"
 #include "plantkit/plants/cart_pendulum.hpp"
 #include "plantkit/plants/dc_motor.hpp"
 #include "plantkit/plants/manipulator.hpp"
@@ -87,15 +88,22 @@ TEST_CASE("analysis: the three verdicts on small matrices", "[analysis][stabilit
   }
 }
 
-TEST_CASE("analysis: the tolerance on the imaginary axis is explicit and scales with |A|", "[analysis][stability]") {
-  const Eigen::Matrix2d slow = Eigen::Vector2d(-1.0, -1e-8).asDiagonal();
-  const auto r = stability(slow);  // default tolerance 1e-6 * max(1, |A|_F)
-  CHECK(r.tolerance == Approx(1e-6));
-  CHECK(r.verdict == Stability::marginally_stable);  // -1e-8 is on the axis to that tolerance
-  StabilityOptions tight;
-  tight.tolerance = 1e-10;
-  CHECK(stability(slow, tight).verdict == Stability::asymptotically_stable);
-  CHECK_THROWS_AS(stability(slow, StabilityOptions{0.0}), std::invalid_argument);
+TEST_CASE("analysis: a slow mode next to a fast one is judged on its own, not against |A|", "[analysis][stability]") {
+  // The old rule (|Re| <= 1e-6 max(1, |A|_F)) called both of these marginally stable.
+  for (const double fast : {-1.0, -1e10}) {
+    const Eigen::Matrix2d A = Eigen::Vector2d(fast, -1e-8).asDiagonal();
+    const auto r = stability(A);
+    INFO("fast mode " << fast);
+    CHECK(r.verdict == Stability::asymptotically_stable);
+    CHECK(r.imaginary_axis.empty());
+    CHECK(r.eigenvalues(0) == std::complex<double>(-1e-8, 0.0));  // a 1x1 block: exact
+  }
+  Tolerances bad;
+  bad.rank = 0.0;
+  CHECK_THROWS_WITH(stability(Eigen::Matrix2d::Identity(), bad), Catch::Contains("rank = 0 must be in (0, 1)"));
+  bad = {};
+  bad.eigenvalue_margin = 0.5;
+  CHECK_THROWS_WITH(stability(Eigen::Matrix2d::Identity(), bad), Catch::Contains("eigenvalue_margin"));
 }
 
 TEST_CASE("analysis: the exercises' verdicts: the DC motor marginally stable, the others unstable", "[analysis][stability]") {

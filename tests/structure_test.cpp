@@ -16,6 +16,13 @@ using Eigen::MatrixXd;
 
 namespace {
 
+// `count` hidden modes, all at 0.
+void check_modes(const Eigen::VectorXcd& modes, Eigen::Index count) {
+  INFO("hidden modes " << modes.transpose());
+  REQUIRE(modes.size() == count);
+  for (const auto& z : modes) CHECK(std::abs(z) <= 1e-12);
+}
+
 StateSpace cart_upright() {
   return StateSpace(linearize(CartPendulum<>{}, CartPendulum<>::State::Zero(), CartPendulum<>::Input::Zero()));
 }
@@ -47,9 +54,11 @@ TEST_CASE("structure: the cart pendulum observed from theta alone is not observa
   const Structure o = observability(from_theta);
   CHECK_FALSE(o.holds);
   REQUIRE(o.kalman);
+  CHECK(o.order == 2);
   CHECK(o.kalman->rank == 2);  // x and x_dot are invisible in theta
-  CHECK_FALSE(o.kalman->passed);
-  CHECK_FALSE(o.pbh.passed);
+  CHECK(o.pbh.rank < 4);
+  CHECK(o.tests_agree());
+  check_modes(o.hidden_modes, 2);
   REQUIRE(o.pbh.weakest_mode);
   CHECK(std::abs(*o.pbh.weakest_mode) <= 1e-12);  // the cart's mode at 0
   // The unobservable mode 0 is not asymptotically stable: not detectable either.
@@ -61,22 +70,31 @@ TEST_CASE("structure: the cart pendulum observed from theta alone is not observa
   CHECK(ox.kalman->rank == 4);
 }
 
-TEST_CASE("structure: a coupling just above and just below the tolerance", "[structure][tolerance]") {
-  // x1' = -x1 + u, x2' = -2 x2 + eps u: controllable iff eps != 0, numerically iff eps is above
-  // rank_tolerance (1e-8) relative to max(1, |A|, |B|).
+TEST_CASE("structure: a weak coupling of a decoupled mode is a matter of units; two nearly equal modes are not", "[structure][tolerance]") {
+  // x1' = -x1 + u, x2' = -2 x2 + eps u: controllable for any eps != 0, since measuring x2 in
+  // units of eps makes the coupling 1 (units do not change answers). Balancing sees that.
   const MatrixXd A = (MatrixXd(2, 2) << -1, 0, 0, -2).finished();
-  for (const double eps : {1e-6, 1e-7}) {
-    const StateSpace sys(A, (MatrixXd(2, 1) << 1, eps).finished(), MatrixXd::Ones(1, 2), MatrixXd::Zero(1, 1));
-    const Structure c = controllability(sys);
-    INFO("eps = " << eps);
-    CHECK(c.holds);
-    CHECK(c.pbh.smallest_singular_value == Approx(eps / A.norm()).epsilon(0.5));
+  for (const double eps : {1e-6, 1e-10, 1e-200}) {
+    for (const MatrixXd& C : {MatrixXd(MatrixXd::Ones(1, 2)), MatrixXd((MatrixXd(1, 2) << 1, 0).finished())}) {
+      const StateSpace sys(A, (MatrixXd(2, 1) << 1, eps).finished(), C, MatrixXd::Zero(1, 1));
+      INFO("eps = " << eps << ", C = " << C);
+      CHECK(controllability(sys).holds);
+    }
   }
-  for (const double eps : {1e-10, 0.0}) {
-    const StateSpace sys(A, (MatrixXd(2, 1) << 1, eps).finished(), MatrixXd::Ones(1, 2), MatrixXd::Zero(1, 1));
-    INFO("eps = " << eps);
-    CHECK_FALSE(controllability(sys).holds);
-    CHECK(stabilizability(sys).holds);  // the hidden mode -2 is stable
+  const StateSpace zero(A, (MatrixXd(2, 1) << 1, 0.0).finished(), MatrixXd::Ones(1, 2), MatrixXd::Zero(1, 1));
+  const Structure c0 = controllability(zero);
+  CHECK_FALSE(c0.holds);
+  REQUIRE(c0.hidden_modes.size() == 1);
+  CHECK(c0.hidden_modes(0) == std::complex<double>(-2.0, 0.0));
+  CHECK(stabilizability(zero).holds);  // the hidden mode -2 is stable
+  // Two modes -1 and -1 - delta driven through [1; 1]: controllable iff delta != 0. No change of
+  // units separates them; the staircase's second block is about delta / sqrt(2) against |A| ~ 1,
+  // so the rank tolerance (1e-8) decides: delta = 1e-6 is found, 1e-10 is taken as a double mode.
+  for (const auto& [delta, expected] : {std::pair{1e-6, true}, std::pair{1e-10, false}}) {
+    const MatrixXd Ad = (MatrixXd(2, 2) << -1, 0, 0, -1 - delta).finished();
+    const StateSpace sys(Ad, MatrixXd::Ones(2, 1), (MatrixXd(1, 2) << 1, 2).finished(), MatrixXd::Zero(1, 1));
+    INFO("delta = " << delta);
+    CHECK(controllability(sys).holds == expected);
   }
   // The same hidden mode, unstable: not stabilizable.
   const MatrixXd Au = (MatrixXd(2, 2) << -1, 0, 0, 0.5).finished();

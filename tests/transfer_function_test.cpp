@@ -10,6 +10,7 @@
 #include <catch2/catch.hpp>
 
 #include "plantkit/analysis.hpp"
+#include "plantkit/linearize.hpp"
 #include "plantkit/plants/cart_pendulum.hpp"
 #include "plantkit/plants/dc_motor.hpp"
 #include "plantkit/plants/manipulator.hpp"

@@ -112,12 +112,12 @@ std::string factored(const Eigen::VectorXd& c, bool parenthesise) {
 std::string yes_no(bool b) { return b ? "yes" : "no"; }
 
 std::string rank_test_text(const RankTest& t) {
-  std::string out = t.method + ": ";
+  std::string out = t.method + ": rank " + std::to_string(t.rank) + " of " + std::to_string(t.required);
   if (t.weakest_mode) {
-    out += "smallest sigma_n / scale " + format_short(t.smallest_singular_value) + " at lambda = " + format_short(*t.weakest_mode);
+    out += ", smallest sigma_n / |[A B]| " + format_short(t.smallest_singular_value) + " at lambda = " +
+           format_short(*t.weakest_mode);
   } else {
-    out += "rank " + std::to_string(t.rank) + " of " + std::to_string(t.required) + ", sigma_min / sigma_max " +
-           format_short(t.smallest_singular_value);
+    out += ", sigma_min / sigma_max " + format_short(t.smallest_singular_value);
   }
   return out + " (tolerance " + format_short(t.tolerance) + ")";
 }
@@ -125,7 +125,6 @@ std::string rank_test_text(const RankTest& t) {
 Json rank_test_json(const RankTest& t) {
   Json j;
   j["method"] = t.method;
-  j["passed"] = t.passed;
   j["tolerance"] = t.tolerance;
   j["rank"] = t.rank;
   j["required"] = t.required;
@@ -137,6 +136,11 @@ Json rank_test_json(const RankTest& t) {
 Json structure_json(const Structure& s) {
   Json j;
   j["holds"] = s.holds;
+  j["order"] = s.order;
+  j["required"] = s.required;
+  j["hidden_modes"] = json_complex(s.hidden_modes);
+  j["reason"] = s.reason;
+  j["evidence_agrees"] = s.tests_agree();
   if (s.kalman) j["kalman"] = rank_test_json(*s.kalman);
   j["pbh"] = rank_test_json(s.pbh);
   return j;
@@ -191,14 +195,17 @@ Json json_transfer_function(const TransferFunction& tf, const ChannelNames& n) {
 
 std::string text_structure(const Analysis& a) {
   std::string out;
-  const std::pair<const char*, const Structure*> full[] = {{"controllable", &a.controllability},
-                                                           {"observable", &a.observability}};
-  for (const auto& [name, s] : full) {
-    out += std::string(name) + ": " + yes_no(s->holds) + "\n    " + rank_test_text(s->pbh) + "\n";
-    if (s->kalman) out += "    " + rank_test_text(*s->kalman) + (s->tests_agree() ? "" : "  (DISAGREES)") + "\n";
+  const std::pair<const char*, const Structure*> all[] = {{"controllable", &a.controllability},
+                                                          {"observable", &a.observability},
+                                                          {"stabilizable", &a.stabilizability},
+                                                          {"detectable", &a.detectability}};
+  for (const auto& [name, s] : all) {
+    out += std::string(name) + ": " + yes_no(s->holds) + " (staircase: " + s->reason + ")\n";
+    if (s->kalman) {
+      out += "    evidence: " + rank_test_text(*s->kalman) + "\n";
+      out += "    evidence: " + rank_test_text(s->pbh) + (s->tests_agree() ? "" : "  (DISAGREES with the staircase)") + "\n";
+    }
   }
-  out += "stabilizable: " + yes_no(a.stabilizability.holds) + ", detectable: " + yes_no(a.detectability.holds) +
-         " (PBH on the eigenvalues with Re >= 0)\n";
   return out;
 }
 

@@ -1,10 +1,10 @@
 #pragma once
 /// @file
 /// Minimal single-input single-output transfer functions of a linear model, computed the careful
-/// way: per channel, reduce to a minimal realisation first (so that cancelled pole-zero pairs are
-/// removed and reported, not left as spurious zeros), then poles = eigenvalues, zeros = invariant
-/// zeros (generalised eigenvalues of the Rosenbrock pencil, real QZ), gain = first non-zero
-/// Markov parameter. The polynomial form is built from those, never the other way round.
+/// way: the model is balanced, each channel reduced to a minimal realisation (so that cancelled
+/// pole-zero pairs are removed and reported, not left as spurious zeros), then poles =
+/// eigenvalues, zeros and gain from the reduced system pencil (zeros.hpp). The polynomial form is
+/// built from those, never the other way round.
 
 #include <complex>
 #include <optional>
@@ -13,29 +13,29 @@
 #include <Eigen/Core>
 
 #include "plantkit/linear_model.hpp"
-#include "plantkit/structure.hpp"
+#include "plantkit/tolerances.hpp"
 
 namespace plantkit {
 
 /// One pole with its natural frequency and damping ratio.
 struct PoleInfo {
   std::complex<double> pole;
-  double natural_frequency;         ///< |pole| [rad/s]
-  std::optional<double> damping;    ///< -Re(pole) / |pole|; absent for a pole at 0
+  double natural_frequency;       ///< |pole| [rad/s]
+  std::optional<double> damping;  ///< -Re(pole) / |pole|; absent for a pole at 0
 };
 
 /// G(s) = gain * prod (s - zeros) / prod (s - poles) = num(s) / den(s), minimal.
 struct TransferFunction {
-  Eigen::Index output = 0;      ///< output index of the channel
-  Eigen::Index input = 0;       ///< input index of the channel
-  Eigen::VectorXcd zeros;       ///< finite zeros (invariant zeros of the minimal realisation)
-  Eigen::VectorXcd poles;       ///< eigenvalues of the minimal realisation
-  double gain = 0.0;            ///< first non-zero Markov parameter: D, or C A^(r-1) B
-  int relative_degree = 0;      ///< r: deg den - deg num (0 when D != 0)
-  Eigen::VectorXd num;          ///< gain * prod (s - z), highest power first
-  Eigen::VectorXd den;          ///< prod (s - p), monic, highest power first
-  Eigen::VectorXcd cancelled;   ///< modes removed: uncontrollable from the input or unobservable from the output
-  std::optional<double> dc_gain;  ///< G(0), absent when there is a pole at s = 0
+  Eigen::Index output = 0;     ///< output index of the channel
+  Eigen::Index input = 0;      ///< input index of the channel
+  Eigen::VectorXcd zeros;      ///< finite zeros (invariant zeros of the minimal realisation)
+  Eigen::VectorXcd poles;      ///< eigenvalues of the minimal realisation
+  double gain = 0.0;           ///< leading coefficient of num: D, or C A^(r-1) B
+  int relative_degree = 0;     ///< r: deg den - deg num (0 when D != 0)
+  Eigen::VectorXd num;         ///< gain * prod (s - z), highest power first
+  Eigen::VectorXd den;         ///< prod (s - p), monic, highest power first
+  Eigen::VectorXcd cancelled;  ///< modes removed: uncontrollable from the input or unobservable from the output
+  std::optional<double> dc_gain;    ///< G(0), absent when there is a pole at s = 0
   std::vector<PoleInfo> pole_info;  ///< natural frequency and damping per pole
 
   /// num(s) / den(s) at the complex frequency s.
@@ -43,23 +43,15 @@ struct TransferFunction {
   bool is_zero() const { return gain == 0.0; }  ///< no transfer at all
 };
 
-/// The minimal transfer function from input `input` to output `output`.
-/// @throws std::out_of_range for an index out of range.
+/// The minimal transfer function from input `input` to output `output` (a LinearModel converts).
+/// The gain is the product of the pivots the reduction of the pencil removes, times the final
+/// feedthrough: no Markov parameter C A^(r-1) B is formed, so that no cancellation can hide it.
+/// @throws std::out_of_range for an index out of range; std::overflow_error if a pole, zero,
+///         gain or coefficient is outside the double range.
 TransferFunction transfer_function(const StateSpace& sys, Eigen::Index output, Eigen::Index input,
-                                   const StructureOptions& opt = {});
+                                   const Tolerances& tol = {});
 
 /// Every channel, output-major: (0, 0), (0, 1), ..., (1, 0), ...
-std::vector<TransferFunction> transfer_functions(const StateSpace& sys, const StructureOptions& opt = {});
-
-/// Invariant zeros of a square (SISO or square MIMO) system: the finite generalised eigenvalues
-/// of the Rosenbrock pencil [A B; C D] - s [I 0; 0 0]. For a minimal SISO system these are the
-/// zeros of its transfer function. `expected` (if given) is the number of finite zeros known
-/// from the relative degree; the most finite ones (largest |beta| / |alpha|) are kept.
-Eigen::VectorXcd invariant_zeros(const StateSpace& sys, std::optional<Eigen::Index> expected = {});
-
-/// Polynomial with the given roots, highest power first, times `leading`; real when the roots
-/// come in conjugate pairs (the imaginary round-off is dropped, and coefficients below 1e-12 of
-/// the largest, the residue of an exact 0, are set to 0).
-Eigen::VectorXd poly_from_roots(const Eigen::Ref<const Eigen::VectorXcd>& roots, double leading = 1.0);
+std::vector<TransferFunction> transfer_functions(const StateSpace& sys, const Tolerances& tol = {});
 
 }  // namespace plantkit

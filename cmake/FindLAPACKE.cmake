@@ -1,0 +1,15 @@
+# Finds LAPACKE, LAPACK's C interface (Debian: liblapacke-dev), and the LAPACK it calls.
+# Defines the imported target LAPACKE::LAPACKE and LAPACKE_FOUND.
+find_package(LAPACK QUIET)
+find_path(LAPACKE_INCLUDE_DIR NAMES lapacke.h PATH_SUFFIXES lapacke)
+find_library(LAPACKE_LIBRARY NAMES lapacke)
+include(FindPackageHandleStandardArgs)
+find_package_handle_standard_args(LAPACKE REQUIRED_VARS LAPACKE_LIBRARY LAPACKE_INCLUDE_DIR LAPACK_FOUND)
+if(LAPACKE_FOUND AND NOT TARGET LAPACKE::LAPACKE)
+  add_library(LAPACKE::LAPACKE UNKNOWN IMPORTED)
+  set_target_properties(LAPACKE::LAPACKE PROPERTIES
+    IMPORTED_LOCATION "${LAPACKE_LIBRARY}"
+    INTERFACE_INCLUDE_DIRECTORIES "${LAPACKE_INCLUDE_DIR}"
+    INTERFACE_LINK_LIBRARIES LAPACK::LAPACK)
+endif()
+mark_as_advanced(LAPACKE_INCLUDE_DIR LAPACKE_LIBRARY)

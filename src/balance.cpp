@@ -1,0 +1,113 @@
+#include "plantkit/balance.hpp"
+
+#include <cmath>
+
+#include "numeric.hpp"
+
+namespace plantkit {
+namespace {
+
+using Eigen::Index;
+using Eigen::MatrixXd;
+
+// One TB01ID-style sweep over the states (radix 2, 2-norms as in LAPACK's dgebal). Returns true
+// if a state was rescaled.
+bool balance_states(MatrixXd& A, MatrixXd& B, MatrixXd& C, Eigen::VectorXd& tx) {
+  bool changed = false;
+  const Index n = A.rows();
+  for (Index i = 0; i < n; ++i) {
+    const double aii = A(i, i);
+    A(i, i) = 0.0;
+    double c = std::hypot(A.col(i).stableNorm(), C.col(i).stableNorm());
+    double r = std::hypot(A.row(i).stableNorm(), B.row(i).stableNorm());
+    A(i, i) = aii;
+    if (!std::isfinite(c) || !std::isfinite(r) || (c == 0.0 && r == 0.0)) continue;
+    int k = 0;  // the factor d_i = 2^k
+    if (c == 0.0 || r == 0.0) {
+      // A state that nothing reads (c = 0) or that nothing drives (r = 0): its unit is free, and
+      // the one that gives its row (column) a norm in [1, 2) is as good as any.
+      std::frexp(c == 0.0 ? r : 1.0 / c, &k);
+      k -= 1;
+      if (k == 0) continue;
+    } else {
+      const double s = c + r;
+      double g = r / 2.0;
+      while (c < g && k < 1000) {
+        ++k;
+        c *= 2.0;
+        r /= 2.0;
+        g /= 2.0;
+      }
+      g = c / 2.0;
+      while (g >= r && k > -1000) {
+        --k;
+        c /= 2.0;
+        g /= 2.0;
+        r *= 2.0;
+      }
+      if (k == 0 || c + r >= 0.95 * s) continue;
+    }
+    // D^-1 A D with d_i = 2^k: row i of [A B] divided by it, column i of [A; C] multiplied.
+    auto row_a = A.row(i), row_b = B.row(i);
+    auto col_a = A.col(i), col_c = C.col(i);
+    detail::ldexp_in_place(row_a, -k);
+    detail::ldexp_in_place(row_b, -k);
+    detail::ldexp_in_place(col_a, k);
+    detail::ldexp_in_place(col_c, k);
+    tx(i) = std::ldexp(tx(i), k);
+    changed = true;
+  }
+  return changed;
+}
+
+// The largest |entry| of two blocks, as a 1x1 matrix for exponent_of (0 if both are empty or zero).
+template <class X, class Y>
+Eigen::Matrix<double, 1, 1> largest(const X& x, const Y& y) {
+  const double a = x.size() ? x.cwiseAbs().maxCoeff() : 0.0, b = y.size() ? y.cwiseAbs().maxCoeff() : 0.0;
+  return Eigen::Matrix<double, 1, 1>(std::max(a, b));
+}
+
+}  // namespace
+
+BalancedSystem balance(const StateSpace& sys) {
+  MatrixXd A = sys.A(), B = sys.B(), C = sys.C(), D = sys.D();
+  const Index n = A.rows(), m = B.cols(), p = C.rows();
+  SystemScaling sc{Eigen::VectorXd::Ones(n), Eigen::VectorXd::Ones(m), Eigen::VectorXd::Ones(p), 0};
+  for (int sweep = 0; sweep < 20; ++sweep) {
+    bool changed = false;
+    // Time unit: the largest entry of A in [1, 2). B carries the same factor (x' = A x + B u).
+    if (const int e = detail::exponent_of(A); e != 0) {
+      detail::ldexp_in_place(A, -e);
+      detail::ldexp_in_place(B, -e);
+      sc.frequency_exponent += e;
+      changed = true;
+    }
+    // Input units: each column of [B; D] with its largest entry in [1, 2).
+    for (Index j = 0; j < m; ++j) {
+      const int e = detail::exponent_of(largest(B.col(j), D.col(j)));
+      if (e == 0) continue;
+      auto b = B.col(j);
+      auto d = D.col(j);
+      detail::ldexp_in_place(b, -e);
+      detail::ldexp_in_place(d, -e);
+      sc.input(j) = std::ldexp(sc.input(j), -e);
+      changed = true;
+    }
+    // Output units: each row of [C D] with its largest entry in [1, 2).
+    for (Index i = 0; i < p; ++i) {
+      const int e = detail::exponent_of(largest(C.row(i), D.row(i)));
+      if (e == 0) continue;
+      auto c = C.row(i);
+      auto d = D.row(i);
+      detail::ldexp_in_place(c, -e);
+      detail::ldexp_in_place(d, -e);
+      sc.output(i) = std::ldexp(sc.output(i), e);
+      changed = true;
+    }
+    changed = balance_states(A, B, C, sc.state) || changed;
+    if (!changed) break;
+  }
+  return {StateSpace(std::move(A), std::move(B), std::move(C), std::move(D)), sc};
+}
+
+}  // namespace plantkit

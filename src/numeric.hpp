@@ -1,0 +1,38 @@
+#pragma once
+// Small numeric helpers shared by src/. Internal.
+
+#include <cmath>
+#include <complex>
+#include <limits>
+
+#include <Eigen/Core>
+
+namespace plantkit::detail {
+
+inline constexpr double eps = std::numeric_limits<double>::epsilon();
+
+/// e with the largest |entry| of M in [2^e, 2^(e+1)); 0 for a zero or empty matrix.
+template <class Derived>
+int exponent_of(const Eigen::MatrixBase<Derived>& M) {
+  const double top = M.size() ? M.cwiseAbs().maxCoeff() : 0.0;
+  if (top == 0.0) return 0;
+  int e = 0;
+  std::frexp(top, &e);
+  return e - 1;
+}
+
+/// z 2^e, exactly (unless it overflows or underflows).
+inline std::complex<double> ldexp(std::complex<double> z, int e) {
+  return {std::ldexp(z.real(), e), std::ldexp(z.imag(), e)};
+}
+
+/// M 2^e entry by entry, exactly.
+template <class Derived>
+void ldexp_in_place(Eigen::MatrixBase<Derived>& M, int e) {
+  for (Eigen::Index j = 0; j < M.cols(); ++j)
+    for (Eigen::Index i = 0; i < M.rows(); ++i) M(i, j) = std::ldexp(M(i, j), e);
+}
+
+inline bool is_finite(std::complex<double> z) { return std::isfinite(z.real()) && std::isfinite(z.imag()); }
+
+}  // namespace plantkit::detail

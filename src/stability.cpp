@@ -1,0 +1,96 @@
+#include "plantkit/stability.hpp"
+
+#include <cmath>
+#include <algorithm>
+#include <limits>
+#include <optional>
+
+#include <Eigen/SVD>
+
+#include "plantkit/format.hpp"
+
+namespace plantkit {
+namespace {
+
+using cd = std::complex<double>;
+
+// Geometric multiplicity of the axis eigenvalue `c` (mean on the axis) of A.
+int geometric_multiplicity(const BalancedMatrix& bal, const EigenvalueCluster& c, cd on_axis, const Tolerances& tol) {
+  const Eigen::Index n = bal.matrix.rows();
+  const cd lambda(std::ldexp(on_axis.real(), -bal.exponent), std::ldexp(on_axis.imag(), -bal.exponent));
+  const Eigen::MatrixXcd shifted =
+      bal.matrix.cast<cd>() - lambda * Eigen::MatrixXcd::Identity(n, n);
+  const Eigen::VectorXd sv = Eigen::JacobiSVD<Eigen::MatrixXcd>(shifted).singularValues();
+  const double threshold = std::ldexp(c.radius, -bal.exponent) +
+                           tol.eigenvalue_margin * static_cast<double>(n) *
+                               std::numeric_limits<double>::epsilon() * bal.matrix.norm();
+  const int zero = static_cast<int>((sv.array() <= threshold).count());
+  return std::clamp(zero, 1, c.multiplicity);
+}
+
+}  // namespace
+
+std::string_view to_string(Stability s) {
+  switch (s) {
+    case Stability::asymptotically_stable: return "asymptotically_stable";
+    case Stability::marginally_stable: return "marginally_stable";
+    case Stability::unstable: return "unstable";
+  }
+  return "unknown";
+}
+
+StabilityReport stability(const Eigen::Ref<const Eigen::MatrixXd>& A, const Tolerances& tol) {
+  const Spectrum sp = spectrum(A, tol);
+  StabilityReport rep;
+  rep.eigenvalues = sp.values;
+  rep.uncertainty = sp.uncertainty;
+  std::optional<BalancedMatrix> bal;
+  for (const EigenvalueCluster& c : sp.clusters) {
+    if (c.value.real() > c.uncertainty) {
+      rep.right_half_plane.push_back(c.value);
+    } else if (c.value.real() >= -c.uncertainty) {
+      if (!bal) bal = balance_matrix(A);
+      const cd on_axis(0.0, c.value.imag());
+      rep.imaginary_axis.push_back({on_axis, c.multiplicity, geometric_multiplicity(*bal, c, on_axis, tol), c.uncertainty});
+    }
+  }
+
+  std::vector<std::string> why;
+  if (!rep.right_half_plane.empty()) {
+    why.push_back("eigenvalue " + format_short(rep.right_half_plane.front()) + " has positive real part");
+  }
+  for (const auto& c : rep.imaginary_axis) {
+    if (!c.semisimple()) {
+      why.push_back("eigenvalue " + format_short(c.value) + " on the imaginary axis has algebraic multiplicity " +
+                    std::to_string(c.algebraic) + " but geometric multiplicity " + std::to_string(c.geometric) +
+                    " (a Jordan block: solutions grow polynomially in t)");
+    }
+  }
+  if (!why.empty()) {
+    rep.verdict = Stability::unstable;
+    for (const auto& w : why) rep.reason += (rep.reason.empty() ? "" : "; ") + w;
+    return rep;
+  }
+  if (!rep.imaginary_axis.empty()) {
+    std::string values;
+    for (const auto& c : rep.imaginary_axis) {
+      values += (values.empty() ? "" : ", ") + format_short(c.value);
+      if (c.algebraic > 1) values += " (x" + std::to_string(c.algebraic) + ")";
+    }
+    rep.verdict = Stability::marginally_stable;
+    rep.reason = "no eigenvalue in the right half-plane; those on the imaginary axis (" + values +
+                 ", to within their uncertainty) are semisimple";
+    return rep;
+  }
+  rep.verdict = Stability::asymptotically_stable;
+  if (rep.eigenvalues.size() == 0) {
+    rep.reason = "no states: nothing can grow";
+    return rep;
+  }
+  rep.reason = "every eigenvalue has negative real part, beyond its uncertainty";
+  return rep;
+}
+
+StabilityReport stability(const StateSpace& sys, const Tolerances& tol) { return stability(sys.A(), tol); }
+
+}  // namespace plantkit

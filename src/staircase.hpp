@@ -1,0 +1,40 @@
+#pragma once
+// The orthogonal compressions behind the structure tests, the minimal realisation and the
+// reduction of the system pencil. Internal to src/ (structure.cpp implements it).
+
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "plantkit/tolerances.hpp"
+
+namespace plantkit::detail {
+
+/// An orthogonal U (rows of M square) with U^T M = [M1; 0], M1 of `rank` rows: M's singular
+/// values above `threshold`. Rows of M that are exactly zero are permuted below the others and
+/// never mixed with them, so that exact structure survives; the part taken as zero is not
+/// returned (the caller sets it to 0).
+struct Compression {
+  Eigen::MatrixXd U;
+  Eigen::Index rank = 0;
+};
+Compression compress_rows(const Eigen::MatrixXd& M, double threshold);
+
+/// The controllability staircase of (A, B) as given (see controllability_staircase): At = Q^T A Q,
+/// Bt = Q^T B, with the parts taken as zero set to exactly 0.
+struct Staircase {
+  Eigen::MatrixXd At, Bt, Q;
+  Eigen::Index order = 0;
+  std::vector<Eigen::Index> blocks;
+};
+Staircase staircase(const Eigen::MatrixXd& A, const Eigen::MatrixXd& B, const Tolerances& tol);
+
+/// The minimal part of (A, B, C, D) as given, and the eigenvalues of the removed parts.
+struct Minimal {
+  Eigen::MatrixXd A, B, C, D;
+  Eigen::VectorXcd uncontrollable, unobservable;
+};
+Minimal minimal(const Eigen::MatrixXd& A, const Eigen::MatrixXd& B, const Eigen::MatrixXd& C,
+                const Eigen::MatrixXd& D, const Tolerances& tol);
+
+}  // namespace plantkit::detail
