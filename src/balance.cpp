@@ -12,17 +12,18 @@ using Eigen::MatrixXd;
 
 // One TB01ID-style sweep over the states (radix 2, 2-norms as in LAPACK's dgebal). Returns true
 // if a state was rescaled.
-bool balance_states(MatrixXd& A, MatrixXd& B, MatrixXd& C, Eigen::VectorXd& tx) {
+bool balance_states(MatrixXd& A, MatrixXd& B, MatrixXd& C, Eigen::VectorXd& tx, bool with_b_c) {
   bool changed = false;
   const Index n = A.rows();
   for (Index i = 0; i < n; ++i) {
     const double aii = A(i, i);
     A(i, i) = 0.0;
-    double c = std::hypot(A.col(i).stableNorm(), C.col(i).stableNorm());
-    double r = std::hypot(A.row(i).stableNorm(), B.row(i).stableNorm());
+    double c = with_b_c ? std::hypot(A.col(i).stableNorm(), C.col(i).stableNorm()) : A.col(i).stableNorm();
+    double r = with_b_c ? std::hypot(A.row(i).stableNorm(), B.row(i).stableNorm()) : A.row(i).stableNorm();
     A(i, i) = aii;
     if (!std::isfinite(c) || !std::isfinite(r) || (c == 0.0 && r == 0.0)) continue;
     int k = 0;  // the factor d_i = 2^k
+    if ((c == 0.0 || r == 0.0) && !with_b_c) continue;
     if (c == 0.0 || r == 0.0) {
       // A state that nothing reads (c = 0) or that nothing drives (r = 0): its unit is free, and
       // the one that gives its row (column) a norm in [1, 2) is as good as any.
@@ -73,16 +74,18 @@ BalancedSystem balance(const StateSpace& sys) {
   MatrixXd A = sys.A(), B = sys.B(), C = sys.C(), D = sys.D();
   const Index n = A.rows(), m = B.cols(), p = C.rows();
   SystemScaling sc{Eigen::VectorXd::Ones(n), Eigen::VectorXd::Ones(m), Eigen::VectorXd::Ones(p), 0};
-  for (int sweep = 0; sweep < 20; ++sweep) {
+  // Time unit: the largest entry of A in [1, 2). B carries the same factor (x' = A x + B u).
+  const auto time_unit = [&] {
+    const int e = detail::exponent_of(A);
+    if (e == 0) return false;
+    detail::ldexp_in_place(A, -e);
+    detail::ldexp_in_place(B, -e);
+    sc.frequency_exponent += e;
+    return true;
+  };
+  // Input units: each column of [B; D] with its largest entry in [1, 2).
+  const auto input_units = [&] {
     bool changed = false;
-    // Time unit: the largest entry of A in [1, 2). B carries the same factor (x' = A x + B u).
-    if (const int e = detail::exponent_of(A); e != 0) {
-      detail::ldexp_in_place(A, -e);
-      detail::ldexp_in_place(B, -e);
-      sc.frequency_exponent += e;
-      changed = true;
-    }
-    // Input units: each column of [B; D] with its largest entry in [1, 2).
     for (Index j = 0; j < m; ++j) {
       const int e = detail::exponent_of(largest(B.col(j), D.col(j)));
       if (e == 0) continue;
@@ -93,7 +96,11 @@ BalancedSystem balance(const StateSpace& sys) {
       sc.input(j) = std::ldexp(sc.input(j), -e);
       changed = true;
     }
-    // Output units: each row of [C D] with its largest entry in [1, 2).
+    return changed;
+  };
+  // Output units: each row of [C D] with its largest entry in [1, 2).
+  const auto output_units = [&] {
+    bool changed = false;
     for (Index i = 0; i < p; ++i) {
       const int e = detail::exponent_of(largest(C.row(i), D.row(i)));
       if (e == 0) continue;
@@ -104,8 +111,18 @@ BalancedSystem balance(const StateSpace& sys) {
       sc.output(i) = std::ldexp(sc.output(i), e);
       changed = true;
     }
-    changed = balance_states(A, B, C, sc.state) || changed;
-    if (!changed) break;
+    return changed;
+  };
+  // First A alone (LAPACK dgebal's balancing): its couplings, not the sizes of B and C, say how
+  // fast the states interact, and so what the time unit is. Then the whole system matrix.
+  for (int sweep = 0; sweep < 20; ++sweep) {
+    const bool states = balance_states(A, B, C, sc.state, false);
+    if (!(time_unit() | states)) break;
+  }
+  for (int sweep = 0; sweep < 20; ++sweep) {
+    const bool inputs = input_units(), outputs = output_units();
+    const bool states = balance_states(A, B, C, sc.state, true);
+    if (!(time_unit() | inputs | outputs | states)) break;
   }
   return {StateSpace(std::move(A), std::move(B), std::move(C), std::move(D)), sc};
 }

@@ -6,15 +6,18 @@ set(PLANTKIT_TESTS
   analysis_test
   cart_pendulum_test
   dc_motor_test
+  eigenvalues_test
   integrator_test
   jacobian_check_test
   linearize_test
   manipulator_test
   parameters_test
   simulate_test
+  stability_test
   structure_test
   transfer_function_test
-  trim_test)
+  trim_test
+  zeros_test)
 
 foreach(test IN LISTS PLANTKIT_TESTS)
   add_executable(${test} ${test}.cpp)

@@ -14,6 +14,73 @@
 #include "test_utils.hpp"
 
 using namespace plantkit;
+using namespace plantkit::test;
+using Eigen::MatrixXd;
+using Eigen::VectorXd;
+using cd = std::complex<double>;
+#ifndef TRIALS
+#define TRIALS 10
+#endif
+#ifndef KINDS
+#define KINDS 1
+#endif
+
+namespace {
+
+// How a model was transformed: G'(s) = diag(dy) G(s / alpha) diag(du) (a state similarity
+// changes nothing).
+struct Change {
+  double alpha = 1.0;
+  VectorXd du, dy;
+};
+
+// analyze(b) says what analyze(a) says, transformed by `ch`: the same verdicts, orders and
+// cancellations; poles, zeros and cancelled modes times alpha; gains times dy du alpha^r.
+void check_same_analysis(const Analysis& a, const Analysis& b, const Change& ch, double tol) {
+  CHECK(a.stability.verdict == b.stability.verdict);
+  CHECK(a.controllability.holds == b.controllability.holds);
+  CHECK(a.observability.holds == b.observability.holds);
+  CHECK(a.stabilizability.holds == b.stabilizability.holds);
+  CHECK(a.detectability.holds == b.detectability.holds);
+  CHECK(a.controllability.order == b.controllability.order);
+  CHECK(a.observability.order == b.observability.order);
+  REQUIRE(a.transfer_functions.size() == b.transfer_functions.size());
+  const auto scaled = [&](const Eigen::VectorXcd& v) { return to_vector(v * ch.alpha); };
+  const double floor = ch.alpha;  // roots are compared relative to max(alpha, |root|)
+  for (std::size_t k = 0; k < a.transfer_functions.size(); ++k) {
+    const TransferFunction &ta = a.transfer_functions[k], &tb = b.transfer_functions[k];
+    INFO("channel (" << ta.output << ", " << ta.input << ")");
+    CHECK(ta.relative_degree == tb.relative_degree);
+    check_same_roots(tb.poles, scaled(ta.poles), tol, floor);
+    check_same_roots(tb.zeros, scaled(ta.zeros), tol, floor);
+    check_same_roots(tb.cancelled, scaled(ta.cancelled), tol, floor);
+    const double expected_gain = ta.gain * ch.dy(ta.output) * ch.du(ta.input) * std::pow(ch.alpha, ta.relative_degree);
+    CHECK(std::abs(tb.gain - expected_gain) <= tol * std::abs(expected_gain));
+  }
+}
+
+struct Model {
+  MatrixXd A, B, C, D;
+  StateSpace ss() const { return StateSpace(A, B, C, D); }
+};
+
+// A seeded random model of order n with m inputs and p outputs; some with hidden modes (an
+// uncontrollable or unobservable block), some with feedthrough.
+Model random_model(Random& rng, Eigen::Index n, Eigen::Index m, Eigen::Index p, int kind) {
+  Model s{random_matrix(rng, n, n), random_matrix(rng, n, m), random_matrix(rng, p, n),
+          kind % 3 == 0 ? random_matrix(rng, p, m) : MatrixXd::Zero(p, m)};
+  if (n >= 3 && kind % 4 == 1) {  // the last state is uncontrollable
+    s.A.bottomLeftCorner(1, n - 1).setZero();
+    s.B.bottomRows(1).setZero();
+  }
+  if (n >= 3 && kind % 4 == 2) {  // the last state is unobservable
+    s.A.topRightCorner(n - 1, 1).setZero();
+    s.C.rightCols(1).setZero();
+  }
+  return s;
+}
+
+}  // namespace
 
 TEST_CASE("analysis: eigenvalues are sorted by decreasing real part, pairs by imaginary part", "[analysis]") {
   Eigen::Matrix3d A;
@@ -135,4 +202,73 @@ TEST_CASE("analysis: a matrix that is not square or not finite is refused", "[an
   Eigen::Matrix2d A = Eigen::Matrix2d::Zero();
   A(1, 0) = std::numeric_limits<double>::quiet_NaN();
   CHECK_THROWS_WITH(stability(A), Catch::Contains("non-finite"));
+}
+
+TEST_CASE("analysis: nothing changes under a change of state units, a rotation of the state, or input and output units", "[analysis][invariance]") {
+  Random rng(20261214);
+  for (int n = 1; n <= 10; ++n) {
+    for (int kind = 0; kind < 6 * KINDS; ++kind) {
+      const Eigen::Index m = 1 + kind % 2, p = 1 + (kind / 2) % 2;
+      const Model s = random_model(rng, n, m, p, kind);
+      const Analysis ref = analyze(s.ss());
+      INFO("n = " << n << ", kind " << kind << "\nA =\n" << s.A << "\nB =\n" << s.B << "\nC =\n" << s.C);
+      Change same{1.0, VectorXd::Ones(m), VectorXd::Ones(p)};
+      {  // (a) x = T x', T = diag(10^U(-8, 8))
+        const VectorXd t = random_scales(rng, n, -8, 8);
+        const MatrixXd T = t.asDiagonal(), Ti = t.cwiseInverse().asDiagonal();
+        INFO("diagonal similarity " << t.transpose());
+        check_same_analysis(ref, analyze(StateSpace(Ti * s.A * T, Ti * s.B, s.C * T, s.D)), same, 1e-7);
+      }
+      {  // (b) a random rotation
+        const MatrixXd Q = random_orthogonal(rng, n);
+        INFO("orthogonal similarity");
+        check_same_analysis(ref, analyze(StateSpace(Q.transpose() * s.A * Q, Q.transpose() * s.B, s.C * Q, s.D)), same, 1e-7);
+      }
+      {  // (d) u = diag(du) u', y' = diag(dy) y
+        const VectorXd du = random_scales(rng, m, -6, 6), dy = random_scales(rng, p, -6, 6);
+        INFO("input scales " << du.transpose() << ", output scales " << dy.transpose());
+        check_same_analysis(ref, analyze(StateSpace(s.A, s.B * du.asDiagonal(), dy.asDiagonal() * s.C,
+                                                    dy.asDiagonal() * s.D * du.asDiagonal())),
+                            {1.0, du, dy}, 1e-7);
+      }
+    }
+  }
+}
+
+TEST_CASE("analysis: a change of time unit scales poles and zeros and changes no verdict", "[analysis][invariance]") {
+  Random rng(77);
+  for (int n = 1; n <= 8; ++n) {
+    for (int kind = 0; kind < 4; ++kind) {
+      const Eigen::Index m = 1 + kind % 2, p = 1 + kind / 2;
+      const Model s = random_model(rng, n, m, p, kind);
+      const Analysis ref = analyze(s.ss());
+      for (const double alpha : {1e-6, 1e-3, 0.1, 7.0, 1e3, 1e6}) {
+        INFO("n = " << n << ", kind " << kind << ", alpha " << alpha);
+        // s -> alpha s: x' = alpha (A x + B u), y = C x + D u.
+        check_same_analysis(ref, analyze(StateSpace(alpha * s.A, alpha * s.B, s.C, s.D)),
+                            {alpha, VectorXd::Ones(m), VectorXd::Ones(p)}, 1e-7);
+      }
+    }
+  }
+}
+
+TEST_CASE("analysis: the three plants keep their answers in any units", "[analysis][invariance][exercises]") {
+  Random rng(3);
+  const Manipulator<> arm;
+  const auto t = trim(arm, TrimSpec<Manipulator<>>::hold_state({std::numbers::pi / 4, 0.0}));
+  for (const StateSpace& sys : {StateSpace(linearize(DcMotor<>{}, DcMotor<>::State::Zero(), DcMotor<>::Input::Zero())),
+                                StateSpace(linearize(CartPendulum<>{}, CartPendulum<>::State::Zero(), CartPendulum<>::Input::Zero())),
+                                StateSpace(linearize(arm, t.x, t.u))}) {
+    const Analysis ref = analyze(sys);
+    const Eigen::Index n = sys.nx(), m = sys.nu(), p = sys.ny();
+    for (int trial = 0; trial < TRIALS; ++trial) {
+      const VectorXd tx = random_scales(rng, n, -8, 8), du = random_scales(rng, m, -6, 6), dy = random_scales(rng, p, -6, 6);
+      const double alpha = std::pow(10.0, rng.uniform(-6, 6));
+      const MatrixXd T = tx.asDiagonal(), Ti = tx.cwiseInverse().asDiagonal();
+      INFO("n = " << n << ", state scales " << tx.transpose() << ", alpha " << alpha);
+      const StateSpace changed(alpha * Ti * sys.A() * T, alpha * Ti * sys.B() * du.asDiagonal(), dy.asDiagonal() * sys.C() * T,
+                               dy.asDiagonal() * sys.D() * du.asDiagonal());
+      check_same_analysis(ref, analyze(changed), {alpha, du, dy}, 1e-8);
+    }
+  }
 }

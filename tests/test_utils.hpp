@@ -7,6 +7,10 @@
 #include <string>
 
 #include <Eigen/Core>
+#include <Eigen/QR>
+#include <algorithm>
+#include <complex>
+#include <vector>
 #include <catch2/catch.hpp>
 
 namespace plantkit::test {
@@ -48,5 +52,43 @@ class Random {
 };
 
 constexpr double two_pi = 6.283185307179586;
+
+/// Entries uniform in [-1, 1].
+inline Eigen::MatrixXd random_matrix(Random& rng, Eigen::Index r, Eigen::Index c) {
+  Eigen::MatrixXd M(r, c);
+  for (Eigen::Index i = 0; i < r; ++i)
+    for (Eigen::Index j = 0; j < c; ++j) M(i, j) = rng.uniform(-1, 1);
+  return M;
+}
+
+/// A random orthogonal matrix (Q of the QR of a random matrix).
+inline Eigen::MatrixXd random_orthogonal(Random& rng, Eigen::Index n) {
+  return Eigen::HouseholderQR<Eigen::MatrixXd>(random_matrix(rng, n, n)).householderQ() * Eigen::MatrixXd::Identity(n, n);
+}
+
+/// Diagonal entries 10^U(lo, hi).
+inline Eigen::VectorXd random_scales(Random& rng, Eigen::Index n, double lo, double hi) {
+  Eigen::VectorXd d(n);
+  for (Eigen::Index i = 0; i < n; ++i) d(i) = std::pow(10.0, rng.uniform(lo, hi));
+  return d;
+}
+
+/// Every value of `expected` appears in `actual` to tol * max(1, |value|) (greedy matching), and
+/// the counts agree.
+inline void check_same_roots(const Eigen::VectorXcd& actual, std::vector<std::complex<double>> expected, double tol,
+                             double floor = 1.0) {
+  INFO("actual roots " << actual.transpose());
+  REQUIRE(actual.size() == static_cast<Eigen::Index>(expected.size()));
+  for (const std::complex<double>& a : actual) {
+    const auto it = std::min_element(expected.begin(), expected.end(), [&](auto x, auto y) {
+      return std::abs(x - a) < std::abs(y - a);
+    });
+    INFO("root " << a << ", nearest expected " << *it);
+    CHECK(std::abs(*it - a) <= tol * std::max(floor, std::abs(*it)));
+    expected.erase(it);
+  }
+}
+
+inline std::vector<std::complex<double>> to_vector(const Eigen::VectorXcd& v) { return {v.data(), v.data() + v.size()}; }
 
 }  // namespace plantkit::test

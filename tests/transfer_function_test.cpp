@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <complex>
+#include <limits>
 #include <numbers>
 #include <vector>
 
@@ -25,17 +26,6 @@ using cd = std::complex<double>;
 
 namespace {
 
-MatrixXd random_matrix(Random& rng, Eigen::Index r, Eigen::Index c) {
-  MatrixXd M(r, c);
-  for (Eigen::Index i = 0; i < r; ++i)
-    for (Eigen::Index j = 0; j < c; ++j) M(i, j) = rng.uniform(-1, 1);
-  return M;
-}
-
-MatrixXd random_orthogonal(Random& rng, Eigen::Index n) {
-  return Eigen::HouseholderQR<MatrixXd>(random_matrix(rng, n, n)).householderQ() * MatrixXd::Identity(n, n);
-}
-
 // num(s)/den(s) equals C (sI - A)^-1 B + D (a linear solve) at `count` seeded complex s.
 void check_frequency_response(const StateSpace& sys, Random& rng, int count = 40, double tol = 1e-8) {
   const auto tfs = transfer_functions(sys);
@@ -48,20 +38,6 @@ void check_frequency_response(const StateSpace& sys, Random& rng, int count = 40
                   << "\nnum " << tf.num.transpose() << "\nden " << tf.den.transpose());
       CHECK(std::abs(poly - direct) <= tol * std::max(1.0, std::abs(direct)));
     }
-  }
-}
-
-// Every value of `expected` appears in `actual` (to tol), and the counts match.
-void check_same_roots(const Eigen::VectorXcd& actual, std::vector<cd> expected, double tol) {
-  INFO("actual " << actual.transpose());
-  REQUIRE(actual.size() == static_cast<Eigen::Index>(expected.size()));
-  for (const cd& a : actual) {
-    const auto it = std::min_element(expected.begin(), expected.end(),
-                                     [&](cd x, cd y) { return std::abs(x - a) < std::abs(y - a); });
-    INFO("root " << a);
-    REQUIRE(it != expected.end());
-    CHECK(std::abs(*it - a) <= tol * std::max(1.0, std::abs(*it)));
-    expected.erase(it);
   }
 }
 
@@ -283,4 +259,105 @@ TEST_CASE("transfer functions: a channel out of range is refused", "[transfer_fu
   const StateSpace sys(MatrixXd::Identity(2, 2), MatrixXd::Ones(2, 1), MatrixXd::Ones(1, 2), MatrixXd::Zero(1, 1));
   CHECK_THROWS_AS(transfer_function(sys, 1, 0), std::out_of_range);
   CHECK_THROWS_WITH(transfer_function(sys, 0, 3), Catch::Contains("outside 1 outputs x 1 inputs"));
+}
+
+TEST_CASE("transfer functions: the DC motor's closed forms over L in [1e-9, 10] H and J in [1e-8, 100] kg m^2", "[transfer_function][wide]") {
+  Random rng(9);
+  for (int trial = 0; trial < 400; ++trial) {
+    DcMotorParams p;
+    p.L = std::pow(10.0, rng.uniform(-9, 1));
+    p.J = std::pow(10.0, rng.uniform(-8, 2));
+    p.b = std::pow(10.0, rng.uniform(-8, 0));
+    p.K = std::pow(10.0, rng.uniform(-3, 0));
+    p.R = std::pow(10.0, rng.uniform(-2, 2));
+    INFO("J = " << p.J << ", b = " << p.b << ", K = " << p.K << ", R = " << p.R << ", L = " << p.L);
+    const auto tfs = transfer_functions(linearize(DcMotor<>(p), DcMotor<>::State::Zero(), DcMotor<>::Input::Zero()));
+    // theta/V = K/(J L) / (s (s^2 + (R/L + b/J) s + (R b + K^2)/(J L))), omega/V without the s.
+    const double jl = p.J * p.L;
+    const VectorXd q = (VectorXd(3) << 1, p.R / p.L + p.b / p.J, (p.b * p.R + p.K * p.K) / jl).finished();
+    // The roots of s^2 + q1 s + q2: a slow one q2/q1 and a fast one q1 (roughly). A backward
+    // stable eigenvalue solver gets the slow one to eps |fast| absolute, so q2 (their product) to
+    // eps |fast| / |slow| relative: the stiffness ratio is the accuracy that floating point allows.
+    const double stiffness = q(1) * q(1) / q(2);
+    const double tol = 1e-12 + 8 * std::numeric_limits<double>::epsilon() * stiffness;
+    REQUIRE(tfs.size() == 2);
+    for (const auto& tf : tfs) {
+      CHECK(tf.zeros.size() == 0);
+      CHECK(tf.gain == Approx(p.K / jl).epsilon(1e-12));
+    }
+    REQUIRE(tfs[0].den.size() == 4);
+    REQUIRE(tfs[1].den.size() == 3);
+    CHECK(tfs[0].den(3) == 0.0);
+    for (Eigen::Index k = 0; k < 3; ++k) {
+      INFO("coefficient " << k << ": " << tfs[0].den.transpose() << " / " << q.transpose());
+      CHECK(tfs[0].den(k) == Approx(q(k)).epsilon(tol));
+      CHECK(tfs[1].den(k) == Approx(q(k)).epsilon(tol));
+    }
+    check_same_roots(tfs[1].cancelled, {0.0}, 0.0);
+    CHECK(tfs[0].cancelled.size() == 0);
+  }
+}
+
+TEST_CASE("transfer functions: the cart pendulum from a 1 g pendulum on a 1 t cart to the reverse", "[transfer_function][wide]") {
+  for (const auto& [M, m] : {std::pair{1000.0, 0.001}, std::pair{0.001, 1000.0}, std::pair{1e4, 1e-2}, std::pair{1e-3, 1e6}}) {
+    for (const double l : {1e-3, 0.3, 100.0}) {
+      const CartPendulumParams p{M, m, l, 9.81};
+      INFO("M = " << M << ", m = " << m << ", l = " << l);
+      const auto tfs = transfer_functions(linearize(CartPendulum<>(p), CartPendulum<>::State::Zero(), CartPendulum<>::Input::Zero()));
+      const double a = (p.M + p.m) * p.g / (p.M * p.l);
+      // The zeros +-sqrt(g/l) come out of a pencil whose entries are of size a: to eps a/(g/l)
+      // = eps (M + m)/M relative, what rounding allows.
+      const double tol = 1e-12 + 8 * std::numeric_limits<double>::epsilon() * (p.M + p.m) / p.M;
+      check_poly(tfs[0].num, VectorXd::Constant(1, -1 / (p.M * p.l)), tol);
+      check_poly(tfs[0].den, (VectorXd(3) << 1, 0, -a).finished(), tol);
+      check_same_roots(tfs[0].cancelled, {0.0, 0.0}, 0.0);
+      check_poly(tfs[1].num, (VectorXd(3) << 1 / p.M, 0, -p.g / (p.l * p.M)).finished(), tol);
+      check_poly(tfs[1].den, (VectorXd(5) << 1, 0, -a, 0, 0).finished(), tol);
+      check_same_roots(tfs[1].zeros, {std::sqrt(p.g / p.l), -std::sqrt(p.g / p.l)}, tol);
+    }
+  }
+  // A near-cancellation the rank tolerance decides: F2's zeros +-sqrt(g/l) sit a relative
+  // m/(2M) from the poles +-sqrt((M + m) g/(M l)). At m/M = 1e-6 (above, 1 g on 1 t) the pair is
+  // kept; at m/M = 1e-10 its coupling is below Tolerances::rank and the pair is cancelled:
+  // x/u = 1/(M s^2), the pendulum's modes reported as cancelled.
+  const CartPendulumParams p{1e4, 1e-6, 0.3, 9.81};
+  const auto tfs = transfer_functions(linearize(CartPendulum<>(p), CartPendulum<>::State::Zero(), CartPendulum<>::Input::Zero()));
+  check_poly(tfs[1].den, (VectorXd(3) << 1, 0, 0).finished(), 0.0);
+  check_poly(tfs[1].num, VectorXd::Constant(1, 1 / p.M), 1e-12);
+  check_same_roots(tfs[1].cancelled, {std::sqrt(p.g / p.l), -std::sqrt(p.g / p.l)}, 1e-8);
+}
+
+TEST_CASE("transfer functions: eigenvalues from 1e-6 to 1e10 in one model", "[transfer_function][wide]") {
+  Random rng(10);
+  // A diagonal and a lower-bidiagonal (chain) model with poles -10^k, k = -6..10.
+  const VectorXd poles = -VectorXd::LinSpaced(17, -6, 10).unaryExpr([](double e) { return std::pow(10.0, e); });
+  const Eigen::Index n = poles.size();
+  MatrixXd chain = MatrixXd(poles.asDiagonal());
+  for (Eigen::Index i = 0; i + 1 < n; ++i) chain(i + 1, i) = 1.0;
+  MatrixXd Bc = MatrixXd::Zero(n, 1), Cc = MatrixXd::Zero(1, n);
+  Bc(0, 0) = 1.0;
+  Cc(0, n - 1) = 1.0;
+  // The chain: G = 1 / prod (s - p_k), no zeros, relative degree n.
+  const TransferFunction tf = transfer_function(StateSpace(chain, Bc, Cc, MatrixXd::Zero(1, 1)), 0, 0);
+  check_same_roots(tf.poles, to_vector(poles.cast<cd>()), 1e-14);
+  CHECK(tf.zeros.size() == 0);
+  CHECK(tf.relative_degree == n);
+  CHECK(tf.gain == 1.0);
+  CHECK(stability(chain).verdict == Stability::asymptotically_stable);
+  // A diagonal model whose every mode is coupled to the input and the output: the staircase's
+  // first rotation mixes all the modes, leaving rounding of eps |A| in the slow ones, so a spread
+  // of 1e8 is what it keeps (docs/transfer-functions.md, "What floating point cannot decide").
+  const VectorXd modal = -VectorXd::LinSpaced(9, -2, 6).unaryExpr([](double e) { return std::pow(10.0, e); });
+  const StateSpace diag(MatrixXd(modal.asDiagonal()), random_matrix(rng, 9, 1), random_matrix(rng, 1, 9), MatrixXd::Zero(1, 1));
+  const TransferFunction td = transfer_function(diag, 0, 0);
+  check_same_roots(td.poles, to_vector(modal.cast<cd>()), 1e-14);
+  CHECK(stability(diag).verdict == Stability::asymptotically_stable);
+  CHECK(controllability(diag).holds);
+  CHECK(observability(diag).holds);
+  for (const double w : {1e-3, 1.0, 1e3, 1e6, 1e9}) {
+    const cd s(0.0, w);
+    const cd direct = diag.frequency_response(s)(0, 0);
+    INFO("w = " << w << ": direct " << direct << ", from the factors " << td(s));
+    CHECK(std::abs(td(s) - direct) <= 1e-6 * std::abs(direct));
+  }
 }
