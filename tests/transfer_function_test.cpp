@@ -299,7 +299,7 @@ TEST_CASE("transfer functions: the DC motor's closed forms over L in [1e-9, 10] 
 }
 
 TEST_CASE("transfer functions: the cart pendulum from a 1 g pendulum on a 1 t cart to the reverse", "[transfer_function][wide]") {
-  for (const auto& [M, m] : {std::pair{1000.0, 0.001}, std::pair{0.001, 1000.0}, std::pair{1e4, 1e-2}, std::pair{1e-3, 1e6}}) {
+  for (const auto& [M, m] : {std::pair{1000.0, 0.001}, std::pair{0.001, 1000.0}, std::pair{1e4, 1e-2}, std::pair{1e-2, 1e4}}) {
     for (const double l : {1e-3, 0.3, 100.0}) {
       const CartPendulumParams p{M, m, l, 9.81};
       INFO("M = " << M << ", m = " << m << ", l = " << l);
@@ -319,7 +319,8 @@ TEST_CASE("transfer functions: the cart pendulum from a 1 g pendulum on a 1 t ca
   // A near-cancellation the rank tolerance decides: F2's zeros +-sqrt(g/l) sit a relative
   // m/(2M) from the poles +-sqrt((M + m) g/(M l)). At m/M = 1e-6 (above, 1 g on 1 t) the pair is
   // kept; at m/M = 1e-10 its coupling is below Tolerances::rank and the pair is cancelled:
-  // x/u = 1/(M s^2), the pendulum's modes reported as cancelled.
+  // x/u = 1/(M s^2), the pendulum's modes reported as cancelled. (The reverse, m/M = 1e9, is
+  // near-uncontrollable for the same reason: A^2 b and b are parallel to M/m.)
   const CartPendulumParams p{1e4, 1e-6, 0.3, 9.81};
   const auto tfs = transfer_functions(linearize(CartPendulum<>(p), CartPendulum<>::State::Zero(), CartPendulum<>::Input::Zero()));
   check_poly(tfs[1].den, (VectorXd(3) << 1, 0, 0).finished(), 0.0);
