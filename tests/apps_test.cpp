@@ -240,6 +240,12 @@ TEST_CASE("apps: every kind of bad input exits 2 with one line on stderr and not
       {"plantkit-cart-pendulum", {"linearize", "--format", "xml"}, "xml"},
       {"plantkit-exercises", {"--format", "yaml"}, "yaml"},
       {"plantkit-exercises", {"extra"}, "extra"},
+      // Models that double precision cannot hold name the parameter or the operating point.
+      {"plantkit-dc-motor", {"linearize", "--param", "J=1e-310"}, "caused by parameter J = 1e-310"},
+      {"plantkit-dc-motor", {"linearize", "--param", "J=1e10", "--param", "b=1e-300"}, "is subnormal"},
+      {"plantkit-dc-motor", {"linearize", "--u0", "1e308"}, "caused by the operating point"},
+      {"plantkit-dc-motor", {"linearize", "--u0", "1e308", "--format", "json"}, "overflows"},
+      {"plantkit-cart-pendulum", {"linearize", "--param", "M=1e-200"}, "caused by parameter M = 1e-200"},
   };
   for (const auto& c : cases) {
     std::string argv;
@@ -394,3 +400,35 @@ TEST_CASE("apps: simulate --method dopri5 agrees with CVODE", "[apps][simulate][
   }
 }
 #endif
+
+TEST_CASE("apps: a small DC motor with time scales from 1e-7 s to 1e-2 s gets its closed-form transfer functions", "[apps][dc_motor][units]") {
+  // The case the |A|-relative tolerances got wrong: theta/V reported as 0, all modes cancelled.
+  const double J = 1e-6, b = 1e-6, K = 0.01, R = 1.0, L = 1e-7;
+  const json j = run_json("plantkit-dc-motor", {"linearize", "--param", "J=1e-6", "--param", "b=1e-6", "--param", "K=0.01",
+                                                "--param", "L=1e-7", "--format", "json"});
+  CHECK(j["controllable"] == true);
+  CHECK(j["observable"] == true);
+  const double q1 = R / L + b / J, q2 = (R * b + K * K) / (J * L), k = K / (J * L);
+  const auto& tfs = j["transfer_functions"];
+  REQUIRE(tfs.size() == 2);
+  const std::vector<double> num0 = tfs[0]["num"], den0 = tfs[0]["den"], num1 = tfs[1]["num"], den1 = tfs[1]["den"];
+  REQUIRE(num0.size() == 1);
+  CHECK(num0[0] == Approx(k).epsilon(1e-12));
+  REQUIRE(den0.size() == 4);
+  CHECK(den0[1] == Approx(q1).epsilon(1e-12));
+  CHECK(den0[2] == Approx(q2).epsilon(1e-8));  // the slow pole to eps |fast| / |slow|
+  CHECK(den0[3] == 0.0);
+  CHECK(tfs[0]["cancelled"].empty());
+  REQUIRE(den1.size() == 3);
+  CHECK(num1[0] == Approx(k).epsilon(1e-12));
+  CHECK(den1[2] == Approx(q2).epsilon(1e-8));
+  REQUIRE(tfs[1]["cancelled"].size() == 1);  // theta's integrator, unobservable from omega
+  CHECK(j["stability"] == "marginally_stable");
+}
+
+TEST_CASE("apps: an explicit operating point of the manipulator does not run the exercise's trim", "[apps][manipulator]") {
+  // l = 1e300 makes the holding torque at pi/4 overflow; at (0, 0) with u0 = 0 the model is fine.
+  const Run r = run("plantkit-manipulator", {"linearize", "--param", "l=1e300", "--param", "m=1e-300", "--x0", "0,0", "--format", "json"});
+  INFO("stderr: " << r.err);
+  CHECK(r.rc == 0);
+}

@@ -1,7 +1,9 @@
 #pragma once
 // The per-plant program: `plantkit-<plant> linearize ...`, the same for every plant.
 
+#include <cmath>
 #include <iostream>
+#include <limits>
 #include <optional>
 #include <string>
 #include <vector>
@@ -40,6 +42,56 @@ std::string trajectory_csv(const Trajectory& tr, const std::vector<std::string_v
                            const std::vector<std::string_view>& inputs);
 /// {"t": [...], "x": [[...]...], "u": [[...]...], "stats": {...}}: one row of x and u per time.
 Json trajectory_json(const Trajectory& tr);
+
+/// The first entry of a linear model that is not a normal double (infinite, NaN, or subnormal),
+/// as "A(1,0) = inf"; empty if there is none.
+template <int NX, int NU, int NY>
+std::string unrepresentable_entry(const LinearModel<NX, NU, NY>& m) {
+  const auto check = [](const auto& M, const char* name) -> std::string {
+    for (Eigen::Index i = 0; i < M.rows(); ++i)
+      for (Eigen::Index j = 0; j < M.cols(); ++j) {
+        const double v = M(i, j);
+        if (!std::isfinite(v) || (v != 0.0 && std::abs(v) < std::numeric_limits<double>::min())) {
+          return std::string(name) + "(" + std::to_string(i) + "," + std::to_string(j) + ") = " + format_double(v);
+        }
+      }
+    return "";
+  };
+  for (const std::string& s : {check(m.A, "A"), check(m.B, "B"), check(m.C, "C"), check(m.D, "D"),
+                               check(m.residual, "f(x0, u0)"), check(m.y0, "h(x0, u0)")}) {
+    if (!s.empty()) return s;
+  }
+  return "";
+}
+
+/// Refuses (UsageError, exit 2) a linear model with an entry that overflows or is subnormal,
+/// naming the --param settings without which it would be representable (or all of them, or the
+/// operating point). `relinearize(params)` linearises the plant with other parameters.
+template <ParametrizedPlant P, class Model, class Relinearize>
+void require_representable(const Model& model, Relinearize relinearize, const typename P::Params& given,
+                           const std::vector<std::string>& settings) {
+  const std::string bad = unrepresentable_entry(model);
+  if (bad.empty()) return;
+  const bool subnormal = bad.find("inf") == std::string::npos && bad.find("nan") == std::string::npos;
+  const std::string what = subnormal ? "is subnormal (underflows)" : "overflows";
+  std::string culprits;
+  for (const auto& info : P::Params::info()) {
+    typename P::Params trial = given;
+    trial.*info.member = typename P::Params{}.*info.member;
+    if (trial.*info.member == given.*info.member) continue;
+    try {
+      if (unrepresentable_entry(relinearize(trial)).empty()) {
+        culprits += (culprits.empty() ? "" : ", ") + std::string(info.name) + " = " + format_double(given.*info.member);
+      }
+    } catch (const std::exception&) {
+    }
+  }
+  std::string hint = culprits.empty() ? (settings.empty() ? std::string("the operating point (--x0/--u0)")
+                                                          : "the parameters and the operating point together")
+                                      : "parameter " + culprits;
+  throw UsageError("the linear model is not representable in double precision: " + bad + " " + what +
+                   "; caused by " + hint);
+}
 
 struct PlantAppSpec {
   std::string program;      ///< "plantkit-cart-pendulum"
@@ -84,31 +136,34 @@ int plant_main(int argc, char** argv, const PlantAppSpec& spec) {
       const Trajectory tr = simulate(plant, x0, constant_input<P>(u), setup.times, setup.options);
       return setup.csv ? trajectory_csv(tr, names(P::states), names(P::inputs)) : trajectory_json(tr).dump(2) + "\n";
     }
-    const P plant(parse_parameters<typename P::Params>(params, P::name));
-    OperatingPoint<P> op = exercise_point(plant);
-    if constexpr (requires { manipulator_at_rest(plant, 0.0); }) {
-      if (!theta_bar_text.empty()) {
-        op = manipulator_at_rest(plant, parse_number(theta_bar_text, "--theta-bar"));
-      }
-    }
-    if (!x0_text.empty()) {
-      op.x0 = parse_vector(x0_text, "--x0", P::nx, names(P::states));
-      op.u0.setZero();
+    const typename P::Params parameters = parse_parameters<typename P::Params>(params, P::name);
+    const P plant(parameters);
+    // The operating point: as given, or the exercise's (whose trim runs only when it is used).
+    OperatingPoint<P> op;
+    if (!x0_text.empty() || !u0_text.empty()) {
+      op.x0 = x0_text.empty() ? P::State::Zero() : typename P::State(parse_vector(x0_text, "--x0", P::nx, names(P::states)));
+      op.u0 = u0_text.empty() ? P::Input::Zero() : typename P::Input(parse_vector(u0_text, "--u0", P::nu, names(P::inputs)));
       op.how = "as given by --x0/--u0";
-    }
-    if (!u0_text.empty()) {
-      op.u0 = parse_vector(u0_text, "--u0", P::nu, names(P::inputs));
-      op.how = "as given by --x0/--u0";
+    } else if constexpr (requires { manipulator_at_rest(plant, 0.0); }) {
+      op = theta_bar_text.empty() ? exercise_point(plant)
+                                  : manipulator_at_rest(plant, parse_number(theta_bar_text, "--theta-bar"));
+    } else {
+      op = exercise_point(plant);
     }
     const auto model = linearize(plant, op.x0, op.u0);
-    const Analysis analysis = analyze(StateSpace(model));
+    require_representable<P>(model, [&](const typename P::Params& p) {
+      const P trial(p);
+      return linearize(trial, op.x0, op.u0);
+    }, parameters, params);
+    const Analysis analysis = analyze(model);
+    const std::string out = format == "json" ? linearization_json(plant, model, analysis).dump(2) + "\n"
+                                             : std::string(P::name) + ": linearisation " + op.how + "\n" +
+                                                   linearization_text(plant, model, analysis);
     if (!model.is_equilibrium()) {
       std::cerr << spec.program << ": warning: the operating point is not an equilibrium: max |f(x0, u0)| = "
                 << format_short(model.residual.cwiseAbs().maxCoeff()) << "; A, B describe an affine model\n";
     }
-    if (format == "json") return linearization_json(plant, model, analysis).dump(2) + "\n";
-    return std::string(P::name) + ": linearisation " + op.how + "\n" +
-           linearization_text(plant, model, analysis);
+    return out;
   });
 }
 
