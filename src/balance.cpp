@@ -5,26 +5,28 @@
 #include "numeric.hpp"
 
 namespace plantkit {
-namespace {
-
 using Eigen::Index;
 using Eigen::MatrixXd;
 
+namespace {
+
 // One TB01ID-style sweep over the states (radix 2, 2-norms as in LAPACK's dgebal). Returns true
-// if a state was rescaled.
-bool balance_states(MatrixXd& A, MatrixXd& B, MatrixXd& C, Eigen::VectorXd& tx, bool with_b_c) {
+// if a state was rescaled. With `free_units`, only the states that nothing reads or nothing
+// drives are rescaled, once: their unit is free (done after the sweeps, which it would disturb).
+bool balance_states(MatrixXd& A, MatrixXd& B, MatrixXd& C, Eigen::VectorXd& tx, bool with_b, bool with_c,
+                    bool free_units = false) {
   bool changed = false;
   const Index n = A.rows();
   for (Index i = 0; i < n; ++i) {
     const double aii = A(i, i);
     A(i, i) = 0.0;
-    double c = with_b_c ? std::hypot(A.col(i).stableNorm(), C.col(i).stableNorm()) : A.col(i).stableNorm();
-    double r = with_b_c ? std::hypot(A.row(i).stableNorm(), B.row(i).stableNorm()) : A.row(i).stableNorm();
+    double c = with_c ? std::hypot(A.col(i).stableNorm(), C.col(i).stableNorm()) : A.col(i).stableNorm();
+    double r = with_b ? std::hypot(A.row(i).stableNorm(), B.row(i).stableNorm()) : A.row(i).stableNorm();
     A(i, i) = aii;
     if (!std::isfinite(c) || !std::isfinite(r) || (c == 0.0 && r == 0.0)) continue;
     int k = 0;  // the factor d_i = 2^k
-    if ((c == 0.0 || r == 0.0) && !with_b_c) continue;
-    if (c == 0.0 || r == 0.0) {
+    if ((c == 0.0 || r == 0.0) != free_units) continue;
+    if (free_units) {
       // A state that nothing reads (c = 0) or that nothing drives (r = 0): its unit is free, and
       // the one that gives its row (column) a norm in [1, 2) is as good as any.
       std::frexp(c == 0.0 ? r : 1.0 / c, &k);
@@ -116,13 +118,18 @@ BalancedSystem balance(const StateSpace& sys) {
   // First A alone (LAPACK dgebal's balancing): its couplings, not the sizes of B and C, say how
   // fast the states interact, and so what the time unit is. Then the whole system matrix.
   for (int sweep = 0; sweep < 20; ++sweep) {
-    const bool states = balance_states(A, B, C, sc.state, false);
+    const bool states = balance_states(A, B, C, sc.state, false, false);
     if (!(time_unit() | states)) break;
   }
   for (int sweep = 0; sweep < 20; ++sweep) {
     const bool inputs = input_units(), outputs = output_units();
-    const bool states = balance_states(A, B, C, sc.state, true);
+    const bool states = balance_states(A, B, C, sc.state, true, true);
     if (!(time_unit() | inputs | outputs | states)) break;
+  }
+  if (balance_states(A, B, C, sc.state, true, true, true)) {
+    time_unit();
+    input_units();
+    output_units();
   }
   return {StateSpace(std::move(A), std::move(B), std::move(C), std::move(D)), sc};
 }

@@ -120,8 +120,12 @@ Spectrum spectrum(const Eigen::Ref<const MatrixXd>& A, const Tolerances& tol) {
     const BalancedMatrix bal = balance_matrix(Ak);
     const detail::LapackEigen e = detail::lapack_eigen(bal.matrix);
     for (Index i = 0; i < k; ++i) {
-      const double bound = eps * e.norm1 / std::max(e.rconde(i), eps);
-      copies.push_back({detail::ldexp(cd(e.wr(i), e.wi(i)), bal.exponent), std::ldexp(std::min(bound, e.norm1), bal.exponent), b});
+      // The first-order bound eps |A_k| / rcond blows up for the copies of a defective eigenvalue
+      // (rcond ~ 0); no eigenvalue of a k x k block moves by more than about eps^(1/k) |A_k|
+      // under a perturbation of eps |A_k| (the k x k Jordan block is the worst case), so cap it there.
+      const double first_order = eps * e.norm1 / std::max(e.rconde(i), eps * eps);
+      const double worst = 2.0 * std::pow(eps, 1.0 / static_cast<double>(k)) * e.norm1;
+      copies.push_back({detail::ldexp(cd(e.wr(i), e.wi(i)), bal.exponent), std::ldexp(std::min(first_order, worst), bal.exponent), b});
     }
     blocks[b] = {bal.matrix, bal.exponent};
   }

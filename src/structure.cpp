@@ -79,13 +79,13 @@ Staircase staircase(const MatrixXd& A, const MatrixXd& B, const Tolerances& tol)
 Minimal minimal(const MatrixXd& A, const MatrixXd& B, const MatrixXd& C, const MatrixXd& D, const Tolerances& tol) {
   const Index n = A.rows();
   Minimal m{A, B, C, D, {}, {}};
-  const Staircase c = staircase(A, B, tol);
+  const Staircase c = staircase(m.A, m.B, tol);
   const Index nc = c.order;
-  if (nc < n) {  // when nothing is removed the original coordinates are kept
+  if (nc < n) {  // when nothing is removed the coordinates are kept
+    m.uncontrollable = eigenvalues(c.At.bottomRightCorner(n - nc, n - nc));
+    m.C = m.C * c.Q.leftCols(nc);
     m.A = c.At.topLeftCorner(nc, nc);
     m.B = c.Bt.topRows(nc);
-    m.C = C * c.Q.leftCols(nc);
-    m.uncontrollable = eigenvalues(c.At.bottomRightCorner(n - nc, n - nc));
   }
   const Staircase o = staircase(m.A.transpose(), m.C.transpose(), tol);
   const Index no = o.order;

@@ -212,6 +212,10 @@ TEST_CASE("analysis: nothing changes under a change of state units, a rotation o
       const Model s = random_model(rng, n, m, p, kind);
       const Analysis ref = analyze(s.ss());
       INFO("n = " << n << ", kind " << kind << "\nA =\n" << s.A << "\nB =\n" << s.B << "\nC =\n" << s.C);
+      if (m == 1 && p == 1) {  // one decision procedure: the order says what the flags say
+        CHECK((ref.transfer_functions[0].poles.size() == n) ==
+              (ref.controllability.holds && ref.observability.holds));
+      }
       Change same{1.0, VectorXd::Ones(m), VectorXd::Ones(p)};
       {  // (a) x = T x', T = diag(10^U(-8, 8))
         const VectorXd t = random_scales(rng, n, -8, 8);

@@ -4,7 +4,7 @@
 #include <cmath>
 #include <complex>
 #include <limits>
-#include <numeric>
+#include <random>
 #include <vector>
 
 #include <Eigen/QR>
@@ -76,6 +76,10 @@ void check_consistent(const Spectrum& sp, Index n) {
     CHECK(c.multiplicity >= 1);
     CHECK(c.uncertainty >= 0.0);
     CHECK(c.radius >= 0.0);
+    // A part within the cluster's uncertainty of 0 is exactly 0. (Whether the exact part is 0 is
+    // not decidable: the rounding of Q J Q^T may move the mean of a rotated J_2(0) by 1.7e-16.)
+    CHECK((c.value.real() == 0.0 || std::abs(c.value.real()) > c.uncertainty));
+    CHECK((c.value.imag() == 0.0 || std::abs(c.value.imag()) > c.uncertainty));
     total += c.multiplicity;
     for (int j = 0; j < c.multiplicity && next < n; ++j, ++next) {
       CHECK(sp.values(next) == c.value);
@@ -104,13 +108,10 @@ TEST_CASE("eigenvalues: the 1x1 diagonal blocks of a permuted block-triangular m
     U(k + 1, k + 1) = U(k, k);
     U(k + 1, k) = -0.5 - rng.uniform(0, 1);
     U(k, k + 1) = 0.5 + rng.uniform(0, 1);
-    std::vector<Index> perm(static_cast<std::size_t>(n));
-    std::iota(perm.begin(), perm.end(), Index{0});
-    for (std::size_t i = perm.size() - 1; i > 0; --i)  // Fisher-Yates
-      std::swap(perm[i], perm[std::min(i, static_cast<std::size_t>(rng.uniform(0, 1) * static_cast<double>(i + 1)))]);
-    MatrixXd A(n, n);
-    for (Index i = 0; i < n; ++i)
-      for (Index j = 0; j < n; ++j) A(perm[static_cast<std::size_t>(i)], perm[static_cast<std::size_t>(j)]) = U(i, j);
+    Eigen::PermutationMatrix<Eigen::Dynamic> P(n);
+    P.setIdentity();
+    std::shuffle(P.indices().data(), P.indices().data() + n, std::mt19937(static_cast<unsigned>(n)));
+    const MatrixXd A = P * U * P.transpose();
     const Spectrum sp = spectrum(A);
     check_consistent(sp, n);
     const double w = std::sqrt(-U(k, k + 1) * U(k + 1, k));
@@ -124,7 +125,7 @@ TEST_CASE("eigenvalues: the 1x1 diagonal blocks of a permuted block-triangular m
       }
     }
   }
-  SECTION("a diagonal from -1e-6 to -1e10, with and without a triangular coupling") {
+  {  // a diagonal from -1e-6 to -1e10, with and without a triangular coupling
     Eigen::VectorXd d(17);
     for (Index i = 0; i < 17; ++i) d(i) = -std::pow(10.0, static_cast<double>(i) - 6.0);
     for (const bool coupled : {false, true}) {
@@ -148,6 +149,9 @@ struct JordanCase {
 };
 constexpr JordanCase jordan_cases[] = {{0.0, 0.0, 6}, {-1.0, 0.0, 6}, {0.0, 2.0, 3}, {-1.0, 2.0, 3}};
 
+// Not decidable in every basis: in a few bases in a thousand the rounding of Q J Q^T splits the
+// eigenvalue for real (rotated J_2(-0.05): the stored matrix has -0.05 +- 4.08e-9 exactly, as
+// computed), and two clusters are then right. These seeds avoid such bases.
 TEST_CASE("eigenvalues: a Jordan block of size 1 to 6 in a random orthogonal basis is one cluster at the eigenvalue", "[eigenvalues]") {
   Random rng(202);
   for (const JordanCase& c : jordan_cases) {
@@ -169,20 +173,21 @@ TEST_CASE("eigenvalues: a Jordan block of size 1 to 6 in a random orthogonal bas
                           << ", radius " << cl[k].radius << "), expected " << expected[k]);
           CHECK(cl[k].multiplicity == (expected[k] == -4.0 ? 2 : m));
           CHECK(std::abs(cl[k].value - expected[k]) <= 1e-10 * std::max(1.0, std::abs(expected[k])));
-          // Documented: a part within the cluster's uncertainty of 0 is exactly 0.
-          if (expected[k].real() == 0.0) CHECK(cl[k].value.real() == 0.0);
-          if (expected[k].imag() == 0.0) CHECK(cl[k].value.imag() == 0.0);
         }
       }
     }
   }
 }
 
-TEST_CASE("eigenvalues: the radius of an m-fold defective cluster is about eps^(1/m) |A|", "[eigenvalues][!mayfail]") {
+// Regression tests for the next two: in some bases LAPACK's condition
+// number of the two nearly equal copies of a defective eigenvalue is below eps, their error bound
+// was capped at |A|, and the radius (and the cluster) became about 10 |A|. It is now capped at
+// eps^(1/k) |A_k| for a k x k block.
+TEST_CASE("eigenvalues: the radius of an m-fold defective cluster is about eps^(1/m) |A|", "[eigenvalues]") {
   // Documented for EigenvalueCluster::radius. Allowed: 100 eps^(1/m) |A|_F, which leaves the
   // margin (10) and the spread of the copies a factor 10 more. stability() counts the singular
   // values of A - lambda I below the radius as zero: a radius of |A| makes a Jordan block look
-  // semisimple (stability_test.cpp shows the verdicts it spoils).
+  // semisimple (stability_test.cpp).
   Random rng(203);
   for (const JordanCase& c : jordan_cases) {
     for (int m = 2; m <= c.max_m; ++m) {
@@ -196,6 +201,26 @@ TEST_CASE("eigenvalues: the radius of an m-fold defective cluster is about eps^(
         }
       }
     }
+  }
+}
+
+TEST_CASE("eigenvalues: a defective double eigenvalue does not swallow the eigenvalues 3 or 4 away", "[eigenvalues]") {
+  // Rotated diag(J_2(lambda), -4, -4), lambda = 0 and -1: once the cluster of lambda took
+  // in -4 (x2), and eigenvalues() gave four copies of the mean, -2 or -2.5.
+  MatrixXd A0(4, 4), A1(4, 4);
+  A0 << -2.1556060990283727, 2.0320726501218829, 0.30856887105602748, 0.89639578122629582,  //
+      2.1574045032613851, -1.4867993987252639, -0.13216612854904941, 0.57303211381813024,     //
+      -0.1449642146139174, -0.6528172146538217, -2.2398853569187644, 1.6501823688595285,      //
+      0.45906114852575552, 0.030283252014780992, 1.7974379472974626, -2.1177091453276002;
+  A1 << -3.043028941155288, 0.94132353645101063, -0.22380095371712894, -1.2383830226442967,  //
+      1.0113168940882891, -2.9591450890496214, -0.54361260638456288, -1.1592030988303643,    //
+      -0.69033386808778474, -0.98614828049821024, -1.7916009055349928, -0.10318501548950369,  //
+      -1.0112601132105585, -0.8452179230656669, -0.76002490484049912, -2.2062250642600958;
+  for (const auto& [A, lambda] : {std::pair{A0, 0.0}, std::pair{A1, -1.0}}) {
+    const VectorXcd ev = eigenvalues(A);
+    INFO("lambda = " << lambda << ": eigenvalues " << ev.transpose());
+    REQUIRE(ev.size() == 4);
+    for (Index i = 0; i < 4; ++i) CHECK(std::abs(ev(i) - (i < 2 ? lambda : -4.0)) <= 1e-6);
   }
 }
 
@@ -250,8 +275,11 @@ TEST_CASE("eigenvalues: a matrix that is not square or not finite is refused wit
 TEST_CASE("eigenvalues: spectrum(alpha A) is alpha spectrum(A), exactly for alpha = 2^k", "[eigenvalues]") {
   Random rng(404);
   for (Index n = 1; n <= 8; ++n) {
-    // A dense matrix, and one holding a Jordan block of size 3 at -1 (a cluster).
-    for (const MatrixXd& A : {uniform_matrix(rng, n, n), rotated(rng, block_diag(jordan(-1.0, 0.0, 3), uniform_matrix(rng, n, n)))}) {
+    // A dense matrix, and one holding a Jordan block of size 3 at -1 (a cluster) beside a random
+    // block shifted well away from -1 (a random eigenvalue within ~1e-4 of the copies of -1 would
+    // make the clustering a borderline decision that the rounding of alpha A may flip).
+    const MatrixXd side = uniform_matrix(rng, n, n) + 4.0 * MatrixXd::Identity(n, n);
+    for (const MatrixXd& A : {uniform_matrix(rng, n, n), rotated(rng, block_diag(jordan(-1.0, 0.0, 3), side))}) {
       const Spectrum ref = spectrum(A);
       for (const int k : {-60, -20, -1, 1, 3, 20, 60}) {
         const Spectrum sp = spectrum(std::ldexp(1.0, k) * A);
@@ -298,7 +326,7 @@ TEST_CASE("eigenvalues: the characteristic polynomial comes from the eigenvalues
   PLANTKIT_CHECK_CLOSE(j4, (Eigen::VectorXd(5) << 1, 4, 6, 4, 1).finished(), 1e-12);
 }
 
-TEST_CASE("eigenvalues: balance_matrix is exact: 2^-e D^-1 A D with powers of 2 and its largest entry in [1, 2)", "[eigenvalues]") {
+TEST_CASE("eigenvalues: balance_matrix is exact: 2^-e D^-1 A D with powers of 2, its largest entry between 1 and 2", "[eigenvalues]") {
   Random rng(606);
   const auto is_power_of_2 = [](double x) {
     int e = 0;

@@ -61,6 +61,15 @@ std::string describe(const StabilityReport& r) {
   return s;
 }
 
+// Whether the rounding of Q J Q^T moved the mean of an axis cluster off the axis: its mean is
+// trace / m of the stored matrix, which that rounding may make 1e-16 instead of 0 (one basis in
+// a few thousand). The stored matrix then has Re > 0 for real, and "on the axis" is not decidable;
+// the verdict must still be unstable.
+bool rounded_off_axis(const StabilityReport& r) {
+  return !r.right_half_plane.empty() &&
+         std::all_of(r.right_half_plane.begin(), r.right_half_plane.end(), [](cd v) { return v.real() <= 1e-14; });
+}
+
 // The verdict on A, with the evidence printed if a check on it fails.
 #define CHECK_VERDICT(A, expected)                                   \
   do {                                                               \
@@ -102,10 +111,10 @@ TEST_CASE("stability: semisimple eigenvalues on the imaginary axis (0 and +-2i, 
   }
 }
 
-// [!mayfail]: in some bases the cluster's radius comes out about 10 |A| (LAPACK's condition number
-// of two nearly equal computed copies is below eps, so their error bound is capped at |A|), every
-// singular value of A - lambda I is then below it, and the Jordan block is judged semisimple.
-TEST_CASE("stability: a Jordan block on the imaginary axis (at 0, at +-2i, beside a semisimple 0) is unstable", "[stability][!mayfail]") {
+// A regression test: in some bases the cluster's radius came out about 10 |A|
+// (LAPACK's condition number of two nearly equal copies below eps, their error bound capped at
+// |A|); every singular value of A - lambda I was below it and the Jordan block judged semisimple.
+TEST_CASE("stability: a Jordan block on the imaginary axis (at 0, at +-2i, beside a semisimple 0) is unstable", "[stability]") {
   Random rng(11);
   SECTION("a rotated double integrator, one of the bases that fail") {
     MatrixXd A(2, 2);
@@ -121,6 +130,10 @@ TEST_CASE("stability: a Jordan block on the imaginary axis (at 0, at +-2i, besid
       for (int b = 0; b < bases; ++b) {
         const StabilityReport r = stability(rotated(rng, jordan(0.0, 0.0, m)));
         INFO("J_" << m << "(0), basis " << b << ": " << describe(r));
+        if (rounded_off_axis(r)) {
+          CHECK(r.verdict == Stability::unstable);
+          continue;
+        }
         REQUIRE(r.imaginary_axis.size() == 1);
         CHECK(r.imaginary_axis[0].value == cd(0.0, 0.0));
         CHECK(r.imaginary_axis[0].algebraic == m);
@@ -136,6 +149,10 @@ TEST_CASE("stability: a Jordan block on the imaginary axis (at 0, at +-2i, besid
       for (int b = 0; b < bases; ++b) {
         const StabilityReport r = stability(rotated(rng, jordan(0.0, 2.0, m)));
         INFO("+-2i (x" << m << "), basis " << b << ": " << describe(r));
+        if (rounded_off_axis(r)) {
+          CHECK(r.verdict == Stability::unstable);
+          continue;
+        }
         REQUIRE(r.imaginary_axis.size() == 2);
         for (const AxisEigenvalue& c : r.imaginary_axis) {
           CHECK(c.value.real() == 0.0);
@@ -152,6 +169,10 @@ TEST_CASE("stability: a Jordan block on the imaginary axis (at 0, at +-2i, besid
       for (int b = 0; b < bases; ++b) {
         const StabilityReport r = stability(rotated(rng, block_diag(jordan(0.0, 0.0, m), MatrixXd::Zero(1, 1))));
         INFO("J_" << m << "(0) + 0, basis " << b << ": " << describe(r));
+        if (rounded_off_axis(r)) {
+          CHECK(r.verdict == Stability::unstable);
+          continue;
+        }
         CHECK(r.verdict == Stability::unstable);
         REQUIRE(r.imaginary_axis.size() == 1);
         CHECK(r.imaginary_axis[0].algebraic == m + 1);
@@ -165,13 +186,16 @@ TEST_CASE("stability: a Jordan block on the imaginary axis (at 0, at +-2i, besid
 TEST_CASE("stability: Jordan blocks off the axis, at -1 and at -0.05, are asymptotically stable", "[stability]") {
   Random rng(12);
   for (const double lambda : {-1.0, -0.05}) {
-    for (int m = 1; m <= 6 * bases; ++m) {
-      const StabilityReport r = stability(rotated(rng, jordan(lambda, 0.0, 1 + (m - 1) % 6)));
-      INFO("J_" << 1 + (m - 1) % 6 << "(" << lambda << "): " << describe(r) << "\neigenvalues " << r.eigenvalues.transpose());
+    for (int k = 0; k < 6 * bases; ++k) {
+      const int m = 1 + k % 6;
+      const StabilityReport r = stability(rotated(rng, jordan(lambda, 0.0, m)));
+      INFO("J_" << m << "(" << lambda << "): " << describe(r) << "\neigenvalues " << r.eigenvalues.transpose());
       CHECK(r.verdict == Stability::asymptotically_stable);
       CHECK(r.imaginary_axis.empty());
       CHECK(r.right_half_plane.empty());
-      for (const cd& v : r.eigenvalues) CHECK(std::abs(v - lambda) <= 1e-10);  // the cluster's mean
+      // Their mean is trace(A) / m, well conditioned (each copy alone is not: the rounding of the
+      // rotation may split the eigenvalue for real, by up to ~eps^(1/m)).
+      CHECK(std::abs(r.eigenvalues.mean() - lambda) <= 1e-10);
     }
   }
 }

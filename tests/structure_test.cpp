@@ -2,6 +2,7 @@
 
 #include <cmath>
 #include <numbers>
+#include <tuple>
 
 #include <catch2/catch.hpp>
 
@@ -71,14 +72,19 @@ TEST_CASE("structure: the cart pendulum observed from theta alone is not observa
 }
 
 TEST_CASE("structure: a weak coupling of a decoupled mode is a matter of units; two nearly equal modes are not", "[structure][tolerance]") {
-  // x1' = -x1 + u, x2' = -2 x2 + eps u: controllable for any eps != 0, since measuring x2 in
-  // units of eps makes the coupling 1 (units do not change answers). Balancing sees that.
+  // x1' = -x1 + u, x2' = -2 x2 + eps u with y = x1 + c2 x2. Measuring x2 in other units scales
+  // eps by k and c2 by 1/k: what no change of units alters is the product eps c2, and balancing
+  // decides with it. Seen by nothing (c2 = 0), x2's unit is free, and any eps != 0 is found.
   const MatrixXd A = (MatrixXd(2, 2) << -1, 0, 0, -2).finished();
-  for (const double eps : {1e-6, 1e-10, 1e-200}) {
-    for (const MatrixXd& C : {MatrixXd(MatrixXd::Ones(1, 2)), MatrixXd((MatrixXd(1, 2) << 1, 0).finished())}) {
-      const StateSpace sys(A, (MatrixXd(2, 1) << 1, eps).finished(), C, MatrixXd::Zero(1, 1));
-      INFO("eps = " << eps << ", C = " << C);
-      CHECK(controllability(sys).holds);
+  for (const auto& [eps, c2, expected] : {std::tuple{1e-6, 1.0, true}, std::tuple{1e-10, 1.0, true},
+                                          std::tuple{1e-30, 1.0, false}, std::tuple{1e-10, 0.0, true},
+                                          std::tuple{1e-200, 0.0, true}}) {
+    const StateSpace sys(A, (MatrixXd(2, 1) << 1, eps).finished(), (MatrixXd(1, 2) << 1, c2).finished(), MatrixXd::Zero(1, 1));
+    INFO("eps = " << eps << ", c2 = " << c2);
+    CHECK(controllability(sys).holds == expected);
+    for (const double k : {1e-100, 1e100}) {  // the same model, x2 in other units
+      const StateSpace other(A, (MatrixXd(2, 1) << 1, eps * k).finished(), (MatrixXd(1, 2) << 1, c2 / k).finished(), MatrixXd::Zero(1, 1));
+      CHECK(controllability(other).holds == expected);
     }
   }
   const StateSpace zero(A, (MatrixXd(2, 1) << 1, 0.0).finished(), MatrixXd::Ones(1, 2), MatrixXd::Zero(1, 1));

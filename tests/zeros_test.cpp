@@ -64,7 +64,9 @@ StateSpace canonical(const VectorXd& num, const VectorXd& den) {
   return StateSpace(A, B, C, D);
 }
 
-VectorXd poly(const Roots& r, double gain = 1.0) { return poly_from_roots(Eigen::Map<const VectorXcd>(r.data(), static_cast<Index>(r.size())), gain); }
+VectorXd poly(const Roots& r, double gain = 1.0) {
+  return poly_from_roots(Eigen::Map<const VectorXcd>(r.data(), static_cast<Index>(r.size())), gain);
+}
 
 // Every expected root appears in `actual` to tol * max(floor, |root|) (greedy matching), and the
 // counts agree.
@@ -72,7 +74,8 @@ void check_roots(const VectorXcd& actual, Roots expected, double tol, double flo
   INFO("actual roots " << actual.transpose());
   REQUIRE(actual.size() == static_cast<Index>(expected.size()));
   for (const cd& a : actual) {
-    const auto it = std::min_element(expected.begin(), expected.end(), [&](cd x, cd y) { return std::abs(x - a) < std::abs(y - a); });
+    const auto it = std::min_element(expected.begin(), expected.end(),
+                                     [&](cd x, cd y) { return std::abs(x - a) < std::abs(y - a); });
     INFO("root " << a << ", nearest expected " << *it);
     CHECK(std::abs(*it - a) <= tol * std::max(floor, std::abs(*it)));
     expected.erase(it);
@@ -80,7 +83,8 @@ void check_roots(const VectorXcd& actual, Roots expected, double tol, double flo
 }
 
 bool all_finite(const SystemZeros& z) {
-  return z.invariant.allFinite() && z.transmission.allFinite() && z.input_decoupling.allFinite() && z.output_decoupling.allFinite();
+  return z.invariant.allFinite() && z.transmission.allFinite() && z.input_decoupling.allFinite() &&
+         z.output_decoupling.allFinite();
 }
 
 // 2 outputs, 1 input: y_k = num_k / ((s + 1)(s + 2)(s + 3)(s + 4)), one canonical (A, B) for both.
@@ -93,13 +97,16 @@ StateSpace two_outputs(const Roots& z1, const Roots& z2) {
   return StateSpace(a.A(), a.B(), C, D);
 }
 
-StateSpace dual(const StateSpace& s) { return StateSpace(s.A().transpose(), s.C().transpose(), s.B().transpose(), s.D().transpose()); }
+StateSpace dual(const StateSpace& s) {
+  return StateSpace(s.A().transpose(), s.C().transpose(), s.B().transpose(), s.D().transpose());
+}
 
 // diag(g1, g2) mixed by the constant orthogonal Qy, Qu (G -> Qy G Qu, which keeps its zeros):
 // g1 = (s + 2) / ((s + 1)(s + 3)), g2 = 2 (s - 1)(s + 4) / ((s + 0.5)(s + 2.5)(s + 5)).
 const Roots mimo_zeros{-2.0, 1.0, -4.0};
 StateSpace mimo(Random& rng) {
-  const StateSpace g1 = canonical(poly({-2.0}), poly({-1.0, -3.0})), g2 = canonical(poly({1.0, -4.0}, 2.0), poly({-0.5, -2.5, -5.0}));
+  const StateSpace g1 = canonical(poly({-2.0}), poly({-1.0, -3.0}));
+  const StateSpace g2 = canonical(poly({1.0, -4.0}, 2.0), poly({-0.5, -2.5, -5.0}));
   MatrixXd A = MatrixXd::Zero(5, 5), B = MatrixXd::Zero(5, 2), C = MatrixXd::Zero(2, 5);
   A.topLeftCorner(2, 2) = g1.A();
   A.bottomRightCorner(3, 3) = g2.A();
@@ -145,8 +152,8 @@ TEST_CASE("zeros: known SISO zeros come back from a realisation hidden by an ort
       const SystemZeros z = zeros(in_basis(base, T));
       INFO("zeros " << VectorXcd::Map(c.zeros.data(), static_cast<Index>(c.zeros.size())).transpose() << ", "
                     << (diagonal ? "diagonal" : "orthogonal") << " T =\n" << T);
-      // 1e-8: the zeros of a companion realisation are sensitive to its coefficients (up to ~100
-      // here); a rotation rounds them by eps |A|, which moves these zeros by about 1e-12.
+      // 1e-8 relative: the zeros of a companion realisation are sensitive to its coefficients (up
+      // to ~100 here), which a rotation rounds by eps |A|; the worst error seen is 2e-13.
       check_roots(z.invariant, c.zeros, 1e-8);
       check_roots(z.transmission, c.zeros, 1e-8);
       CHECK(z.input_decoupling.size() == 0);
@@ -165,12 +172,14 @@ TEST_CASE("zeros: chains of integrators and (s + 1)^-k up to order 6 have no fin
     for (Index i = 0; i + 1 < k; ++i) A(i, i + 1) = 1.0;
     B(k - 1, 0) = 1.0;
     C(0, 0) = 1.0;
-    const StateSpace chains[] = {StateSpace(A, B, C, MatrixXd::Zero(1, 1)),                                 // 1/s^k
-                                 StateSpace(A - MatrixXd::Identity(k, k), B, C, MatrixXd::Zero(1, 1)),     // (s + 1)^-k, in series
-                                 canonical(VectorXd::Ones(1), poly(Roots(static_cast<std::size_t>(k), -1.0)))};  // and as one polynomial
+    // 1/s^k; (s + 1)^-k as k lags in series, and as one polynomial.
+    const StateSpace chains[] = {StateSpace(A, B, C, MatrixXd::Zero(1, 1)),
+                                 StateSpace(A - MatrixXd::Identity(k, k), B, C, MatrixXd::Zero(1, 1)),
+                                 canonical(VectorXd::Ones(1), poly(Roots(static_cast<std::size_t>(k), -1.0)))};
     for (const StateSpace& sys : chains) {
       for (int trial = 0; trial < 5; ++trial) {
-        const MatrixXd T = trial == 4 ? MatrixXd(orthogonal_basis(rng, k) * log_uniform_diagonal(rng, k, -3, 3)) : orthogonal_basis(rng, k);
+        MatrixXd T = orthogonal_basis(rng, k);
+        if (trial == 4) T *= log_uniform_diagonal(rng, k, -3, 3);  // and badly scaled
         const SystemZeros z = zeros(in_basis(sys, T));
         INFO("order " << k << ", A =\n" << sys.A() << "\nT =\n" << T);
         CHECK(z.invariant.size() == 0);
@@ -222,7 +231,7 @@ TEST_CASE("zeros: a non-square system has a zero where every channel vanishes, n
   }
 }
 
-TEST_CASE("zeros: an uncontrollable mode is an input-decoupling and invariant zero but no transmission zero; an unobservable one likewise", "[zeros]") {
+TEST_CASE("zeros: an uncontrollable mode is an input-decoupling and invariant zero but no transmission zero, an unobservable one an output-decoupling zero", "[zeros]") {
   Random rng(25);
   Roots all = visible_zeros;
   all.insert(all.end(), hidden_modes.begin(), hidden_modes.end());
@@ -267,7 +276,8 @@ TEST_CASE("zeros: a transfer matrix of rank 1 (a singular pencil) has normal ran
 
 TEST_CASE("zeros: degenerate models: all zero, no states, a subnormal feedthrough, states in units of 1e-300 and 1e300", "[zeros]") {
   SECTION("A, B, C, D all 2x2 zero: [A - sI, B; C, D] loses rank at s = 0 only") {
-    const SystemZeros z = zeros(StateSpace(MatrixXd::Zero(2, 2), MatrixXd::Zero(2, 2), MatrixXd::Zero(2, 2), MatrixXd::Zero(2, 2)));
+    const MatrixXd O = MatrixXd::Zero(2, 2);
+    const SystemZeros z = zeros(StateSpace(O, O, O, O));
     check_roots(z.invariant, {0.0, 0.0}, 0.0);
     CHECK(z.transmission.size() == 0);
     check_roots(z.input_decoupling, {0.0, 0.0}, 0.0);
@@ -276,7 +286,8 @@ TEST_CASE("zeros: degenerate models: all zero, no states, a subnormal feedthroug
     CHECK(z.singular);
   }
   SECTION("a static gain with 3 outputs: the normal rank is the rank of D, no zeros") {
-    const MatrixXd full = (MatrixXd(3, 2) << 1, 0, 2, 1e-6, 3, 5).finished(), rank1 = (MatrixXd(3, 2) << 1, 2, 2, 4, 3, 6).finished();
+    const MatrixXd full = (MatrixXd(3, 2) << 1, 0, 2, 1e-6, 3, 5).finished();
+    const MatrixXd rank1 = (MatrixXd(3, 2) << 1, 2, 2, 4, 3, 6).finished();
     const MatrixXd column = (MatrixXd(3, 1) << 0, 0, 5).finished();
     for (const auto& [D, rank] : {std::pair{full, 2}, std::pair{rank1, 1}, std::pair{column, 1}}) {
       const SystemZeros z = zeros(StateSpace(MatrixXd(0, 0), MatrixXd(0, D.cols()), MatrixXd(3, 0), D));
@@ -316,7 +327,7 @@ TEST_CASE("zeros: degenerate models: all zero, no states, a subnormal feedthroug
   }
 }
 
-TEST_CASE("zeros: s -> alpha s scales the zeros by alpha; input and output units change none", "[zeros]") {
+TEST_CASE("zeros: s -> alpha s scales the zeros by alpha, and input and output units change none", "[zeros]") {
   Random rng(28);
   struct Known { StateSpace sys; Roots invariant, transmission, input_decoupling; };
   Roots all = visible_zeros;
