@@ -4,6 +4,8 @@
 #include <cmath>
 #include <complex>
 #include <limits>
+#include <stdexcept>
+#include <string>
 
 #include <Eigen/Core>
 
@@ -34,5 +36,15 @@ void ldexp_in_place(Eigen::MatrixBase<Derived>& M, int e) {
 }
 
 inline bool is_finite(std::complex<double> z) { return std::isfinite(z.real()) && std::isfinite(z.imag()); }
+
+/// Roots of a balanced model back in the original frequency unit: v 2^e.
+/// @throws std::overflow_error naming `what` if one leaves the double range.
+inline Eigen::VectorXcd unscaled(Eigen::VectorXcd v, int e, const char* what) {
+  for (auto& z : v) {
+    z = ldexp(z, e);
+    if (!is_finite(z)) throw std::overflow_error(std::string(what) + " is outside the double range");
+  }
+  return v;
+}
 
 }  // namespace plantkit::detail

@@ -102,14 +102,6 @@ Minimal minimal(const MatrixXd& A, const MatrixXd& B, const MatrixXd& C, const M
 
 namespace {
 
-Eigen::VectorXcd unscaled(Eigen::VectorXcd v, int e) {
-  for (auto& z : v) {
-    z = detail::ldexp(z, e);
-    if (!detail::is_finite(z)) throw std::overflow_error("structure: a mode is outside the double range");
-  }
-  return v;
-}
-
 // Kalman rank of [B, aB, a^2 B, ...] with a = A / max(1, |A|_F) (A balanced).
 RankTest kalman_test(const MatrixXd& A, const MatrixXd& B, const Tolerances& tol, const char* method) {
   const Index n = A.rows(), m = B.cols();
@@ -182,7 +174,7 @@ Structure decide(const MatrixXd& A, const MatrixXd& B, int e, Kind kind, const T
   const char* verb = dual ? "observable from the outputs" : "reachable from the inputs";
   if (st.order < n) {
     const MatrixXd hidden = st.At.bottomRightCorner(n - st.order, n - st.order);
-    s.hidden_modes = unscaled(eigenvalues(hidden), e);
+    s.hidden_modes = detail::unscaled(eigenvalues(hidden), e, "structure: a mode");
     if (kind == Kind::controllable) {
       s.holds = false;
     } else {
@@ -261,8 +253,10 @@ MinimalRealization minimal_realization(const StateSpace& sys, const Tolerances& 
   detail::ldexp_in_place(m.B, sc.frequency_exponent);
   m.B = m.B * sc.input.cwiseInverse().asDiagonal();
   m.C = sc.output.asDiagonal() * m.C;
+  const int e = sc.frequency_exponent;
   return {StateSpace(std::move(m.A), std::move(m.B), std::move(m.C), sys.D()),
-          unscaled(m.uncontrollable, sc.frequency_exponent), unscaled(m.unobservable, sc.frequency_exponent)};
+          detail::unscaled(m.uncontrollable, e, "minimal_realization: a mode"),
+          detail::unscaled(m.unobservable, e, "minimal_realization: a mode")};
 }
 
 }  // namespace plantkit

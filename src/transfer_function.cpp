@@ -18,14 +18,6 @@ using cd = std::complex<double>;
 
 namespace {
 
-Eigen::VectorXcd unscaled(Eigen::VectorXcd v, int e) {
-  for (auto& z : v) {
-    z = detail::ldexp(z, e);
-    if (!detail::is_finite(z)) throw std::overflow_error("transfer_function: a pole or zero is outside the double range");
-  }
-  return v;
-}
-
 Eigen::VectorXcd concat(const Eigen::VectorXcd& a, const Eigen::VectorXcd& b) {
   Eigen::VectorXcd v(a.size() + b.size());
   v << a, b;
@@ -54,19 +46,19 @@ TransferFunction channel_tf(const BalancedSystem& b, Index output, Index input, 
   TransferFunction tf;
   tf.output = output;
   tf.input = input;
-  tf.cancelled = unscaled(concat(m.uncontrollable, m.unobservable), e);
+  tf.cancelled = detail::unscaled(concat(m.uncontrollable, m.unobservable), e, "transfer_function: a pole or zero");
   const detail::Reduced r = detail::reduce(m.A, m.B, m.C, m.D, tol, detail::rounding_floor(m.A, m.B, m.C, m.D));
   if (r.C.rows() == 0) {  // no transfer at all: every mode is cancelled
     tf.num = Eigen::VectorXd::Zero(1);
     tf.den = Eigen::VectorXd::Ones(1);
     tf.dc_gain = 0.0;
-    if (m.A.rows() > 0) tf.cancelled = concat(tf.cancelled, unscaled(eigenvalues(m.A), e));
+    if (m.A.rows() > 0) tf.cancelled = concat(tf.cancelled, detail::unscaled(eigenvalues(m.A), e, "transfer_function: a pole or zero"));
     return tf;
   }
   const Index n = m.A.rows(), nz = r.A.rows();
   tf.relative_degree = static_cast<int>(n - nz);
-  tf.poles = unscaled(eigenvalues(m.A), e);
-  tf.zeros = unscaled(detail::reduced_zeros(r), e);
+  tf.poles = detail::unscaled(eigenvalues(m.A), e, "transfer_function: a pole or zero");
+  tf.zeros = detail::unscaled(detail::reduced_zeros(r), e, "transfer_function: a pole or zero");
   // The balanced channel's gain k_b: G(s) = (ty / tu) G_b(s / 2^e), so k = k_b (ty / tu) 2^(e r).
   int ey = 0, eu = 0;
   std::frexp(b.scaling.output(output), &ey);

@@ -91,18 +91,6 @@ Eigen::VectorXcd reduced_zeros(const Reduced& r) {
 
 }  // namespace detail
 
-namespace {
-
-Eigen::VectorXcd unscaled(Eigen::VectorXcd v, int e) {
-  for (auto& z : v) {
-    z = detail::ldexp(z, e);
-    if (!detail::is_finite(z)) throw std::overflow_error("zeros: a zero is outside the double range");
-  }
-  return v;
-}
-
-}  // namespace
-
 SystemZeros zeros(const StateSpace& sys, const Tolerances& tol) {
   validate(tol);
   const BalancedSystem b = balance(sys);
@@ -110,16 +98,20 @@ SystemZeros zeros(const StateSpace& sys, const Tolerances& tol) {
   const int e = b.scaling.frequency_exponent;
   SystemZeros z;
   const detail::Reduced r = detail::reduce_both(A, B, C, D, tol);
-  z.invariant = unscaled(detail::reduced_zeros(r), e);
+  z.invariant = detail::unscaled(detail::reduced_zeros(r), e, "zeros: a zero");
   z.normal_rank = static_cast<int>(r.D.rows());
   z.singular = z.normal_rank < std::min(sys.ny(), sys.nu());
   const detail::Minimal m = detail::minimal(A, B, C, D, tol);
-  z.transmission = unscaled(detail::reduced_zeros(detail::reduce_both(m.A, m.B, m.C, m.D, tol)), e);
+  z.transmission = detail::unscaled(detail::reduced_zeros(detail::reduce_both(m.A, m.B, m.C, m.D, tol)), e, "zeros: a zero");
   const Index n = A.rows();
   const detail::Staircase c = detail::staircase(A, B, tol);
-  if (c.order < n) z.input_decoupling = unscaled(eigenvalues(c.At.bottomRightCorner(n - c.order, n - c.order)), e);
+  if (c.order < n) {
+    z.input_decoupling = detail::unscaled(eigenvalues(c.At.bottomRightCorner(n - c.order, n - c.order)), e, "zeros: a zero");
+  }
   const detail::Staircase o = detail::staircase(A.transpose(), C.transpose(), tol);
-  if (o.order < n) z.output_decoupling = unscaled(eigenvalues(o.At.bottomRightCorner(n - o.order, n - o.order)), e);
+  if (o.order < n) {
+    z.output_decoupling = detail::unscaled(eigenvalues(o.At.bottomRightCorner(n - o.order, n - o.order)), e, "zeros: a zero");
+  }
   return z;
 }
 

@@ -19,20 +19,8 @@ using Eigen::MatrixXd;
 using Eigen::VectorXcd;
 using cd = std::complex<double>;
 
-// The helpers have names of their own: plantkit::test may hold same-named ones that argument-
-// dependent lookup on Random would find beside these.
+// Random matrices and bases come from test_utils.hpp.
 namespace {
-
-MatrixXd uniform_matrix(Random& rng, Index r, Index c) {
-  MatrixXd M(r, c);
-  for (Index i = 0; i < r; ++i)
-    for (Index j = 0; j < c; ++j) M(i, j) = rng.uniform(-1, 1);
-  return M;
-}
-
-MatrixXd orthogonal_basis(Random& rng, Index n) {
-  return Eigen::HouseholderQR<MatrixXd>(uniform_matrix(rng, n, n)).householderQ() * MatrixXd::Identity(n, n);
-}
 
 MatrixXd block_diag(const MatrixXd& X, const MatrixXd& Y) {
   MatrixXd M = MatrixXd::Zero(X.rows() + Y.rows(), X.cols() + Y.cols());
@@ -54,7 +42,7 @@ MatrixXd jordan(double a, double b, int m) {
 }
 
 MatrixXd rotated(Random& rng, const MatrixXd& M) {
-  const MatrixXd Q = orthogonal_basis(rng, M.rows());
+  const MatrixXd Q = plantkit::test::random_orthogonal(rng, M.rows());
   return Q * M * Q.transpose();
 }
 
@@ -103,7 +91,7 @@ TEST_CASE("eigenvalues: the 1x1 diagonal blocks of a permuted block-triangular m
   for (Index n = 2; n <= 9; ++n) {
     // U upper triangular but for a 2x2 block [a b; -c a] at (k, k): a P U P^T whose 1x1 blocks
     // the permutation hides.
-    MatrixXd U = uniform_matrix(rng, n, n).triangularView<Eigen::Upper>();
+    MatrixXd U = plantkit::test::random_matrix(rng, n, n).triangularView<Eigen::Upper>();
     const Index k = n / 2 - 1;
     U(k + 1, k + 1) = U(k, k);
     U(k + 1, k) = -0.5 - rng.uniform(0, 1);
@@ -130,7 +118,7 @@ TEST_CASE("eigenvalues: the 1x1 diagonal blocks of a permuted block-triangular m
     for (Index i = 0; i < 17; ++i) d(i) = -std::pow(10.0, static_cast<double>(i) - 6.0);
     for (const bool coupled : {false, true}) {
       MatrixXd A = d.asDiagonal();
-      if (coupled) A += MatrixXd(uniform_matrix(rng, 17, 17).triangularView<Eigen::StrictlyLower>()) * 1e4;
+      if (coupled) A += MatrixXd(plantkit::test::random_matrix(rng, 17, 17).triangularView<Eigen::StrictlyLower>()) * 1e4;
       const VectorXcd ev = eigenvalues(A);
       INFO("coupled " << coupled << ": " << ev.transpose());
       REQUIRE(ev.size() == 17);
@@ -229,7 +217,7 @@ TEST_CASE("eigenvalues: uncertainties are nonnegative, values sorted and within 
   CHECK(spectrum(MatrixXd(0, 0)).clusters.empty());
   for (Index n = 1; n <= 12; ++n) {
     for (int trial = 0; trial < 4; ++trial) {
-      MatrixXd A = uniform_matrix(rng, n, n);
+      MatrixXd A = plantkit::test::random_matrix(rng, n, n);
       if (trial == 1) A = A.array().round();  // small integers: exact ties in the real parts
       if (trial == 2) A = block_diag(A, A);   // every eigenvalue twice, semisimple
       if (trial == 3) A *= 1e-200;
@@ -247,7 +235,7 @@ TEST_CASE("eigenvalues: uncertainties are nonnegative, values sorted and within 
     }
   }
   // The fixed-size path sorts the same way and agrees with the dynamic one.
-  const Eigen::Matrix4d A4 = uniform_matrix(rng, 4, 4);
+  const Eigen::Matrix4d A4 = plantkit::test::random_matrix(rng, 4, 4);
   const Eigen::Vector4cd fixed = eigenvalues(A4);
   const VectorXcd dynamic = eigenvalues(MatrixXd(A4));
   for (Index i = 0; i < 4; ++i) CHECK(std::abs(fixed(i) - dynamic(i)) <= 1e-13);
@@ -278,8 +266,8 @@ TEST_CASE("eigenvalues: spectrum(alpha A) is alpha spectrum(A), exactly for alph
     // A dense matrix, and one holding a Jordan block of size 3 at -1 (a cluster) beside a random
     // block shifted well away from -1 (a random eigenvalue within ~1e-4 of the copies of -1 would
     // make the clustering a borderline decision that the rounding of alpha A may flip).
-    const MatrixXd side = uniform_matrix(rng, n, n) + 4.0 * MatrixXd::Identity(n, n);
-    for (const MatrixXd& A : {uniform_matrix(rng, n, n), rotated(rng, block_diag(jordan(-1.0, 0.0, 3), side))}) {
+    const MatrixXd side = plantkit::test::random_matrix(rng, n, n) + 4.0 * MatrixXd::Identity(n, n);
+    for (const MatrixXd& A : {plantkit::test::random_matrix(rng, n, n), rotated(rng, block_diag(jordan(-1.0, 0.0, 3), side))}) {
       const Spectrum ref = spectrum(A);
       for (const int k : {-60, -20, -1, 1, 3, 20, 60}) {
         const Spectrum sp = spectrum(std::ldexp(1.0, k) * A);
@@ -310,7 +298,7 @@ TEST_CASE("eigenvalues: the characteristic polynomial comes from the eigenvalues
   Random rng(505);
   CHECK(characteristic_polynomial(MatrixXd(0, 0)) == Eigen::VectorXd::Ones(1));
   // diag(1, 2, 3) behind a permutation-free triangular coupling: (s - 1)(s - 2)(s - 3), exactly.
-  MatrixXd T = uniform_matrix(rng, 3, 3).triangularView<Eigen::StrictlyUpper>();
+  MatrixXd T = plantkit::test::random_matrix(rng, 3, 3).triangularView<Eigen::StrictlyUpper>();
   T.diagonal() << 1, 2, 3;
   CHECK(characteristic_polynomial(T) == (Eigen::VectorXd(4) << 1, -6, 11, -6).finished());
   // +-2i in a rotated basis: s^2 + 4 with an exact 0 for the s term.
@@ -335,7 +323,7 @@ TEST_CASE("eigenvalues: balance_matrix is exact: 2^-e D^-1 A D with powers of 2,
   for (Index n = 1; n <= 7; ++n) {
     Eigen::VectorXd s(n);
     for (Index i = 0; i < n; ++i) s(i) = std::pow(10.0, rng.uniform(-8, 8));
-    const MatrixXd A = s.asDiagonal() * uniform_matrix(rng, n, n) * s.cwiseInverse().asDiagonal() * 1e5;
+    const MatrixXd A = s.asDiagonal() * plantkit::test::random_matrix(rng, n, n) * s.cwiseInverse().asDiagonal() * 1e5;
     const BalancedMatrix b = balance_matrix(A);
     INFO("n = " << n << "\nA =\n" << A << "\nbalanced =\n" << b.matrix << "\nD = " << b.scale.transpose() << ", e = " << b.exponent);
     REQUIRE(b.matrix.rows() == n);

@@ -17,20 +17,12 @@ using Eigen::Index;
 using Eigen::MatrixXd;
 using cd = std::complex<double>;
 
-// The helpers have names of their own: plantkit::test may hold same-named ones that argument-
-// dependent lookup on Random would find beside these.
+// Random matrices and bases come from test_utils.hpp.
 namespace {
-
-MatrixXd uniform_matrix(Random& rng, Index r, Index c) {
-  MatrixXd M(r, c);
-  for (Index i = 0; i < r; ++i)
-    for (Index j = 0; j < c; ++j) M(i, j) = rng.uniform(-1, 1);
-  return M;
-}
 
 MatrixXd rotated(Random& rng, const MatrixXd& M) {
   const Index n = M.rows();
-  const MatrixXd Q = Eigen::HouseholderQR<MatrixXd>(uniform_matrix(rng, n, n)).householderQ() * MatrixXd::Identity(n, n);
+  const MatrixXd Q = Eigen::HouseholderQR<MatrixXd>(plantkit::test::random_matrix(rng, n, n)).householderQ() * MatrixXd::Identity(n, n);
   return Q * M * Q.transpose();
 }
 
@@ -231,12 +223,12 @@ struct Known {
 std::vector<Known> known_matrices(Random& rng) {
   std::vector<Known> out;
   for (Index n = 1; n <= 7; ++n) {
-    const MatrixXd M = uniform_matrix(rng, n, n);
+    const MatrixXd M = plantkit::test::random_matrix(rng, n, n);
     const double top = eigenvalues(M)(0).real();
     const MatrixXd I = MatrixXd::Identity(n, n);
     out.push_back({M - (top + 1.0) * I, Stability::asymptotically_stable});
     out.push_back({M - (top - 0.5) * I, Stability::unstable});
-    MatrixXd stable = uniform_matrix(rng, n, n);
+    MatrixXd stable = plantkit::test::random_matrix(rng, n, n);
     stable -= (eigenvalues(stable)(0).real() + 1.0) * I;
     out.push_back({rotated(rng, block_diag(block_diag(MatrixXd::Zero(1, 1), jordan(0.0, 1.5, 1)), stable)),
                    Stability::marginally_stable});

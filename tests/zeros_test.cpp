@@ -22,20 +22,8 @@ using Eigen::VectorXd;
 using cd = std::complex<double>;
 using Roots = std::vector<cd>;
 
-// The helpers have names of their own: plantkit::test may hold same-named ones that argument-
-// dependent lookup on Random would find beside these.
+// Random matrices and bases come from test_utils.hpp.
 namespace {
-
-MatrixXd uniform_matrix(Random& rng, Index r, Index c) {
-  MatrixXd M(r, c);
-  for (Index i = 0; i < r; ++i)
-    for (Index j = 0; j < c; ++j) M(i, j) = rng.uniform(-1, 1);
-  return M;
-}
-
-MatrixXd orthogonal_basis(Random& rng, Index n) {
-  return Eigen::HouseholderQR<MatrixXd>(uniform_matrix(rng, n, n)).householderQ() * MatrixXd::Identity(n, n);
-}
 
 // diag(10^U(lo, hi)).
 MatrixXd log_uniform_diagonal(Random& rng, Index n, double lo = -8, double hi = 8) {
@@ -114,8 +102,8 @@ StateSpace mimo(Random& rng) {
   B.block(2, 1, 3, 1) = g2.B();
   C.block(0, 0, 1, 2) = g1.C();
   C.block(1, 2, 1, 3) = g2.C();
-  const MatrixXd Qy = orthogonal_basis(rng, 2), Qu = orthogonal_basis(rng, 2);
-  return in_basis(StateSpace(A, B * Qu, Qy * C, MatrixXd::Zero(2, 2)), orthogonal_basis(rng, 5));
+  const MatrixXd Qy = plantkit::test::random_orthogonal(rng, 2), Qu = plantkit::test::random_orthogonal(rng, 2);
+  return in_basis(StateSpace(A, B * Qu, Qy * C, MatrixXd::Zero(2, 2)), plantkit::test::random_orthogonal(rng, 5));
 }
 
 // A controllable canonical part (zeros 2 and -3) with the modes -0.5 and 0.25 that no input
@@ -125,12 +113,12 @@ StateSpace uncontrollable(Random& rng) {
   const StateSpace c = canonical(poly(visible_zeros), poly({-1.0, -2.0, -4.0, -5.0}));
   MatrixXd A = MatrixXd::Zero(6, 6), B = MatrixXd::Zero(6, 1), C(1, 6);
   A.topLeftCorner(4, 4) = c.A();
-  A.topRightCorner(4, 2) = uniform_matrix(rng, 4, 2);
+  A.topRightCorner(4, 2) = plantkit::test::random_matrix(rng, 4, 2);
   A(4, 4) = hidden_modes[0].real();
   A(5, 5) = hidden_modes[1].real();
   B.topRows(4) = c.B();
-  C << c.C(), uniform_matrix(rng, 1, 2);
-  return in_basis(StateSpace(A, B, C, c.D()), orthogonal_basis(rng, 6));
+  C << c.C(), plantkit::test::random_matrix(rng, 1, 2);
+  return in_basis(StateSpace(A, B, C, c.D()), plantkit::test::random_orthogonal(rng, 6));
 }
 
 }  // namespace
@@ -148,7 +136,7 @@ TEST_CASE("zeros: known SISO zeros come back from a realisation hidden by an ort
     const Index n = base.nx();
     for (int trial = 0; trial < 10; ++trial) {
       const bool diagonal = trial % 2 == 1;
-      const MatrixXd T = diagonal ? log_uniform_diagonal(rng, n) : orthogonal_basis(rng, n);
+      const MatrixXd T = diagonal ? log_uniform_diagonal(rng, n) : plantkit::test::random_orthogonal(rng, n);
       const SystemZeros z = zeros(in_basis(base, T));
       INFO("zeros " << VectorXcd::Map(c.zeros.data(), static_cast<Index>(c.zeros.size())).transpose() << ", "
                     << (diagonal ? "diagonal" : "orthogonal") << " T =\n" << T);
@@ -178,7 +166,7 @@ TEST_CASE("zeros: chains of integrators and (s + 1)^-k up to order 6 have no fin
                                  canonical(VectorXd::Ones(1), poly(Roots(static_cast<std::size_t>(k), -1.0)))};
     for (const StateSpace& sys : chains) {
       for (int trial = 0; trial < 5; ++trial) {
-        MatrixXd T = orthogonal_basis(rng, k);
+        MatrixXd T = plantkit::test::random_orthogonal(rng, k);
         if (trial == 4) T *= log_uniform_diagonal(rng, k, -3, 3);  // and badly scaled
         const SystemZeros z = zeros(in_basis(sys, T));
         INFO("order " << k << ", A =\n" << sys.A() << "\nT =\n" << T);
@@ -201,8 +189,8 @@ TEST_CASE("zeros: a square MIMO system has the union of its channels' zeros, and
     CHECK_FALSE(z.singular);
   }
   for (Index n = 1; n <= 6; ++n) {
-    const MatrixXd A = uniform_matrix(rng, n, n), B = uniform_matrix(rng, n, 2), C = uniform_matrix(rng, 2, n);
-    const MatrixXd D = MatrixXd::Identity(2, 2) + 0.3 * uniform_matrix(rng, 2, 2);
+    const MatrixXd A = plantkit::test::random_matrix(rng, n, n), B = plantkit::test::random_matrix(rng, n, 2), C = plantkit::test::random_matrix(rng, 2, n);
+    const MatrixXd D = MatrixXd::Identity(2, 2) + 0.3 * plantkit::test::random_matrix(rng, 2, 2);
     const VectorXcd expected = Eigen::EigenSolver<MatrixXd>(A - B * D.inverse() * C, false).eigenvalues();
     const SystemZeros z = zeros(StateSpace(A, B, C, D));
     INFO("n = " << n << ", D invertible");
@@ -216,7 +204,7 @@ TEST_CASE("zeros: a non-square system has a zero where every channel vanishes, n
   Random rng(24);
   const StateSpace shared = two_outputs({0.7, -5.0}, {0.7, 2.0}), apart = two_outputs({-5.0}, {2.0});
   for (int trial = 0; trial < 5; ++trial) {
-    const MatrixXd T = orthogonal_basis(rng, 4);
+    const MatrixXd T = plantkit::test::random_orthogonal(rng, 4);
     for (const bool transposed : {false, true}) {  // 2 outputs x 1 input, and 1 output x 2 inputs
       INFO((transposed ? "1 output, 2 inputs" : "2 outputs, 1 input") << ", trial " << trial);
       const SystemZeros z = zeros(in_basis(transposed ? dual(shared) : shared, T));
@@ -251,7 +239,7 @@ TEST_CASE("zeros: an uncontrollable mode is an input-decoupling and invariant ze
 TEST_CASE("zeros: a transfer matrix of rank 1 (a singular pencil) has normal rank 1 and the zeros of its regular part", "[zeros]") {
   Random rng(26);
   for (int trial = 0; trial < 5; ++trial) {
-    const MatrixXd T = orthogonal_basis(rng, 4);
+    const MatrixXd T = plantkit::test::random_orthogonal(rng, 4);
     // [g1 g1; g2 g2] with g1, g2 sharing (s - 0.7): B with two equal columns.
     const StateSpace s = in_basis(two_outputs({0.7, -5.0}, {0.7, 2.0}), T);
     MatrixXd B2(4, 2), D2(2, 2);
@@ -263,10 +251,10 @@ TEST_CASE("zeros: a transfer matrix of rank 1 (a singular pencil) has normal ran
     CHECK(z.singular);
     check_roots(z.invariant, {0.7}, 1e-8);
     // [g1 g2; g1 g2] from random data: two identical outputs, no common zero.
-    const MatrixXd A = uniform_matrix(rng, 3, 3), c = uniform_matrix(rng, 1, 3);
+    const MatrixXd A = plantkit::test::random_matrix(rng, 3, 3), c = plantkit::test::random_matrix(rng, 1, 3);
     MatrixXd C(2, 3);
     C << c, c;
-    const SystemZeros w = zeros(StateSpace(A, uniform_matrix(rng, 3, 2), C, MatrixXd::Zero(2, 2)));
+    const SystemZeros w = zeros(StateSpace(A, plantkit::test::random_matrix(rng, 3, 2), C, MatrixXd::Zero(2, 2)));
     INFO("equal output rows");
     CHECK(w.normal_rank == 1);
     CHECK(w.singular);
@@ -314,7 +302,7 @@ TEST_CASE("zeros: degenerate models: all zero, no states, a subnormal feedthroug
   }
   SECTION("states in units of 1e-300 and 1e300: the same zeros, finite") {
     Random rng(27);
-    const StateSpace base = in_basis(canonical(poly({-1.0, 3.0}, 2.0), poly({-2.0, -4.0, -0.5, 1.0})), orthogonal_basis(rng, 4));
+    const StateSpace base = in_basis(canonical(poly({-1.0, 3.0}, 2.0), poly({-2.0, -4.0, -0.5, 1.0})), plantkit::test::random_orthogonal(rng, 4));
     for (const double unit : {1e-300, 1e300}) {
       const StateSpace sys(base.A(), base.B() / unit, base.C() * unit, base.D());
       REQUIRE((sys.B().allFinite() && sys.C().allFinite()));
@@ -332,7 +320,7 @@ TEST_CASE("zeros: s -> alpha s scales the zeros by alpha, and input and output u
   struct Known { StateSpace sys; Roots invariant, transmission, input_decoupling; };
   Roots all = visible_zeros;
   all.insert(all.end(), hidden_modes.begin(), hidden_modes.end());
-  const Known known[] = {{in_basis(two_outputs({0.7, -5.0}, {0.7, 2.0}), orthogonal_basis(rng, 4)), {0.7}, {0.7}, {}},
+  const Known known[] = {{in_basis(two_outputs({0.7, -5.0}, {0.7, 2.0}), plantkit::test::random_orthogonal(rng, 4)), {0.7}, {0.7}, {}},
                          {mimo(rng), mimo_zeros, mimo_zeros, {}},
                          {uncontrollable(rng), all, visible_zeros, hidden_modes}};
   const auto scaled = [](Roots r, double alpha) {
