@@ -4,6 +4,8 @@
 #include "plantkit/integrator.hpp"
 
 #include <algorithm>
+#include <chrono>
+#include <limits>
 #include <cmath>
 #include <cstdlib>
 #include <string>
@@ -78,10 +80,14 @@ struct Integrator::Impl {
 
   // State of the current run, read by the callbacks.
   const OdeSystem* sys = nullptr;
+  RunBudget* budget = nullptr;
+  std::vector<double> u;             // the input at the latest evaluation
   double segment_end = HUGE_VAL;     // the next breakpoint
   double before_segment_end = HUGE_VAL;  // the largest double below it
   std::exception_ptr error;          // thrown by a callback, rethrown after CVode returns
+  StopReason stop;                   // why a callback stopped the run (unrecoverable)
   std::string message;               // CVODE's last error message
+  std::string non_finite_f;          // the latest evaluation of f that was not finite, for messages
 
   void check(int flag, const char* call) const {
     if (flag < 0) throw std::runtime_error(std::string("simulate: ") + call + " failed: " + flag_name(flag));
@@ -91,46 +97,76 @@ struct Integrator::Impl {
   // ends on a breakpoint still sees the input from before it.
   double input_time(double t) const { return t < segment_end ? t : before_segment_end; }
 
-  // x * 0 is 0 for finite x and NaN for NaN or Inf: one test for the whole vector, no branch per entry.
-  static bool all_finite(const double* d, int n) {
-    double probe = 0.0;
-    for (int i = 0; i < n; ++i) probe += d[i] * 0.0;
-    return probe == 0.0;
+  // The input at (t, x), checked: false (and `stop` set) if it is not finite at a finite state,
+  // which no smaller step can mend. At a non-finite state (a failed trial step) it is left to
+  // CVODE's recovery.
+  bool evaluate_input(double t, const double* x) {
+    sys->input(sys->context, input_time(t), x, u.data());
+    const int bad = first_non_finite(u.data(), sys->nu);
+    if (bad < 0 || first_non_finite(x, nx) >= 0) return true;
+    stop = {"INPUT_NOT_FINITE", "the input is not finite at t = " + format_double(t) + ": u = " +
+                                    format_values(u.data(), sys->nu) + " at x = " + format_values(x, nx)};
+    return false;
   }
 
+  // Every callback returns -1 (unrecoverable) at once when an exception or a stop is pending: no
+  // user function is called again, and CVODE returns.
   static int rhs(sunrealtype t, N_Vector y, N_Vector ydot, void* user) {
     auto* self = static_cast<Impl*>(user);
-    double* out = NV_DATA_S(ydot);  // serial vectors: direct access, no call through the ops table
+    if (self->error || self->stop) return -1;
+    if (!self->budget->tick(t)) {
+      self->stop = self->budget->reason();
+      return -1;
+    }
+    const double* x = NV_DATA_S(y);  // serial vectors: direct access, no call through the ops table
+    double* out = NV_DATA_S(ydot);
     try {
-      self->sys->rhs(self->sys->context, self->input_time(t), NV_DATA_S(y), out);
+      if (!self->evaluate_input(t, x)) return -1;
+      self->sys->rhs(self->sys->context, x, self->u.data(), out);
     } catch (...) {
       self->error = std::current_exception();
-      return -1;  // unrecoverable: never unwind through C
+      return -1;  // never unwind through C
     }
-    return all_finite(out, self->nx) ? 0 : 1;  // NaN/Inf is recoverable: CVODE retries with a smaller step
+    const int bad = first_non_finite(out, self->nx);
+    if (bad < 0) return 0;
+    self->non_finite_f = "f was not finite at t = " + format_double(t) + ": xdot[" + std::to_string(bad) +
+                         "] = " + format_double(out[bad]);
+    return 1;  // recoverable: CVODE retries with a smaller step
   }
 
   static int jac(sunrealtype t, N_Vector y, N_Vector /*fy*/, SUNMatrix J, void* user, N_Vector, N_Vector, N_Vector) {
     auto* self = static_cast<Impl*>(user);
+    if (self->error || self->stop) return -1;
+    const double* x = NV_DATA_S(y);
     double* out = SM_DATA_D(J);  // column-major nx x nx
     try {
-      self->sys->jac(self->sys->context, self->input_time(t), NV_DATA_S(y), out);
+      if (!self->evaluate_input(t, x)) return -1;
+      self->sys->jac(self->sys->context, x, self->u.data(), out);
     } catch (...) {
       self->error = std::current_exception();
       return -1;
     }
-    return all_finite(out, self->nx * self->nx) ? 0 : 1;
+    return first_non_finite(out, self->nx * self->nx) < 0 ? 0 : 1;
   }
 
   static int roots(sunrealtype t, N_Vector y, sunrealtype* g, void* user) {
     auto* self = static_cast<Impl*>(user);
+    if (self->error || self->stop) return -1;
+    const int n = static_cast<int>(self->sys->event_directions.size());
     try {
       self->sys->events(self->sys->context, t, NV_DATA_S(y), g);
     } catch (...) {
       self->error = std::current_exception();
       return -1;
     }
-    return 0;
+    const int bad = first_non_finite(g, n);
+    if (bad < 0 || first_non_finite(NV_DATA_S(y), self->nx) >= 0) return 0;
+    const auto& names = self->sys->event_names;
+    self->stop = {"EVENT_NOT_FINITE", "event " + std::to_string(bad) +
+                                          (static_cast<std::size_t>(bad) < names.size() && !names[static_cast<std::size_t>(bad)].empty()
+                                               ? " '" + names[static_cast<std::size_t>(bad)] + "'" : std::string()) +
+                                          " is not finite at t = " + format_double(t) + ": g = " + format_double(g[bad])};
+    return -1;
   }
 
   static void on_error(int /*code*/, const char* /*module*/, const char* /*function*/, char* msg, void* user) {
@@ -197,7 +233,7 @@ namespace {
 
 void validate_system(const OdeSystem& sys, const SimulationOptions& opt) {
   const auto bad = [](const std::string& what) { throw std::invalid_argument("simulate: " + what); };
-  if (sys.nx <= 0 || !sys.rhs || !sys.input || (opt.method == Method::bdf && !sys.jac)) bad("incomplete system");
+  if (sys.nx <= 0 || sys.nu < 0 || !sys.rhs || !sys.input || (opt.method == Method::bdf && !sys.jac)) bad("incomplete system");
   if (sys.event_directions.size() != sys.event_actions.size() || (!sys.event_directions.empty() && !sys.events)) {
     bad("incomplete event list");
   }
@@ -232,6 +268,11 @@ void validate_simulation(int nx, const double* x0, const std::vector<double>& ti
     for (std::size_t i = 0; i < opt.atol_per_state.size(); ++i) positive(opt.atol_per_state[i], "atol_per_state[" + std::to_string(i) + "]");
   }
   if (opt.max_steps <= 0) bad("max_steps = " + std::to_string(opt.max_steps) + " must be > 0");
+  if (opt.max_total_steps < 0) bad("max_total_steps = " + std::to_string(opt.max_total_steps) + " must be >= 0 (0: no limit)");
+  if (opt.max_rhs_evals < 0) bad("max_rhs_evals = " + std::to_string(opt.max_rhs_evals) + " must be >= 0 (0: no limit)");
+  if (!(opt.time_limit >= 0.0) || !std::isfinite(opt.time_limit)) {
+    bad("time_limit = " + format_double(opt.time_limit) + " must be finite and >= 0 (0: no limit)");
+  }
   if (!(opt.max_step >= 0.0) || std::isnan(opt.max_step)) bad("max_step = " + format_double(opt.max_step) + " must be >= 0");
   if (!(opt.initial_step >= 0.0) || !std::isfinite(opt.initial_step)) {
     bad("initial_step = " + format_double(opt.initial_step) + " must be finite and >= 0");
@@ -247,6 +288,60 @@ void validate_simulation(int nx, const double* x0, const std::vector<double>& ti
   for (double b : opt.breakpoints) {
     if (!std::isfinite(b)) bad("breakpoint " + format_double(b) + " is not finite");
   }
+}
+
+namespace {
+
+double seconds_now() {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
+}
+
+}  // namespace
+
+int first_non_finite(const double* d, int n) {
+  // x * 0 is 0 for finite x and NaN for NaN or Inf: one test for the whole vector in the common case.
+  double probe = 0.0;
+  for (int i = 0; i < n; ++i) probe += d[i] * 0.0;
+  if (probe == 0.0) return -1;
+  for (int i = 0; i < n; ++i) {
+    if (!std::isfinite(d[i])) return i;
+  }
+  return -1;
+}
+
+std::string format_values(const double* d, int n) {
+  std::string s = "[";
+  for (int i = 0; i < n; ++i) s += (i ? ", " : "") + format_double(d[i]);
+  return s + "]";
+}
+
+RunBudget::RunBudget(const SimulationOptions& opt, double t_start, double t_end)
+    : opt_(&opt), t_start_(t_start), t_end_(t_end),
+      max_evals_(opt.max_rhs_evals > 0 ? opt.max_rhs_evals : std::numeric_limits<long>::max()),
+      started_(seconds_now()) {}
+
+bool RunBudget::slow_tick(double t) {
+  if (reason_) return false;
+  if (!(std::abs(t) <= std::numeric_limits<double>::max())) {
+    reason_ = {"TIME_NOT_FINITE", "the integrator's time became " + format_double(t) + " (the step size overflowed)"};
+    return false;
+  }
+  if (evals_ > max_evals_) {
+    reason_ = {"MAX_RHS_EVALS", "the run's limit of " + std::to_string(opt_->max_rhs_evals) +
+                                    " evaluations of f (max_rhs_evals) is spent"};
+    return false;
+  }
+  const double elapsed = seconds_now() - started_;
+  if (opt_->time_limit > 0.0 && elapsed > opt_->time_limit) {
+    reason_ = {"TIME_LIMIT", "the run's wall-clock limit of " + format_double(opt_->time_limit) +
+                                 " s (time_limit) is spent"};
+    return false;
+  }
+  if (opt_->progress && !opt_->progress(SimulationProgress{t, t_start_, t_end_, evals_, elapsed})) {
+    reason_ = {"CANCELLED", "cancelled by the progress callback"};
+    return false;
+  }
+  return true;
 }
 
 Integrator::Integrator() : impl_(std::make_unique<Impl>()) {}
@@ -267,9 +362,14 @@ Trajectory Integrator::run(const OdeSystem& sys, const double* x0, const std::ve
   }
   std::copy(x0, x0 + sys.nx, N_VGetArrayPointer(im.y.get()));
   im.check(CVodeReInit(im.mem.get(), t0, im.y.get()), "CVodeReInit");
+  RunBudget budget(opt, t0, times.back());
   im.sys = &sys;
+  im.budget = &budget;
+  im.u.assign(static_cast<std::size_t>(sys.nu), 0.0);
   im.error = nullptr;
+  im.stop = {};
   im.message.clear();
+  im.non_finite_f.clear();
 
   // Options (they persist in the CVODE memory, so every run sets all of them).
   void* mem = im.mem.get();
@@ -281,7 +381,6 @@ Trajectory Integrator::run(const OdeSystem& sys, const double* x0, const std::ve
     std::copy(opt.atol_per_state.begin(), opt.atol_per_state.end(), N_VGetArrayPointer(atol.get()));
     im.check(CVodeSVtolerances(mem, opt.rtol, atol.get()), "CVodeSVtolerances");  // CVODE keeps a copy
   }
-  im.check(CVodeSetMaxNumSteps(mem, opt.max_steps), "CVodeSetMaxNumSteps");
   im.check(CVodeSetMaxStep(mem, opt.max_step), "CVodeSetMaxStep");
   im.check(CVodeSetInitStep(mem, opt.initial_step), "CVodeSetInitStep");
   std::vector<int> directions;
@@ -304,26 +403,62 @@ Trajectory Integrator::run(const OdeSystem& sys, const double* x0, const std::ve
   tr.t.reserve(times.size());
   tr.x.resize(sys.nx, static_cast<Eigen::Index>(times.size()));
   tr.u.resize(sys.nu, static_cast<Eigen::Index>(times.size()));
-  const auto record = [&](double t, const double* x) {
-    const auto k = static_cast<Eigen::Index>(tr.t.size());
-    tr.t.push_back(t);
-    std::copy(x, x + sys.nx, tr.x.col(k).data());
-    sys.input(sys.context, t, x, tr.u.col(k).data());
-  };
+  double t_reached = t0;  // the last time with a finite state
   const auto finish = [&] {
     im.add_stats(tr.stats);
     const auto n = static_cast<Eigen::Index>(tr.t.size());
     tr.x.conservativeResize(Eigen::NoChange, n);
     tr.u.conservativeResize(Eigen::NoChange, n);
     im.sys = nullptr;
+    im.budget = nullptr;
+  };
+  const auto stop_with = [&](const std::string& flag, const std::string& why) {
+    finish();
+    throw SimulationError("simulate: stopped at t = " + format_double(t_reached) + " with " + flag + ": " + why,
+                          flag, t_reached, std::move(tr));
   };
   const auto fail = [&](int flag, double t) {
+    if (std::isfinite(t)) t_reached = std::max(t_reached, t);
+    if (im.error) {
+      finish();
+      std::rethrow_exception(im.error);  // the user's exception, unchanged
+    }
+    if (im.stop) stop_with(im.stop.flag, im.stop.message);
+    std::string why = im.message;
+    if (!im.non_finite_f.empty()) why += (why.empty() ? "" : "; ") + im.non_finite_f;
     finish();
-    if (im.error) std::rethrow_exception(im.error);  // the user's exception, unchanged
     const std::string name = flag_name(flag);
-    throw SimulationError("simulate: CVODE failed at t = " + format_double(t) + " with " + name +
-                              (im.message.empty() ? "" : ": " + im.message),
-                          name, t, std::move(tr));
+    throw SimulationError("simulate: CVODE failed at t = " + format_double(t_reached) + " with " + name +
+                              (why.empty() ? "" : ": " + why),
+                          name, t_reached, std::move(tr));
+  };
+  // The state CVODE returned at t: finite, or the run stops (the state overflowed).
+  const auto require_finite_state = [&](double t, const double* x) {
+    const int bad = first_non_finite(x, sys.nx);
+    if (bad >= 0 || !std::isfinite(t)) {
+      stop_with("STATE_NOT_FINITE", "the state is not finite at t = " + format_double(t) + ": x = " +
+                                        format_values(x, sys.nx));
+    }
+    t_reached = t;
+  };
+  const auto record = [&](double t, const double* x) {
+    require_finite_state(t, x);
+    const auto k = static_cast<Eigen::Index>(tr.t.size());
+    double* u = tr.u.col(k).data();
+    sys.input(sys.context, t, x, u);
+    if (first_non_finite(u, sys.nu) >= 0) {
+      stop_with("INPUT_NOT_FINITE", "the input is not finite at t = " + format_double(t) + ": u = " +
+                                        format_values(u, sys.nu));
+    }
+    tr.t.push_back(t);
+    std::copy(x, x + sys.nx, tr.x.col(k).data());
+  };
+  // The run's step limit: CVODE counts steps per call, so each call gets what is left of it.
+  const long total_limit = opt.max_total_steps > 0 ? opt.max_total_steps : std::numeric_limits<long>::max();
+  const auto steps_so_far = [&] {
+    long v = 0;
+    CVodeGetNumSteps(mem, &v);
+    return tr.stats.steps + v;  // tr.stats holds the segments before the last re-initialisation
   };
 
   double* y = N_VGetArrayPointer(im.y.get());
@@ -335,9 +470,22 @@ Trajectory Integrator::run(const OdeSystem& sys, const double* x0, const std::ve
     const double target = at_break ? breaks[next_break] : times[k];
     double t = 0.0;
     while (true) {
+      const long left = total_limit - steps_so_far();
+      if (left <= 0) {
+        stop_with("MAX_TOTAL_STEPS", "the run's limit of " + std::to_string(opt.max_total_steps) +
+                                         " steps (max_total_steps) is spent");
+      }
+      const bool total_binds = left < opt.max_steps;
+      im.check(CVodeSetMaxNumSteps(mem, total_binds ? left : opt.max_steps), "CVodeSetMaxNumSteps");
       const int flag = CVode(mem, target, im.y.get(), &t, CV_NORMAL);
+      if (flag == CV_TOO_MUCH_WORK && total_binds && !im.error && !im.stop) {
+        if (std::isfinite(t)) t_reached = std::max(t_reached, t);
+        stop_with("MAX_TOTAL_STEPS", "the run's limit of " + std::to_string(opt.max_total_steps) +
+                                         " steps (max_total_steps) is spent");
+      }
       if (flag < 0) fail(flag, t);
       if (flag == CV_ROOT_RETURN) {
+        require_finite_state(t, y);
         im.check(CVodeGetRootInfo(mem, found.data()), "CVodeGetRootInfo");
         bool stop = false;
         for (std::size_t e = 0; e < found.size(); ++e) {
@@ -357,6 +505,8 @@ Trajectory Integrator::run(const OdeSystem& sys, const double* x0, const std::ve
     if (target == times[k]) {
       record(times[k], y);
       ++k;
+    } else {
+      require_finite_state(target, y);
     }
     if (at_break) {
       im.add_stats(tr.stats);
@@ -389,6 +539,12 @@ std::vector<double> output_times(double t0, double t_end, double dt) {
   for (long k = 0; k <= static_cast<long>(n); ++k) t.push_back(t0 + static_cast<double>(k) * dt);
   if (t_end - t.back() > 1e-9 * dt) t.push_back(t_end);
   else t.back() = t_end;  // absorb rounding: the last time is t_end exactly
+  for (std::size_t k = 1; k < t.size(); ++k) {
+    if (!(t[k] > t[k - 1])) {
+      throw std::invalid_argument("output_times: dt = " + format_double(dt) + " is below the spacing of doubles near t = " +
+                                  format_double(t[k]) + ": the output times would repeat");
+    }
+  }
   return t;
 }
 

@@ -9,6 +9,7 @@ set(PLANTKIT_TESTS
   eigenvalues_test
   integrator_test
   jacobian_check_test
+  limits_test
   linearize_test
   manipulator_test
   parameters_test

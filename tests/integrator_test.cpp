@@ -77,9 +77,11 @@ TEST_CASE("integrator: an exception from the user's input is rethrown unchanged 
   CHECK(sim.run(Cart::State(0.1, 0, 0, 0), zero_input, {0.0, 1.0}).t.size() == 2);
 }
 
-TEST_CASE("integrator: NaN in f is recoverable for CVODE and never reaches the result", "[integrator][errors]") {
-  // The input is NaN from t = 0.5 on: CVODE cuts its step at every try and finally gives up.
-  const auto poisoned = [](double t, const Cart::State&) {
+TEST_CASE("integrator: a NaN input stops the run at once, named, and never reaches the result", "[integrator][errors]") {
+  // The input is NaN from t = 0.5 on: no smaller step can mend that.
+  long calls = 0;
+  const auto poisoned = [&calls](double t, const Cart::State&) {
+    ++calls;
     return Cart::Input(t < 0.5 ? 0.0 : std::numeric_limits<double>::quiet_NaN());
   };
   try {
@@ -87,8 +89,9 @@ TEST_CASE("integrator: NaN in f is recoverable for CVODE and never reaches the r
     FAIL("no SimulationError");
   } catch (const SimulationError& e) {
     INFO(e.what());
-    CHECK((e.flag() == "CV_REPTD_RHSFUNC_ERR" || e.flag() == "CV_TOO_MUCH_WORK" || e.flag() == "CV_CONV_FAILURE" ||
-           e.flag() == "CV_ERR_FAILURE" || e.flag() == "CV_UNREC_RHSFUNC_ERR"));
+    CHECK(e.flag() == "INPUT_NOT_FINITE");
+    CHECK_THAT(e.what(), Catch::Contains("the input is not finite") && Catch::Contains("u = [nan]"));
+    CHECK(calls < 2000);  // was about 150,000 before CVODE gave up with CV_TOO_MUCH_WORK
     CHECK(e.time() <= 0.5);
     CHECK(e.trajectory().x.allFinite());
     CHECK(e.trajectory().t.size() == 5);  // 0, 0.1, ..., 0.4: the NaN starts at 0.5

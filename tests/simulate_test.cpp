@@ -315,7 +315,7 @@ TEST_CASE("simulate: Dormand-Prince reports NaN and too much work as SimulationE
     simulate(Cart{}, Cart::State(0.1, 0, 0, 0), poisoned, output_times(0.0, 1.0, 0.1), o);
     FAIL("no SimulationError");
   } catch (const SimulationError& e) {
-    CHECK(e.flag() == "DOPRI5_RHS_NOT_FINITE");
+    CHECK(e.flag() == "INPUT_NOT_FINITE");
     CHECK(e.trajectory().x.allFinite());
     CHECK(e.trajectory().t.size() == 5);  // 0 .. 0.4: reaching 0.5 needs f at 0.5, which is NaN
   }

@@ -5,6 +5,7 @@
 /// src/integrator.cpp is the only file that includes <cvode/...>.
 
 #include <cstddef>
+#include <cmath>
 #include <exception>
 #include <functional>
 #include <limits>
@@ -27,6 +28,15 @@ enum class Method {
   dopri5,
 };
 
+/// Where a running simulation is, for SimulationOptions::progress.
+struct SimulationProgress {
+  double t = 0.0;          ///< time the integrator has reached (about: the latest evaluation of f)
+  double t_start = 0.0;    ///< first output time
+  double t_end = 0.0;      ///< last output time
+  long rhs_evals = 0;      ///< evaluations of f so far
+  double elapsed = 0.0;    ///< wall-clock seconds since the run started
+};
+
 /// Options of simulate(). Tolerances follow CVODE: the local error in x_i is kept below
 /// rtol |x_i| + atol_i.
 struct SimulationOptions {
@@ -34,7 +44,15 @@ struct SimulationOptions {
   double rtol = 1e-8;                ///< relative tolerance, > 0
   double atol = 1e-10;               ///< absolute tolerance for every state, > 0
   std::vector<double> atol_per_state;  ///< if not empty: one absolute tolerance per state, each > 0
-  long max_steps = 100000;           ///< steps allowed between two output times (CVodeSetMaxNumSteps)
+  long max_steps = 100000;           ///< steps (accepted or rejected) allowed between two output times
+  /// Limits over the whole run, so that every call returns (SimulationError when one is spent;
+  /// 0 = no limit). The defaults bound a run to seconds or minutes of work for small plants.
+  long max_total_steps = 10'000'000;   ///< steps over the whole run, across output times and restarts
+  long max_rhs_evals = 100'000'000;    ///< evaluations of f over the whole run (rejected steps count)
+  double time_limit = 0.0;             ///< wall-clock seconds for the run; 0 = none
+  /// Called about every 4096 evaluations of f with where the run is; returning false cancels it
+  /// (SimulationError "CANCELLED"). Empty: no calls.
+  std::function<bool(const SimulationProgress&)> progress;
   double max_step = 0.0;             ///< largest step; 0 = no limit
   double initial_step = 0.0;         ///< first step; 0 = CVODE's estimate
   int max_order = 0;                 ///< largest method order; 0 = the method's (5 BDF, 12 Adams)
@@ -89,14 +107,22 @@ struct Trajectory {
   bool stopped_by_event = false;    ///< true if an EventAction::stop event ended it before the last output time
 };
 
-/// A numerical failure of the integrator. what() names CVODE's flag and the time reached;
-/// trajectory() holds what was computed up to then.
+/// A simulation that could not go on. what() names the flag and the time reached; trajectory()
+/// holds what was computed up to then (every entry finite). The flags:
+/// - CVODE's own (CV_TOO_MUCH_WORK: max_steps spent between two output times, CV_TOO_MUCH_ACC,
+///   CV_CONV_FAILURE, ...) and Dormand-Prince's (DOPRI5_TOO_MUCH_WORK, DOPRI5_STEP_TOO_SMALL,
+///   DOPRI5_RHS_NOT_FINITE);
+/// - the whole-run limits: MAX_TOTAL_STEPS, MAX_RHS_EVALS, TIME_LIMIT, CANCELLED (progress
+///   returned false);
+/// - results that are not finite: STATE_NOT_FINITE (the state overflowed), INPUT_NOT_FINITE (the
+///   input gave Inf or NaN at a finite state), TIME_NOT_FINITE (the step size overflowed),
+///   EVENT_NOT_FINITE (an event function gave Inf or NaN).
 class SimulationError : public std::runtime_error {
  public:
   SimulationError(const std::string& what, std::string flag, double t, Trajectory partial)
       : std::runtime_error(what), flag_(std::move(flag)), t_(t), partial_(std::move(partial)) {}
-  const std::string& flag() const { return flag_; }  ///< CVODE's flag name, e.g. "CV_TOO_MUCH_WORK"
-  double time() const { return t_; }                 ///< the time the integrator reached
+  const std::string& flag() const { return flag_; }  ///< e.g. "CV_TOO_MUCH_WORK", "MAX_RHS_EVALS"
+  double time() const { return t_; }                 ///< the last finite time the integrator reached
   const Trajectory& trajectory() const { return partial_; }
 
  private:
@@ -107,21 +133,63 @@ class SimulationError : public std::runtime_error {
 
 namespace detail {
 
-/// The system as the integrator sees it: plain functions on double arrays and a context.
-/// `rhs` and `jac` may throw: the integrator catches at the C boundary and rethrows after CVODE
-/// returns. `jac` writes the column-major nx x nx matrix df/dx.
+/// The system as the integrator sees it: plain functions on double arrays and a context. The
+/// integrator evaluates the input first (u = input(t, x)) and checks it, then f(x, u).
+/// The functions may throw: the integrator catches at the C boundary, calls no user function
+/// again, and rethrows after CVODE returns. `jac` writes the column-major nx x nx matrix df/dx.
 struct OdeSystem {
   int nx = 0;
   int nu = 0;
   void* context = nullptr;
-  void (*rhs)(void* context, double t, const double* x, double* xdot) = nullptr;
-  void (*jac)(void* context, double t, const double* x, double* dfdx) = nullptr;
-  void (*input)(void* context, double t, const double* x, double* u) = nullptr;  ///< for recording u
+  void (*input)(void* context, double t, const double* x, double* u) = nullptr;
+  void (*rhs)(void* context, const double* x, const double* u, double* xdot) = nullptr;
+  void (*jac)(void* context, const double* x, const double* u, double* dfdx) = nullptr;
   /// Events: g_i(t, x) for i < events.size().
   void (*events)(void* context, double t, const double* x, double* g) = nullptr;
   std::vector<Direction> event_directions;
   std::vector<EventAction> event_actions;
+  std::vector<std::string> event_names;  ///< for messages
 };
+
+/// Why plantkit (not the method) stopped a run: a flag such as "MAX_RHS_EVALS" and a sentence.
+struct StopReason {
+  std::string flag;
+  std::string message;
+  explicit operator bool() const { return !flag.empty(); }
+};
+
+/// The whole-run limits of SimulationOptions that every method shares (evaluations of f, wall
+/// clock, a time that is not finite, progress and cancellation), counted at every evaluation of f.
+class RunBudget {
+ public:
+  RunBudget(const SimulationOptions& opt, double t_start, double t_end);
+  /// Counts one evaluation of f at time t: true while the run may go on. Cheap: the clock and the
+  /// progress callback are consulted every 4096 evaluations only.
+  bool tick(double t) {
+    ++evals_;
+    if (evals_ > max_evals_ || (evals_ & 4095) == 0 || !(std::abs(t) <= std::numeric_limits<double>::max())) {
+      return slow_tick(t);
+    }
+    return true;
+  }
+  const StopReason& reason() const { return reason_; }
+
+ private:
+  bool slow_tick(double t);
+
+  const SimulationOptions* opt_;
+  double t_start_, t_end_;
+  long evals_ = 0;
+  long max_evals_;
+  double started_;  // steady clock, seconds
+  StopReason reason_;
+};
+
+/// Index of the first entry of d[0..n) that is not finite, or -1.
+int first_non_finite(const double* d, int n);
+
+/// "[1, nan, 3]" for messages.
+std::string format_values(const double* d, int n);
 
 /// Checks what every method needs: x0 finite, times finite and strictly increasing, tolerances
 /// finite and > 0, step options >= 0, max_order within the method's, stop time not before the end.

@@ -92,22 +92,20 @@ struct PlantSystem {
       return (*s.input)(t, x);
     }
   }
-  static void rhs(void* c, double t, const double* x, double* xdot) {
-    const auto& s = *static_cast<const PlantSystem*>(c);
-    const State xs = Eigen::Map<const State>(x);
-    Eigen::Map<State> out(xdot);
-    out = s.plant->f(xs, input_at(s, t, xs));
-  }
-  static void jac(void* c, double t, const double* x, double* J) {
-    const auto& s = *static_cast<const PlantSystem*>(c);
-    const State xs = Eigen::Map<const State>(x);
-    Eigen::Map<Eigen::Matrix<double, P::nx, P::nx>> out(J);  // column-major, as CVODE's dense matrix
-    out = s.plant->dfdx(xs, input_at(s, t, xs));
-  }
   static void input_fn(void* c, double t, const double* x, double* u) {
     const auto& s = *static_cast<const PlantSystem*>(c);
     Eigen::Map<Input> out(u);
     out = input_at(s, t, Eigen::Map<const State>(x));
+  }
+  static void rhs(void* c, const double* x, const double* u, double* xdot) {
+    const auto& s = *static_cast<const PlantSystem*>(c);
+    Eigen::Map<State> out(xdot);
+    out = s.plant->f(State(Eigen::Map<const State>(x)), Input(Eigen::Map<const Input>(u)));
+  }
+  static void jac(void* c, const double* x, const double* u, double* J) {
+    const auto& s = *static_cast<const PlantSystem*>(c);
+    Eigen::Map<Eigen::Matrix<double, P::nx, P::nx>> out(J);  // column-major, as CVODE's dense matrix
+    out = s.plant->dfdx(State(Eigen::Map<const State>(x)), Input(Eigen::Map<const Input>(u)));
   }
   static void events_fn(void* c, double t, const double* x, double* g) {
     const auto& s = *static_cast<const PlantSystem*>(c);
@@ -139,7 +137,9 @@ class Simulator {
   /// @param events zero crossings to record or to stop at.
   /// @throws std::invalid_argument for non-finite x0, times not increasing, tolerances <= 0 and
   ///         other bad options (the message names the argument);
-  ///         SimulationError (CVODE's flag, the time reached, the partial trajectory) if CVODE fails;
+  ///         SimulationError (a flag, the time reached, the partial trajectory) if the method
+  ///         fails, a whole-run limit of the options is spent, or the state, the input or an event
+  ///         function is not finite: every run returns, and a returned trajectory is finite;
   ///         whatever `input`, the plant or an event function throws, unchanged.
   template <class InputFn>
   Trajectory run(const State& x0, const InputFn& input, const std::vector<double>& times,
@@ -161,6 +161,7 @@ class Simulator {
       if (!e.g) throw std::invalid_argument("simulate: event '" + e.name + "' has no function");
       sys.event_directions.push_back(e.direction);
       sys.event_actions.push_back(e.action);
+      sys.event_names.push_back(e.name);
     }
     if constexpr (requires { input.breakpoints(); }) {
       SimulationOptions opt = options_;
@@ -181,14 +182,9 @@ class Simulator {
     if (!events.empty()) {
       throw std::invalid_argument("simulate: events need a CVODE method (bdf or adams); dopri5 does not locate them");
     }
-    const auto rhs = [&glue](double t, const State& x, State& dxdt) {
-      dxdt = glue.plant->f(x, Glue::input_at(glue, t, x));
-    };
-    const auto record = [&glue](double t, const State& x, double* u) {
-      Eigen::Map<typename P::Input> out(u);
-      out = Glue::input_at(glue, t, x);
-    };
-    return detail::run_dopri5<State>(rhs, record, P::nu, x0, times, opt);
+    const auto input = [&glue](double t, const State& x) { return Glue::input_at(glue, t, x); };
+    const auto rhs = [&glue](const State& x, const typename P::Input& u) { return glue.plant->f(x, u); };
+    return detail::run_dopri5<State, typename P::Input>(rhs, input, x0, times, opt);
 #else
     (void)glue;
     (void)events;

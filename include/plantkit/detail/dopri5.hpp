@@ -25,14 +25,17 @@ namespace plantkit::detail {
 #pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
 #endif
 
-/// Integrates x' = rhs(t, x) (rhs: (double, const State&, State&)) through `times` with
-/// breakpoints, recording x and input(t, x) at each output time.
-template <class State, class Rhs, class Record>
-Trajectory run_dopri5(const Rhs& rhs, const Record& record_input, int nu, const State& x0,
-                      const std::vector<double>& times, const SimulationOptions& opt) {
+/// Integrates x' = f(x, input(t, x)) through `times` with breakpoints (f: (const State&, const
+/// Input&) -> State; input: (double, const State&) -> Input), recording x and u at each output time.
+/// The checks and limits are those of the CVODE path: whole-run budgets, finite inputs and states.
+template <class State, class Input, class Rhs, class InputFn>
+Trajectory run_dopri5(const Rhs& f, const InputFn& input, const State& x0, const std::vector<double>& times,
+                      const SimulationOptions& opt) {
   namespace odeint = boost::numeric::odeint;
   using Stepper = odeint::runge_kutta_dopri5<State, double, State, double, odeint::vector_space_algebra>;
-  validate_simulation(static_cast<int>(x0.size()), x0.data(), times, opt);
+  const int nx = static_cast<int>(x0.size());
+  const int nu = static_cast<int>(Input::RowsAtCompileTime);
+  validate_simulation(nx, x0.data(), times, opt);
   if (!opt.atol_per_state.empty()) {
     throw std::invalid_argument("simulate: per-state absolute tolerances need a CVODE method (bdf or adams)");
   }
@@ -48,28 +51,45 @@ Trajectory run_dopri5(const Rhs& rhs, const Record& record_input, int nu, const 
 
   Trajectory tr;
   const auto n_out = static_cast<Eigen::Index>(times.size());
-  tr.x.resize(x0.size(), n_out);
+  tr.x.resize(nx, n_out);
   tr.u.resize(nu, n_out);
   tr.t.reserve(times.size());
+  double t_reached = t0;
+  const auto fail = [&](const std::string& flag, const std::string& why) {
+    tr.x.conservativeResize(Eigen::NoChange, static_cast<Eigen::Index>(tr.t.size()));
+    tr.u.conservativeResize(Eigen::NoChange, static_cast<Eigen::Index>(tr.t.size()));
+    throw SimulationError("simulate: Dormand-Prince stopped at t = " + format_double(t_reached) + " with " + flag +
+                              ": " + why,
+                          flag, t_reached, std::move(tr));
+  };
   const auto record = [&](double t, const State& x) {
+    if (!x.allFinite()) {
+      fail("STATE_NOT_FINITE", "the state is not finite at t = " + format_double(t) + ": x = " + format_values(x.data(), nx));
+    }
+    const Input u = input(t, x);
+    if (!u.allFinite()) {
+      fail("INPUT_NOT_FINITE", "the input is not finite at t = " + format_double(t) + ": u = " + format_values(u.data(), nu));
+    }
     const auto k = static_cast<Eigen::Index>(tr.t.size());
     tr.t.push_back(t);
     tr.x.col(k) = x;
-    record_input(t, x, tr.u.col(k).data());
-  };
-  const auto fail = [&](const std::string& flag, const std::string& why, double t) {
-    tr.x.conservativeResize(Eigen::NoChange, static_cast<Eigen::Index>(tr.t.size()));
-    tr.u.conservativeResize(Eigen::NoChange, static_cast<Eigen::Index>(tr.t.size()));
-    throw SimulationError("simulate: Dormand-Prince failed at t = " + format_double(t) + " with " + flag + ": " + why,
-                          flag, t, std::move(tr));
+    tr.u.col(k) = u;
+    t_reached = t;
   };
 
+  RunBudget budget(opt, t0, t_last);
   double segment_end = ends.front();
   double before_end = std::nextafter(segment_end, -HUGE_VAL);
   // The step that ends on a breakpoint still sees the input from before it (as with CVODE).
   const auto system = [&](const State& x, State& dxdt, double t) {
     ++tr.stats.rhs_evals;
-    rhs(t < segment_end ? t : before_end, x, dxdt);
+    if (!budget.tick(t)) fail(budget.reason().flag, budget.reason().message);
+    const Input u = input(t < segment_end ? t : before_end, x);
+    if (!u.allFinite() && x.allFinite()) {
+      fail("INPUT_NOT_FINITE", "the input is not finite at t = " + format_double(t) + ": u = " +
+                                   format_values(u.data(), nu) + " at x = " + format_values(x.data(), nx));
+    }
+    dxdt = f(x, u);
   };
 
   auto controlled = opt.max_step > 0.0 ? odeint::make_controlled(opt.atol, opt.rtol, opt.max_step, Stepper())
@@ -77,7 +97,7 @@ Trajectory run_dopri5(const Rhs& rhs, const Record& record_input, int nu, const 
   State x = x0, dxdt, x_new, dxdt_new, x_out;
   double t = t0;
   system(x, dxdt, t);
-  if (!dxdt.allFinite()) fail("DOPRI5_RHS_NOT_FINITE", "f is not finite at the initial state", t);
+  if (!dxdt.allFinite()) fail("DOPRI5_RHS_NOT_FINITE", "f is not finite at the initial state");
   // Initial step: Hairer, Norsett and Wanner's algorithm (Solving ODEs I, II.4) for order 5,
   // in the weighted RMS norm with w_i = atol + rtol |x_i|. Costs one evaluation of f.
   double dt = opt.initial_step;
@@ -86,7 +106,7 @@ Trajectory run_dopri5(const Rhs& rhs, const Record& record_input, int nu, const 
     const double n = static_cast<double>(x.size());
     const auto wnorm = [&](const State& v) { return std::sqrt((v.array() / w).square().sum() / n); };
     const double d0 = wnorm(x), d1 = wnorm(dxdt);
-    const double h0 = (d0 < 1e-5 || d1 < 1e-5) ? 1e-6 : 0.01 * d0 / d1;
+    const double h0 = (!(d0 >= 1e-5) || !(d1 >= 1e-5) || !std::isfinite(d0 / d1)) ? 1e-6 : 0.01 * d0 / d1;
     const State x1 = x + h0 * dxdt;
     State f1;
     system(x1, f1, t + h0);
@@ -94,11 +114,17 @@ Trajectory run_dopri5(const Rhs& rhs, const Record& record_input, int nu, const 
     const double dmax = std::max(d1, d2);
     const double h1 = dmax <= 1e-15 ? std::max(1e-6, h0 * 1e-3) : std::pow(0.01 / dmax, 1.0 / 5.0);
     dt = std::min(100 * h0, h1);
+    if (!(dt > 0.0) || !std::isfinite(dt)) dt = 1e-6 * std::max(1.0, t_last - t0);  // NaN weights: start small
     if (opt.max_step > 0.0) dt = std::min(dt, opt.max_step);
   }
+  const long total_limit = opt.max_total_steps > 0 ? opt.max_total_steps : std::numeric_limits<long>::max();
+  // The smallest step that still moves t: a step size below it (or NaN) ends the run.
+  const auto too_small = [&](double h) {
+    return !(h >= 16 * std::numeric_limits<double>::epsilon() * std::max(1.0, std::abs(t)));
+  };
   std::size_t next = 0;
   if (times[0] == t0) record(t0, x), ++next;
-  long steps_since_output = 0;
+  long attempts_since_output = 0, attempts = 0;
   for (std::size_t seg = 0; seg < ends.size(); ++seg) {
     segment_end = ends[seg];
     before_end = std::nextafter(segment_end, -HUGE_VAL);
@@ -107,6 +133,13 @@ Trajectory run_dopri5(const Rhs& rhs, const Record& record_input, int nu, const 
       ++tr.stats.restarts;
     }
     while (t < segment_end) {
+      // Every attempt, accepted or rejected, counts towards the limits.
+      if (++attempts_since_output > opt.max_steps) {
+        fail("DOPRI5_TOO_MUCH_WORK", std::to_string(opt.max_steps) + " steps (max_steps) taken before the next output time");
+      }
+      if (++attempts > total_limit) {
+        fail("MAX_TOTAL_STEPS", "the run's limit of " + std::to_string(opt.max_total_steps) + " steps (max_total_steps) is spent");
+      }
       const bool last = dt >= segment_end - t;
       double h = last ? segment_end - t : dt;
       const double t_old = t, h_tried = h;
@@ -114,23 +147,20 @@ Trajectory run_dopri5(const Rhs& rhs, const Record& record_input, int nu, const 
       if (result == odeint::fail) {
         ++tr.stats.error_test_failures;
         dt = h;
-        if (h < 16 * std::numeric_limits<double>::epsilon() * std::max(1.0, std::abs(t))) {
-          fail("DOPRI5_STEP_TOO_SMALL", "the step size fell below rounding", t);
-        }
+        if (too_small(h)) fail("DOPRI5_STEP_TOO_SMALL", "the step size " + format_double(h) + " fell below rounding");
         continue;
       }
       if (!x_new.allFinite() || !dxdt_new.allFinite()) {  // a NaN error estimate passes the test: reject by hand
         t = t_old;
         dt = 0.25 * h_tried;
         ++tr.stats.error_test_failures;
-        if (dt < 16 * std::numeric_limits<double>::epsilon() * std::max(1.0, std::abs(t))) {
-          fail("DOPRI5_RHS_NOT_FINITE", "f is not finite and the step cannot be reduced further", t);
-        }
+        if (too_small(dt)) fail("DOPRI5_RHS_NOT_FINITE", "f is not finite and the step cannot be reduced further");
         continue;
       }
       ++tr.stats.steps;
       if (last) t = segment_end;  // land exactly
       if (!last || h > dt) dt = h;  // keep the controller's proposal unless the step was truncated
+      if (too_small(dt)) fail("DOPRI5_STEP_TOO_SMALL", "the proposed step size " + format_double(dt) + " fell below rounding");
       // Every output time passed by this step, by the method's dense output.
       while (next < times.size() && times[next] <= t) {
         if (times[next] == t) {
@@ -140,13 +170,11 @@ Trajectory run_dopri5(const Rhs& rhs, const Record& record_input, int nu, const 
           record(times[next], x_out);
         }
         ++next;
-        steps_since_output = 0;
+        attempts_since_output = 0;
       }
       x.swap(x_new);
       dxdt.swap(dxdt_new);
-      if (++steps_since_output > opt.max_steps) {
-        fail("DOPRI5_TOO_MUCH_WORK", std::to_string(opt.max_steps) + " steps taken before the next output time", t);
-      }
+      t_reached = t;
     }
   }
   tr.x.conservativeResize(Eigen::NoChange, static_cast<Eigen::Index>(tr.t.size()));
