@@ -104,8 +104,7 @@ struct Integrator::Impl {
     sys->input(sys->context, input_time(t), x, u.data());
     const int bad = first_non_finite(u.data(), sys->nu);
     if (bad < 0 || first_non_finite(x, nx) >= 0) return true;
-    stop = {"INPUT_NOT_FINITE", "the input is not finite at t = " + format_double(t) + ": u = " +
-                                    format_values(u.data(), sys->nu) + " at x = " + format_values(x, nx)};
+    stop = {"INPUT_NOT_FINITE", not_finite_message("input", t, u.data(), sys->nu, x, nx)};
     return false;
   }
 
@@ -298,11 +297,7 @@ double seconds_now() {
 
 }  // namespace
 
-int first_non_finite(const double* d, int n) {
-  // x * 0 is 0 for finite x and NaN for NaN or Inf: one test for the whole vector in the common case.
-  double probe = 0.0;
-  for (int i = 0; i < n; ++i) probe += d[i] * 0.0;
-  if (probe == 0.0) return -1;
+int first_non_finite_slow(const double* d, int n) {
   for (int i = 0; i < n; ++i) {
     if (!std::isfinite(d[i])) return i;
   }
@@ -313,6 +308,24 @@ std::string format_values(const double* d, int n) {
   std::string s = "[";
   for (int i = 0; i < n; ++i) s += (i ? ", " : "") + format_double(d[i]);
   return s + "]";
+}
+
+void throw_simulation_error(const char* how, const std::string& flag, const std::string& why, double t,
+                            Trajectory& partial) {
+  const auto n = static_cast<Eigen::Index>(partial.t.size());
+  partial.x.conservativeResize(Eigen::NoChange, n);
+  partial.u.conservativeResize(Eigen::NoChange, n);
+  throw SimulationError("simulate: " + std::string(how) + " at t = " + format_double(t) + " with " + flag +
+                            (why.empty() ? "" : ": " + why),
+                        flag, t, std::move(partial));
+}
+
+std::string not_finite_message(const char* what, double t, const double* v, int n, const double* x, int nx) {
+  const std::string name = what;
+  std::string s = "the " + name + " is not finite at t = " + format_double(t) + ": " +
+                  (name == "state" ? "x" : name == "input" ? "u" : name) + " = " + format_values(v, n);
+  if (x) s += " at x = " + format_values(x, nx);
+  return s;
 }
 
 RunBudget::RunBudget(const SimulationOptions& opt, double t_start, double t_end)
@@ -414,8 +427,7 @@ Trajectory Integrator::run(const OdeSystem& sys, const double* x0, const std::ve
   };
   const auto stop_with = [&](const std::string& flag, const std::string& why) {
     finish();
-    throw SimulationError("simulate: stopped at t = " + format_double(t_reached) + " with " + flag + ": " + why,
-                          flag, t_reached, std::move(tr));
+    throw_simulation_error("stopped", flag, why, t_reached, tr);
   };
   const auto fail = [&](int flag, double t) {
     if (std::isfinite(t)) t_reached = std::max(t_reached, t);
@@ -427,17 +439,13 @@ Trajectory Integrator::run(const OdeSystem& sys, const double* x0, const std::ve
     std::string why = im.message;
     if (!im.non_finite_f.empty()) why += (why.empty() ? "" : "; ") + im.non_finite_f;
     finish();
-    const std::string name = flag_name(flag);
-    throw SimulationError("simulate: CVODE failed at t = " + format_double(t_reached) + " with " + name +
-                              (why.empty() ? "" : ": " + why),
-                          name, t_reached, std::move(tr));
+    throw_simulation_error("CVODE failed", flag_name(flag), why, t_reached, tr);
   };
   // The state CVODE returned at t: finite, or the run stops (the state overflowed).
   const auto require_finite_state = [&](double t, const double* x) {
     const int bad = first_non_finite(x, sys.nx);
     if (bad >= 0 || !std::isfinite(t)) {
-      stop_with("STATE_NOT_FINITE", "the state is not finite at t = " + format_double(t) + ": x = " +
-                                        format_values(x, sys.nx));
+      stop_with("STATE_NOT_FINITE", not_finite_message("state", t, x, sys.nx));
     }
     t_reached = t;
   };
@@ -447,8 +455,7 @@ Trajectory Integrator::run(const OdeSystem& sys, const double* x0, const std::ve
     double* u = tr.u.col(k).data();
     sys.input(sys.context, t, x, u);
     if (first_non_finite(u, sys.nu) >= 0) {
-      stop_with("INPUT_NOT_FINITE", "the input is not finite at t = " + format_double(t) + ": u = " +
-                                        format_values(u, sys.nu));
+      stop_with("INPUT_NOT_FINITE", not_finite_message("input", t, u, sys.nu));
     }
     tr.t.push_back(t);
     std::copy(x, x + sys.nx, tr.x.col(k).data());

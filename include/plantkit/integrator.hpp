@@ -185,11 +185,27 @@ class RunBudget {
   StopReason reason_;
 };
 
+int first_non_finite_slow(const double* d, int n);
+
 /// Index of the first entry of d[0..n) that is not finite, or -1.
-int first_non_finite(const double* d, int n);
+inline int first_non_finite(const double* d, int n) {
+  // x * 0 is 0 for finite x and NaN for NaN or Inf: one test for the whole vector in the common case.
+  double probe = 0.0;
+  for (int i = 0; i < n; ++i) probe += d[i] * 0.0;
+  return probe == 0.0 ? -1 : first_non_finite_slow(d, n);
+}
 
 /// "[1, nan, 3]" for messages.
 std::string format_values(const double* d, int n);
+
+/// Ends a run: trims `partial` to its recorded times and throws SimulationError with the message
+/// "simulate: <how> at t = <t> with <flag>: <why>" (how: "stopped", "CVODE failed", ...).
+[[noreturn, gnu::cold]] void throw_simulation_error(const char* how, const std::string& flag, const std::string& why,
+                                                    double t, Trajectory& partial);
+
+/// "the input is not finite at t = 0.5: u = [nan]" (and " at x = [...]" when x is given).
+[[gnu::cold]] std::string not_finite_message(const char* what, double t, const double* v, int n,
+                                             const double* x = nullptr, int nx = 0);
 
 /// Checks what every method needs: x0 finite, times finite and strictly increasing, tolerances
 /// finite and > 0, step options >= 0, max_order within the method's, stop time not before the end.

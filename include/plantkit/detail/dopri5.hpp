@@ -56,19 +56,15 @@ Trajectory run_dopri5(const Rhs& f, const InputFn& input, const State& x0, const
   tr.t.reserve(times.size());
   double t_reached = t0;
   const auto fail = [&](const std::string& flag, const std::string& why) {
-    tr.x.conservativeResize(Eigen::NoChange, static_cast<Eigen::Index>(tr.t.size()));
-    tr.u.conservativeResize(Eigen::NoChange, static_cast<Eigen::Index>(tr.t.size()));
-    throw SimulationError("simulate: Dormand-Prince stopped at t = " + format_double(t_reached) + " with " + flag +
-                              ": " + why,
-                          flag, t_reached, std::move(tr));
+    throw_simulation_error(flag.rfind("DOPRI5_", 0) == 0 ? "Dormand-Prince failed" : "stopped", flag, why, t_reached, tr);
   };
   const auto record = [&](double t, const State& x) {
-    if (!x.allFinite()) {
-      fail("STATE_NOT_FINITE", "the state is not finite at t = " + format_double(t) + ": x = " + format_values(x.data(), nx));
+    if (first_non_finite(x.data(), nx) >= 0) [[unlikely]] {
+      fail("STATE_NOT_FINITE", not_finite_message("state", t, x.data(), nx));
     }
     const Input u = input(t, x);
-    if (!u.allFinite()) {
-      fail("INPUT_NOT_FINITE", "the input is not finite at t = " + format_double(t) + ": u = " + format_values(u.data(), nu));
+    if (first_non_finite(u.data(), nu) >= 0) [[unlikely]] {
+      fail("INPUT_NOT_FINITE", not_finite_message("input", t, u.data(), nu));
     }
     const auto k = static_cast<Eigen::Index>(tr.t.size());
     tr.t.push_back(t);
@@ -83,11 +79,10 @@ Trajectory run_dopri5(const Rhs& f, const InputFn& input, const State& x0, const
   // The step that ends on a breakpoint still sees the input from before it (as with CVODE).
   const auto system = [&](const State& x, State& dxdt, double t) {
     ++tr.stats.rhs_evals;
-    if (!budget.tick(t)) fail(budget.reason().flag, budget.reason().message);
+    if (!budget.tick(t)) [[unlikely]] fail(budget.reason().flag, budget.reason().message);
     const Input u = input(t < segment_end ? t : before_end, x);
-    if (!u.allFinite() && x.allFinite()) {
-      fail("INPUT_NOT_FINITE", "the input is not finite at t = " + format_double(t) + ": u = " +
-                                   format_values(u.data(), nu) + " at x = " + format_values(x.data(), nx));
+    if (first_non_finite(u.data(), nu) >= 0 && first_non_finite(x.data(), nx) < 0) [[unlikely]] {
+      fail("INPUT_NOT_FINITE", not_finite_message("input", t, u.data(), nu, x.data(), nx));
     }
     dxdt = f(x, u);
   };
