@@ -46,4 +46,10 @@ std::string format_polynomial(const Eigen::Ref<const Eigen::VectorXd>& coeffs, s
   return out.empty() ? "0" : out;
 }
 
+std::string format_values(const double* values, int n) {
+  std::string s = "[";
+  for (int i = 0; i < n; ++i) s += (i ? ", " : "") + format_double(values[i]);
+  return s + "]";
+}
+
 }  // namespace plantkit

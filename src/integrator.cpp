@@ -304,12 +304,6 @@ int first_non_finite_slow(const double* d, int n) {
   return -1;
 }
 
-std::string format_values(const double* d, int n) {
-  std::string s = "[";
-  for (int i = 0; i < n; ++i) s += (i ? ", " : "") + format_double(d[i]);
-  return s + "]";
-}
-
 void throw_simulation_error(const char* how, const std::string& flag, const std::string& why, double t,
                             Trajectory& partial) {
   const auto n = static_cast<Eigen::Index>(partial.t.size());

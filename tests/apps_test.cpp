@@ -231,7 +231,7 @@ TEST_CASE("apps: every kind of bad input exits 2 with one line on stderr and not
       {"plantkit-manipulator", {"linearize", "--param", "lc=3"}, "lc <= l"},
       {"plantkit-cart-pendulum", {"linearize", "--x0", "0,0,0"}, "expected 4 comma-separated values"},
       {"plantkit-cart-pendulum", {"linearize", "--x0", "0,0,0,0,0"}, "got 5"},
-      {"plantkit-cart-pendulum", {"linearize", "--x0", "0,,0,0"}, "is not a number"},
+      {"plantkit-cart-pendulum", {"linearize", "--x0", "0,,0,0"}, "--x0 entry 2: empty value"},
       {"plantkit-cart-pendulum", {"linearize", "--x0", "0,nan,0,0"}, "not a finite number"},
       {"plantkit-cart-pendulum", {"linearize", "--u0", "1,2"}, "expected 1 value"},
       {"plantkit-dc-motor", {"linearize", "--u0", "inf"}, "not a finite number"},
@@ -241,7 +241,24 @@ TEST_CASE("apps: every kind of bad input exits 2 with one line on stderr and not
       {"plantkit-exercises", {"--format", "yaml"}, "yaml"},
       {"plantkit-exercises", {"extra"}, "extra"},
       // Models that double precision cannot hold name the parameter or the operating point.
-      {"plantkit-dc-motor", {"linearize", "--param", "J=1e-310"}, "caused by parameter J = 1e-310"},
+      {"plantkit-dc-motor", {"linearize", "--param", "J=1e-310"}, "--param J: '1e-310' underflows"},
+      // The number parser (issue 9): exactly the decimal forms, underflow called underflow.
+      {"plantkit-dc-motor", {"linearize", "--u0", "+-1"}, "--u0 entry 1: '+-1' is not a number"},
+      {"plantkit-dc-motor", {"linearize", "--u0", "0x10"}, "'0x10' is not a number"},
+      {"plantkit-dc-motor", {"linearize", "--u0", "1e"}, "'1e' is not a number"},
+      {"plantkit-dc-motor", {"linearize", "--u0", "."}, "'.' is not a number"},
+      {"plantkit-dc-motor", {"linearize", "--u0", ""}, "--u0 entry 1: empty value"},
+      {"plantkit-dc-motor", {"linearize", "--x0", ""}, "--x0 entry 1: empty value"},
+      {"plantkit-dc-motor", {"linearize", "--u0", "1e-400"}, "'1e-400' underflows"},
+      {"plantkit-dc-motor", {"linearize", "--u0", "-4.9e-324"}, "underflows"},
+      {"plantkit-dc-motor", {"linearize", "--u0", "1e400"}, "'1e400' overflows"},
+      {"plantkit-dc-motor", {"linearize", "--u0", "-Infinity"}, "not a finite number"},
+      {"plantkit-manipulator", {"linearize", "--theta-bar", ""}, "--theta-bar: empty value"},
+      // Parameters checked with what the plant derives from them.
+      {"plantkit-dc-motor", {"linearize", "--param", "J=1e-300", "--param", "b=1e10"}, "-b / J = -inf overflows"},
+      {"plantkit-dc-motor", {"simulate", "--x0", "0,0,0", "--t-end", "1", "--param", "L=1e-309"}, "'1e-309' underflows"},
+      {"plantkit-manipulator", {"linearize", "--param", "l=1e300", "--x0", "0,0"}, "l = 1e+300"},
+      {"plantkit-manipulator", {"linearize", "--param", "l=1e300", "--theta-bar", "0.5"}, "l = 1e+300"},
       {"plantkit-dc-motor", {"linearize", "--param", "J=1e10", "--param", "b=1e-300"}, "is subnormal"},
       {"plantkit-dc-motor", {"linearize", "--u0", "1e308"}, "caused by the operating point"},
       {"plantkit-dc-motor", {"linearize", "--u0", "1e308", "--format", "json"}, "overflows"},
@@ -366,6 +383,12 @@ TEST_CASE("apps: simulate refuses bad arguments with exit 2, and a CVODE failure
       {{"simulate", "--x0", "0,0,0,0", "--t-end", "1", "--format", "text"}, "text"},
       {{"simulate", "--x0", "0,0,0,0", "--t-end", "1", "--u", "1,2"}, "--u"},
       {{"simulate", "--x0", "0,0,0,0", "--t-end", "1", "--param", "M=0"}, "parameter M"},
+      {{"simulate", "--x0", "0,0,0,0", "--t-end", "1", "--dt", ""}, "--dt: empty value"},
+      {{"simulate", "--x0", "0,0,0,0", "--t-end", "1", "--u", ""}, "--u entry 1: empty value"},
+      {{"simulate", "--x0", "0,0,0,0", "--t-end", "1", "--rtol", "4.9e-324"}, "--rtol: '4.9e-324' underflows"},
+      {{"simulate", "--x0", "0,0,0,0", "--t-end", "1", "--max-steps", "0"}, "--max-steps"},
+      {{"simulate", "--x0", "0,0,0,0", "--t-end", "1", "--max-steps", "1.5"}, "whole number"},
+      {{"simulate", "--x0", "0,0,0,0", "--t-end", "1", "--time-limit", "-1"}, "--time-limit"},
   };
   for (const auto& [args, message] : cases) {
     INFO([&] { std::string s; for (const auto& a : args) s += a + " "; return s; }());
@@ -382,6 +405,55 @@ TEST_CASE("apps: simulate refuses bad arguments with exit 2, and a CVODE failure
   CHECK(fail.out.empty());
   CHECK(std::count(fail.err.begin(), fail.err.end(), '\n') == 1);
   CHECK_THAT(fail.err, Catch::Contains("CV_TOO_MUCH_ACC"));
+}
+
+TEST_CASE("apps: the simulations of issue 9 end with one line and exit 1, quickly", "[apps][simulate][errors]") {
+  struct Case {
+    std::string program;
+    std::vector<std::string> args;
+    std::string message;
+  };
+  std::vector<Case> cases{
+      {"plantkit-dc-motor", {"simulate", "--x0", "0.83,250.4,-0.84", "--t-end", "1e308", "--dt", "1e308", "--atol", "1e-12"},
+       "TIME_NOT_FINITE"},
+      {"plantkit-cart-pendulum", {"simulate", "--x0", "0.1,0,0,0", "--t-end", "1e6", "--dt", "1", "--max-steps", "20000"},
+       "MAX_TOTAL_STEPS"},
+      {"plantkit-cart-pendulum", {"simulate", "--x0", "0.1,0,0,0", "--t-end", "1e6", "--dt", "1", "--time-limit", "0.05"},
+       "TIME_LIMIT"},
+      {"plantkit-dc-motor", {"simulate", "--x0", "1.7e308,1.7e308,0", "--t-end", "1", "--u", "1e308"}, "simulate:"},
+  };
+  if (PLANTKIT_HAS_ODEINT) {
+    cases.push_back({"plantkit-manipulator",
+                     {"simulate", "--x0", "1.586649487474956,-1e308", "--u", "212.7564026264265", "--t-end", "0.002719",
+                      "--dt", "0.0013595", "--rtol", "1e-300", "--atol", "1e-12", "--method", "dopri5"},
+                     "Dormand-Prince"});
+  }
+  for (const auto& c : cases) {
+    INFO(c.program << [&] { std::string s; for (const auto& a : c.args) s += " " + a; return s; }());
+    const Run r = run(c.program, c.args);
+    INFO("stderr: " << r.err);
+    CHECK(r.rc == 1);
+    CHECK(r.out.empty());
+    CHECK(std::count(r.err.begin(), r.err.end(), '\n') == 1);
+    CHECK_THAT(r.err, Catch::StartsWith(c.program + ": numerical failure: ") && Catch::Contains(c.message));
+  }
+}
+
+TEST_CASE("apps: a failed write to stdout is one line on stderr and exit 1 (issue 9: > /dev/full)", "[apps][errors]") {
+  if (!std::filesystem::exists("/dev/full")) return;
+  for (const std::string prog : {"plantkit-cart-pendulum", "plantkit-exercises"}) {
+    INFO(prog);
+    const std::string err = (std::filesystem::temp_directory_path() / "plantkit_full_err").string();
+    const std::string cmd = quote(std::string(PLANTKIT_BIN_DIR) + "/" + prog) +
+                            (prog == "plantkit-exercises" ? "" : " linearize") + " >/dev/full 2>" + quote(err);
+    const int status = std::system(cmd.c_str());
+    REQUIRE(WIFEXITED(status));
+    CHECK(WEXITSTATUS(status) == 1);
+    const std::string text = slurp(err);
+    INFO("stderr: " << text);
+    CHECK(std::count(text.begin(), text.end(), '\n') == 1);
+    CHECK_THAT(text, Catch::Contains("cannot write to stdout: No space left on device"));
+  }
 }
 
 #if PLANTKIT_HAS_ODEINT

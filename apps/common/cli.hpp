@@ -11,6 +11,7 @@
 #include <CLI/CLI.hpp>
 #include <Eigen/Core>
 
+#include "plantkit/integrator.hpp"
 #include "plantkit/parameters.hpp"
 #include "plantkit/plant.hpp"
 
@@ -21,7 +22,12 @@ struct UsageError : std::invalid_argument {
   using std::invalid_argument::invalid_argument;
 };
 
-/// Parses a finite number, all of `text`. @throws UsageError naming `what`.
+/// Parses a number written the way users write decimals, all of `text` (spaces around it allowed):
+/// [+|-] digits [. digits] [(e|E) [+|-] digits], or [+|-] . digits [...]: "2", "-0.5", "+.5",
+/// "1e-3", "6.02E23". Refused, with one line naming `what` and the text: an empty value, any
+/// other form ("+-1", "0x10", "1,5", "1 kg"), inf and nan, values that overflow (above
+/// 1.8e308) and values that underflow (not 0 but below 2.2e-308, subnormals included).
+/// @throws UsageError
 double parse_number(std::string_view text, std::string_view what);
 
 /// Parses "v1,v2,...". @throws UsageError if a value is not a finite number or the count is not
@@ -50,6 +56,11 @@ Params parse_parameters(const std::vector<std::string>& settings, std::string_vi
   return p;
 }
 
+/// A progress line on stderr for long runs, only when stderr is a terminal: "label: t = ... of
+/// ... (12 %), 3.1 s", rewritten in place at most twice a second and erased when the run ends.
+/// Empty (no calls, no cost) when stderr is not a terminal.
+std::function<bool(const SimulationProgress&)> terminal_progress(std::string label);
+
 /// Adds --format with the allowed values to `app`.
 CLI::Option* add_format_option(CLI::App& app, std::string& format, std::vector<std::string> allowed);
 
@@ -57,7 +68,8 @@ CLI::Option* add_format_option(CLI::App& app, std::string& format, std::vector<s
 /// --help and --version print and exit 0; a CLI11 parse error, UsageError or
 /// std::invalid_argument prints "<program>: error: <message>" on stderr and exits 2; any other
 /// exception prints "<program>: numerical failure: <message>" and exits 1. Stdout is written
-/// only on success, all at once.
+/// only on success, all at once; a failed write (a full disk, /dev/full) prints
+/// "<program>: error: cannot write to stdout: <reason>" and exits 1.
 int run_program(CLI::App& app, int argc, char** argv, const std::function<std::string()>& body);
 
 }  // namespace plantkit::apps

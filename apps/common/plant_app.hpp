@@ -23,6 +23,9 @@ namespace plantkit::apps {
 struct SimulateArgs {
   std::vector<std::string> params;
   std::string x0, u, t_end, dt, rtol = "1e-8", atol = "1e-10", method = "bdf", format = "csv";
+  std::string max_steps = "10000000", time_limit = "0";
+  CLI::Option* u_option = nullptr;   ///< given or not: an empty value is an error, not "not given"
+  CLI::Option* dt_option = nullptr;
 };
 
 /// Adds the `simulate` subcommand to `app`, its options bound to `args`.
@@ -64,14 +67,26 @@ std::string unrepresentable_entry(const LinearModel<NX, NU, NY>& m) {
   return "";
 }
 
-/// Refuses (UsageError, exit 2) a linear model with an entry that overflows or is subnormal,
-/// naming the --param settings without which it would be representable (or all of them, or the
-/// operating point). `relinearize(params)` linearises the plant with other parameters.
-template <ParametrizedPlant P, class Model, class Relinearize>
-void require_representable(const Model& model, Relinearize relinearize, const typename P::Params& given,
-                           const std::vector<std::string>& settings) {
-  const std::string bad = unrepresentable_entry(model);
-  if (bad.empty()) return;
+/// The linear model of `plant` at (x0, u0), or a UsageError (exit 2) if double precision cannot
+/// hold it (an entry overflows, or is subnormal): the message names the --param settings without
+/// which it would be representable (or all of them, or the operating point).
+template <ParametrizedPlant P>
+LinearModelOf<P> representable_linearization(const typename P::Params& given, const typename P::State& x0,
+                                             const typename P::Input& u0, const std::vector<std::string>& settings) {
+  // The first entry that is not a normal double, from the plant's own values (linearize refuses
+  // a non-finite model before returning it).
+  const auto bad_entry = [&](const typename P::Params& params) -> std::string {
+    try {
+      const P plant(params);
+      const LinearModelOf<P> raw{plant.dfdx(x0, u0), plant.dfdu(x0, u0), plant.dhdx(x0, u0), plant.dhdu(x0, u0),
+                                 x0, u0, plant.h(x0, u0), plant.f(x0, u0)};
+      return unrepresentable_entry(raw);
+    } catch (const std::invalid_argument& e) {
+      return e.what();
+    }
+  };
+  const std::string bad = bad_entry(given);
+  if (bad.empty()) return linearize(P(given), x0, u0);
   const bool subnormal = bad.find("inf") == std::string::npos && bad.find("nan") == std::string::npos;
   const std::string what = subnormal ? "is subnormal (underflows)" : "overflows";
   std::string culprits;
@@ -79,11 +94,8 @@ void require_representable(const Model& model, Relinearize relinearize, const ty
     typename P::Params trial = given;
     trial.*info.member = typename P::Params{}.*info.member;
     if (trial.*info.member == given.*info.member) continue;
-    try {
-      if (unrepresentable_entry(relinearize(trial)).empty()) {
-        culprits += (culprits.empty() ? "" : ", ") + std::string(info.name) + " = " + format_double(given.*info.member);
-      }
-    } catch (const std::exception&) {
+    if (bad_entry(trial).empty()) {
+      culprits += (culprits.empty() ? "" : ", ") + std::string(info.name) + " = " + format_double(given.*info.member);
     }
   }
   std::string hint = culprits.empty() ? (settings.empty() ? std::string("the operating point (--x0/--u0)")
@@ -114,8 +126,9 @@ int plant_main(int argc, char** argv, const PlantAppSpec& spec) {
                                                          join(names(P::states)));
   CLI::Option* ou = lin->add_option("--u0", u0_text, "operating input, comma-separated: " +
                                                          join(names(P::inputs)) + " (default 0 with --x0)");
+  CLI::Option* otheta = nullptr;
   if (spec.theta_bar) {
-    lin->add_option("--theta-bar", theta_bar_text,
+    otheta = lin->add_option("--theta-bar", theta_bar_text,
                     "linearise at rest at this angle [rad]; u0 is found by trim")
         ->excludes(ox)
         ->excludes(ou);
@@ -128,11 +141,13 @@ int plant_main(int argc, char** argv, const PlantAppSpec& spec) {
 
   return run_program(app, argc, argv, [&]() -> std::string {
     if (sim->parsed()) {
+      // Every option is read and checked before anything is computed.
       const P plant(parse_parameters<typename P::Params>(sim_args.params, P::name));
       const typename P::State x0 = parse_vector(sim_args.x0, "--x0", P::nx, names(P::states));
       typename P::Input u = P::Input::Zero();
-      if (!sim_args.u.empty()) u = parse_vector(sim_args.u, "--u", P::nu, names(P::inputs));
-      const SimulationSetup setup = simulation_setup(sim_args);
+      if (sim_args.u_option->count() > 0) u = parse_vector(sim_args.u, "--u", P::nu, names(P::inputs));
+      SimulationSetup setup = simulation_setup(sim_args);
+      setup.options.progress = terminal_progress(spec.program + " simulate");
       const Trajectory tr = simulate(plant, x0, constant_input<P>(u), setup.times, setup.options);
       return setup.csv ? trajectory_csv(tr, names(P::states), names(P::inputs)) : trajectory_json(tr).dump(2) + "\n";
     }
@@ -140,21 +155,22 @@ int plant_main(int argc, char** argv, const PlantAppSpec& spec) {
     const P plant(parameters);
     // The operating point: as given, or the exercise's (whose trim runs only when it is used).
     OperatingPoint<P> op;
-    if (!x0_text.empty() || !u0_text.empty()) {
-      op.x0 = x0_text.empty() ? P::State::Zero() : typename P::State(parse_vector(x0_text, "--x0", P::nx, names(P::states)));
-      op.u0 = u0_text.empty() ? P::Input::Zero() : typename P::Input(parse_vector(u0_text, "--u0", P::nu, names(P::inputs)));
+    const bool x0_given = ox->count() > 0, u0_given = ou->count() > 0;
+    if (x0_given || u0_given) {
+      op.x0 = x0_given ? typename P::State(parse_vector(x0_text, "--x0", P::nx, names(P::states))) : P::State::Zero();
+      op.u0 = u0_given ? typename P::Input(parse_vector(u0_text, "--u0", P::nu, names(P::inputs))) : P::Input::Zero();
       op.how = "as given by --x0/--u0";
     } else if constexpr (requires { manipulator_at_rest(plant, 0.0); }) {
-      op = theta_bar_text.empty() ? exercise_point(plant)
-                                  : manipulator_at_rest(plant, parse_number(theta_bar_text, "--theta-bar"));
+      if (otheta && otheta->count() > 0) {
+        const double theta_bar = parse_number(theta_bar_text, "--theta-bar");
+        op = manipulator_at_rest(plant, theta_bar);
+      } else {
+        op = exercise_point(plant);
+      }
     } else {
       op = exercise_point(plant);
     }
-    const auto model = linearize(plant, op.x0, op.u0);
-    require_representable<P>(model, [&](const typename P::Params& p) {
-      const P trial(p);
-      return linearize(trial, op.x0, op.u0);
-    }, parameters, params);
+    const auto model = representable_linearization<P>(parameters, op.x0, op.u0, params);
     const Analysis analysis = analyze(model);
     const std::string out = format == "json" ? linearization_json(plant, model, analysis).dump(2) + "\n"
                                              : std::string(P::name) + ": linearisation " + op.how + "\n" +

@@ -10,9 +10,9 @@ CLI::App* add_simulate_command(CLI::App& app, SimulateArgs& args, const std::vec
   CLI::App* sim = app.add_subcommand("simulate", "integrate the nonlinear model with CVODE from --x0 under a constant input");
   sim->add_option("--param", args.params, "set a parameter, NAME=VALUE (repeatable); names: " + parameters);
   sim->add_option("--x0", args.x0, "initial state, comma-separated: " + join(states))->required();
-  sim->add_option("--u", args.u, "constant input, comma-separated: " + join(inputs) + " (default 0)");
+  args.u_option = sim->add_option("--u", args.u, "constant input, comma-separated: " + join(inputs) + " (default 0)");
   sim->add_option("--t-end", args.t_end, "end time [s], > 0; the start time is 0")->required();
-  sim->add_option("--dt", args.dt, "output interval [s] (default t_end / 100)");
+  args.dt_option = sim->add_option("--dt", args.dt, "output interval [s] (default t_end / 100)");
   sim->add_option("--rtol", args.rtol, "relative tolerance")->capture_default_str();
   sim->add_option("--atol", args.atol, "absolute tolerance")->capture_default_str();
   std::vector<std::string> methods{"bdf", "adams"};
@@ -22,6 +22,8 @@ CLI::App* add_simulate_command(CLI::App& app, SimulateArgs& args, const std::vec
                       std::string(PLANTKIT_HAS_ODEINT ? ", dopri5 (explicit Dormand-Prince, small non-stiff plants)" : ""))
       ->check(CLI::IsMember(methods))
       ->capture_default_str();
+  sim->add_option("--max-steps", args.max_steps, "steps allowed over the whole run (bounds the work)")->capture_default_str();
+  sim->add_option("--time-limit", args.time_limit, "wall-clock limit of the run [s], 0 = none")->capture_default_str();
   add_format_option(*sim, args.format, {"csv", "json"});
   return sim;
 }
@@ -30,14 +32,26 @@ SimulationSetup simulation_setup(const SimulateArgs& args) {
   SimulationSetup s;
   const double t_end = parse_number(args.t_end, "--t-end");
   if (!(t_end > 0.0)) throw UsageError("--t-end: " + args.t_end + " must be > 0");
-  const double dt = args.dt.empty() ? t_end / 100.0 : parse_number(args.dt, "--dt");
+  const bool dt_given = args.dt_option && args.dt_option->count() > 0;
+  const double dt = dt_given ? parse_number(args.dt, "--dt") : t_end / 100.0;
   if (!(dt > 0.0)) throw UsageError("--dt: " + args.dt + " must be > 0");
   if (t_end / dt > 1e6) throw UsageError("--dt: " + args.dt + " gives more than 10^6 output times up to --t-end");
-  s.times = output_times(0.0, t_end, dt);
+  try {
+    s.times = output_times(0.0, t_end, dt);
+  } catch (const std::invalid_argument& e) {
+    throw UsageError(std::string("--dt: ") + e.what());
+  }
   s.options.rtol = parse_number(args.rtol, "--rtol");
   s.options.atol = parse_number(args.atol, "--atol");
   if (!(s.options.rtol > 0.0)) throw UsageError("--rtol: " + args.rtol + " must be > 0");
   if (!(s.options.atol > 0.0)) throw UsageError("--atol: " + args.atol + " must be > 0");
+  const double max_steps = parse_number(args.max_steps, "--max-steps");
+  if (!(max_steps >= 1.0 && max_steps <= 1e15 && max_steps == std::floor(max_steps))) {
+    throw UsageError("--max-steps: " + args.max_steps + " must be a whole number in [1, 1e15]");
+  }
+  s.options.max_total_steps = static_cast<long>(max_steps);
+  s.options.time_limit = parse_number(args.time_limit, "--time-limit");
+  if (!(s.options.time_limit >= 0.0)) throw UsageError("--time-limit: " + args.time_limit + " must be >= 0");
   s.options.method = args.method == "adams" ? Method::adams : args.method == "dopri5" ? Method::dopri5 : Method::bdf;
   s.csv = args.format == "csv";
   return s;

@@ -15,6 +15,9 @@ namespace plantkit {
 /// "nan", "inf" and "-inf" for the non-finite values.
 std::string format_double(double v);
 
+/// Values in round-trip form for messages: "[1, nan, 3]".
+std::string format_values(const double* values, int n);
+
 /// A number for people: `digits` significant digits (printf's %g), never "-0": "42.51", "1e-07".
 std::string format_short(double v, int digits = 6);
 

@@ -195,9 +195,6 @@ inline int first_non_finite(const double* d, int n) {
   return probe == 0.0 ? -1 : first_non_finite_slow(d, n);
 }
 
-/// "[1, nan, 3]" for messages.
-std::string format_values(const double* d, int n);
-
 /// Ends a run: trims `partial` to its recorded times and throws SimulationError with the message
 /// "simulate: <how> at t = <t> with <flag>: <why>" (how: "stopped", "CVODE failed", ...).
 [[noreturn, gnu::cold]] void throw_simulation_error(const char* how, const std::string& flag, const std::string& why,

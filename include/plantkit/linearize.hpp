@@ -2,6 +2,7 @@
 /// @file
 /// First-order Taylor approximation of a plant about an operating point (x0, u0): linearize().
 
+#include <cmath>
 #include <stdexcept>
 #include <string>
 
@@ -22,10 +23,34 @@ using LinearModelOf = LinearModel<P::nx, P::nu, P::ny>;
 /// @param x0 operating state, size P::nx, finite.
 /// @param u0 operating input, size P::nu, finite.
 /// @returns A, B, C, D, the operating point, y0 = h(x0, u0) and the residual f(x0, u0).
-/// The plant's values are not checked here (linearize sits in control loops): the analysis
-/// functions (eigenvalues, stability, StateSpace, ...) refuse a non-finite matrix with a clear
-/// error, and check_jacobians tests a plant's derivatives.
-/// @throws std::invalid_argument if x0 or u0 has a non-finite entry (the message names it).
+/// @throws std::invalid_argument if x0 or u0 has a non-finite entry (the message names it);
+///         std::domain_error if an entry of the model is not finite (the plant overflows at this
+///         operating point; the message names the first such entry). A returned model is finite.
+namespace detail {
+
+template <class Model>
+[[noreturn, gnu::noinline, gnu::cold]] void throw_model_not_finite(const Model& m) {
+  const auto first = [](const auto& M, const char* name) -> std::string {
+    for (Eigen::Index j = 0; j < M.cols(); ++j)
+      for (Eigen::Index i = 0; i < M.rows(); ++i)
+        if (!std::isfinite(M(i, j))) {
+          return std::string(name) + (M.cols() == 1 ? "[" + std::to_string(i) + "]"
+                                                    : "(" + std::to_string(i) + "," + std::to_string(j) + ")") +
+                 " = " + format_double(M(i, j));
+        }
+    return "";
+  };
+  std::string bad;
+  for (const std::string& s : {first(m.residual, "f(x0, u0)"), first(m.y0, "h(x0, u0)"), first(m.A, "A"), first(m.B, "B"),
+                               first(m.C, "C"), first(m.D, "D")}) {
+    if (bad.empty()) bad = s;
+  }
+  throw std::domain_error("linearize: the linear model is not finite at this operating point: " + bad +
+                          " (the plant overflows there)");
+}
+
+}  // namespace detail
+
 template <DoublePlant P>
 PLANTKIT_ALWAYS_INLINE LinearModelOf<P> linearize(const P& plant, const typename P::State& x0,
                                                   const typename P::Input& u0) {
@@ -35,8 +60,13 @@ PLANTKIT_ALWAYS_INLINE LinearModelOf<P> linearize(const P& plant, const typename
   // common terms between f and the Jacobians.
   const typename P::State x = x0;
   const typename P::Input u = u0;
-  return {plant.dfdx(x, u), plant.dfdu(x, u), plant.dhdx(x, u), plant.dhdu(x, u),
-          x,                u,                plant.h(x, u),    plant.f(x, u)};
+  LinearModelOf<P> m{plant.dfdx(x, u), plant.dfdu(x, u), plant.dhdx(x, u), plant.dhdu(x, u),
+                     x,                u,                plant.h(x, u),    plant.f(x, u)};
+  // One probe for every entry (x * 0 is 0 for finite x, NaN otherwise), vectorised by Eigen.
+  const double probe = (m.A.array() * 0.0).sum() + (m.B.array() * 0.0).sum() + (m.C.array() * 0.0).sum() +
+                       (m.D.array() * 0.0).sum() + (m.y0.array() * 0.0).sum() + (m.residual.array() * 0.0).sum();
+  if (probe != 0.0) [[unlikely]] detail::throw_model_not_finite(m);
+  return m;
 }
 
 }  // namespace plantkit

@@ -25,9 +25,11 @@ enum class TrimFailure {
   overdetermined,   ///< fewer free unknowns than equations, and no exact solution
   no_solution,      ///< Newton stopped at a least-squares minimum with |f| > tolerance
   not_converged,    ///< the iteration limit was reached
+  not_finite,       ///< f or its Jacobian is not finite at the guess or on the way (the plant overflows there)
 };
 
-/// Thrown by trim() when no isolated equilibrium was found. what() says which case and why.
+/// Thrown by trim() when no isolated, finite equilibrium was found: the one error type of trim()
+/// beside std::invalid_argument for a malformed problem. what() says which case and why.
 class TrimError : public std::runtime_error {
  public:
   TrimError(TrimFailure reason, const std::string& what) : std::runtime_error(what), reason_(reason) {}
@@ -81,10 +83,11 @@ struct TrimResult {
 /// a backtracking line search on |f|^2.
 /// @returns the equilibrium, unique near the guess: the Jacobian of f with respect to the free
 ///          unknowns has full column rank there.
-/// @throws std::invalid_argument if a fixed value or guess is non-finite.
+/// @throws std::invalid_argument if a fixed value or guess is non-finite, or an option is out of range.
 /// @throws TrimError (reason() says which) if the problem is under-determined (more free unknowns
 ///         than independent equations), over-determined without exact solution, has no solution
-///         near the guess (a least-squares minimum with f != 0), or did not converge.
+///         near the guess (a least-squares minimum with f != 0), did not converge, or f or its
+///         Jacobian is not finite at the guess. Nothing else: a returned equilibrium is finite.
 template <DoublePlant P>
 TrimResult<P> trim(const P& plant, const TrimSpec<P>& spec, const TrimOptions& opt = {}) {
   using Eigen::Index;
@@ -92,6 +95,13 @@ TrimResult<P> trim(const P& plant, const TrimSpec<P>& spec, const TrimOptions& o
   constexpr int nu = P::nu;
   detail::require_finite(spec.x, P::states, "trim: x");
   detail::require_finite(spec.u, P::inputs, "trim: u");
+  if (!(opt.tolerance > 0.0) || !std::isfinite(opt.tolerance)) {
+    throw std::invalid_argument("trim: tolerance = " + format_double(opt.tolerance) + " must be finite and > 0");
+  }
+  if (opt.max_iterations < 0) throw std::invalid_argument("trim: max_iterations = " + std::to_string(opt.max_iterations) + " must be >= 0");
+  if (!(opt.rank_tolerance > 0.0 && opt.rank_tolerance < 1.0)) {
+    throw std::invalid_argument("trim: rank_tolerance = " + format_double(opt.rank_tolerance) + " must be in (0, 1)");
+  }
 
   // Free unknowns z: indices into [x; u].
   std::vector<int> free;
@@ -142,10 +152,18 @@ TrimResult<P> trim(const P& plant, const TrimSpec<P>& spec, const TrimOptions& o
   const auto norm_inf = [](const auto& v) { return v.size() == 0 ? 0.0 : v.cwiseAbs().maxCoeff(); };
 
   Eigen::Matrix<double, nx, 1> F = plant.f(x, u);
-  if (!F.allFinite()) throw std::domain_error("trim: f is not finite at the initial guess");
+  if (!F.allFinite()) {
+    throw TrimError(TrimFailure::not_finite, "trim: f(x, u) is not finite at the initial guess: f = " +
+                                                 format_values(F.data(), nx));
+  }
   for (int it = 0; it <= opt.max_iterations; ++it) {
     const double r = norm_inf(F);
     const Eigen::MatrixXd J = jacobian();
+    if (!J.allFinite()) {
+      throw TrimError(TrimFailure::not_finite, std::string("trim: the Jacobian of f is not finite ") +
+                                                   (it == 0 ? std::string("at the initial guess") : "after " + count(it, "iteration")) +
+                                                   " (the plant overflows there)");
+    }
     if (r <= opt.tolerance) {
       if (nz > 0) {
         Eigen::JacobiSVD<Eigen::MatrixXd> svd(J);

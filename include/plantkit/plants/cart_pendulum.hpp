@@ -70,8 +70,19 @@ class CartPendulum {
       {"x", "m", "cart position"},
   }};
 
-  /// @throws std::invalid_argument naming the parameter, if one is non-finite or out of range.
-  explicit CartPendulum(const Params& p = {}) : p_(p) { validate_parameters(p_, name); }
+  /// @throws std::invalid_argument naming the parameter, if one is non-finite, subnormal or out
+  ///         of range, or if a product or quotient the model forms from them overflows.
+  explicit CartPendulum(const Params& p = {}) : p_(p) {
+    validate_parameters(p_, name);
+    // f divides by l (M + m sin^2 theta) >= l M and multiplies (M + m) g, m l and m g.
+    require_derived(p_.M + p_.m, true, "M + m", p_, {"M", "m"}, name);
+    require_derived((p_.M + p_.m) * p_.g, false, "(M + m) g", p_, {"M", "m", "g"}, name);
+    require_derived(p_.m * p_.l, true, "m l", p_, {"m", "l"}, name);
+    require_derived(p_.m * p_.g, false, "m g", p_, {"m", "g"}, name);
+    require_derived(p_.l * p_.M, true, "l M", p_, {"l", "M"}, name);
+    require_derived(p_.l * (p_.M + p_.m), true, "l (M + m)", p_, {"l", "M", "m"}, name);
+    require_derived(1.0 / (p_.l * p_.M), true, "1 / (l M)", p_, {"l", "M"}, name);
+  }
 
   const Params& params() const { return p_; }
 

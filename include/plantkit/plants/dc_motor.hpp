@@ -63,7 +63,8 @@ class DcMotor {
       {"omega", "rad/s", "shaft angular velocity"},
   }};
 
-  /// @throws std::invalid_argument naming the parameter, if one is non-finite or out of range.
+  /// @throws std::invalid_argument naming the parameter, if one is non-finite, subnormal or out
+  ///         of range, or if a coefficient of the model (b/J, K/J, K/L, R/L, 1/L) overflows.
   explicit DcMotor(const Params& p = {}) : p_(p) {
     validate_parameters(p_, name);
     // The model's coefficients, divided once here rather than in every call of f and dfdx.
@@ -72,6 +73,11 @@ class DcMotor {
     a32_ = -p_.K / p_.L;
     a33_ = -p_.R / p_.L;
     b3_ = 1.0 / p_.L;
+    require_derived(a22_, false, "-b / J", p_, {"b", "J"}, name);
+    require_derived(a23_, false, "K / J", p_, {"K", "J"}, name);
+    require_derived(a32_, false, "-K / L", p_, {"K", "L"}, name);
+    require_derived(a33_, false, "-R / L", p_, {"R", "L"}, name);
+    require_derived(b3_, true, "1 / L", p_, {"L"}, name);
   }
 
   const Params& params() const { return p_; }

@@ -70,8 +70,9 @@ class Manipulator {
   static constexpr std::array<SignalInfo, nu> inputs{{{"u", "N m", "joint torque"}}};
   static constexpr std::array<SignalInfo, ny> outputs{{{"theta", "rad", "link angle"}}};
 
-  /// @throws std::invalid_argument naming the parameter, if one is non-finite or out of range,
-  ///         or if lc > l (the centre of gravity must lie on the link).
+  /// @throws std::invalid_argument naming the parameter, if one is non-finite, subnormal or out
+  ///         of range, if a coefficient of the model (the inertia, its inverse, friction and
+  ///         gravity over the inertia) overflows, or if lc > l (the centre of gravity must lie on the link).
   explicit Manipulator(const Params& p = {}) : p_(p) {
     validate_parameters(p_, name);
     if (p_.lc > p_.l) {
@@ -83,6 +84,10 @@ class Manipulator {
     inv_inertia_ = 1.0 / p_.inertia();
     friction_ = p_.B * inv_inertia_;
     gravity_ = p_.first_moment() * p_.g * inv_inertia_;
+    require_derived(p_.inertia(), true, "the inertia M lc^2 + m l^2", p_, {"M", "lc", "m", "l"}, name);
+    require_derived(inv_inertia_, true, "1 / (M lc^2 + m l^2)", p_, {"M", "lc", "m", "l"}, name);
+    require_derived(friction_, false, "B / (M lc^2 + m l^2)", p_, {"B", "M", "lc", "m", "l"}, name);
+    require_derived(gravity_, false, "(M lc + m l) g / (M lc^2 + m l^2)", p_, {"M", "lc", "m", "l", "g"}, name);
   }
 
   const Params& params() const { return p_; }
