@@ -16,13 +16,15 @@ set(PLANTKIT_TESTS
   simulate_test
   stability_test
   structure_test
+  thread_test
   transfer_function_test
   trim_test
   zeros_test)
 
+find_package(Threads REQUIRED)
 foreach(test IN LISTS PLANTKIT_TESTS)
   add_executable(${test} ${test}.cpp)
-  target_link_libraries(${test} PRIVATE plantkit::plantkit Catch2::Catch2WithMain plantkit_warnings)
+  target_link_libraries(${test} PRIVATE plantkit::plantkit Catch2::Catch2WithMain Threads::Threads plantkit_warnings)
   catch_discover_tests(${test})
 endforeach()
 
