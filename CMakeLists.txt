@@ -6,6 +6,7 @@ option(PLANTKIT_BUILD_TESTS "Build the Catch2 test suite" ${PROJECT_IS_TOP_LEVEL
 option(PLANTKIT_BUILD_APPS "Build the command-line programs" ${PROJECT_IS_TOP_LEVEL})
 option(PLANTKIT_BUILD_BENCHMARKS "Build the Google Benchmark programs" OFF)
 option(PLANTKIT_WERROR "Treat compiler warnings as errors" OFF)
+option(PLANTKIT_BUILD_FUZZERS "Build the libFuzzer harnesses of tests/fuzz (Clang; everything with ASan and UBSan)" OFF)
 option(PLANTKIT_WITH_ODEINT "Offer the Dormand-Prince method through Boost.Odeint, if Boost is found" ON)
 
 include(GNUInstallDirs)
@@ -24,6 +25,15 @@ list(APPEND CMAKE_MODULE_PATH ${PROJECT_SOURCE_DIR}/cmake)
 find_package(LAPACKE REQUIRED)
 
 # Warnings for our own targets only (never for consumers).
+if(PLANTKIT_BUILD_FUZZERS)
+  if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+    message(FATAL_ERROR "PLANTKIT_BUILD_FUZZERS needs Clang (libFuzzer): configure with CMAKE_CXX_COMPILER=clang++-14")
+  endif()
+  # Coverage instrumentation and the sanitizers for everything, the library included.
+  add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
 add_library(plantkit_warnings INTERFACE)
 target_compile_options(plantkit_warnings INTERFACE
   $<$<CXX_COMPILER_ID:GNU,Clang>:-Wall -Wextra -Wpedantic -Wshadow -Wconversion -Wno-sign-conversion
@@ -82,6 +92,13 @@ endif()
 
 if(PLANTKIT_BUILD_BENCHMARKS)
   add_subdirectory(bench)
+endif()
+
+if(PLANTKIT_BUILD_FUZZERS)
+  if(NOT PLANTKIT_BUILD_APPS)
+    message(FATAL_ERROR "PLANTKIT_BUILD_FUZZERS needs PLANTKIT_BUILD_APPS (the option-parsing harnesses)")
+  endif()
+  add_subdirectory(tests/fuzz)
 endif()
 
 # ---- install: headers, library, CMake package, pkg-config -------------------------------------

@@ -178,6 +178,9 @@ Spectrum spectrum(const Eigen::Ref<const MatrixXd>& A, const Tolerances& tol) {
         c.uncertainty = std::max(c.uncertainty, margin * std::ldexp(eps * norm1 / std::max(s, eps), e));
       }
     }
+    if (!std::isfinite(c.uncertainty) || !std::isfinite(c.radius)) {
+      throw std::overflow_error("eigenvalues: the uncertainty of an eigenvalue of A is outside the double range");
+    }
     if (std::abs(c.value.real()) <= c.uncertainty) c.value.real(0.0);
     if (std::abs(c.value.imag()) <= c.uncertainty) c.value.imag(0.0);
     for (std::size_t k = 0; k < group.size(); ++k) values.emplace_back(c.value, c.uncertainty);

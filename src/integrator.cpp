@@ -151,6 +151,10 @@ struct Integrator::Impl {
   static int roots(sunrealtype t, N_Vector y, sunrealtype* g, void* user) {
     auto* self = static_cast<Impl*>(user);
     if (self->error || self->stop) return -1;
+    if (!self->budget->tick(t)) {  // root finding calls g without f: it counts towards the budget too
+      self->stop = self->budget->reason();
+      return -1;
+    }
     const int n = static_cast<int>(self->sys->event_directions.size());
     try {
       self->sys->events(self->sys->context, t, NV_DATA_S(y), g);
@@ -335,7 +339,7 @@ bool RunBudget::slow_tick(double t) {
   }
   if (evals_ > max_evals_) {
     reason_ = {"MAX_RHS_EVALS", "the run's limit of " + std::to_string(opt_->max_rhs_evals) +
-                                    " evaluations of f (max_rhs_evals) is spent"};
+                                    " evaluations of f and the event functions (max_rhs_evals) is spent"};
     return false;
   }
   const double elapsed = seconds_now() - started_;

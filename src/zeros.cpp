@@ -47,10 +47,14 @@ Reduced reduce(MatrixXd A, MatrixXd B, MatrixXd C, MatrixXd D, const Tolerances&
       D = std::move(Du);
       break;
     }
+    if (n == 0) {  // the rows without feedthrough are zero (and Cu has no columns to take a block of)
+      C = Cu.topRows(sigma);
+      D = Du.topRows(sigma);
+      break;
+    }
     const MatrixXd C2 = Cu.bottomRows(p - sigma);
     C = Cu.topRows(sigma);
     D = Du.topRows(sigma);
-    if (n == 0) break;  // the rows without feedthrough are zero
     // Compress the columns of the rows without feedthrough: C2 V = [0, C22], C22 of full column rank.
     const Compression cc = compress_rows(C2.transpose(), threshold);
     const Index tau = cc.rank;
@@ -63,8 +67,8 @@ Reduced reduce(MatrixXd A, MatrixXd B, MatrixXd C, MatrixXd D, const Tolerances&
     const MatrixXd At = V.transpose() * A * V, Bt = V.transpose() * B, C1 = C * V;
     const Index n1 = n - tau;
     MatrixXd Cn(sigma + tau, n1), Dn(sigma + tau, m);
-    Cn << C1.leftCols(n1), At.bottomLeftCorner(tau, n1);
-    Dn << D, Bt.bottomRows(tau);
+    if (n1 > 0) Cn << C1.leftCols(n1), At.bottomLeftCorner(tau, n1);  // (no block of an empty matrix)
+    if (m > 0) Dn << D, Bt.bottomRows(tau);
     A = At.topLeftCorner(n1, n1);
     B = Bt.topRows(n1);
     C = std::move(Cn);
@@ -78,7 +82,10 @@ Reduced reduce_both(const MatrixXd& A, const MatrixXd& B, const MatrixXd& C, con
   Reduced r = reduce(A, B, C, D, tol, noise);
   // The dual pass on (A^T, C^T, B^T, D^T) gives D full column rank as well; it keeps the row rank.
   Reduced d = reduce(r.A.transpose(), r.C.transpose(), r.B.transpose(), r.D.transpose(), tol, noise);
-  if (d.D.rows() != d.D.cols()) throw std::logic_error("zeros: the reduced pencil is not square");
+  if (d.D.rows() != d.D.cols()) {  // the passes took different rank decisions: found by fuzzing, entries 1e-310..1e245
+    throw std::domain_error("zeros: the normal rank of the system pencil cannot be decided in double precision (the "
+                            "row and column reductions disagree); the entries span too many orders of magnitude");
+  }
   return {d.A.transpose(), d.C.transpose(), d.B.transpose(), d.D.transpose(), r.gain * d.gain};
 }
 

@@ -67,11 +67,25 @@ bool spells_non_finite(std::string_view t) {
 
 }  // namespace
 
+std::string quote_text(std::string_view text) {
+  std::string shown = "'";
+  for (const char c : text) {
+    const auto b = static_cast<unsigned char>(c);
+    if (b >= 0x20 && b < 0x7f) {
+      shown += c;
+    } else {
+      static const char hex[] = "0123456789abcdef";
+      shown += std::string("\\x") + hex[b >> 4] + hex[b & 15];
+    }
+  }
+  return shown + "'";
+}
+
 double parse_number(std::string_view text, std::string_view what) {
   std::string_view t = text;
   while (!t.empty() && (t.front() == ' ' || t.front() == '\t')) t.remove_prefix(1);
   while (!t.empty() && (t.back() == ' ' || t.back() == '\t')) t.remove_suffix(1);
-  const std::string shown = "'" + std::string(text) + "'";
+  const std::string shown = quote_text(text);
   if (t.empty()) throw UsageError(std::string(what) + ": empty value; expected a number such as 0.5 or -2e-3");
   if (spells_non_finite(t)) throw UsageError(std::string(what) + ": " + shown + " is not a finite number");
   bool zero = false;

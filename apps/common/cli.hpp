@@ -22,6 +22,9 @@ struct UsageError : std::invalid_argument {
   using std::invalid_argument::invalid_argument;
 };
 
+/// `text` in single quotes for messages, control and non-ASCII bytes written \xNN: one line.
+std::string quote_text(std::string_view text);
+
 /// Parses a number written the way users write decimals, all of `text` (spaces around it allowed):
 /// [+|-] digits [. digits] [(e|E) [+|-] digits], or [+|-] . digits [...]: "2", "-0.5", "+.5",
 /// "1e-3", "6.02E23". Refused, with one line naming `what` and the text: an empty value, any
@@ -42,10 +45,16 @@ Params parse_parameters(const std::vector<std::string>& settings, std::string_vi
   for (const auto& s : settings) {
     const auto eq = s.find('=');
     if (eq == std::string::npos || eq == 0) {
-      throw UsageError("--param '" + s + "': expected NAME=VALUE, NAME one of " +
+      throw UsageError("--param " + quote_text(s) + ": expected NAME=VALUE, NAME one of " +
                        parameter_names<Params>());
     }
     const std::string name = s.substr(0, eq);
+    bool known = false;
+    for (const auto& info : Params::info()) known = known || info.name == name;
+    if (!known) {
+      throw UsageError("--param: unknown parameter " + quote_text(name) + " for " + std::string(plant) +
+                       "; known parameters: " + parameter_names<Params>());
+    }
     const double v = parse_number(std::string_view(s).substr(eq + 1), "--param " + name);
     try {
       set_parameter(p, name, v, plant);

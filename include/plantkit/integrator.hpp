@@ -48,7 +48,7 @@ struct SimulationOptions {
   /// Limits over the whole run, so that every call returns (SimulationError when one is spent;
   /// 0 = no limit). The defaults bound a run to seconds or minutes of work for small plants.
   long max_total_steps = 10'000'000;   ///< steps over the whole run, across output times and restarts
-  long max_rhs_evals = 100'000'000;    ///< evaluations of f over the whole run (rejected steps count)
+  long max_rhs_evals = 100'000'000;    ///< evaluations of f and of the event functions over the whole run (rejected steps count)
   double time_limit = 0.0;             ///< wall-clock seconds for the run; 0 = none
   /// Called about every 4096 evaluations of f with where the run is; returning false cancels it
   /// (SimulationError "CANCELLED"). Empty: no calls.

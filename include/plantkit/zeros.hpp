@@ -32,7 +32,8 @@ struct SystemZeros {
 /// norm of the current output rows [C D] (or below the rounding floor 16 n eps of the balanced
 /// system matrix); once D is square and invertible the zeros are the eigenvalues of
 /// A - B D^-1 C of the reduced model (spectrum(), with its clusters and uncertainty).
-/// @throws std::overflow_error if a zero is outside the double range.
+/// @throws std::overflow_error if a zero is outside the double range; std::domain_error if the
+///         normal rank cannot be decided in double precision (the reductions disagree).
 SystemZeros zeros(const StateSpace& sys, const Tolerances& tol = {});
 
 /// zeros(sys).invariant.

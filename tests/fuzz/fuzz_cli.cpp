@@ -1,0 +1,75 @@
+// Whole command lines of the per-plant programs, run in-process: one argument per line of the
+// input, the first line choosing the program. Simulations get small work limits (appended, any
+// given are dropped), so that every input runs quickly. Oracle: the exit code is 0, 1 or 2 (no
+// crash, no sanitizer report, no other escape); libFuzzer's -timeout catches a hang.
+
+#include <fcntl.h>
+#include <unistd.h>
+
+#include <cstddef>
+#include <cstdint>
+#include <iostream>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "common/plant_app.hpp"
+#include "fuzz_common.hpp"
+#include "plantkit/plants/cart_pendulum.hpp"
+#include "plantkit/plants/dc_motor.hpp"
+#include "plantkit/plants/manipulator.hpp"
+
+extern "C" int LLVMFuzzerInitialize(int*, char***) {
+  // The programs' output goes nowhere: stdout to /dev/null, std::cerr into a string buffer
+  // (libFuzzer and the sanitizers write to file descriptor 2 directly and stay visible).
+  const int null = ::open("/dev/null", O_WRONLY);
+  if (null >= 0) ::dup2(null, STDOUT_FILENO);
+  static std::ostringstream sink;
+  std::cerr.rdbuf(sink.rdbuf());
+  return 0;
+}
+
+extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
+  std::vector<std::string> args;
+  std::string cur;
+  for (size_t i = 0; i < size && args.size() < 24; ++i) {
+    const char c = static_cast<char>(data[i]);
+    if (c == '\n') {
+      args.push_back(cur);
+      cur.clear();
+    } else if (c != '\0') {
+      cur += c;
+    }
+  }
+  if (!cur.empty() || args.empty()) args.push_back(cur);
+  const std::string program = args.front();
+  std::vector<std::string> argv_strings{"plantkit-" + program};
+  bool simulate = false;
+  for (size_t i = 1; i < args.size(); ++i) {
+    if (args[i] == "--max-steps" || args[i] == "--time-limit") {
+      ++i;  // drop it and its value
+      continue;
+    }
+    simulate = simulate || args[i] == "simulate";
+    argv_strings.push_back(args[i]);
+  }
+  if (simulate) argv_strings.insert(argv_strings.end(), {"--max-steps", "20000", "--time-limit", "5"});
+  std::vector<char*> argv;
+  for (auto& s : argv_strings) argv.push_back(s.data());
+  argv.push_back(nullptr);
+  const int argc = static_cast<int>(argv_strings.size());
+  int rc = 0;
+  try {
+    if (program == "dc-motor") {
+      rc = plantkit::apps::plant_main<plantkit::DcMotor<>>(argc, argv.data(), {"plantkit-dc-motor", "fuzz", false});
+    } else if (program == "cart-pendulum") {
+      rc = plantkit::apps::plant_main<plantkit::CartPendulum<>>(argc, argv.data(), {"plantkit-cart-pendulum", "fuzz", false});
+    } else {
+      rc = plantkit::apps::plant_main<plantkit::Manipulator<>>(argc, argv.data(), {"plantkit-manipulator", "fuzz", true});
+    }
+  } catch (const std::exception& e) {
+    fuzz::fail(std::string("escaped the program: ") + e.what());
+  }
+  if (rc < 0 || rc > 2) fuzz::fail("exit code " + std::to_string(rc));
+  return 0;
+}
