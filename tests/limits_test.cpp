@@ -13,7 +13,9 @@
 #include "plantkit/plants/cart_pendulum.hpp"
 #include "plantkit/plants/dc_motor.hpp"
 #include "plantkit/plants/manipulator.hpp"
+#include "plantkit/linearize.hpp"
 #include "plantkit/simulate.hpp"
+#include "plantkit/trim.hpp"
 
 using namespace plantkit;
 using Cart = CartPendulum<>;
@@ -243,4 +245,44 @@ TEST_CASE("limits: output times never repeat (issue 9: output_times(1e16, 1e16 +
   const auto t = output_times(1e6, 1e6 + 1, 0.25);
   REQUIRE(t.size() == 5);
   for (std::size_t k = 1; k < t.size(); ++k) CHECK(t[k] > t[k - 1]);
+}
+
+TEST_CASE("limits: trim has one error type, also for a plant that is not finite at the guess", "[limits][trim]") {
+  try {
+    trim(SqrtPlant{}, TrimSpec<SqrtPlant>::hold_state(SqrtPlant::State(2.0)));
+    FAIL("no TrimError");
+  } catch (const TrimError& e) {
+    CHECK(e.reason() == TrimFailure::not_finite);
+    CHECK_THAT(e.what(), Catch::Contains("not finite at the initial guess"));
+  }
+  TrimOptions bad;
+  bad.tolerance = -1.0;
+  CHECK_THROWS_AS(trim(SqrtPlant{}, TrimSpec<SqrtPlant>::hold_state(SqrtPlant::State(0.0)), bad), std::invalid_argument);
+}
+
+TEST_CASE("limits: linearize never returns a model that is not finite", "[limits][linearize]") {
+  CHECK_THROWS_MATCHES(linearize(SqrtPlant{}, SqrtPlant::State(2.0), SqrtPlant::Input::Zero()), std::domain_error,
+                       Catch::Matchers::Message("linearize: the linear model is not finite at this operating point: "
+                                                "f(x0, u0)[0] = nan (the plant overflows there)"));
+  // The DC motor at u0 = 1e308: f = V / L overflows.
+  CHECK_THROWS_AS(linearize(Motor{}, Motor::State::Zero(), Motor::Input(1e308)), std::domain_error);
+  const auto m = linearize(Motor{}, Motor::State::Zero(), Motor::Input(1e300));
+  CHECK(m.residual.allFinite());
+}
+
+TEST_CASE("limits: plants refuse parameters whose derived coefficients overflow, naming them", "[limits][parameters]") {
+  DcMotorParams p;
+  p.J = 1e-300;
+  p.b = 1e10;
+  CHECK_THROWS_WITH(Motor(p), Catch::Contains("b = 1e+10, J = 1e-300") && Catch::Contains("-b / J = -inf overflows"));
+  p = {};
+  p.J = 1e-310;
+  CHECK_THROWS_WITH(Motor(p), Catch::Contains("parameter J") && Catch::Contains("subnormal"));
+  ManipulatorParams a;
+  a.l = 1e300;
+  CHECK_THROWS_WITH(Arm(a), Catch::Contains("l = 1e+300") && Catch::Contains("inertia"));
+  CartPendulumParams c;
+  c.M = 1e-200;
+  c.l = 1e-200;
+  CHECK_THROWS_WITH(Cart(c), Catch::Contains("l M"));
 }

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <complex>
+#include <stdexcept>
 #include <vector>
 
 #include <Eigen/Eigenvalues>
@@ -347,4 +348,28 @@ TEST_CASE("zeros: s -> alpha s scales the zeros by alpha, and input and output u
       CHECK(z.normal_rank == std::min<int>(static_cast<int>(k.sys.ny()), static_cast<int>(k.sys.nu())));
     }
   }
+}
+
+TEST_CASE("zeros: systems found by fuzzing get an answer or a documented error, never a logic_error", "[zeros][fuzz]") {
+  // Entries from 1e-310 to 1e245: the row and column reductions took different rank decisions.
+  Eigen::MatrixXd A(4, 4), B(4, 1), C(2, 4), D = Eigen::MatrixXd::Zero(2, 1);
+  A << 0, 0, 1.7565805753323982e+156, 0,  //
+      1.4470155168793806e+213, 0, 5.235467902369867e-310, 0,  //
+      2.5449000000000004e+245, 0, 0, 0,  //
+      114, 0, 0, 3.4732827106519577e-310;
+  B << 0, 0, -6.2919999999999994e-12, -64;
+  C << 0, -4.0959999999999997e+162, 0, 0,  //
+      0, 0, 0, 0;
+  try {
+    const auto z = zeros(StateSpace(A, B, C, D));
+    CHECK(z.invariant.allFinite());
+  } catch (const std::domain_error& e) {
+    CHECK_THAT(e.what(), Catch::Contains("cannot be decided in double precision"));
+  } catch (const std::overflow_error&) {
+    SUCCEED("outside the double range");
+  }
+  // No inputs at all in a reduction step (an empty B): no block of an empty matrix is taken.
+  Eigen::MatrixXd A2 = Eigen::MatrixXd::Identity(3, 3), B2 = Eigen::MatrixXd::Zero(3, 1), C2(2, 3), D2 = Eigen::MatrixXd::Zero(2, 1);
+  C2 << 1, 0, 0, 0, 1, 0;
+  CHECK_NOTHROW(zeros(StateSpace(A2, B2, C2, D2)));
 }

@@ -62,9 +62,8 @@ PLANTKIT_ALWAYS_INLINE LinearModelOf<P> linearize(const P& plant, const typename
   const typename P::Input u = u0;
   LinearModelOf<P> m{plant.dfdx(x, u), plant.dfdu(x, u), plant.dhdx(x, u), plant.dhdu(x, u),
                      x,                u,                plant.h(x, u),    plant.f(x, u)};
-  // One probe for every entry (x * 0 is 0 for finite x, NaN otherwise), vectorised by Eigen.
-  const double probe = (m.A.array() * 0.0).sum() + (m.B.array() * 0.0).sum() + (m.C.array() * 0.0).sum() +
-                       (m.D.array() * 0.0).sum() + (m.y0.array() * 0.0).sum() + (m.residual.array() * 0.0).sum();
+  const double probe = detail::finite_probe(m.A) + detail::finite_probe(m.B) + detail::finite_probe(m.C) +
+                       detail::finite_probe(m.D) + detail::finite_probe(m.y0) + detail::finite_probe(m.residual);
   if (probe != 0.0) [[unlikely]] detail::throw_model_not_finite(m);
   return m;
 }

@@ -198,7 +198,8 @@ TrimResult<P> trim(const P& plant, const TrimSpec<P>& spec, const TrimOptions& o
     Eigen::CompleteOrthogonalDecomposition<Eigen::MatrixXd> cod;
     cod.setThreshold(opt.rank_tolerance);
     cod.compute(J);
-    const Eigen::VectorXd dz = -cod.solve(F.eval());
+    const Eigen::VectorXd rhs = F;  // dynamic: GCC 12 misreads Eigen's packet path on a 1 x 1 fixed right-hand side
+    const Eigen::VectorXd dz = -cod.solve(rhs);
     const double slope = F.dot(J * dz);  // directional derivative of |f|^2 / 2, <= 0
     const double phi = 0.5 * F.squaredNorm();
     double alpha = 1.0;

@@ -27,6 +27,16 @@ template <class Vector, std::size_t N>
                               format_double(v(i)) + " is not finite");
 }
 
+/// 0 if every entry of the (fixed-size, dense) matrix is finite, NaN otherwise: x * 0 is 0 for
+/// finite x and NaN for NaN or Inf, so one comparison tests them all.
+template <class Matrix>
+inline double finite_probe(const Matrix& m) {
+  double probe = 0.0;
+  const double* d = m.data();
+  for (Eigen::Index i = 0; i < m.size(); ++i) probe += d[i] * 0.0;
+  return probe;
+}
+
 /// Throws std::invalid_argument naming the first non-finite entry of v, e.g.
 /// "linearize: x0[2] (x) = nan is not finite".
 template <class Vector, std::size_t N>
