@@ -318,6 +318,11 @@ void throw_simulation_error(const char* how, const std::string& flag, const std:
                         flag, t, std::move(partial));
 }
 
+void throw_not_finite(const char* how, const char* flag, const char* what, double t, const double* v, int n,
+                      const double* x, int nx, double t_reached, Trajectory& partial) {
+  throw_simulation_error(how, flag, not_finite_message(what, t, v, n, x, nx), t_reached, partial);
+}
+
 std::string not_finite_message(const char* what, double t, const double* v, int n, const double* x, int nx) {
   const std::string name = what;
   std::string s = "the " + name + " is not finite at t = " + format_double(t) + ": " +

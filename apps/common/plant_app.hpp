@@ -55,7 +55,9 @@ std::string unrepresentable_entry(const LinearModel<NX, NU, NY>& m) {
       for (Eigen::Index j = 0; j < M.cols(); ++j) {
         const double v = M(i, j);
         if (!std::isfinite(v) || (v != 0.0 && std::abs(v) < std::numeric_limits<double>::min())) {
-          return std::string(name) + "(" + std::to_string(i) + "," + std::to_string(j) + ") = " + format_double(v);
+          return std::string(name) + (M.cols() == 1 ? "[" + std::to_string(i) + "]"
+                                                    : "(" + std::to_string(i) + "," + std::to_string(j) + ")") +
+                 " = " + format_double(v);
         }
       }
     return "";

@@ -200,6 +200,12 @@ inline int first_non_finite(const double* d, int n) {
 [[noreturn, gnu::cold]] void throw_simulation_error(const char* how, const std::string& flag, const std::string& why,
                                                     double t, Trajectory& partial);
 
+/// The same for a value that is not finite: the message is not_finite_message(what, t, v, n, x, nx).
+/// Out of line and cold, so that the callers' hot paths stay small.
+[[noreturn, gnu::cold, gnu::noinline]] void throw_not_finite(const char* how, const char* flag, const char* what, double t,
+                                                             const double* v, int n, const double* x, int nx,
+                                                             double t_reached, Trajectory& partial);
+
 /// "the input is not finite at t = 0.5: u = [nan]" (and " at x = [...]" when x is given).
 [[gnu::cold]] std::string not_finite_message(const char* what, double t, const double* v, int n,
                                              const double* x = nullptr, int nx = 0);

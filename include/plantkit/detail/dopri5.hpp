@@ -13,6 +13,7 @@
 #include <boost/numeric/odeint.hpp>
 #include <boost/numeric/odeint/external/eigen/eigen.hpp>
 
+#include "plantkit/detail/checks.hpp"
 #include "plantkit/format.hpp"
 #include "plantkit/integrator.hpp"
 
@@ -59,12 +60,12 @@ Trajectory run_dopri5(const Rhs& f, const InputFn& input, const State& x0, const
     throw_simulation_error(flag.rfind("DOPRI5_", 0) == 0 ? "Dormand-Prince failed" : "stopped", flag, why, t_reached, tr);
   };
   const auto record = [&](double t, const State& x) {
-    if (first_non_finite(x.data(), nx) >= 0) [[unlikely]] {
-      fail("STATE_NOT_FINITE", not_finite_message("state", t, x.data(), nx));
-    }
     const Input u = input(t, x);
-    if (first_non_finite(u.data(), nu) >= 0) [[unlikely]] {
-      fail("INPUT_NOT_FINITE", not_finite_message("input", t, u.data(), nu));
+    if (detail::finite_probe(x) != 0.0) [[unlikely]] {
+      throw_not_finite("stopped", "STATE_NOT_FINITE", "state", t, x.data(), nx, nullptr, 0, t_reached, tr);
+    }
+    if (detail::finite_probe(u) != 0.0) [[unlikely]] {
+      throw_not_finite("stopped", "INPUT_NOT_FINITE", "input", t, u.data(), nu, nullptr, 0, t_reached, tr);
     }
     const auto k = static_cast<Eigen::Index>(tr.t.size());
     tr.t.push_back(t);
@@ -79,10 +80,12 @@ Trajectory run_dopri5(const Rhs& f, const InputFn& input, const State& x0, const
   // The step that ends on a breakpoint still sees the input from before it (as with CVODE).
   const auto system = [&](const State& x, State& dxdt, double t) {
     ++tr.stats.rhs_evals;
-    if (!budget.tick(t)) [[unlikely]] fail(budget.reason().flag, budget.reason().message);
+    if (!budget.tick(t)) [[unlikely]] {
+      throw_simulation_error("stopped", budget.reason().flag, budget.reason().message, t_reached, tr);
+    }
     const Input u = input(t < segment_end ? t : before_end, x);
-    if (first_non_finite(u.data(), nu) >= 0 && first_non_finite(x.data(), nx) < 0) [[unlikely]] {
-      fail("INPUT_NOT_FINITE", not_finite_message("input", t, u.data(), nu, x.data(), nx));
+    if (detail::finite_probe(u) != 0.0 && detail::finite_probe(x) == 0.0) [[unlikely]] {
+      throw_not_finite("stopped", "INPUT_NOT_FINITE", "input", t, u.data(), nu, x.data(), nx, t_reached, tr);
     }
     dxdt = f(x, u);
   };
