@@ -44,11 +44,13 @@ target_compile_options(plantkit_warnings INTERFACE
 add_library(plantkit
   src/analysis.cpp
   src/balance.cpp
+  src/control_design.cpp
   src/eigenvalues.cpp
   src/format.cpp
   src/integrator.cpp
   src/lapack.cpp
   src/linear_model.cpp
+  src/matrix_equations.cpp
   src/polynomial.cpp
   src/stability.cpp
   src/structure.cpp

@@ -1,5 +1,6 @@
 #include "lapack.hpp"
 
+#include <cmath>
 #include <complex>
 #include <stdexcept>
 #include <string>
@@ -16,6 +17,13 @@ lapack_int to_int(Eigen::Index n) { return static_cast<lapack_int>(n); }
 void check(lapack_int info, const char* routine) {
   if (info < 0) throw std::logic_error(std::string(routine) + ": argument " + std::to_string(-info) + " is invalid");
   if (info > 0) throw std::runtime_error(std::string(routine) + ": the QR iteration did not converge");
+}
+
+lapack_logical in_left_half_plane(const double* ar, const double* /*ai*/, const double* b) {
+  return (*ar < 0.0 && *b > 0.0) || (*ar > 0.0 && *b < 0.0);
+}
+lapack_logical in_unit_disc(const double* ar, const double* ai, const double* b) {
+  return std::hypot(*ar, *ai) < std::abs(*b);
 }
 
 }  // namespace
@@ -74,6 +82,75 @@ double lapack_mean_rcond(LapackSchur schur, const std::vector<int>& select) {
                             iwork.data(), static_cast<lapack_int>(iwork.size())),
         "dtrsen");
   return s;
+}
+
+LapackRealSchur lapack_real_schur(Eigen::MatrixXd A) {
+  const lapack_int n = to_int(A.rows());
+  LapackRealSchur s;
+  s.wr.resize(n);
+  s.wi.resize(n);
+  s.U = Eigen::MatrixXd::Identity(n, n);
+  if (n > 0) {
+    lapack_int sdim = 0;
+    check(LAPACKE_dgees(LAPACK_COL_MAJOR, 'V', 'N', nullptr, n, A.data(), n, &sdim, s.wr.data(), s.wi.data(),
+                        s.U.data(), n),
+          "dgees");
+  }
+  s.T = std::move(A);
+  return s;
+}
+
+LapackComplexSchur lapack_complex_schur(const Eigen::MatrixXd& A) {
+  const lapack_int n = to_int(A.rows());
+  LapackComplexSchur s;
+  s.T = A.cast<std::complex<double>>();
+  s.U = Eigen::MatrixXcd::Identity(n, n);
+  if (n > 0) {
+    lapack_int sdim = 0;
+    Eigen::VectorXcd w(n);
+    check(LAPACKE_zgees(LAPACK_COL_MAJOR, 'V', 'N', nullptr, n, s.T.data(), n, &sdim, w.data(), s.U.data(), n),
+          "zgees");
+  }
+  return s;
+}
+
+TrsylResult lapack_trsyl(char trana, char tranb, int isgn, const Eigen::MatrixXd& TA, const Eigen::MatrixXd& TB,
+                         Eigen::MatrixXd& C) {
+  TrsylResult r;
+  const lapack_int m = to_int(TA.rows()), n = to_int(TB.rows());
+  if (m == 0 || n == 0) return r;
+  const lapack_int info = LAPACKE_dtrsyl(LAPACK_COL_MAJOR, trana, tranb, isgn, m, n, TA.data(), m, TB.data(), n,
+                                         C.data(), m, &r.scale);
+  if (info < 0) check(info, "dtrsyl");
+  r.perturbed = info == 1;
+  return r;
+}
+
+LapackOrderedQz lapack_ordered_qz(Eigen::MatrixXd H, Eigen::MatrixXd J, Region region) {
+  const lapack_int n = to_int(H.rows());
+  LapackOrderedQz q;
+  q.alphar.resize(n);
+  q.alphai.resize(n);
+  q.beta.resize(n);
+  q.Z = Eigen::MatrixXd::Identity(n, n);
+  if (n == 0) return q;
+  lapack_int ilo = 0, ihi = 0;
+  Eigen::VectorXd lscale(n), rscale(n);
+  check(LAPACKE_dggbal(LAPACK_COL_MAJOR, 'S', n, H.data(), n, J.data(), n, &ilo, &ihi, lscale.data(), rscale.data()),
+        "dggbal");
+  lapack_int sdim = 0;
+  double vsl = 0.0;
+  const lapack_int info = LAPACKE_dgges(LAPACK_COL_MAJOR, 'N', 'V', 'S',
+                                        region == Region::open_left_half_plane ? &in_left_half_plane : &in_unit_disc, n,
+                                        H.data(), n, J.data(), n, &sdim, q.alphar.data(), q.alphai.data(),
+                                        q.beta.data(), &vsl, 1, q.Z.data(), n);
+  if (info < 0) check(info, "dgges");
+  if (info > 0 && info <= n + 1) throw std::runtime_error("dgges: the QZ iteration did not converge");
+  q.reordering_unstable = info == n + 2;
+  if (info > n + 2) throw std::runtime_error("dgges: the eigenvalues could not be reordered");
+  q.selected = static_cast<int>(sdim);
+  q.Z = rscale.asDiagonal() * q.Z;
+  return q;
 }
 
 }  // namespace plantkit::detail

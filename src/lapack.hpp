@@ -42,4 +42,40 @@ double lapack_mean_rcond(Eigen::MatrixXd A, Select select) {
   return lapack_mean_rcond(std::move(s), chosen);
 }
 
+/// dgees with Schur vectors: A = U T U^T, T quasi-upper-triangular (real Schur form).
+struct LapackRealSchur {
+  Eigen::MatrixXd T, U;
+  Eigen::VectorXd wr, wi;
+};
+LapackRealSchur lapack_real_schur(Eigen::MatrixXd A);
+
+/// zgees with Schur vectors: A = U T U^H, T upper triangular (complex Schur form).
+struct LapackComplexSchur {
+  Eigen::MatrixXcd T, U;
+};
+LapackComplexSchur lapack_complex_schur(const Eigen::MatrixXd& A);
+
+/// dtrsyl: solves op(TA) X + isgn X op(TB) = scale C for X (overwriting C) with TA, TB in real
+/// Schur form; returns scale (<= 1, chosen against overflow) and whether the equation was
+/// perturbed because TA and -isgn TB have (nearly) common eigenvalues (dtrsyl's INFO = 1).
+struct TrsylResult {
+  double scale = 1.0;
+  bool perturbed = false;
+};
+TrsylResult lapack_trsyl(char trana, char tranb, int isgn, const Eigen::MatrixXd& TA, const Eigen::MatrixXd& TB,
+                         Eigen::MatrixXd& C);
+
+/// dggbal (JOB = 'S') then dgges with the right Schur vectors Z, the eigenvalues selected by
+/// `region` ordered first: the ordered generalized real Schur form of the pencil (H, J).
+/// Z is returned unbalanced (its rows multiplied by dggbal's right scaling), so that its leading
+/// columns span the selected deflating subspace of the original pencil (no longer orthonormal).
+enum class Region { open_left_half_plane, open_unit_disc };
+struct LapackOrderedQz {
+  Eigen::MatrixXd Z;                   ///< unbalanced right Schur vectors
+  Eigen::VectorXd alphar, alphai, beta;  ///< eigenvalues (alphar + i alphai) / beta, in Schur order
+  int selected = 0;                    ///< number of eigenvalues in the region (sdim)
+  bool reordering_unstable = false;    ///< dgges INFO = n + 2: rounding moved an eigenvalue across the boundary
+};
+LapackOrderedQz lapack_ordered_qz(Eigen::MatrixXd H, Eigen::MatrixXd J, Region region);
+
 }  // namespace plantkit::detail

@@ -1,0 +1,23 @@
+#pragma once
+// Argument checks and small helpers shared by the control-design sources. Internal.
+
+#include <Eigen/Core>
+
+#include "plantkit/matrix_equations.hpp"
+
+namespace plantkit::detail {
+
+/// ControlError mis_sized unless M is rows x cols, not_finite naming the first bad entry.
+void require_shape(const char* fn, const char* name, const Eigen::Ref<const Eigen::MatrixXd>& M, Eigen::Index rows,
+                   Eigen::Index cols);
+/// ControlError not_symmetric unless max |M - M'| <= 1e-10 max |M|, naming the worst pair.
+void require_symmetric(const char* fn, const char* name, const Eigen::Ref<const Eigen::MatrixXd>& M);
+/// Q and R symmetric, R positive definite, [Q N; N' R] positive semidefinite (relative to its
+/// largest eigenvalue, to -1e-10), each failure named with the given names.
+void require_weights(const char* fn, const char* qname, const char* rname, const char* nname, const Eigen::MatrixXd& Q,
+                     const Eigen::MatrixXd& R, const Eigen::MatrixXd& N);
+/// Sorted by decreasing real part, then increasing imaginary part.
+Eigen::VectorXcd sorted(Eigen::VectorXcd v);
+Eigen::VectorXcd eigenvalues_of_schur(const Eigen::VectorXd& wr, const Eigen::VectorXd& wi);
+
+}  // namespace plantkit::detail

@@ -1,0 +1,390 @@
+#include "plantkit/control_design.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <complex>
+#include <string>
+#include <vector>
+
+#include <Eigen/Eigenvalues>
+#include <Eigen/LU>
+#include <Eigen/QR>
+#include <Eigen/SVD>
+
+#include "control_checks.hpp"
+#include "numeric.hpp"
+#include "plantkit/balance.hpp"
+#include "plantkit/eigenvalues.hpp"
+#include "plantkit/format.hpp"
+#include "plantkit/structure.hpp"
+
+namespace plantkit {
+
+using Eigen::Index;
+using Eigen::MatrixXcd;
+using Eigen::MatrixXd;
+using Eigen::VectorXcd;
+using cd = std::complex<double>;
+using detail::eps;
+
+namespace {
+
+// The estimator problems are the regulator problems of the dual system: an error of care/dare
+// about (A, B) is one about (C, A), and says so.
+[[noreturn]] void rethrow_dual(const ControlError& e, const char* fn) {
+  std::string what = e.what();
+  const std::size_t colon = what.find(": ");
+  what = std::string(fn) + (colon == std::string::npos ? ": " + what : what.substr(colon));
+  if (e.reason() == ControlFailure::not_stabilizable) {
+    const std::size_t at = what.find("(A, B) is not stabilizable");
+    if (at != std::string::npos) what.replace(at, 26, "(C, A) is not detectable");
+  }
+  throw ControlError(e.reason(), what);
+}
+
+MatrixXd or_zero(const Eigen::Ref<const MatrixXd>& M, Index rows, Index cols) {
+  return M.size() == 0 ? MatrixXd::Zero(rows, cols) : MatrixXd(M);
+}
+
+}  // namespace
+
+LqrResult lqr(const StateSpace& sys, const Eigen::Ref<const MatrixXd>& Q, const Eigen::Ref<const MatrixXd>& R,
+              const Eigen::Ref<const MatrixXd>& N) {
+  RiccatiSolution s = [&] {
+    try {
+      return care(sys.A(), sys.B(), Q, R, N);
+    } catch (const ControlError& e) {
+      std::string what = e.what();
+      throw ControlError(e.reason(), "lqr" + what.substr(what.find(':')));
+    }
+  }();
+  LqrResult r;
+  r.K = std::move(s.K);
+  r.S = std::move(s.X);
+  r.closed_loop_eigenvalues = std::move(s.closed_loop_eigenvalues);
+  r.closed_loop_stability = stability(MatrixXd(sys.A() - sys.B() * r.K)).verdict;
+  r.residual = s.residual;
+  return r;
+}
+
+LqrResult dlqr(const Eigen::Ref<const MatrixXd>& A, const Eigen::Ref<const MatrixXd>& B, const Eigen::Ref<const MatrixXd>& Q,
+               const Eigen::Ref<const MatrixXd>& R, const Eigen::Ref<const MatrixXd>& N) {
+  RiccatiSolution s = [&] {
+    try {
+      return dare(A, B, Q, R, N);
+    } catch (const ControlError& e) {
+      std::string what = e.what();
+      throw ControlError(e.reason(), "dlqr" + what.substr(what.find(':')));
+    }
+  }();
+  return LqrResult{std::move(s.K), std::move(s.X), std::move(s.closed_loop_eigenvalues), Stability::asymptotically_stable,
+                   s.residual};
+}
+
+namespace {
+
+EstimatorResult estimator(const char* fn, bool discrete, const MatrixXd& A, const MatrixXd& C,
+                          const Eigen::Ref<const MatrixXd>& Gin, const Eigen::Ref<const MatrixXd>& Qn,
+                          const Eigen::Ref<const MatrixXd>& Rn, const Eigen::Ref<const MatrixXd>& Nnin) {
+  const Index n = A.rows(), p = C.rows();
+  if (n == 0 || p == 0) throw ControlError(ControlFailure::mis_sized, std::string(fn) + ": the model needs states and outputs");
+  const MatrixXd G = Gin.size() == 0 ? MatrixXd::Identity(n, n) : MatrixXd(Gin);
+  detail::require_shape(fn, "G", G, n, G.cols());
+  const Index w = G.cols();
+  detail::require_shape(fn, "Qn", Qn, w, w);
+  detail::require_shape(fn, "Rn", Rn, p, p);
+  const MatrixXd Nn = or_zero(Nnin, w, p);
+  detail::require_shape(fn, "Nn", Nn, w, p);
+  detail::require_weights(fn, "Qn", "Rn", "Nn", Qn, Rn, Nn);
+  RiccatiSolution s = [&] {
+    const MatrixXd Qx = G * (0.5 * (Qn + Qn.transpose())) * G.transpose();
+    try {
+      return discrete ? dare(A.transpose(), C.transpose(), 0.5 * (Qx + Qx.transpose()), Rn, G * Nn)
+                      : care(A.transpose(), C.transpose(), 0.5 * (Qx + Qx.transpose()), Rn, G * Nn);
+    } catch (const ControlError& e) {
+      rethrow_dual(e, fn);
+    }
+  }();
+  EstimatorResult r;
+  r.L = s.K.transpose();
+  r.P = std::move(s.X);
+  r.estimator_eigenvalues = std::move(s.closed_loop_eigenvalues);
+  r.residual = s.residual;
+  return r;
+}
+
+}  // namespace
+
+EstimatorResult lqe(const StateSpace& sys, const Eigen::Ref<const MatrixXd>& G, const Eigen::Ref<const MatrixXd>& Qn,
+                    const Eigen::Ref<const MatrixXd>& Rn, const Eigen::Ref<const MatrixXd>& Nn) {
+  return estimator("lqe", false, sys.A(), sys.C(), G, Qn, Rn, Nn);
+}
+
+EstimatorResult dlqe(const Eigen::Ref<const MatrixXd>& A, const Eigen::Ref<const MatrixXd>& C,
+                     const Eigen::Ref<const MatrixXd>& G, const Eigen::Ref<const MatrixXd>& Qn,
+                     const Eigen::Ref<const MatrixXd>& Rn, const Eigen::Ref<const MatrixXd>& Nn) {
+  detail::require_shape("dlqe", "A", A, A.rows(), A.rows());
+  detail::require_shape("dlqe", "C", C, C.rows(), A.rows());
+  return estimator("dlqe", true, A, C, G, Qn, Rn, Nn);
+}
+
+// ---- pole placement ---------------------------------------------------------------------------
+
+namespace {
+
+// One requested pole: its value (balanced units), the basis of the eigenvectors allowed for it,
+// and its conjugate partner (the partner's eigenvector is the conjugate of this one's).
+struct Slot {
+  cd lambda;
+  MatrixXcd S;  // orthonormal columns: the vectors x with (A - lambda I) x in range(B)
+  bool real = true;
+  Index partner = -1;
+  bool leader = true;  // the first of a pair (or a real pole): the sweep updates it
+};
+
+// The orthonormal null space of M (rows x n) from a column-pivoted QR of M^H.
+MatrixXcd null_space(const MatrixXcd& M, Index n) {
+  if (M.rows() == 0) return MatrixXcd::Identity(n, n);
+  Eigen::ColPivHouseholderQR<MatrixXcd> qr(M.adjoint());
+  qr.setThreshold(1e-10);
+  const Index rank = qr.rank();
+  const MatrixXcd Qf = qr.householderQ() * MatrixXcd::Identity(n, n);
+  return Qf.rightCols(n - rank);
+}
+
+double abs_det(const MatrixXcd& X) { return std::abs(X.partialPivLu().determinant()); }
+
+// Nearest-neighbour matching of b to a: max |a_i - b_j| over the matched pairs, and the
+// matched b per a.
+double match_error(const VectorXcd& a, const VectorXcd& b, std::vector<Index>* which = nullptr) {
+  std::vector<bool> used(static_cast<std::size_t>(b.size()), false);
+  double worst = 0.0;
+  if (which) which->assign(static_cast<std::size_t>(a.size()), -1);
+  for (Index i = 0; i < a.size(); ++i) {
+    Index best = -1;
+    double d = 0.0;
+    for (Index j = 0; j < b.size(); ++j) {
+      if (used[static_cast<std::size_t>(j)]) continue;
+      const double dj = std::abs(a(i) - b(j));
+      if (best < 0 || dj < d) best = j, d = dj;
+    }
+    if (best < 0) break;
+    used[static_cast<std::size_t>(best)] = true;
+    if (which) (*which)[static_cast<std::size_t>(i)] = best;
+    worst = std::max(worst, d);
+  }
+  return worst;
+}
+
+}  // namespace
+
+PlacementResult place(const StateSpace& sys, const std::vector<cd>& poles) {
+  const Index n = sys.nx(), m = sys.nu();
+  if (n == 0) throw ControlError(ControlFailure::mis_sized, "place: the model has no states");
+  if (m == 0) throw ControlError(ControlFailure::mis_sized, "place: the model has no inputs");
+  if (static_cast<Index>(poles.size()) != n) {
+    throw ControlError(ControlFailure::mis_sized, "place: " + std::to_string(poles.size()) + " poles for " +
+                                                      std::to_string(n) + " states (give one per state)");
+  }
+  for (const cd& p : poles) {
+    if (!detail::is_finite(p)) throw ControlError(ControlFailure::invalid_poles, "place: the pole " + format_short(p) + " is not finite");
+  }
+  // Conjugate pairs: each complex pole needs its conjugate (to 1e-12 relative), used once.
+  std::vector<cd> want = poles;
+  std::vector<Index> partner(static_cast<std::size_t>(n), -1);
+  std::vector<bool> is_real(static_cast<std::size_t>(n), false);
+  for (Index i = 0; i < n; ++i) {
+    const cd p = want[static_cast<std::size_t>(i)];
+    if (std::abs(p.imag()) <= 1e-14 * std::abs(p)) {
+      want[static_cast<std::size_t>(i)] = cd(p.real(), 0.0);
+      is_real[static_cast<std::size_t>(i)] = true;
+    }
+  }
+  for (Index i = 0; i < n; ++i) {
+    const auto ui = static_cast<std::size_t>(i);
+    if (is_real[ui] || partner[ui] >= 0) continue;
+    for (Index j = i + 1; j < n; ++j) {
+      const auto uj = static_cast<std::size_t>(j);
+      if (is_real[uj] || partner[uj] >= 0) continue;
+      if (std::abs(want[uj] - std::conj(want[ui])) <= 1e-12 * std::abs(want[ui])) {
+        partner[ui] = j;
+        partner[uj] = i;
+        want[uj] = std::conj(want[ui]);
+        break;
+      }
+    }
+    if (partner[ui] < 0) {
+      throw ControlError(ControlFailure::invalid_poles, "place: the poles are not closed under conjugation: " +
+                                                            format_short(want[ui]) + " has no partner " +
+                                                            format_short(std::conj(want[ui])));
+    }
+  }
+
+  // Balanced units: A_b = 2^-e Tx^-1 A Tx, B_b = 2^-e Tx^-1 B Tu; poles 2^-e p; K = Tu K_b Tx^-1.
+  const BalancedSystem bal = balance(StateSpace(sys.A(), sys.B(), MatrixXd::Zero(0, n), MatrixXd::Zero(0, m)));
+  const MatrixXd& Ab = bal.system.A();
+  const MatrixXd& Bb = bal.system.B();
+  const int e = bal.scaling.frequency_exponent;
+  std::vector<cd> lam(want.size());
+  for (std::size_t i = 0; i < want.size(); ++i) lam[i] = detail::ldexp(want[i], -e);
+
+  // B_b = U0 Z with U0 orthonormal n x r, r = rank B.
+  Eigen::ColPivHouseholderQR<MatrixXd> bqr(Bb);
+  bqr.setThreshold(1e-10);
+  const Index r = bqr.rank();
+  const MatrixXd U = bqr.householderQ() * MatrixXd::Identity(n, n);
+  const MatrixXd U0 = U.leftCols(r), U1 = U.rightCols(n - r);
+  const MatrixXd Z = (MatrixXd(bqr.matrixR().topRows(r).triangularView<Eigen::Upper>()) * bqr.colsPermutation().transpose());
+
+  const double scale = Ab.norm() + 1.0;
+  for (Index i = 0; i < n; ++i) {
+    int copies = 0;
+    for (Index j = 0; j < n; ++j) copies += std::abs(lam[static_cast<std::size_t>(i)] - lam[static_cast<std::size_t>(j)]) <= 1e-10 * scale;
+    if (copies > r) {
+      throw ControlError(ControlFailure::multiplicity_above_rank,
+                         "place: the pole " + format_short(want[static_cast<std::size_t>(i)]) + " is repeated " +
+                             std::to_string(copies) + " times, more than rank B = " + std::to_string(r));
+    }
+  }
+  // Modes the inputs cannot move must be among the poles (they stay where they are).
+  std::vector<bool> hidden_match(static_cast<std::size_t>(n), false);
+  const ControllabilityStaircase st = controllability_staircase(Ab, Bb);
+  if (st.controllable < n) {
+    const MatrixXd Au = (st.Q.transpose() * Ab * st.Q).bottomRightCorner(n - st.controllable, n - st.controllable);
+    const VectorXcd hidden = eigenvalues(Au);
+    for (Index k = 0; k < hidden.size(); ++k) {
+      Index best = -1;
+      for (Index i = 0; i < n; ++i) {
+        if (hidden_match[static_cast<std::size_t>(i)]) continue;
+        if (std::abs(lam[static_cast<std::size_t>(i)] - hidden(k)) <= 1e-6 * scale) {
+          best = i;
+          break;
+        }
+      }
+      if (best < 0) {
+        throw ControlError(ControlFailure::uncontrollable_mode,
+                           "place: the mode " + format_short(detail::ldexp(hidden(k), e)) +
+                               " of A is uncontrollable and not among the poles: no gain moves it");
+      }
+      hidden_match[static_cast<std::size_t>(best)] = true;
+    }
+  }
+
+  // The allowed eigenvectors of each pole, and a first choice: the copies of a repeated pole
+  // start from different basis vectors.
+  std::vector<Slot> slots(static_cast<std::size_t>(n));
+  MatrixXcd X(n, n);
+  for (Index i = 0; i < n; ++i) {
+    auto& s = slots[static_cast<std::size_t>(i)];
+    s.lambda = lam[static_cast<std::size_t>(i)];
+    s.real = is_real[static_cast<std::size_t>(i)];
+    s.partner = partner[static_cast<std::size_t>(i)];
+    s.leader = s.real || s.partner > i;
+  }
+  for (Index i = 0; i < n; ++i) {
+    auto& s = slots[static_cast<std::size_t>(i)];
+    if (!s.leader) continue;
+    MatrixXcd M = U1.transpose().cast<cd>() * Ab.cast<cd>();
+    M -= s.lambda * U1.transpose().cast<cd>();
+    if (s.real) {
+      // A real basis for a real pole, so that its eigenvector stays real.
+      const MatrixXd Mr = M.real();
+      if (Mr.rows() == 0) {
+        s.S = MatrixXcd::Identity(n, n);
+      } else {
+        Eigen::ColPivHouseholderQR<MatrixXd> qr(Mr.transpose());
+        qr.setThreshold(1e-10);
+        s.S = (qr.householderQ() * MatrixXd::Identity(n, n)).rightCols(n - qr.rank()).cast<cd>();
+      }
+    } else {
+      s.S = null_space(M, n);
+    }
+    if (s.S.cols() == 0) {
+      throw ControlError(ControlFailure::placement_failed, "place: no eigenvector can be assigned to the pole " +
+                                                               format_short(want[static_cast<std::size_t>(i)]));
+    }
+    int copy = 0;
+    for (Index j = 0; j < i; ++j) copy += slots[static_cast<std::size_t>(j)].leader && std::abs(slots[static_cast<std::size_t>(j)].lambda - s.lambda) <= 1e-10 * scale;
+    // A complex pole needs a complex vector (its conjugate is its partner's): mix two basis vectors.
+    X.col(i) = s.S.col(copy % s.S.cols());
+    if (!s.real && s.S.cols() >= 2) X.col(i) = (s.S.col(copy % s.S.cols()) + cd(0.0, 1.0) * s.S.col((copy + 1) % s.S.cols())) / std::sqrt(2.0);
+    if (s.partner >= 0) {
+      auto& t = slots[static_cast<std::size_t>(s.partner)];
+      t.S = s.S.conjugate();
+      X.col(s.partner) = X.col(i).conjugate();
+    }
+  }
+
+  // Kautsky-Nichols-Van Dooren method 0: each eigenvector in turn is replaced by the allowed
+  // direction closest to the normal of the others, which increases |det X| (unit columns).
+  PlacementResult res;
+  if (r > 1) {
+    double det = abs_det(X);
+    for (int sweep = 0; sweep < 100; ++sweep) {
+      for (Index i = 0; i < n; ++i) {
+        auto& s = slots[static_cast<std::size_t>(i)];
+        if (!s.leader || s.S.cols() == 1) continue;
+        MatrixXcd others(n, n - 1);
+        for (Index j = 0, k = 0; j < n; ++j)
+          if (j != i) others.col(k++) = X.col(j);
+        const Eigen::HouseholderQR<MatrixXcd> qr(others);
+        const Eigen::VectorXcd y = (qr.householderQ() * MatrixXcd::Identity(n, n)).col(n - 1);
+        Eigen::VectorXcd x;
+        if (s.real) {
+          const Eigen::VectorXcd a = s.S * (s.S.adjoint() * Eigen::VectorXcd(y.real().cast<cd>()));
+          const Eigen::VectorXcd b = s.S * (s.S.adjoint() * Eigen::VectorXcd(y.imag().cast<cd>()));
+          x = a.norm() >= b.norm() ? a : b;
+        } else {
+          x = s.S * (s.S.adjoint() * y);
+        }
+        if (!(x.norm() > 1e-12)) continue;
+        X.col(i) = x / x.norm();
+        if (s.partner >= 0) X.col(s.partner) = X.col(i).conjugate();
+      }
+      ++res.iterations;
+      const double next = abs_det(X);
+      const bool done = next - det <= 1e-6 * next;
+      det = next;
+      if (done) break;
+    }
+  }
+
+  // A_b - B_b K_b = X diag(lambda) X^-1, so K_b = Z^+ U0' (A_b - X diag(lambda) X^-1).
+  const Eigen::PartialPivLU<MatrixXcd> xlu(X.transpose());
+  if (!(xlu.rcond() > 1e2 * eps)) {
+    throw ControlError(ControlFailure::placement_failed, "place: the closed-loop eigenvectors are linearly dependent (the poles cannot be placed with a diagonalisable closed loop)");
+  }
+  Eigen::VectorXcd lv(n);
+  for (Index i = 0; i < n; ++i) lv(i) = slots[static_cast<std::size_t>(i)].lambda;
+  const MatrixXcd XL = X * lv.asDiagonal();
+  const MatrixXd Mcl = xlu.solve(XL.transpose()).transpose().real();
+  const MatrixXd Zp = Z.transpose() * (Z * Z.transpose()).inverse();
+  const MatrixXd Kb = Zp * (U0.transpose() * (Ab - Mcl));
+  const Eigen::VectorXd& tx = bal.scaling.state;
+  const Eigen::VectorXd& tu = bal.scaling.input;
+  res.K = tu.asDiagonal() * Kb * tx.cwiseInverse().asDiagonal();
+  if (!res.K.allFinite()) throw ControlError(ControlFailure::placement_failed, "place: the gain overflows");
+
+  VectorXcd req(n);
+  for (Index i = 0; i < n; ++i) req(i) = want[static_cast<std::size_t>(i)];
+  res.requested = detail::sorted(req);
+  res.achieved = eigenvalues(MatrixXd(sys.A() - sys.B() * res.K));
+  const Eigen::JacobiSVD<MatrixXcd> svd(X);
+  const auto& sv = svd.singularValues();
+  res.eigenvector_condition = sv(n - 1) > 0.0 ? sv(0) / sv(n - 1) : std::numeric_limits<double>::infinity();
+  res.max_error = match_error(res.requested, res.achieved);
+  // First-order bound: the rounding of A - B K (about n eps (|A_b| + |B_b K_b|) in balanced
+  // units) times the eigenvector conditioning; modes that were not moved are where A has them.
+  const double allowed = std::ldexp(1e3 * static_cast<double>(n) * eps * res.eigenvector_condition *
+                                        (Ab.norm() + (Bb * Kb).norm()),
+                                    e) +
+                         (st.controllable < n ? std::ldexp(1e-6 * scale, e) : 0.0);
+  if (!(res.max_error <= allowed)) {
+    throw ControlError(ControlFailure::placement_failed, "place: the closed-loop poles miss the requested ones by " +
+                                                             format_short(res.max_error) + " (eigenvector condition number " +
+                                                             format_short(res.eigenvector_condition) + ")");
+  }
+  return res;
+}
+
+}  // namespace plantkit

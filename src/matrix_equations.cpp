@@ -1,0 +1,431 @@
+#include "plantkit/matrix_equations.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <complex>
+#include <string>
+
+#include <Eigen/Cholesky>
+#include <Eigen/Eigenvalues>
+#include <Eigen/LU>
+#include <Eigen/QR>
+
+#include "control_checks.hpp"
+#include "lapack.hpp"
+#include "numeric.hpp"
+#include "plantkit/balance.hpp"
+#include "plantkit/eigenvalues.hpp"
+#include "plantkit/format.hpp"
+#include "plantkit/structure.hpp"
+
+namespace plantkit {
+
+using Eigen::Index;
+using Eigen::MatrixXcd;
+using Eigen::MatrixXd;
+using Eigen::VectorXcd;
+using cd = std::complex<double>;
+
+const char* to_string(ControlFailure f) {
+  switch (f) {
+    case ControlFailure::mis_sized: return "mis_sized";
+    case ControlFailure::not_finite: return "not_finite";
+    case ControlFailure::not_symmetric: return "not_symmetric";
+    case ControlFailure::not_positive_definite: return "not_positive_definite";
+    case ControlFailure::not_positive_semidefinite: return "not_positive_semidefinite";
+    case ControlFailure::not_stabilizable: return "not_stabilizable";
+    case ControlFailure::mode_on_boundary: return "mode_on_boundary";
+    case ControlFailure::no_stabilizing_solution: return "no_stabilizing_solution";
+    case ControlFailure::singular_equation: return "singular_equation";
+    case ControlFailure::invalid_poles: return "invalid_poles";
+    case ControlFailure::multiplicity_above_rank: return "multiplicity_above_rank";
+    case ControlFailure::uncontrollable_mode: return "uncontrollable_mode";
+    case ControlFailure::placement_failed: return "placement_failed";
+  }
+  return "unknown";
+}
+
+bool ControlError::bad_input() const {
+  switch (reason_) {
+    case ControlFailure::mis_sized:
+    case ControlFailure::not_finite:
+    case ControlFailure::not_symmetric:
+    case ControlFailure::not_positive_definite:
+    case ControlFailure::not_positive_semidefinite:
+    case ControlFailure::invalid_poles:
+    case ControlFailure::multiplicity_above_rank: return true;
+    default: return false;
+  }
+}
+
+namespace detail {
+
+void require_shape(const char* fn, const char* name, const Eigen::Ref<const MatrixXd>& M, Index rows, Index cols) {
+  if (M.rows() != rows || M.cols() != cols) {
+    throw ControlError(ControlFailure::mis_sized, std::string(fn) + ": " + name + " is " + std::to_string(M.rows()) +
+                                                      "x" + std::to_string(M.cols()) + ", expected " +
+                                                      std::to_string(rows) + "x" + std::to_string(cols));
+  }
+  for (Index j = 0; j < M.cols(); ++j)
+    for (Index i = 0; i < M.rows(); ++i)
+      if (!std::isfinite(M(i, j))) {
+        throw ControlError(ControlFailure::not_finite, std::string(fn) + ": " + name + "(" + std::to_string(i) + "," +
+                                                           std::to_string(j) + ") = " + format_double(M(i, j)) +
+                                                           " is not finite");
+      }
+}
+
+void require_symmetric(const char* fn, const char* name, const Eigen::Ref<const MatrixXd>& M) {
+  const double asym = (M - M.transpose()).cwiseAbs().maxCoeff();
+  if (M.size() > 0 && asym > 1e-10 * M.cwiseAbs().maxCoeff()) {
+    Index bi = 0, bj = 0;
+    (M - M.transpose()).cwiseAbs().maxCoeff(&bi, &bj);
+    throw ControlError(ControlFailure::not_symmetric,
+                       std::string(fn) + ": " + name + " is not symmetric: " + name + "(" + std::to_string(bi) + "," +
+                           std::to_string(bj) + ") = " + format_double(M(bi, bj)) + " but " + name + "(" +
+                           std::to_string(bj) + "," + std::to_string(bi) + ") = " + format_double(M(bj, bi)));
+  }
+}
+
+double smallest_eigenvalue_ratio(const MatrixXd& S, double* largest) {
+  if (S.size() == 0) return 1.0;
+  const Eigen::SelfAdjointEigenSolver<MatrixXd> es(S, Eigen::EigenvaluesOnly);
+  const auto& ev = es.eigenvalues();
+  const double top = std::max(std::abs(ev(0)), std::abs(ev(ev.size() - 1)));
+  if (largest) *largest = top;
+  return top == 0.0 ? 0.0 : ev(0) / top;
+}
+
+void require_weights(const char* fn, const char* qname, const char* rname, const char* nname, const MatrixXd& Q,
+                     const MatrixXd& R, const MatrixXd& N) {
+  require_symmetric(fn, qname, Q);
+  require_symmetric(fn, rname, R);
+  const MatrixXd Rs = 0.5 * (R + R.transpose());
+  if (!(smallest_eigenvalue_ratio(Rs, nullptr) > 1e2 * eps * static_cast<double>(R.rows()))) {
+    throw ControlError(ControlFailure::not_positive_definite,
+                       std::string(fn) + ": " + rname + " is not symmetric positive definite (its smallest eigenvalue is " +
+                           format_short(Eigen::SelfAdjointEigenSolver<MatrixXd>(Rs, Eigen::EigenvaluesOnly).eigenvalues()(0)) +
+                           ")");
+  }
+  const Index n = Q.rows(), m = R.rows();
+  MatrixXd W(n + m, n + m);
+  W << Q, N, N.transpose(), R;
+  W = 0.5 * (W + W.transpose()).eval();
+  if (smallest_eigenvalue_ratio(W, nullptr) < -1e-10) {
+    const double lo = Eigen::SelfAdjointEigenSolver<MatrixXd>(W, Eigen::EigenvaluesOnly).eigenvalues()(0);
+    throw ControlError(ControlFailure::not_positive_semidefinite,
+                       std::string(fn) + ": [" + qname + " " + nname + "; " + nname + "' " + rname +
+                           "] is not positive semidefinite (its smallest eigenvalue is " + format_short(lo) + ")");
+  }
+}
+
+VectorXcd sorted(VectorXcd v) {
+  std::sort(v.data(), v.data() + v.size(), [](cd a, cd b) { return a.real() != b.real() ? a.real() > b.real() : a.imag() < b.imag(); });
+  return v;
+}
+
+VectorXcd eigenvalues_of_schur(const Eigen::VectorXd& wr, const Eigen::VectorXd& wi) {
+  VectorXcd v(wr.size());
+  for (Index i = 0; i < wr.size(); ++i) v(i) = cd(wr(i), wi(i));
+  return sorted(v);
+}
+
+}  // namespace detail
+
+namespace {
+
+using detail::eps;
+
+double fro(const MatrixXd& M) { return M.size() ? M.norm() : 0.0; }
+
+// The Riccati problem of care() and dare(): the checks, the balancing, the pencil and the
+// diagnosis of a failure are the same, the pencil's second matrix and the region differ.
+RiccatiSolution solve_riccati(const char* fn, bool discrete, const Eigen::Ref<const MatrixXd>& A,
+                              const Eigen::Ref<const MatrixXd>& B, const Eigen::Ref<const MatrixXd>& Q,
+                              const Eigen::Ref<const MatrixXd>& R, const Eigen::Ref<const MatrixXd>& Nin) {
+  const Index n = A.rows();
+  detail::require_shape(fn, "A", A, n, n);
+  if (n == 0) throw ControlError(ControlFailure::mis_sized, std::string(fn) + ": A is empty");
+  const Index m = B.cols();
+  if (m == 0) throw ControlError(ControlFailure::mis_sized, std::string(fn) + ": B has no columns");
+  detail::require_shape(fn, "B", B, n, m);
+  detail::require_shape(fn, "Q", Q, n, n);
+  detail::require_shape(fn, "R", R, m, m);
+  const MatrixXd N = Nin.size() == 0 ? MatrixXd::Zero(n, m) : MatrixXd(Nin);
+  detail::require_shape(fn, "N", N, n, m);
+  detail::require_weights(fn, "Q", "R", "N", Q, R, N);
+
+  // Units: the states and inputs balanced by powers of 2 (x = Tx xb, u = Tu ub), the cost by a
+  // power of 2 (c): exact, and the solution back is X = Tx^-1 Xb Tx^-1 / c, K = Tu Kb Tx^-1.
+  const BalancedSystem bal = balance(StateSpace(A, B, MatrixXd::Zero(0, n), MatrixXd::Zero(0, m)));
+  const Eigen::VectorXd& tx = bal.scaling.state;
+  const Eigen::VectorXd& tu = bal.scaling.input;
+  const MatrixXd Ab = tx.cwiseInverse().asDiagonal() * A * tx.asDiagonal();
+  const MatrixXd Bb = tx.cwiseInverse().asDiagonal() * B * tu.asDiagonal();
+  MatrixXd Qb = tx.asDiagonal() * (0.5 * (Q + Q.transpose())) * tx.asDiagonal();
+  MatrixXd Rb = tu.asDiagonal() * (0.5 * (R + R.transpose())) * tu.asDiagonal();
+  MatrixXd Nb = tx.asDiagonal() * N * tu.asDiagonal();
+  const int ce = -detail::exponent_of(Rb);
+  detail::ldexp_in_place(Qb, ce);
+  detail::ldexp_in_place(Rb, ce);
+  detail::ldexp_in_place(Nb, ce);
+
+  // The extended pencil (H, J) of order 2n + m, compressed to order 2n by the orthogonal
+  // complement of its last block column [B; -N; R] (which removes the m infinite eigenvalues).
+  const Index s = 2 * n + m;
+  MatrixXd H = MatrixXd::Zero(s, s), J = MatrixXd::Zero(s, s);
+  H.topLeftCorner(n, n) = Ab;
+  H.topRightCorner(n, m) = Bb;
+  H.block(n, 0, n, n) = -Qb;
+  H.block(n, 2 * n, n, m) = -Nb;
+  H.block(2 * n, 0, m, n) = Nb.transpose();
+  H.bottomRightCorner(m, m) = Rb;
+  J.topLeftCorner(n, n).setIdentity();
+  if (discrete) {
+    H.block(n, n, n, n).setIdentity();
+    J.block(n, n, n, n) = Ab.transpose();
+    J.block(2 * n, n, m, n) = -Bb.transpose();
+  } else {
+    H.block(n, n, n, n) = -Ab.transpose();
+    H.block(2 * n, n, m, n) = Bb.transpose();
+    J.block(n, n, n, n).setIdentity();
+  }
+  const Eigen::HouseholderQR<MatrixXd> qr(H.rightCols(m));
+  const MatrixXd W = (qr.householderQ() * MatrixXd::Identity(s, s)).rightCols(2 * n);
+  const detail::LapackOrderedQz qz =
+      detail::lapack_ordered_qz(W.transpose() * H.leftCols(2 * n), W.transpose() * J.leftCols(2 * n),
+                                discrete ? detail::Region::open_unit_disc : detail::Region::open_left_half_plane);
+
+  // The stable subspace [U1; U2] gives Xb = U2 U1^-1.
+  const auto fail = [&](const std::string& why) -> ControlError {
+    const Structure st = stabilizability(StateSpace(A, B, MatrixXd::Zero(0, n), MatrixXd::Zero(0, m)));
+    if (!st.holds) return ControlError(ControlFailure::not_stabilizable, std::string(fn) + ": (A, B) is not stabilizable: " + st.reason);
+    // A generalised eigenvalue on the boundary: a mode that the weight does not see.
+    const double scale = Ab.norm();
+    for (Index i = 0; i < 2 * n; ++i) {
+      const double b = qz.beta(i);
+      if (b == 0.0) continue;
+      const cd lambda(qz.alphar(i) / b, qz.alphai(i) / b);
+      const bool on = discrete ? std::abs(std::abs(lambda) - 1.0) <= 1e-7 * std::max(1.0, std::abs(lambda))
+                               : std::abs(lambda.real()) <= 1e-7 * (std::abs(lambda) + scale);
+      if (on) {
+        return ControlError(ControlFailure::mode_on_boundary,
+                            std::string(fn) + ": the Hamiltonian pencil has the eigenvalue " +
+                                format_short(detail::ldexp(lambda, 0)) + (discrete ? " on the unit circle" : " on the imaginary axis") +
+                                ": a mode of A there is not weighted by Q (an unobservable mode of (Q, A)), so no stabilising solution exists");
+      }
+    }
+    return ControlError(ControlFailure::no_stabilizing_solution, std::string(fn) + ": no stabilising solution: " + why);
+  };
+  if (qz.selected != n || qz.reordering_unstable) {
+    throw fail("the pencil has " + std::to_string(qz.selected) + " stable eigenvalues, not " + std::to_string(n));
+  }
+  // A boundary eigenvalue counted as stable by rounding is no better.
+  for (Index i = 0; i < 2 * n; ++i) {
+    const double b = qz.beta(i);
+    if (b == 0.0) continue;
+    const cd lambda(qz.alphar(i) / b, qz.alphai(i) / b);
+    const bool on = discrete ? std::abs(std::abs(lambda) - 1.0) <= 1e-7 * std::max(1.0, std::abs(lambda))
+                             : std::abs(lambda.real()) <= 1e-7 * (std::abs(lambda) + Ab.norm());
+    if (on) throw fail("an eigenvalue of the pencil is on the boundary");
+  }
+  const MatrixXd U1 = qz.Z.topLeftCorner(n, n), U2 = qz.Z.block(n, 0, n, n);
+  const Eigen::PartialPivLU<MatrixXd> lu(U1.transpose());
+  if (!(lu.rcond() > 1e2 * eps)) {
+    throw fail("the stable deflating subspace is not a graph (U1 singular, rcond " + format_short(lu.rcond()) + ")");
+  }
+  MatrixXd Xb = lu.solve(U2.transpose()).transpose();
+  Xb = (0.5 * (Xb + Xb.transpose())).eval();
+
+  // The gain and the residual in balanced units; where the residual is above the rounding of
+  // the terms, Newton steps (Kleinman; Hewer for the discrete equation) refine X: each solves the
+  // Lyapunov equation of the closed loop for the correction.
+  struct Balanced {
+    MatrixXd K, res;
+    double relative = 0.0;
+  };
+  const auto evaluate = [&](const MatrixXd& Xc) {
+    Balanced b;
+    const MatrixXd G = discrete ? MatrixXd(Rb + Bb.transpose() * Xc * Bb) : Rb;
+    const MatrixXd F = discrete ? MatrixXd(Bb.transpose() * Xc * Ab + Nb.transpose()) : MatrixXd(Bb.transpose() * Xc + Nb.transpose());
+    b.K = Eigen::LDLT<MatrixXd>(G).solve(F);
+    const MatrixXd cross = F.transpose() * b.K;
+    double terms = 0.0;
+    if (discrete) {
+      const MatrixXd AXA = Ab.transpose() * Xc * Ab;
+      b.res = AXA - Xc - cross + Qb;
+      terms = fro(AXA) + fro(Xc) + fro(cross) + fro(Qb);
+    } else {
+      const MatrixXd AX = Ab.transpose() * Xc;
+      b.res = AX + AX.transpose() - cross + Qb;
+      terms = 2.0 * fro(AX) + fro(cross) + fro(Qb);
+    }
+    b.res = (0.5 * (b.res + b.res.transpose())).eval();
+    b.relative = terms > 0.0 ? fro(b.res) / terms : 0.0;
+    return b;
+  };
+  Balanced cur = evaluate(Xb);
+  for (int step = 0; step < 3 && cur.relative > 16.0 * static_cast<double>(n) * eps; ++step) {
+    const MatrixXd Acl = Ab - Bb * cur.K;
+    MatrixXd dX;
+    try {
+      dX = discrete ? dlyap(Acl.transpose(), cur.res).X : lyap(Acl.transpose(), cur.res).X;
+    } catch (const ControlError&) {
+      break;
+    }
+    const MatrixXd Xn = Xb + dX;
+    Balanced next = evaluate(Xn);
+    if (!(next.relative < 0.5 * cur.relative)) break;
+    Xb = Xn;
+    cur = std::move(next);
+  }
+  const MatrixXd& Kb = cur.K;
+
+  RiccatiSolution sol;
+  sol.X = tx.cwiseInverse().asDiagonal() * Xb * tx.cwiseInverse().asDiagonal();
+  detail::ldexp_in_place(sol.X, -ce);
+  sol.K = tu.asDiagonal() * Kb * tx.cwiseInverse().asDiagonal();
+  if (!sol.X.allFinite() || !sol.K.allFinite()) throw fail("the solution overflows");
+
+  const MatrixXd Acl = A - B * sol.K;
+  sol.closed_loop_eigenvalues = eigenvalues(Acl);  // balanced, so that units do not move them
+  for (Index i = 0; i < n; ++i) {
+    const cd z = sol.closed_loop_eigenvalues(i);
+    if (discrete ? !(std::abs(z) < 1.0) : !(z.real() < 0.0)) {
+      throw fail("A - B K has the eigenvalue " + format_short(z) + (discrete ? ", not inside the unit circle" : ", not in the left half-plane"));
+    }
+  }
+
+  // The residual, relative to the terms of the equation, in the original units.
+  const MatrixXd& X = sol.X;
+  const MatrixXd XB = discrete ? MatrixXd(A.transpose() * X * B + N) : MatrixXd(X * B + N);
+  const MatrixXd cross = XB * sol.K;
+  MatrixXd res;
+  double terms = 0.0;
+  if (discrete) {
+    const MatrixXd AXA = A.transpose() * X * A;
+    res = AXA - X - cross + Q;
+    terms = fro(AXA) + fro(X) + fro(cross) + fro(Q);
+  } else {
+    const MatrixXd AX = A.transpose() * X;
+    res = AX + AX.transpose() - cross + Q;
+    terms = 2.0 * fro(AX) + fro(cross) + fro(Q);
+  }
+  sol.residual = terms > 0.0 ? fro(res) / terms : 0.0;
+  return sol;
+}
+
+// Lyapunov and Sylvester: the singular cases, named.
+[[noreturn]] void throw_singular(const char* fn, const std::string& why) {
+  throw ControlError(ControlFailure::singular_equation, std::string(fn) + ": the equation has no unique solution: " + why);
+}
+
+double lyapunov_residual(const MatrixXd& res, double terms) { return terms > 0.0 ? fro(res) / terms : 0.0; }
+
+}  // namespace
+
+RiccatiSolution care(const Eigen::Ref<const MatrixXd>& A, const Eigen::Ref<const MatrixXd>& B,
+                     const Eigen::Ref<const MatrixXd>& Q, const Eigen::Ref<const MatrixXd>& R,
+                     const Eigen::Ref<const MatrixXd>& N) {
+  return solve_riccati("care", false, A, B, Q, R, N);
+}
+
+RiccatiSolution dare(const Eigen::Ref<const MatrixXd>& A, const Eigen::Ref<const MatrixXd>& B,
+                     const Eigen::Ref<const MatrixXd>& Q, const Eigen::Ref<const MatrixXd>& R,
+                     const Eigen::Ref<const MatrixXd>& N) {
+  return solve_riccati("dare", true, A, B, Q, R, N);
+}
+
+MatrixEquationSolution sylvester(const Eigen::Ref<const MatrixXd>& A, const Eigen::Ref<const MatrixXd>& B,
+                                 const Eigen::Ref<const MatrixXd>& C) {
+  const char* fn = "sylvester";
+  detail::require_shape(fn, "A", A, A.rows(), A.rows());
+  detail::require_shape(fn, "B", B, B.rows(), B.rows());
+  detail::require_shape(fn, "C", C, A.rows(), B.rows());
+  const detail::LapackRealSchur sa = detail::lapack_real_schur(A), sb = detail::lapack_real_schur(B);
+  const double scale = std::max(fro(A), fro(B));
+  for (Index i = 0; i < A.rows(); ++i)
+    for (Index j = 0; j < B.rows(); ++j) {
+      const cd s = cd(sa.wr(i), sa.wi(i)) + cd(sb.wr(j), sb.wi(j));
+      if (std::abs(s) <= 1e2 * eps * static_cast<double>(A.rows() + B.rows()) * scale) {
+        throw_singular(fn, "A and -B share the eigenvalue " + format_short(cd(sa.wr(i), sa.wi(i))));
+      }
+    }
+  MatrixXd Y = sa.U.transpose() * C * sb.U;
+  const detail::TrsylResult t = detail::lapack_trsyl('N', 'N', 1, sa.T, sb.T, Y);
+  if (t.perturbed) throw_singular(fn, "A and -B have nearly equal eigenvalues");
+  MatrixEquationSolution sol;
+  sol.X = sa.U * Y * sb.U.transpose() / t.scale;
+  if (!sol.X.allFinite()) throw_singular(fn, "the solution overflows");
+  const MatrixXd AX = A * sol.X, XB = sol.X * B;
+  sol.residual = lyapunov_residual(AX + XB - C, fro(AX) + fro(XB) + fro(C));
+  return sol;
+}
+
+LyapunovSolution lyap(const Eigen::Ref<const MatrixXd>& A, const Eigen::Ref<const MatrixXd>& Q) {
+  const char* fn = "lyap";
+  const Index n = A.rows();
+  detail::require_shape(fn, "A", A, n, n);
+  detail::require_shape(fn, "Q", Q, n, n);
+  detail::require_symmetric(fn, "Q", Q);
+  const detail::LapackRealSchur s = detail::lapack_real_schur(A);
+  LyapunovSolution sol;
+  sol.eigenvalues = detail::eigenvalues_of_schur(s.wr, s.wi);
+  const double scale = fro(A);
+  for (Index i = 0; i < n; ++i)
+    for (Index j = i; j < n; ++j) {
+      const cd sum = cd(s.wr(i), s.wi(i)) + cd(s.wr(j), s.wi(j));
+      if (std::abs(sum) <= 1e2 * eps * static_cast<double>(n) * scale) {
+        throw_singular(fn, "the eigenvalues " + format_short(cd(s.wr(i), s.wi(i))) + " and " +
+                               format_short(cd(s.wr(j), s.wi(j))) + " of A add up to 0");
+      }
+    }
+  MatrixXd Y = -(s.U.transpose() * Q * s.U);
+  const detail::TrsylResult t = detail::lapack_trsyl('N', 'T', 1, s.T, s.T, Y);
+  if (t.perturbed) throw_singular(fn, "two eigenvalues of A nearly add up to 0");
+  MatrixXd X = s.U * Y * s.U.transpose() / t.scale;
+  sol.X = 0.5 * (X + X.transpose());
+  if (!sol.X.allFinite()) throw_singular(fn, "the solution overflows");
+  const MatrixXd AX = A * sol.X;
+  sol.residual = lyapunov_residual(AX + AX.transpose() + Q, 2.0 * fro(AX) + fro(Q));
+  return sol;
+}
+
+LyapunovSolution dlyap(const Eigen::Ref<const MatrixXd>& A, const Eigen::Ref<const MatrixXd>& Q) {
+  const char* fn = "dlyap";
+  const Index n = A.rows();
+  detail::require_shape(fn, "A", A, n, n);
+  detail::require_shape(fn, "Q", Q, n, n);
+  detail::require_symmetric(fn, "Q", Q);
+  const detail::LapackComplexSchur s = detail::lapack_complex_schur(A);
+  LyapunovSolution sol;
+  sol.eigenvalues = detail::sorted(s.T.diagonal());
+  const double scale = std::max(1.0, A.size() ? A.cwiseAbs().maxCoeff() : 0.0);
+  for (Index i = 0; i < n; ++i)
+    for (Index j = i; j < n; ++j) {
+      if (std::abs(1.0 - s.T(i, i) * std::conj(s.T(j, j))) <= 1e2 * eps * static_cast<double>(n) * scale * scale) {
+        throw_singular(fn, "the eigenvalues " + format_short(s.T(i, i)) + " and " + format_short(s.T(j, j)) +
+                               " of A have lambda_i conj(lambda_j) = 1");
+      }
+    }
+  // T Y T^H - Y = -C column by column from the last: with r = sum_{l > j} y_l conj(T_jl),
+  // (conj(T_jj) T - I) y_j = -c_j - T r, an upper triangular system.
+  const MatrixXcd C = s.U.adjoint() * Q.cast<cd>() * s.U;
+  MatrixXcd Y = MatrixXcd::Zero(n, n);
+  for (Index j = n - 1; j >= 0; --j) {
+    Eigen::VectorXcd r = Eigen::VectorXcd::Zero(n);
+    for (Index l = j + 1; l < n; ++l) r += Y.col(l) * std::conj(s.T(j, l));
+    Eigen::VectorXcd rhs = -C.col(j) - s.T * r;
+    MatrixXcd M = std::conj(s.T(j, j)) * s.T;
+    M.diagonal().array() -= 1.0;
+    Y.col(j) = M.triangularView<Eigen::Upper>().solve(rhs);
+  }
+  const MatrixXd X = (s.U * Y * s.U.adjoint()).real();
+  sol.X = 0.5 * (X + X.transpose());
+  if (!sol.X.allFinite()) throw_singular(fn, "the solution overflows");
+  const MatrixXd AXA = A * sol.X * A.transpose();
+  sol.residual = lyapunov_residual(AXA - sol.X + Q, fro(AXA) + fro(sol.X) + fro(Q));
+  return sol;
+}
+
+}  // namespace plantkit

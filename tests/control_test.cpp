@@ -1,0 +1,394 @@
+// Matrix equations (Sylvester, Lyapunov, Riccati) and the gains built on them (lqr, dlqr, lqe,
+// dlqe, place): closed forms, residuals on seeded random systems, invariance under changes of
+// basis and units, the discrete equations against the continuous ones, and every refusal.
+#include "plantkit/control_design.hpp"
+
+#include <cmath>
+#include <complex>
+#include <random>
+#include <vector>
+
+#include <catch2/catch.hpp>
+#include <unsupported/Eigen/MatrixFunctions>
+
+#include "plantkit/matrix_equations.hpp"
+#include "plantkit/structure.hpp"
+
+using namespace plantkit;
+using Eigen::MatrixXd;
+using Eigen::VectorXd;
+using cd = std::complex<double>;
+
+namespace {
+
+// The cart pendulum upright (python-control's and Octave's reference figures are for this A, B).
+MatrixXd cart_A() {
+  MatrixXd A(4, 4);
+  A << 0, 1, 0, 0, 0, -0.1, -1.1772, 0, 0, 0, 0, 1, 0, 0.1, 25.8984, 0;
+  return A;
+}
+MatrixXd cart_B() { return (MatrixXd(4, 1) << 0, 1, 0, -1).finished(); }
+StateSpace with_states(const MatrixXd& A, const MatrixXd& B) {
+  return StateSpace(A, B, MatrixXd::Identity(A.rows(), A.rows()), MatrixXd::Zero(A.rows(), B.cols()));
+}
+
+double rel(const MatrixXd& a, const MatrixXd& b) { return (a - b).norm() / std::max(b.norm(), 1e-300); }
+
+ControlFailure failure_of(const std::function<void()>& f) {
+  try {
+    f();
+  } catch (const ControlError& e) {
+    INFO(e.what());
+    return e.reason();
+  }
+  FAIL("no ControlError");
+  return ControlFailure::mis_sized;
+}
+
+// A random stabilizable (A, B): random entries, with n random poles of A spread over both half planes.
+struct Random {
+  std::mt19937 gen;
+  explicit Random(unsigned seed) : gen(seed) {}
+  MatrixXd matrix(Eigen::Index r, Eigen::Index c) {
+    std::normal_distribution<double> d;
+    MatrixXd M(r, c);
+    for (Eigen::Index j = 0; j < c; ++j)
+      for (Eigen::Index i = 0; i < r; ++i) M(i, j) = d(gen);
+    return M;
+  }
+  MatrixXd spd(Eigen::Index n, double shift = 0.1) {
+    const MatrixXd L = matrix(n, n);
+    return L * L.transpose() + shift * MatrixXd::Identity(n, n);
+  }
+};
+
+bool stable(const Eigen::VectorXcd& ev) {
+  for (const cd& z : ev)
+    if (!(z.real() < 0.0)) return false;
+  return true;
+}
+
+}  // namespace
+
+TEST_CASE("care: scalar closed form", "[control][riccati]") {
+  for (const auto& [a, b, q, r] : {std::tuple{1.0, 1.0, 1.0, 1.0}, std::tuple{-2.0, 3.0, 5.0, 0.1}, std::tuple{1e3, 1e-2, 1e6, 1e-4}}) {
+    const RiccatiSolution s = care(MatrixXd::Constant(1, 1, a), MatrixXd::Constant(1, 1, b), MatrixXd::Constant(1, 1, q),
+                                   MatrixXd::Constant(1, 1, r));
+    const double x = r * (a + std::sqrt(a * a + b * b * q / r)) / (b * b);
+    CHECK(s.X(0, 0) == Approx(x).epsilon(1e-13));
+    CHECK(s.K(0, 0) == Approx(b * x / r).epsilon(1e-13));
+    CHECK(s.closed_loop_eigenvalues(0).real() == Approx(-std::sqrt(a * a + b * b * q / r)).epsilon(1e-12));
+    CHECK(s.residual <= 1e-14);
+  }
+}
+
+TEST_CASE("lqr: the double integrator's gains", "[control][riccati]") {
+  const MatrixXd A = (MatrixXd(2, 2) << 0, 1, 0, 0).finished();
+  const MatrixXd B = (MatrixXd(2, 1) << 0, 1).finished();
+  // Q = diag(1, 0): K = [1, sqrt(2)]; Q = I: K = [1, sqrt(3)] (S = [sqrt(3) 1; 1 sqrt(3)]).
+  const LqrResult a = lqr(with_states(A, B), (MatrixXd(2, 2) << 1, 0, 0, 0).finished(), MatrixXd::Ones(1, 1));
+  CHECK(a.K(0, 0) == Approx(1.0).epsilon(1e-14));
+  CHECK(a.K(0, 1) == Approx(std::sqrt(2.0)).epsilon(1e-14));
+  const LqrResult b = lqr(with_states(A, B), MatrixXd::Identity(2, 2), MatrixXd::Ones(1, 1));
+  CHECK(b.K(0, 0) == Approx(1.0).epsilon(1e-14));
+  CHECK(b.K(0, 1) == Approx(std::sqrt(3.0)).epsilon(1e-14));
+  CHECK(b.S(0, 0) == Approx(std::sqrt(3.0)).epsilon(1e-14));
+  CHECK(b.S(0, 1) == Approx(1.0).epsilon(1e-14));
+  CHECK(b.closed_loop_stability == Stability::asymptotically_stable);
+}
+
+TEST_CASE("lqr: the cart pendulum agrees with python-control and Octave", "[control][riccati]") {
+  // control.lqr (scipy 1.17) and Octave 7.3 lqr agree with each other to 1e-14.
+  const LqrResult r = lqr(with_states(cart_A(), cart_B()), VectorXd((VectorXd(4) << 10, 1, 10, 1).finished()).asDiagonal().toDenseMatrix(),
+                          MatrixXd::Constant(1, 1, 0.1));
+  const Eigen::RowVectorXd ref = (Eigen::RowVectorXd(4) << -9.9999999999999467, -9.724104739453022, -128.01350935997181,
+                                  -25.625261532633445).finished();
+  CHECK(rel(r.K, ref) <= 1e-12);
+  CHECK(r.S(0, 0) == Approx(9.6241047394530241).epsilon(1e-12));
+  CHECK(r.S(2, 2) == Approx(165.24107930630399).epsilon(1e-12));
+  CHECK(r.S(3, 3) == Approx(6.463289832695172).epsilon(1e-12));
+  CHECK(r.closed_loop_eigenvalues(0).real() == Approx(-2.5132573083514793).epsilon(1e-12));
+  CHECK(std::abs(r.closed_loop_eigenvalues(0).imag()) == Approx(1.5674528700263346).epsilon(1e-12));
+  CHECK(r.closed_loop_eigenvalues(3).real() == Approx(-6.877699984922021).epsilon(1e-12));
+  CHECK(r.residual <= 1e-14);
+}
+
+TEST_CASE("care and dare: residuals on seeded random stabilizable systems of order 1 to 10", "[control][riccati]") {
+  Random rnd(20261215);
+  for (int trial = 0; trial < 60; ++trial) {
+    const Eigen::Index n = 1 + trial % 10, m = 1 + trial % 3;
+    const MatrixXd A = rnd.matrix(n, n), B = rnd.matrix(n, m);
+    const MatrixXd Q = rnd.spd(n, 0.01), R = rnd.spd(m, 0.1);
+    const MatrixXd N = trial % 2 ? MatrixXd(0.1 * rnd.matrix(n, m)) : MatrixXd::Zero(n, m);
+    INFO("trial " << trial << " n = " << n << " m = " << m);
+    MatrixXd W(n + m, n + m);
+    W << Q, N, N.transpose(), R;
+    if (Eigen::SelfAdjointEigenSolver<MatrixXd>(W).eigenvalues()(0) < 0) continue;
+    const RiccatiSolution c = care(A, B, Q, R, N);
+    CHECK(c.residual <= 1e-12);
+    CHECK(stable(c.closed_loop_eigenvalues));
+    CHECK(rel(c.K, R.ldlt().solve(B.transpose() * c.X + N.transpose())) <= 1e-10);
+    CHECK(rel(c.X, c.X.transpose()) == 0.0);
+    CHECK(Eigen::SelfAdjointEigenSolver<MatrixXd>(c.X).eigenvalues()(0) >= -1e-10 * c.X.norm());
+    // The discrete equation for A scaled inside and outside the unit circle.
+    const MatrixXd Ad = A / (0.5 * A.eigenvalues().cwiseAbs().maxCoeff() + 0.1);
+    const RiccatiSolution d = dare(Ad, B, Q, R, N);
+    CHECK(d.residual <= 1e-12);
+    for (const cd& z : d.closed_loop_eigenvalues) CHECK(std::abs(z) < 1.0);
+  }
+}
+
+TEST_CASE("dare: tends to care as the sample time goes to zero", "[control][riccati]") {
+  const MatrixXd A = cart_A(), B = cart_B();
+  const MatrixXd Q = VectorXd((VectorXd(4) << 10, 1, 10, 1).finished()).asDiagonal();
+  const MatrixXd R = MatrixXd::Constant(1, 1, 0.1);
+  const RiccatiSolution c = care(A, B, Q, R);
+  double previous = 1.0;
+  for (const double h : {1e-2, 1e-3, 1e-4}) {
+    // Zero-order hold: exp([A B; 0 0] h); the weights of the sampled cost ~ Q h, R h.
+    MatrixXd M = MatrixXd::Zero(5, 5);
+    M.topLeftCorner(4, 4) = A * h;
+    M.topRightCorner(4, 1) = B * h;
+    const MatrixXd E = M.exp();
+    const RiccatiSolution d = dare(E.topLeftCorner(4, 4), E.topRightCorner(4, 1), Q * h, R * h);
+    const double err = rel(d.K, c.K);
+    INFO("h = " << h << ": |K_d - K_c| / |K_c| = " << err);
+    CHECK(err <= 30.0 * h);  // first order in h
+    CHECK(err < previous);
+    CHECK(rel(d.X, c.X) <= 30.0 * h);
+    previous = err;
+  }
+}
+
+TEST_CASE("lqr: a change of basis transforms K to K T and S to T' S T; the closed loop is the same", "[control][riccati]") {
+  Random rnd(7);
+  for (int trial = 0; trial < 20; ++trial) {
+    const Eigen::Index n = 2 + trial % 6, m = 1 + trial % 2;
+    const MatrixXd A = rnd.matrix(n, n), B = rnd.matrix(n, m), Q = rnd.spd(n), R = rnd.spd(m);
+    const MatrixXd T = rnd.matrix(n, n) + 3.0 * MatrixXd::Identity(n, n);
+    const MatrixXd Ti = T.inverse();
+    const LqrResult a = lqr(with_states(A, B), Q, R);
+    const LqrResult b = lqr(with_states(Ti * A * T, Ti * B), T.transpose() * Q * T, R);
+    INFO("trial " << trial);
+    CHECK(rel(b.K, a.K * T) <= 1e-9);
+    CHECK(rel(b.S, T.transpose() * a.S * T) <= 1e-9);
+    for (Eigen::Index i = 0; i < n; ++i) CHECK(std::abs(b.closed_loop_eigenvalues(i) - a.closed_loop_eigenvalues(i)) <= 1e-9 * (1 + std::abs(a.closed_loop_eigenvalues(i))));
+  }
+}
+
+TEST_CASE("lqr and place: badly scaled units give the closed loop of the well-scaled model", "[control][riccati][place]") {
+  // States in units 1e-6 .. 1e6 of the cart's and the input in kN: x = D xs, u = 1e3 us.
+  const MatrixXd A = cart_A(), B = cart_B();
+  const VectorXd d = (VectorXd(4) << 1e-6, 1e3, 1e6, 1e-3).finished();
+  const double du = 1e3;
+  const MatrixXd As = d.cwiseInverse().asDiagonal() * A * d.asDiagonal();
+  const MatrixXd Bs = d.cwiseInverse().asDiagonal() * B * du;
+  const MatrixXd Q = VectorXd((VectorXd(4) << 10, 1, 10, 1).finished()).asDiagonal();
+  const MatrixXd Qs = d.asDiagonal() * Q * d.asDiagonal();
+  const MatrixXd R = MatrixXd::Constant(1, 1, 0.1), Rs = R * du * du;
+  const LqrResult a = lqr(with_states(A, B), Q, R), b = lqr(with_states(As, Bs), Qs, Rs);
+  // u = -K x = -K D xs = du us: Ks = K D / du.
+  CHECK(rel(b.K, a.K * d.asDiagonal() / du) <= 1e-12);
+  for (Eigen::Index i = 0; i < 4; ++i) CHECK(std::abs(b.closed_loop_eigenvalues(i) - a.closed_loop_eigenvalues(i)) <= 1e-12 * 10);
+  CHECK(b.residual <= 1e-14);
+  const std::vector<cd> poles{-2.0, -3.0, {-1.0, 2.0}, {-1.0, -2.0}};
+  const PlacementResult p = place(with_states(A, B), poles), q = place(with_states(As, Bs), poles);
+  CHECK(rel(q.K, p.K * d.asDiagonal() / du) <= 1e-12);
+  for (Eigen::Index i = 0; i < 4; ++i) CHECK(std::abs(q.achieved(i) - p.achieved(i)) <= 1e-11);
+}
+
+TEST_CASE("lqr and place: units in powers of 2 change nothing but the units", "[control][riccati][place]") {
+  // Exact scalings (no rounding in the change of units): K transforms to rounding.
+  const MatrixXd A = cart_A(), B = cart_B();
+  const VectorXd d = (VectorXd(4) << std::ldexp(1, -20), std::ldexp(1, 10), std::ldexp(1, 20), std::ldexp(1, -10)).finished();
+  const double du = std::ldexp(1, 10);
+  const MatrixXd As = d.cwiseInverse().asDiagonal() * A * d.asDiagonal(), Bs = d.cwiseInverse().asDiagonal() * B * du;
+  const MatrixXd Q = VectorXd((VectorXd(4) << 10, 1, 10, 1).finished()).asDiagonal();
+  const LqrResult a = lqr(with_states(A, B), Q, MatrixXd::Constant(1, 1, 0.1));
+  const LqrResult b = lqr(with_states(As, Bs), d.asDiagonal() * Q * d.asDiagonal(), MatrixXd::Constant(1, 1, 0.1 * du * du));
+  CHECK(rel(b.K, a.K * d.asDiagonal() / du) <= 1e-12);
+  const std::vector<cd> poles{-2.0, -3.0, {-1.0, 2.0}, {-1.0, -2.0}};
+  const PlacementResult p = place(with_states(A, B), poles), q = place(with_states(As, Bs), poles);
+  CHECK(rel(q.K, p.K * d.asDiagonal() / du) <= 1e-12);
+}
+
+TEST_CASE("care and dare: every refusal names its reason", "[control][riccati]") {
+  const MatrixXd A = cart_A(), B = cart_B(), Q = MatrixXd::Identity(4, 4), R = MatrixXd::Ones(1, 1);
+  CHECK(failure_of([&] { care(A, B, MatrixXd::Identity(3, 3), R); }) == ControlFailure::mis_sized);
+  CHECK(failure_of([&] { care(A, B, Q, MatrixXd::Ones(2, 2)); }) == ControlFailure::mis_sized);
+  CHECK(failure_of([&] { care(A, B, Q, R, MatrixXd::Ones(3, 1)); }) == ControlFailure::mis_sized);
+  MatrixXd An = A;
+  An(1, 2) = NAN;
+  CHECK(failure_of([&] { care(An, B, Q, R); }) == ControlFailure::not_finite);
+  MatrixXd Qa = Q;
+  Qa(0, 1) = 1.0;
+  CHECK(failure_of([&] { care(A, B, Qa, R); }) == ControlFailure::not_symmetric);
+  CHECK(failure_of([&] { care(A, B, Q, MatrixXd::Zero(1, 1)); }) == ControlFailure::not_positive_definite);
+  CHECK(failure_of([&] { care(A, B, Q, -R); }) == ControlFailure::not_positive_definite);
+  CHECK(failure_of([&] { care(A, B, -Q, R); }) == ControlFailure::not_positive_semidefinite);
+  CHECK(failure_of([&] { care(A, B, Q, R, MatrixXd::Constant(4, 1, 2.0)); }) == ControlFailure::not_positive_semidefinite);
+  // An unstable mode the input cannot reach.
+  const MatrixXd Au = (MatrixXd(2, 2) << 1, 0, 0, -1).finished(), Bu = (MatrixXd(2, 1) << 0, 1).finished();
+  CHECK(failure_of([&] { care(Au, Bu, MatrixXd::Identity(2, 2), R); }) == ControlFailure::not_stabilizable);
+  CHECK(failure_of([&] { dare(2 * Au, Bu, MatrixXd::Identity(2, 2), R); }) == ControlFailure::not_stabilizable);
+  // An oscillator that Q does not see: its modes stay on the imaginary axis.
+  const MatrixXd Ao = (MatrixXd(2, 2) << 0, 1, -1, 0).finished();
+  CHECK(failure_of([&] { care(Ao, Bu, MatrixXd::Zero(2, 2), R); }) == ControlFailure::mode_on_boundary);
+  // A rotation (|z| = 1) that Q does not see, discrete.
+  CHECK(failure_of([&] { dare(Ao, Bu, MatrixXd::Zero(2, 2), R); }) == ControlFailure::mode_on_boundary);
+  // But a stable unobserved mode is fine, and so is an observed oscillator.
+  CHECK_NOTHROW(care(Ao, Bu, MatrixXd::Identity(2, 2), R));
+  CHECK_NOTHROW(care(-MatrixXd::Identity(2, 2), Bu, MatrixXd::Zero(2, 2), R));
+}
+
+TEST_CASE("lyap, dlyap, sylvester: closed forms, residuals and singular equations", "[control][lyapunov]") {
+  CHECK(lyap(MatrixXd::Constant(1, 1, -2.0), MatrixXd::Constant(1, 1, 3.0)).X(0, 0) == Approx(0.75).epsilon(1e-15));
+  CHECK(dlyap(MatrixXd::Constant(1, 1, 0.5), MatrixXd::Constant(1, 1, 3.0)).X(0, 0) == Approx(4.0).epsilon(1e-15));
+  Random rnd(11);
+  for (int trial = 0; trial < 30; ++trial) {
+    const Eigen::Index n = 1 + trial % 10;
+    MatrixXd A = rnd.matrix(n, n);
+    const double top = A.eigenvalues().real().maxCoeff();
+    A -= (top + 0.5) * MatrixXd::Identity(n, n);  // stable
+    const MatrixXd Q = rnd.spd(n);
+    INFO("trial " << trial);
+    const LyapunovSolution c = lyap(A, Q);
+    CHECK(c.residual <= 1e-13);
+    CHECK(Eigen::SelfAdjointEigenSolver<MatrixXd>(c.X).eigenvalues()(0) > 0.0);  // stable A, Q > 0
+    // The Gramian integral: X = int exp(A t) Q exp(A' t) dt, checked on the discrete series:
+    // dlyap(Ad, Qd) with Ad = A / rho inside the unit circle against sum Ad^k Q Ad'^k.
+    const MatrixXd Ad = A / (1.5 * A.eigenvalues().cwiseAbs().maxCoeff());
+    const LyapunovSolution d = dlyap(Ad, Q);
+    CHECK(d.residual <= 1e-13);
+    MatrixXd sum = Q, term = Q;
+    for (int k = 0; k < 400; ++k) {
+      term = Ad * term * Ad.transpose();
+      sum += term;
+    }
+    CHECK(rel(d.X, sum) <= 1e-10);
+    const MatrixXd B = rnd.matrix(n + 1, n + 1), C = rnd.matrix(n, n + 1);
+    const MatrixEquationSolution s = sylvester(A, B + (B.eigenvalues().real().cwiseAbs().maxCoeff() + 1.0) * MatrixXd::Identity(n + 1, n + 1), C);
+    CHECK(s.residual <= 1e-13);
+  }
+  // Singular: an eigenvalue at 0 (lambda + lambda = 0), on the unit circle for dlyap, shared by A and -B.
+  const MatrixXd A0 = (MatrixXd(2, 2) << 0, 1, 0, -1).finished();
+  CHECK(failure_of([&] { lyap(A0, MatrixXd::Identity(2, 2)); }) == ControlFailure::singular_equation);
+  CHECK(failure_of([&] { dlyap(-A0 + MatrixXd::Identity(2, 2), MatrixXd::Identity(2, 2)); }) == ControlFailure::singular_equation);
+  CHECK(failure_of([&] { sylvester(MatrixXd::Identity(2, 2), -MatrixXd::Identity(3, 3), MatrixXd::Ones(2, 3)); }) ==
+        ControlFailure::singular_equation);
+  CHECK(failure_of([&] { lyap(MatrixXd::Identity(2, 2), (MatrixXd(2, 2) << 1, 2, 3, 4).finished()); }) == ControlFailure::not_symmetric);
+  CHECK(failure_of([&] { lyap(MatrixXd::Identity(2, 3), MatrixXd::Identity(2, 2)); }) == ControlFailure::mis_sized);
+}
+
+TEST_CASE("lqe and dlqe: the duals of lqr and dlqr", "[control][kalman]") {
+  Random rnd(5);
+  for (int trial = 0; trial < 10; ++trial) {
+    const Eigen::Index n = 2 + trial % 5, p = 1 + trial % 2, w = 1 + trial % 3;
+    const MatrixXd A = rnd.matrix(n, n), C = rnd.matrix(p, n), G = rnd.matrix(n, w);
+    const MatrixXd Qn = rnd.spd(w), Rn = rnd.spd(p);
+    const StateSpace sys(A, MatrixXd::Zero(n, 1), C, MatrixXd::Zero(p, 1));
+    INFO("trial " << trial);
+    const EstimatorResult e = lqe(sys, G, Qn, Rn);
+    const LqrResult d = lqr(StateSpace(A.transpose(), C.transpose(), MatrixXd::Zero(0, n), MatrixXd::Zero(0, p)),
+                            G * Qn * G.transpose(), Rn);
+    CHECK(rel(e.L, d.K.transpose()) <= 1e-10);
+    CHECK(rel(e.L, (e.P * C.transpose()) * Rn.inverse()) <= 1e-9);
+    CHECK(stable(e.estimator_eigenvalues));
+    const MatrixXd Ad = A / (A.eigenvalues().cwiseAbs().maxCoeff() * 0.8);
+    const EstimatorResult k = dlqe(Ad, C, G, Qn, Rn);
+    CHECK(rel(k.L, Ad * k.P * C.transpose() * (C * k.P * C.transpose() + Rn).inverse()) <= 1e-9);
+    for (const cd& z : k.estimator_eigenvalues) CHECK(std::abs(z) < 1.0);
+  }
+  // Scalar discrete filter: x+ = a x + w, y = x + v: P = a^2 P - a^2 P^2 / (P + r) + q.
+  const double a = 0.9, q = 2.0, r = 0.5;
+  const EstimatorResult s = dlqe(MatrixXd::Constant(1, 1, a), MatrixXd::Ones(1, 1), MatrixXd(), MatrixXd::Constant(1, 1, q),
+                                 MatrixXd::Constant(1, 1, r));
+  const double P = s.P(0, 0);
+  CHECK(a * a * P - a * a * P * P / (P + r) + q == Approx(P).epsilon(1e-14));
+  // Not detectable: an unstable mode the output does not see.
+  const StateSpace hidden((MatrixXd(2, 2) << 1, 0, 0, -1).finished(), MatrixXd::Zero(2, 1), (MatrixXd(1, 2) << 0, 1).finished(),
+                          MatrixXd::Zero(1, 1));
+  try {
+    lqe(hidden, MatrixXd(), MatrixXd::Identity(2, 2), MatrixXd::Ones(1, 1));
+    FAIL("no error");
+  } catch (const ControlError& e) {
+    CHECK(e.reason() == ControlFailure::not_stabilizable);
+    CHECK(std::string(e.what()).find("(C, A) is not detectable") != std::string::npos);
+    CHECK(std::string(e.what()).rfind("lqe:", 0) == 0);
+  }
+  CHECK(failure_of([&] { lqe(hidden, MatrixXd(), MatrixXd::Identity(2, 2), -MatrixXd::Ones(1, 1)); }) ==
+        ControlFailure::not_positive_definite);
+}
+
+TEST_CASE("place: the cart pendulum agrees with python-control and Octave", "[control][place]") {
+  const PlacementResult p = place(with_states(cart_A(), cart_B()), {-2.0, -3.0, {-1.0, 2.0}, {-1.0, -2.0}});
+  const Eigen::RowVectorXd ref = (Eigen::RowVectorXd(4) << -1.2135333236250825, -1.5966910991375955, -48.111933323625216,
+                                  -8.4966910991376245).finished();
+  CHECK(rel(p.K, ref) <= 1e-12);
+  CHECK(p.max_error <= 1e-12);
+  CHECK(p.iterations == 0);
+}
+
+TEST_CASE("place: single- and multi-input, complex pairs, repeated poles, within the conditioning", "[control][place]") {
+  Random rnd(99);
+  int placed = 0;
+  for (int trial = 0; trial < 80; ++trial) {
+    const Eigen::Index n = 1 + trial % 8, m = 1 + trial % 3;
+    const MatrixXd A = rnd.matrix(n, n), B = rnd.matrix(n, m);
+    std::vector<cd> poles;
+    std::uniform_real_distribution<double> u(0.2, 3.0);
+    while (static_cast<Eigen::Index>(poles.size()) < n) {
+      const Eigen::Index left = n - static_cast<Eigen::Index>(poles.size());
+      if (left >= 2 && trial % 2) {
+        const cd z(-u(rnd.gen), u(rnd.gen));
+        poles.push_back(z);
+        poles.push_back(std::conj(z));
+      } else if (m >= 2 && left >= 2 && trial % 3 == 0) {
+        const double z = -u(rnd.gen);  // a double pole: m >= 2 allows it
+        poles.push_back(z);
+        poles.push_back(z);
+      } else {
+        poles.push_back(-u(rnd.gen));
+      }
+    }
+    INFO("trial " << trial << " n = " << n << " m = " << m);
+    const PlacementResult p = place(with_states(A, B), poles);
+    const double tol = 1e3 * static_cast<double>(n) * 2.2e-16 * p.eigenvector_condition * (A.norm() + (B * p.K).norm());
+    CHECK(p.max_error <= tol);
+    CHECK(p.eigenvector_condition >= 1.0);
+    // Real K, and the eigenvalues of A - B K are the poles.
+    const Eigen::VectorXcd ev = MatrixXd(A - B * p.K).eigenvalues();
+    for (const cd& z : poles) CHECK((ev.array() - z).abs().minCoeff() <= std::sqrt(tol) + tol);  // repeated poles split as sqrt
+    ++placed;
+  }
+  CHECK(placed == 80);
+}
+
+TEST_CASE("place: the robust method conditions the eigenvectors better than the first choice", "[control][place]") {
+  // Several inputs leave freedom in the eigenvectors; KNV uses it: the conditioning it reports is
+  // at most that of an arbitrary choice (a single-input-like gain through the first input).
+  Random rnd(3);
+  for (int trial = 0; trial < 10; ++trial) {
+    const MatrixXd A = rnd.matrix(5, 5), B = rnd.matrix(5, 2);
+    const std::vector<cd> poles{-1.0, -2.0, -3.0, {-1.0, 1.0}, {-1.0, -1.0}};
+    const PlacementResult multi = place(with_states(A, B), poles);
+    const PlacementResult single = place(with_states(A, MatrixXd(B.col(0))), poles);
+    CHECK(multi.eigenvector_condition <= single.eigenvector_condition * 1.0000001);
+    CHECK(multi.iterations >= 1);
+  }
+}
+
+TEST_CASE("place: refusals", "[control][place]") {
+  const StateSpace cart = with_states(cart_A(), cart_B());
+  CHECK(failure_of([&] { place(cart, {-1.0, -2.0, -3.0}); }) == ControlFailure::mis_sized);
+  CHECK(failure_of([&] { place(cart, {-1.0, -2.0, {-1.0, 2.0}, {-1.0, -3.0}}); }) == ControlFailure::invalid_poles);
+  CHECK(failure_of([&] { place(cart, {-1.0, -2.0, NAN, -3.0}); }) == ControlFailure::invalid_poles);
+  CHECK(failure_of([&] { place(cart, {-1.0, -1.0, -2.0, -3.0}); }) == ControlFailure::multiplicity_above_rank);
+  // An uncontrollable mode at -1: it must be among the poles, and then it stays.
+  const MatrixXd A = (MatrixXd(2, 2) << -1, 0, 0, 2).finished(), B = (MatrixXd(2, 1) << 0, 1).finished();
+  CHECK(failure_of([&] { place(with_states(A, B), {-3.0, -4.0}); }) == ControlFailure::uncontrollable_mode);
+  const PlacementResult p = place(with_states(A, B), {-1.0, -4.0});
+  CHECK(p.max_error <= 1e-12);
+  CHECK(p.K(0, 1) == Approx(6.0).epsilon(1e-13));
+  CHECK(std::abs(p.K(0, 0)) <= 1e-13);
+}
