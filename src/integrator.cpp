@@ -140,7 +140,7 @@ struct Integrator::Impl {
     double* out = SM_DATA_D(J);  // column-major nx x nx
     try {
       if (!self->evaluate_input(t, x)) return -1;
-      self->sys->jac(self->sys->context, x, self->u.data(), out);
+      self->sys->jac(self->sys->context, self->input_time(t), x, self->u.data(), out);
     } catch (...) {
       self->error = std::current_exception();
       return -1;

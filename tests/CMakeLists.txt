@@ -5,6 +5,7 @@ set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
 set(PLANTKIT_TESTS
   analysis_test
   cart_pendulum_test
+  closed_loop_test
   control_test
   dc_motor_test
   eigenvalues_test

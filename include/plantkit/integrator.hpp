@@ -136,14 +136,16 @@ namespace detail {
 /// The system as the integrator sees it: plain functions on double arrays and a context. The
 /// integrator evaluates the input first (u = input(t, x)) and checks it, then f(x, u).
 /// The functions may throw: the integrator catches at the C boundary, calls no user function
-/// again, and rethrows after CVODE returns. `jac` writes the column-major nx x nx matrix df/dx.
+/// again, and rethrows after CVODE returns. `jac` writes the column-major nx x nx Jacobian of
+/// x' = f(x, input(t, x)) with respect to x: df/dx, plus df/du du/dx when the input declares
+/// its state Jacobian (a state feedback), so that BDF's Newton iteration sees the closed loop.
 struct OdeSystem {
   int nx = 0;
   int nu = 0;
   void* context = nullptr;
   void (*input)(void* context, double t, const double* x, double* u) = nullptr;
   void (*rhs)(void* context, const double* x, const double* u, double* xdot) = nullptr;
-  void (*jac)(void* context, const double* x, const double* u, double* dfdx) = nullptr;
+  void (*jac)(void* context, double t, const double* x, const double* u, double* dfdx) = nullptr;
   /// Events: g_i(t, x) for i < events.size().
   void (*events)(void* context, double t, const double* x, double* g) = nullptr;
   std::vector<Direction> event_directions;

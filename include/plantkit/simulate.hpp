@@ -3,6 +3,7 @@
 /// Simulation of any Plant with CVODE: the template glue from a plant and an input to the
 /// compiled integrator (integrator.hpp, src/integrator.cpp).
 
+#include <concepts>
 #include <functional>
 #include <string>
 #include <type_traits>
@@ -74,6 +75,13 @@ auto constant_input(const typename P::Input& u) {
 /// not a multiple of dt). @throws std::invalid_argument unless dt > 0 and t_end > t0, finite.
 std::vector<double> output_times(double t0, double t_end, double dt);
 
+/// An input that declares its Jacobian du/dx (StateFeedback does): simulate() then gives BDF the
+/// exact closed-loop Jacobian df/dx + df/du du/dx instead of df/dx.
+template <class InputFn, class P>
+concept HasStateJacobian = requires(const InputFn& k, double t, const typename P::State& x) {
+  { k.state_jacobian(t, x) } -> std::convertible_to<Eigen::Matrix<double, P::nu, P::nx>>;
+};
+
 namespace detail {
 
 // The glue: plain functions that CVODE's callbacks reach through OdeSystem.
@@ -102,10 +110,18 @@ struct PlantSystem {
     Eigen::Map<State> out(xdot);
     out = s.plant->f(State(Eigen::Map<const State>(x)), Input(Eigen::Map<const Input>(u)));
   }
-  static void jac(void* c, const double* x, const double* u, double* J) {
+  static void jac(void* c, double t, const double* x, const double* u, double* J) {
     const auto& s = *static_cast<const PlantSystem*>(c);
     Eigen::Map<Eigen::Matrix<double, P::nx, P::nx>> out(J);  // column-major, as CVODE's dense matrix
-    out = s.plant->dfdx(State(Eigen::Map<const State>(x)), Input(Eigen::Map<const Input>(u)));
+    const State xs = Eigen::Map<const State>(x);
+    const Input us = Eigen::Map<const Input>(u);
+    if constexpr (HasStateJacobian<InputFn, P>) {
+      // The closed loop x' = f(x, k(t, x)): df/dx + df/du dk/dx.
+      out = s.plant->dfdx(xs, us) + s.plant->dfdu(xs, us) * s.input->state_jacobian(t, xs);
+    } else {
+      (void)t;
+      out = s.plant->dfdx(xs, us);
+    }
   }
   static void events_fn(void* c, double t, const double* x, double* g) {
     const auto& s = *static_cast<const PlantSystem*>(c);
