@@ -211,7 +211,7 @@ RiccatiSolution solve_riccati(const char* fn, bool discrete, const Eigen::Ref<co
       if (on) {
         return ControlError(ControlFailure::mode_on_boundary,
                             std::string(fn) + ": the Hamiltonian pencil has the eigenvalue " +
-                                format_short(detail::ldexp(lambda, 0)) + (discrete ? " on the unit circle" : " on the imaginary axis") +
+                                format_short(lambda) + (discrete ? " on the unit circle" : " on the imaginary axis") +
                                 ": a mode of A there is not weighted by Q (an unobservable mode of (Q, A)), so no stabilising solution exists");
       }
     }

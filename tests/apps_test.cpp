@@ -504,3 +504,116 @@ TEST_CASE("apps: an explicit operating point of the manipulator does not run the
   INFO("stderr: " << r.err);
   CHECK(r.rc == 0);
 }
+
+// ---- control design (issue 10) ----------------------------------------------------------------
+
+TEST_CASE("apps: lqr --format json is the library's LQR of the linearisation", "[apps][control]") {
+  const json j = run_json("plantkit-cart-pendulum", {"lqr", "--q", "10,1,10,1", "--r", "0.1", "--format", "json"});
+  for (const char* key : {"plant", "parameters", "states", "inputs", "x0", "u0", "equilibrium", "Q", "R", "N", "K", "S",
+                          "closed_loop_eigenvalues", "closed_loop_stability", "residual"}) {
+    CHECK(j.contains(key));
+  }
+  const plantkit::CartPendulum<> cart;
+  const auto model = plantkit::linearize(cart, plantkit::CartPendulum<>::State::Zero(), plantkit::CartPendulum<>::Input::Zero());
+  const plantkit::LqrResult r = plantkit::lqr(model, Eigen::Vector4d(10, 1, 10, 1).asDiagonal().toDenseMatrix(),
+                                              Eigen::MatrixXd::Constant(1, 1, 0.1));
+  for (int i = 0; i < 4; ++i) CHECK(j["K"][0][i].get<double>() == r.K(0, i));  // shortest round trip: bit for bit
+  CHECK(j["S"][2][2].get<double>() == r.S(2, 2));
+  CHECK(j["closed_loop_stability"] == "asymptotically_stable");
+  CHECK(j["closed_loop_eigenvalues"].size() == 4);
+  for (const auto& z : j["closed_loop_eigenvalues"]) CHECK(z["re"].get<double>() < 0);
+  CHECK(j["residual"].get<double>() <= 1e-14);
+  // A full matrix gives the same as its diagonal.
+  const json f = run_json("plantkit-cart-pendulum",
+                          {"lqr", "--q-matrix", "10,0,0,0;0,1,0,0;0,0,10,0;0,0,0,1", "--r-matrix", "0.1", "--format", "json"});
+  CHECK(f["K"] == j["K"]);
+}
+
+TEST_CASE("apps: place --format json places the poles", "[apps][control]") {
+  const json j = run_json("plantkit-manipulator", {"place", "--poles", "-4+3j,-4-3j", "--format", "json"});
+  CHECK(j["x0"][0].get<double>() == Approx(std::numbers::pi / 4));
+  REQUIRE(j["achieved_poles"].size() == 2);
+  CHECK(j["achieved_poles"][0]["re"].get<double>() == Approx(-4.0).epsilon(1e-12));
+  CHECK(std::abs(j["achieved_poles"][0]["im"].get<double>()) == Approx(3.0).epsilon(1e-12));
+  CHECK(j["max_pole_error"].get<double>() <= 1e-12);
+  CHECK(j["eigenvector_condition"].get<double>() >= 1.0);
+  CHECK(j["closed_loop_stability"] == "asymptotically_stable");
+}
+
+TEST_CASE("apps: simulate --controller catches the cart pendulum from 0.5 rad", "[apps][control][simulate]") {
+  for (const std::vector<std::string>& ctrl : {std::vector<std::string>{"--controller", "lqr", "--q", "10,1,10,1", "--r", "0.1"},
+                                               std::vector<std::string>{"--controller", "place", "--poles", "-2,-3,-1+2j,-1-2j"}}) {
+    std::vector<std::string> args{"simulate", "--x0", "0.5,0,0,0", "--t-end", "15", "--dt", "0.5", "--format", "json"};
+    args.insert(args.end(), ctrl.begin(), ctrl.end());
+    const json j = run_json("plantkit-cart-pendulum", args);
+    const auto& last = j["x"].back();
+    for (int i = 0; i < 4; ++i) CHECK(std::abs(last[i].get<double>()) <= 1e-3);
+  }
+  // --k: the gain as typed; limits hold.
+  const Run r = run("plantkit-cart-pendulum", {"simulate", "--x0", "0.1,0,0,0", "--t-end", "2", "--dt", "0.1", "--controller", "k",
+                                               "--k", "-54.6,-9.4,-10,-9.8", "--u-min", "-3", "--u-max", "3"});
+  REQUIRE(r.rc == 0);
+  std::istringstream in(r.out);
+  std::string line;
+  std::getline(in, line);
+  CHECK(line == "t,theta,theta_dot,x,x_dot,u");
+  while (std::getline(in, line)) CHECK(std::abs(std::stod(line.substr(line.rfind(',') + 1))) <= 3.0);
+}
+
+TEST_CASE("apps: roa classifies a grid and sums it up", "[apps][control][roa]") {
+  const Run r = run("plantkit-cart-pendulum", {"roa", "--controller", "lqr", "--q", "10,1,10,1", "--r", "0.1", "--grid",
+                                               "theta=-1.2:1.2:5,theta_dot=-3:3:3", "--t-end", "8", "--threads", "2"});
+  INFO(r.err);
+  REQUIRE(r.rc == 0);
+  std::istringstream in(r.out);
+  std::string line;
+  std::getline(in, line);
+  CHECK(line == "theta,theta_dot,x,x_dot,outcome,time");
+  int rows = 0;
+  while (std::getline(in, line) && line[0] != '#') ++rows;
+  CHECK(rows == 15);
+  CHECK(line.rfind("# ", 0) == 0);
+  CHECK(line.find("converged") != std::string::npos);
+  const json j = run_json("plantkit-cart-pendulum", {"roa", "--controller", "lqr", "--q", "10,1,10,1", "--r", "0.1", "--grid",
+                                                     "theta=-1.2:1.2:5,theta_dot=-3:3:3", "--t-end", "8", "--format", "json"});
+  CHECK(j["runs"].size() == 15);
+  CHECK(j["runs"][7]["outcome"] == "converged");  // the equilibrium itself
+  const auto& s = j["summary"];
+  CHECK(s["converged"].get<int>() + s["escaped"].get<int>() + s["undecided"].get<int>() == 15);
+  CHECK(s["fraction_converged"].get<double>() == Approx(s["converged"].get<double>() / 15.0));
+}
+
+TEST_CASE("apps: bad control input exits 2, no stabilising solution exits 1, one line each", "[apps][control][errors]") {
+  const std::vector<std::pair<std::vector<std::string>, std::string>> bad{
+      {{"lqr", "--q", "1,1,1", "--r", "1"}, "--q: 3 values, expected 4"},
+      {{"lqr", "--q-matrix", "1,2,0,0;3,4,0,0;0,0,1,0;0,0,0,1", "--r", "1"}, "Q is not symmetric"},
+      {{"lqr", "--q", "1,1,1,1", "--r", "-1"}, "R is not symmetric positive definite"},
+      {{"lqr", "--q", "-1,1,1,1", "--r", "1"}, "not positive semidefinite"},
+      {{"lqr", "--q", "1,1,1,1"}, "--r"},
+      {{"lqr", "--q", "1,1,1,1", "--r", "1", "--n", "1;1;1"}, "--n: 3 rows, expected 4"},
+      {{"place", "--poles", "-1,-1,-2,-3"}, "more than rank B = 1"},
+      {{"place", "--poles", "-1+2j,-1,-2,-3"}, "not closed under conjugation"},
+      {{"place", "--poles", "-1,-2,-3"}, "3 poles for 4 states"},
+      {{"place", "--poles", "-1,-2,-3,nan"}, "is not a finite number"},
+      {{"simulate", "--x0", "0,0,0,0", "--t-end", "1", "--controller", "place"}, "needs --poles"},
+      {{"simulate", "--x0", "0,0,0,0", "--t-end", "1", "--controller", "k", "--k", "1,2"}, "--k: row 0 has 2 entries"},
+      {{"simulate", "--x0", "0,0,0,0", "--t-end", "1", "--controller", "k", "--k", "1,2,3,4", "--u-min", "1", "--u-max", "0"}, "--u-min"},
+      {{"roa", "--controller", "lqr", "--q", "1,1,1,1", "--r", "1", "--grid", "phi=-1:1:3"}, "no state named 'phi'"},
+      {{"roa", "--controller", "lqr", "--q", "1,1,1,1", "--r", "1", "--grid", "theta=-1:1"}, "is not NAME=LOWER:UPPER:POINTS"},
+      {{"roa", "--controller", "lqr", "--q", "1,1,1,1", "--r", "1", "--grid", "theta=-1:1:3", "--bound", "theta=-1"}, "must be > 0"},
+  };
+  for (const auto& [args, message] : bad) {
+    const Run r = run("plantkit-cart-pendulum", args);
+    INFO(args[0] << " ... : " << r.err);
+    CHECK(r.rc == 2);
+    CHECK(r.out.empty());
+    CHECK(std::count(r.err.begin(), r.err.end(), '\n') == 1);
+    CHECK(r.err.find(message) != std::string::npos);
+  }
+  // Q = 0 leaves the cart's position mode (at 0) unweighted: no stabilising solution.
+  const Run r = run("plantkit-cart-pendulum", {"lqr", "--q", "0,0,0,0", "--r", "1"});
+  CHECK(r.rc == 1);
+  CHECK(r.out.empty());
+  CHECK(std::count(r.err.begin(), r.err.end(), '\n') == 1);
+  CHECK(r.err.find("imaginary axis") != std::string::npos);
+}

@@ -9,9 +9,13 @@
 #include <vector>
 
 #include "common/cli.hpp"
+#include "common/control_options.hpp"
 #include "common/operating_points.hpp"
 #include "common/report.hpp"
 #include "plantkit/analysis.hpp"
+#include "plantkit/control_design.hpp"
+#include "plantkit/controllers.hpp"
+#include "plantkit/region_of_attraction.hpp"
 #include "plantkit/linearize.hpp"
 #include "plantkit/simulate.hpp"
 #include "plantkit/version.hpp"
@@ -113,75 +117,318 @@ struct PlantAppSpec {
   bool theta_bar = false;   ///< offers --theta-bar (trim at rest at that angle)
 };
 
+/// The operating-point options as typed: --param, --x0/--u0 (or --x-op/--u-op for simulate,
+/// whose --x0 is the initial state) and --theta-bar.
+struct OperatingPointArgs {
+  std::vector<std::string> params;
+  std::string x0, u0, theta_bar;
+  CLI::Option *x0_opt = nullptr, *u0_opt = nullptr, *theta_opt = nullptr;
+};
+
+template <ParametrizedPlant P>
+void add_operating_point_options(CLI::App& sub, OperatingPointArgs& a, const PlantAppSpec& spec, bool with_params = true,
+                                 const std::string& x_flag = "--x0", const std::string& u_flag = "--u0") {
+  if (with_params) {
+    sub.add_option("--param", a.params, "set a parameter, NAME=VALUE (repeatable); names: " + parameter_names<typename P::Params>());
+  }
+  a.x0_opt = sub.add_option(x_flag, a.x0, "operating state, comma-separated: " + join(names(P::states)) + " (default: the exercise's)");
+  a.u0_opt = sub.add_option(u_flag, a.u0, "operating input, comma-separated: " + join(names(P::inputs)) + " (default 0 with " + x_flag + ")");
+  if (spec.theta_bar) {
+    a.theta_opt = sub.add_option("--theta-bar", a.theta_bar, "the operating point at rest at this angle [rad]; u0 is found by trim")
+                      ->excludes(a.x0_opt)
+                      ->excludes(a.u0_opt);
+  }
+}
+
+/// The operating point of the typed options: as given, or the exercise's (whose trim runs only
+/// when it is used).
+template <ParametrizedPlant P>
+OperatingPoint<P> operating_point(const P& plant, const OperatingPointArgs& a, const std::string& x_flag = "--x0",
+                                  const std::string& u_flag = "--u0") {
+  OperatingPoint<P> op;
+  const bool x0_given = a.x0_opt && a.x0_opt->count() > 0, u0_given = a.u0_opt && a.u0_opt->count() > 0;
+  if (x0_given || u0_given) {
+    op.x0 = x0_given ? typename P::State(parse_vector(a.x0, x_flag, P::nx, names(P::states))) : P::State::Zero();
+    op.u0 = u0_given ? typename P::Input(parse_vector(a.u0, u_flag, P::nu, names(P::inputs))) : P::Input::Zero();
+    op.how = "as given by " + x_flag + "/" + u_flag;
+    return op;
+  }
+  if constexpr (requires { manipulator_at_rest(plant, 0.0); }) {
+    if (a.theta_opt && a.theta_opt->count() > 0) return manipulator_at_rest(plant, parse_number(a.theta_bar, "--theta-bar"));
+  }
+  return exercise_point(plant);
+}
+
+/// What every model-based subcommand starts from: the parameters, the plant, the operating point
+/// and the linear model there (a warning on stderr if it is not an equilibrium).
+template <ParametrizedPlant P>
+struct ModelSetup {
+  typename P::Params parameters;
+  P plant;
+  OperatingPoint<P> op;
+  LinearModelOf<P> model;
+};
+
+template <ParametrizedPlant P>
+ModelSetup<P> model_setup(const std::vector<std::string>& params, const OperatingPointArgs& a, const std::string& program,
+                          const std::string& x_flag = "--x0", const std::string& u_flag = "--u0") {
+  const typename P::Params parameters = parse_parameters<typename P::Params>(params, P::name);
+  const P plant(parameters);
+  OperatingPoint<P> op = operating_point(plant, a, x_flag, u_flag);
+  const auto model = representable_linearization<P>(parameters, op.x0, op.u0, params);
+  if (!model.is_equilibrium()) {
+    std::cerr << program << ": warning: the operating point is not an equilibrium: max |f(x0, u0)| = "
+              << format_short(model.residual.cwiseAbs().maxCoeff()) << "; A, B describe an affine model\n";
+  }
+  return {parameters, plant, std::move(op), model};
+}
+
+/// The gain of the typed controller (lqr, place or k) for the model.
+template <ParametrizedPlant P>
+Eigen::MatrixXd controller_gain(const DesignArgs& d, const LinearModelOf<P>& model) {
+  if (d.controller == "k") {
+    if (!d.k_opt || d.k_opt->count() == 0) throw UsageError("--controller k needs --k (inputs x states)");
+    return parse_matrix(d.k, "--k", P::nu, P::nx);
+  }
+  if (d.controller == "place") {
+    if (!d.poles_opt || d.poles_opt->count() == 0) throw UsageError("--controller place needs --poles");
+    const auto poles = parse_poles(d.poles, "--poles");
+    return design([&] { return place(model, poles).K; });
+  }
+  const Weights w = parse_weights(d, P::nx, P::nu);
+  return design([&] { return lqr(model, w.Q, w.R, w.N).K; });
+}
+
+/// The header of every design report: plant, parameters, operating point.
+template <ParametrizedPlant P>
+Json design_json_head(const ModelSetup<P>& s) {
+  Json j;
+  j["plant"] = std::string(P::name);
+  j["parameters"] = parameters_json<P>(s.plant.params());
+  j["states"] = json_names(names(P::states));
+  j["inputs"] = json_names(names(P::inputs));
+  j["x0"] = json_vector(s.model.x0);
+  j["u0"] = json_vector(s.model.u0);
+  j["equilibrium"] = s.model.is_equilibrium();
+  return j;
+}
+
+template <ParametrizedPlant P>
+std::string design_text_head(const ModelSetup<P>& s, const std::string& what) {
+  std::string out = std::string(P::name) + ": " + what + " about the operating point " + s.op.how + "\n";
+  out += "  x0 = [" + text_values(s.model.x0, infos(P::states)) + "]\n";
+  out += "  u0 = [" + text_values(s.model.u0, infos(P::inputs)) + "]\n";
+  return out;
+}
+
+template <ParametrizedPlant P>
+std::string gain_text(const Eigen::MatrixXd& K) {
+  return text_matrix("K (u = u0 - K (x - x0))", K, labels(P::inputs), labels(P::states));
+}
+
+/// `lqr`: K, S, the closed loop and the Riccati residual.
+template <ParametrizedPlant P>
+std::string lqr_report(const ModelSetup<P>& s, const Weights& w, bool json) {
+  const LqrResult r = design([&] { return lqr(s.model, w.Q, w.R, w.N); });
+  const StabilityReport cl = stability(Eigen::MatrixXd(s.model.A - s.model.B * r.K));
+  if (json) {
+    Json j = design_json_head(s);
+    j["Q"] = json_matrix(w.Q);
+    j["R"] = json_matrix(w.R);
+    j["N"] = json_matrix(w.N);
+    j["K"] = json_matrix(r.K);
+    j["S"] = json_matrix(r.S);
+    j["closed_loop_eigenvalues"] = json_complex(cl.eigenvalues);
+    j["closed_loop_stability"] = std::string(to_string(cl.verdict));
+    j["residual"] = r.residual;
+    require_finite(j);
+    return j.dump(2) + "\n";
+  }
+  std::string out = design_text_head(s, "LQR");
+  out += text_matrix("Q", w.Q, labels(P::states), labels(P::states));
+  out += text_matrix("R", w.R, labels(P::inputs), labels(P::inputs));
+  if (!w.N.isZero()) out += text_matrix("N", w.N, labels(P::states), labels(P::inputs));
+  out += gain_text<P>(r.K);
+  out += text_matrix("S (cost dx' S dx)", r.S, labels(P::states), labels(P::states));
+  out += text_stability(cl, "A - B K");
+  out += "Riccati residual (relative): " + format_short(r.residual, 3) + "\n";
+  return out;
+}
+
+/// `place`: K, the poles achieved and their conditioning.
+template <ParametrizedPlant P>
+std::string place_report(const ModelSetup<P>& s, const std::vector<std::complex<double>>& poles, bool json) {
+  const PlacementResult r = design([&] { return place(s.model, poles); });
+  const StabilityReport cl = stability(Eigen::MatrixXd(s.model.A - s.model.B * r.K));
+  if (json) {
+    Json j = design_json_head(s);
+    j["requested_poles"] = json_complex(r.requested);
+    j["K"] = json_matrix(r.K);
+    j["achieved_poles"] = json_complex(r.achieved);
+    j["max_pole_error"] = r.max_error;
+    j["eigenvector_condition"] = r.eigenvector_condition;
+    j["closed_loop_stability"] = std::string(to_string(cl.verdict));
+    require_finite(j);
+    return j.dump(2) + "\n";
+  }
+  std::string out = design_text_head(s, "pole placement");
+  out += gain_text<P>(r.K);
+  out += "poles requested: ";
+  for (Eigen::Index i = 0; i < r.requested.size(); ++i) out += (i ? ", " : "") + format_short(r.requested(i));
+  out += "\npoles achieved:  ";
+  for (Eigen::Index i = 0; i < r.achieved.size(); ++i) out += (i ? ", " : "") + format_short(r.achieved(i), 10);
+  out += "\nmax |achieved - requested| = " + format_short(r.max_error, 3) + ", eigenvector condition number " +
+         format_short(r.eigenvector_condition, 4) + "\n";
+  out += "closed-loop stability: " + std::string(to_string(cl.verdict)) + "\n";
+  return out;
+}
+
+/// `roa`: one CSV row (or JSON object) per initial state, and the counts.
+template <ParametrizedPlant P>
+std::string roa_report(const ModelSetup<P>& s, const RegionOfAttraction<P::nx>& r, const RoaOptions& o, bool json) {
+  const auto summary = [&] {
+    Json j;
+    j["points"] = r.points.size();
+    j["converged"] = r.converged;
+    j["escaped"] = r.escaped;
+    j["undecided"] = r.undecided;
+    j["fraction_converged"] = r.fraction();
+    return j;
+  };
+  if (json) {
+    Json j = design_json_head(s);
+    j["t_end"] = o.t_end;
+    j["tolerance"] = o.tolerance;
+    Json bounds = Json::array();
+    for (double b : o.bounds) bounds.push_back(std::isfinite(b) ? Json(b) : Json(nullptr));
+    j["bounds"] = bounds;
+    Json pts = Json::array();
+    for (const auto& p : r.points) {
+      pts.push_back(Json{{"x0", json_vector(p.x0)}, {"outcome", std::string(to_string(p.outcome))}, {"time", p.time}});
+    }
+    j["runs"] = pts;
+    j["summary"] = summary();
+    require_finite(j);
+    return j.dump(2) + "\n";
+  }
+  std::string out = join(names(P::states)) + ",outcome,time\n";
+  for (const auto& p : r.points) {
+    for (int i = 0; i < P::nx; ++i) out += format_double(p.x0(i) + 0.0) + ",";
+    out += std::string(to_string(p.outcome)) + "," + format_double(p.time) + "\n";
+  }
+  out += "# " + std::to_string(r.converged) + " of " + std::to_string(r.points.size()) + " converged (" +
+         format_short(100.0 * r.fraction(), 4) + " %), " + std::to_string(r.escaped) + " escaped, " +
+         std::to_string(r.undecided) + " undecided\n";
+  return out;
+}
+
 template <ParametrizedPlant P>
 int plant_main(int argc, char** argv, const PlantAppSpec& spec) {
   CLI::App app{spec.description, spec.program};
   app.set_version_flag("--version", version_line());
   app.require_subcommand(1);
+  const std::string state_names = join(names(P::states)), input_names = join(names(P::inputs));
 
-  std::vector<std::string> params;
-  std::string x0_text, u0_text, theta_bar_text, format = "text";
+  OperatingPointArgs lin_args;
+  std::string format = "text";
   CLI::App* lin = app.add_subcommand("linearize", "linearise at an operating point and analyse A");
-  lin->add_option("--param", params, "set a parameter, NAME=VALUE (repeatable); names: " +
-                                         parameter_names<typename P::Params>());
-  CLI::Option* ox = lin->add_option("--x0", x0_text, "operating state, comma-separated: " +
-                                                         join(names(P::states)));
-  CLI::Option* ou = lin->add_option("--u0", u0_text, "operating input, comma-separated: " +
-                                                         join(names(P::inputs)) + " (default 0 with --x0)");
-  CLI::Option* otheta = nullptr;
-  if (spec.theta_bar) {
-    otheta = lin->add_option("--theta-bar", theta_bar_text,
-                    "linearise at rest at this angle [rad]; u0 is found by trim")
-        ->excludes(ox)
-        ->excludes(ou);
-  }
+  add_operating_point_options<P>(*lin, lin_args, spec);
   add_format_option(*lin, format, {"text", "json"});
 
+  OperatingPointArgs lqr_args;
+  DesignArgs lqr_design;
+  std::string lqr_format = "text";
+  CLI::App* lqr_cmd = app.add_subcommand("lqr", "linear-quadratic regulator about an operating point: K, S, the closed loop");
+  add_operating_point_options<P>(*lqr_cmd, lqr_args, spec);
+  add_lqr_options(*lqr_cmd, lqr_design, state_names, input_names);
+  add_format_option(*lqr_cmd, lqr_format, {"text", "json"});
+
+  OperatingPointArgs place_args;
+  DesignArgs place_design;
+  std::string place_format = "text";
+  CLI::App* place_cmd = app.add_subcommand("place", "pole placement about an operating point: K and the poles achieved");
+  add_operating_point_options<P>(*place_cmd, place_args, spec);
+  add_place_options(*place_cmd, place_design);
+  place_design.poles_opt->required();
+  add_format_option(*place_cmd, place_format, {"text", "json"});
+
   SimulateArgs sim_args;
-  CLI::App* sim = add_simulate_command(app, sim_args, names(P::states), names(P::inputs),
-                                       parameter_names<typename P::Params>());
+  CLI::App* sim = add_simulate_command(app, sim_args, names(P::states), names(P::inputs), parameter_names<typename P::Params>());
+  OperatingPointArgs sim_op;
+  DesignArgs sim_design;
+  add_operating_point_options<P>(*sim, sim_op, spec, false, "--x-op", "--u-op");
+  add_controller_options(*sim, sim_design, state_names, input_names);
+  sim_design.controller_opt->excludes(sim_args.u_option);
+  std::string u_min, u_max;
+  CLI::Option* u_min_opt = sim->add_option("--u-min", u_min, "lower input limits of the controller, comma-separated: " + input_names)
+                               ->needs(sim_design.controller_opt);
+  CLI::Option* u_max_opt = sim->add_option("--u-max", u_max, "upper input limits of the controller, comma-separated: " + input_names)
+                               ->needs(sim_design.controller_opt);
+
+  OperatingPointArgs roa_op;
+  DesignArgs roa_design;
+  RoaArgs roa_args;
+  CLI::App* roa_cmd = app.add_subcommand("roa", "region of attraction of the nonlinear closed loop over a grid of initial states");
+  add_operating_point_options<P>(*roa_cmd, roa_op, spec);
+  add_controller_options(*roa_cmd, roa_design, state_names, input_names);
+  add_roa_options(*roa_cmd, roa_args, state_names);
+  add_format_option(*roa_cmd, roa_args.format, {"csv", "json"});
 
   return run_program(app, argc, argv, [&]() -> std::string {
     if (sim->parsed()) {
       // Every option is read and checked before anything is computed.
-      const P plant(parse_parameters<typename P::Params>(sim_args.params, P::name));
+      const typename P::Params parameters = parse_parameters<typename P::Params>(sim_args.params, P::name);
+      const P plant(parameters);
       const typename P::State x0 = parse_vector(sim_args.x0, "--x0", P::nx, names(P::states));
-      typename P::Input u = P::Input::Zero();
-      if (sim_args.u_option->count() > 0) u = parse_vector(sim_args.u, "--u", P::nu, names(P::inputs));
       SimulationSetup setup = simulation_setup(sim_args);
       setup.options.progress = terminal_progress(spec.program + " simulate");
-      const Trajectory tr = simulate(plant, x0, constant_input<P>(u), setup.times, setup.options);
-      return setup.csv ? trajectory_csv(tr, names(P::states), names(P::inputs)) : trajectory_json(tr).dump(2) + "\n";
-    }
-    const typename P::Params parameters = parse_parameters<typename P::Params>(params, P::name);
-    const P plant(parameters);
-    // The operating point: as given, or the exercise's (whose trim runs only when it is used).
-    OperatingPoint<P> op;
-    const bool x0_given = ox->count() > 0, u0_given = ou->count() > 0;
-    if (x0_given || u0_given) {
-      op.x0 = x0_given ? typename P::State(parse_vector(x0_text, "--x0", P::nx, names(P::states))) : P::State::Zero();
-      op.u0 = u0_given ? typename P::Input(parse_vector(u0_text, "--u0", P::nu, names(P::inputs))) : P::Input::Zero();
-      op.how = "as given by --x0/--u0";
-    } else if constexpr (requires { manipulator_at_rest(plant, 0.0); }) {
-      if (otheta && otheta->count() > 0) {
-        const double theta_bar = parse_number(theta_bar_text, "--theta-bar");
-        op = manipulator_at_rest(plant, theta_bar);
-      } else {
-        op = exercise_point(plant);
+      const auto output = [&](const Trajectory& tr) {
+        return setup.csv ? trajectory_csv(tr, names(P::states), names(P::inputs)) : trajectory_json(tr).dump(2) + "\n";
+      };
+      if (sim_design.controller_opt->count() > 0) {
+        const ModelSetup<P> ms = model_setup<P>(sim_args.params, sim_op, spec.program, "--x-op", "--u-op");
+        StateFeedback<P> feedback(controller_gain<P>(sim_design, ms.model), ms.model);
+        if (u_min_opt->count() > 0 || u_max_opt->count() > 0) {
+          typename P::Input lo = P::Input::Constant(-std::numeric_limits<double>::infinity());
+          typename P::Input hi = P::Input::Constant(std::numeric_limits<double>::infinity());
+          if (u_min_opt->count() > 0) lo = parse_vector(u_min, "--u-min", P::nu, names(P::inputs));
+          if (u_max_opt->count() > 0) hi = parse_vector(u_max, "--u-max", P::nu, names(P::inputs));
+          if (!(lo.array() <= hi.array()).all()) throw UsageError("--u-min must not exceed --u-max");
+          feedback.with_limits(lo, hi);
+        }
+        return output(simulate(plant, x0, feedback, setup.times, setup.options));
       }
-    } else {
-      op = exercise_point(plant);
+      typename P::Input u = P::Input::Zero();
+      if (sim_args.u_option->count() > 0) u = parse_vector(sim_args.u, "--u", P::nu, names(P::inputs));
+      return output(simulate(plant, x0, constant_input<P>(u), setup.times, setup.options));
     }
-    const auto model = representable_linearization<P>(parameters, op.x0, op.u0, params);
-    const Analysis analysis = analyze(model);
-    const std::string out = format == "json" ? linearization_json(plant, model, analysis).dump(2) + "\n"
-                                             : std::string(P::name) + ": linearisation " + op.how + "\n" +
-                                                   linearization_text(plant, model, analysis);
-    if (!model.is_equilibrium()) {
-      std::cerr << spec.program << ": warning: the operating point is not an equilibrium: max |f(x0, u0)| = "
-                << format_short(model.residual.cwiseAbs().maxCoeff()) << "; A, B describe an affine model\n";
+    if (lqr_cmd->parsed()) {
+      const ModelSetup<P> ms = model_setup<P>(lqr_args.params, lqr_args, spec.program);
+      return lqr_report(ms, parse_weights(lqr_design, P::nx, P::nu), lqr_format == "json");
     }
-    return out;
+    if (place_cmd->parsed()) {
+      const ModelSetup<P> ms = model_setup<P>(place_args.params, place_args, spec.program);
+      return place_report(ms, parse_poles(place_design.poles, "--poles"), place_format == "json");
+    }
+    if (roa_cmd->parsed()) {
+      const ModelSetup<P> ms = model_setup<P>(roa_op.params, roa_op, spec.program);
+      RoaOptions o = parse_roa(roa_args, names(P::states), ms.model.x0);
+      const StateFeedback<P> feedback(controller_gain<P>(roa_design, ms.model), ms.model);
+      o.progress = terminal_count_progress(spec.program + " roa");
+      RegionOfAttraction<P::nx> r = [&] {
+        try {
+          return region_of_attraction(ms.plant, ms.model.x0, feedback, o);
+        } catch (const std::invalid_argument& e) {
+          throw UsageError(e.what());
+        }
+      }();
+      return roa_report(ms, r, o, roa_args.format == "json");
+    }
+    const ModelSetup<P> ms = model_setup<P>(lin_args.params, lin_args, spec.program);
+    const Analysis analysis = analyze(ms.model);
+    return format == "json" ? linearization_json(ms.plant, ms.model, analysis).dump(2) + "\n"
+                            : std::string(P::name) + ": linearisation " + ms.op.how + "\n" +
+                                  linearization_text(ms.plant, ms.model, analysis);
   });
 }
 

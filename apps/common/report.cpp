@@ -218,8 +218,8 @@ Json json_structure_tests(const Analysis& a) {
   return j;
 }
 
-std::string text_stability(const StabilityReport& s) {
-  std::string out = "eigenvalues of A:";
+std::string text_stability(const StabilityReport& s, std::string_view matrix) {
+  std::string out = "eigenvalues of " + std::string(matrix) + ":";
   for (Eigen::Index i = 0; i < s.eigenvalues.size(); ++i) out += (i ? ", " : " ") + format_short(s.eigenvalues(i));
   out += "\nstability: " + std::string(to_string(s.verdict)) + ": " + s.reason + "\n";
   return out;

@@ -37,7 +37,7 @@ std::string text_matrix(std::string_view title, const Eigen::Ref<const Eigen::Ma
                         const std::vector<std::string>& col_labels);
 
 /// The eigenvalues and the stability verdict with its reason, as text.
-std::string text_stability(const StabilityReport& s);
+std::string text_stability(const StabilityReport& s, std::string_view matrix = "A");
 
 /// Names of one channel for reports: "theta/u", and an optional exercise name ("F1").
 struct ChannelNames {

@@ -64,11 +64,17 @@ struct RoaOptions {
   double dwell = 1.0;   ///< time the state must stay within tolerance to count as converged [s]
   /// Converged: |x_i - xeq_i| <= tolerance_i for every state (one value: every state; empty: 1e-3).
   std::vector<double> tolerance;
-  /// Escaped: |x_i - xeq_i| > bound_i for some state (one value per state; empty: none, only a
-  /// blow-up escapes).
+  /// Escaped: |x_i - xeq_i| > bound_i for some state (one value per state, infinite = none;
+  /// empty: none, only a blow-up escapes). The run stops there (an event; not with dopri5).
   std::vector<double> bounds;
   unsigned threads = 0;  ///< 0: std::thread::hardware_concurrency()
-  SimulationOptions simulation;  ///< per run (its progress callback is not used)
+  /// Per run (its progress callback is not used). A run that spends a limit is undecided; the
+  /// default step limit of a run is 10^5 here (an escaping closed loop can become violent).
+  SimulationOptions simulation = [] {
+    SimulationOptions o;
+    o.max_total_steps = 100'000;
+    return o;
+  }();
   /// Called now and then with (runs done, runs in all) from a worker thread, serialised; false cancels
   /// the sweep (the runs not started are undecided).
   std::function<bool(std::size_t, std::size_t)> progress;
@@ -222,6 +228,22 @@ RegionOfAttraction<P::nx> region_of_attraction(const P& plant, const typename P:
     }
   };
 
+  // A run stops as soon as it leaves the bounds (an event), so that an escaping run costs no
+  // more than the time it takes to escape.
+  std::vector<Event<P>> events;
+  const bool bounded = std::any_of(bound.begin(), bound.end(), [](double b) { return std::isfinite(b); });
+  if (bounded && sim.method != Method::dopri5) {
+    events.push_back({[&bound, &x_eq](double, const typename P::State& x) {
+                        double margin = std::numeric_limits<double>::max();
+                        for (int i = 0; i < P::nx; ++i) {
+                          const double b = bound[static_cast<std::size_t>(i)];
+                          if (std::isfinite(b)) margin = std::min(margin, b - std::abs(x(i) - x_eq(i)));
+                        }
+                        return margin;
+                      },
+                      Direction::falling, EventAction::stop, "escape"});
+  }
+
   std::atomic<std::size_t> next{0}, done{0};
   std::atomic<bool> stop{false};
   std::mutex mutex;  // serialises progress and the first exception
@@ -237,8 +259,13 @@ RegionOfAttraction<P::nx> region_of_attraction(const P& plant, const typename P:
       RoaPoint<P::nx>& pt = result.points[k];
       pt.x0 = starts[k];
       try {
-        const Trajectory tr = simulator.run(starts[k], controller, times);
-        classify(tr, !tr.stopped_by_event, pt);
+        const Trajectory tr = simulator.run(starts[k], controller, times, events);
+        if (tr.stopped_by_event) {
+          pt.outcome = Outcome::escaped;
+          pt.time = tr.events.back().t;
+        } else {
+          classify(tr, true, pt);
+        }
       } catch (const SimulationError& e) {
         classify(e.trajectory(), false, pt);
         if (pt.outcome != Outcome::escaped && e.flag() == "STATE_NOT_FINITE") {
