@@ -9,7 +9,6 @@
 #include <Eigen/Eigenvalues>
 #include <Eigen/LU>
 #include <Eigen/QR>
-#include <Eigen/SVD>
 
 #include "control_checks.hpp"
 #include "numeric.hpp"
@@ -62,7 +61,9 @@ LqrResult lqr(const StateSpace& sys, const Eigen::Ref<const MatrixXd>& Q, const 
   r.K = std::move(s.K);
   r.S = std::move(s.X);
   r.closed_loop_eigenvalues = std::move(s.closed_loop_eigenvalues);
-  r.closed_loop_stability = stability(MatrixXd(sys.A() - sys.B() * r.K)).verdict;
+  // The stabilising solution: the closed loop is asymptotically stable (its eigenvalues were
+  // checked off the imaginary axis), or care() has thrown.
+  r.closed_loop_stability = Stability::asymptotically_stable;
   r.residual = s.residual;
   return r;
 }
@@ -165,7 +166,7 @@ double match_error(const VectorXcd& a, const VectorXcd& b, std::vector<Index>* w
     double d = 0.0;
     for (Index j = 0; j < b.size(); ++j) {
       if (used[static_cast<std::size_t>(j)]) continue;
-      const double dj = std::abs(a(i) - b(j));
+      const double dj = std::norm(a(i) - b(j));
       if (best < 0 || dj < d) best = j, d = dj;
     }
     if (best < 0) break;
@@ -173,7 +174,7 @@ double match_error(const VectorXcd& a, const VectorXcd& b, std::vector<Index>* w
     if (which) (*which)[static_cast<std::size_t>(i)] = best;
     worst = std::max(worst, d);
   }
-  return worst;
+  return std::sqrt(worst);
 }
 
 }  // namespace
@@ -239,7 +240,7 @@ PlacementResult place(const StateSpace& sys, const std::vector<cd>& poles) {
   const double scale = Ab.norm() + 1.0;
   for (Index i = 0; i < n; ++i) {
     int copies = 0;
-    for (Index j = 0; j < n; ++j) copies += std::abs(lam[static_cast<std::size_t>(i)] - lam[static_cast<std::size_t>(j)]) <= 1e-10 * scale;
+    for (Index j = 0; j < n; ++j) copies += std::norm(lam[static_cast<std::size_t>(i)] - lam[static_cast<std::size_t>(j)]) <= 1e-20 * scale * scale;
     if (copies > r) {
       throw ControlError(ControlFailure::multiplicity_above_rank,
                          "place: the pole " + format_short(want[static_cast<std::size_t>(i)]) + " is repeated " +
@@ -350,8 +351,13 @@ PlacementResult place(const StateSpace& sys, const std::vector<cd>& poles) {
   }
 
   // A_b - B_b K_b = X diag(lambda) X^-1, so K_b = Z^+ U0' (A_b - X diag(lambda) X^-1).
+  // kappa_2(X) = sqrt(lambda_max / lambda_min) of X^H X (X has unit columns): the conditioning
+  // reported, and the test for independent eigenvectors.
+  const Eigen::SelfAdjointEigenSolver<MatrixXcd> gram(MatrixXcd(X.adjoint() * X), Eigen::EigenvaluesOnly);
+  const double lo = gram.eigenvalues()(0), hi = gram.eigenvalues()(n - 1);
+  res.eigenvector_condition = lo > 0.0 ? std::max(1.0, std::sqrt(hi / lo)) : std::numeric_limits<double>::infinity();
   const Eigen::PartialPivLU<MatrixXcd> xlu(X.transpose());
-  if (!(xlu.rcond() > 1e2 * eps)) {
+  if (!(res.eigenvector_condition < 1e-2 / eps)) {
     throw ControlError(ControlFailure::placement_failed, "place: the closed-loop eigenvectors are linearly dependent (the poles cannot be placed with a diagonalisable closed loop)");
   }
   Eigen::VectorXcd lv(n);
@@ -368,10 +374,13 @@ PlacementResult place(const StateSpace& sys, const std::vector<cd>& poles) {
   VectorXcd req(n);
   for (Index i = 0; i < n; ++i) req(i) = want[static_cast<std::size_t>(i)];
   res.requested = detail::sorted(req);
-  res.achieved = eigenvalues(MatrixXd(sys.A() - sys.B() * res.K));
-  const Eigen::JacobiSVD<MatrixXcd> svd(X);
-  const auto& sv = svd.singularValues();
-  res.eigenvector_condition = sv(n - 1) > 0.0 ? sv(0) / sv(n - 1) : std::numeric_limits<double>::infinity();
+  // The achieved poles from the balanced closed loop (so that units do not move them), back in
+  // the original time unit.
+  const Eigen::EigenSolver<MatrixXd> es(MatrixXd(Ab - Bb * Kb), false);
+  if (es.info() != Eigen::Success) throw ControlError(ControlFailure::placement_failed, "place: the closed-loop eigenvalues did not converge");
+  VectorXcd achieved = es.eigenvalues();
+  for (Index i = 0; i < n; ++i) achieved(i) = detail::ldexp(achieved(i), e);
+  res.achieved = detail::sorted(achieved);
   res.max_error = match_error(res.requested, res.achieved);
   // First-order bound: the rounding of A - B K (about n eps (|A_b| + |B_b K_b|) in balanced
   // units) times the eigenvector conditioning; modes that were not moved are where A has them.

@@ -22,6 +22,7 @@ void check(lapack_int info, const char* routine) {
 lapack_logical in_left_half_plane(const double* ar, const double* /*ai*/, const double* b) {
   return (*ar < 0.0 && *b > 0.0) || (*ar > 0.0 && *b < 0.0);
 }
+lapack_logical real_part_negative(const double* wr, const double* /*wi*/) { return *wr < 0.0; }
 lapack_logical in_unit_disc(const double* ar, const double* ai, const double* b) {
   return std::hypot(*ar, *ai) < std::abs(*b);
 }
@@ -151,6 +152,23 @@ LapackOrderedQz lapack_ordered_qz(Eigen::MatrixXd H, Eigen::MatrixXd J, Region r
   q.selected = static_cast<int>(sdim);
   q.Z = rscale.asDiagonal() * q.Z;
   return q;
+}
+
+LapackOrderedSchur lapack_ordered_schur(Eigen::MatrixXd A) {
+  const lapack_int n = to_int(A.rows());
+  LapackOrderedSchur s;
+  s.wr.resize(n);
+  s.wi.resize(n);
+  s.U = Eigen::MatrixXd::Identity(n, n);
+  if (n == 0) return s;
+  lapack_int sdim = 0;
+  const lapack_int info = LAPACKE_dgees(LAPACK_COL_MAJOR, 'V', 'S', &real_part_negative, n, A.data(), n, &sdim,
+                                        s.wr.data(), s.wi.data(), s.U.data(), n);
+  if (info < 0) check(info, "dgees");
+  if (info > 0 && info <= n) throw std::runtime_error("dgees: the QR iteration did not converge");
+  s.reordering_unstable = info > n;
+  s.selected = static_cast<int>(sdim);
+  return s;
 }
 
 }  // namespace plantkit::detail

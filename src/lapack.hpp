@@ -78,4 +78,13 @@ struct LapackOrderedQz {
 };
 LapackOrderedQz lapack_ordered_qz(Eigen::MatrixXd H, Eigen::MatrixXd J, Region region);
 
+/// dgees with the eigenvalues in the open left half-plane ordered first: A = U T U^T.
+struct LapackOrderedSchur {
+  Eigen::MatrixXd U;
+  Eigen::VectorXd wr, wi;              ///< eigenvalues in Schur order
+  int selected = 0;                    ///< sdim
+  bool reordering_unstable = false;    ///< dgees INFO = n + 1 or n + 2
+};
+LapackOrderedSchur lapack_ordered_schur(Eigen::MatrixXd A);
+
 }  // namespace plantkit::detail

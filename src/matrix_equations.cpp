@@ -1,6 +1,7 @@
 #include "plantkit/matrix_equations.hpp"
 
 #include <algorithm>
+#include <limits>
 #include <cmath>
 #include <complex>
 #include <string>
@@ -87,35 +88,44 @@ void require_symmetric(const char* fn, const char* name, const Eigen::Ref<const 
   }
 }
 
-double smallest_eigenvalue_ratio(const MatrixXd& S, double* largest) {
-  if (S.size() == 0) return 1.0;
-  const Eigen::SelfAdjointEigenSolver<MatrixXd> es(S, Eigen::EigenvaluesOnly);
-  const auto& ev = es.eigenvalues();
-  const double top = std::max(std::abs(ev(0)), std::abs(ev(ev.size() - 1)));
-  if (largest) *largest = top;
-  return top == 0.0 ? 0.0 : ev(0) / top;
+namespace {
+
+double smallest_eigenvalue(const MatrixXd& S) {
+  return S.size() == 0 ? 0.0 : Eigen::SelfAdjointEigenSolver<MatrixXd>(S, Eigen::EigenvaluesOnly).eigenvalues()(0);
 }
+
+}  // namespace
 
 void require_weights(const char* fn, const char* qname, const char* rname, const char* nname, const MatrixXd& Q,
                      const MatrixXd& R, const MatrixXd& N) {
   require_symmetric(fn, qname, Q);
   require_symmetric(fn, rname, R);
+  // Definiteness from pivoted LDL' factorisations (cheap; the eigenvalue solve only names a failure):
+  // R > 0 when every pivot exceeds 100 m eps times the largest; [Q N; N' R] >= 0 when none is
+  // below -1e-10 times the largest.
   const MatrixXd Rs = 0.5 * (R + R.transpose());
-  if (!(smallest_eigenvalue_ratio(Rs, nullptr) > 1e2 * eps * static_cast<double>(R.rows()))) {
+  const Eigen::LDLT<MatrixXd> rl(Rs);
+  const Eigen::VectorXd rd = rl.vectorD();
+  const double rtop = rd.cwiseAbs().maxCoeff();
+  if (!(rl.info() == Eigen::Success && rd.minCoeff() > 1e2 * eps * static_cast<double>(R.rows()) * rtop)) {
     throw ControlError(ControlFailure::not_positive_definite,
                        std::string(fn) + ": " + rname + " is not symmetric positive definite (its smallest eigenvalue is " +
-                           format_short(Eigen::SelfAdjointEigenSolver<MatrixXd>(Rs, Eigen::EigenvaluesOnly).eigenvalues()(0)) +
-                           ")");
+                           format_short(smallest_eigenvalue(Rs)) + ")");
   }
   const Index n = Q.rows(), m = R.rows();
   MatrixXd W(n + m, n + m);
   W << Q, N, N.transpose(), R;
   W = 0.5 * (W + W.transpose()).eval();
-  if (smallest_eigenvalue_ratio(W, nullptr) < -1e-10) {
-    const double lo = Eigen::SelfAdjointEigenSolver<MatrixXd>(W, Eigen::EigenvaluesOnly).eigenvalues()(0);
-    throw ControlError(ControlFailure::not_positive_semidefinite,
-                       std::string(fn) + ": [" + qname + " " + nname + "; " + nname + "' " + rname +
-                           "] is not positive semidefinite (its smallest eigenvalue is " + format_short(lo) + ")");
+  const Eigen::LDLT<MatrixXd> wl(W);
+  const Eigen::VectorXd wd = wl.vectorD();
+  if (!(wl.info() == Eigen::Success && wd.minCoeff() >= -1e-10 * wd.cwiseAbs().maxCoeff())) {
+    const double lo = smallest_eigenvalue(W);
+    const double top = std::max(std::abs(lo), Eigen::SelfAdjointEigenSolver<MatrixXd>(W, Eigen::EigenvaluesOnly).eigenvalues().cwiseAbs().maxCoeff());
+    if (lo < -1e-10 * top) {
+      throw ControlError(ControlFailure::not_positive_semidefinite,
+                         std::string(fn) + ": [" + qname + " " + nname + "; " + nname + "' " + rname +
+                             "] is not positive semidefinite (its smallest eigenvalue is " + format_short(lo) + ")");
+    }
   }
 }
 
@@ -170,66 +180,93 @@ RiccatiSolution solve_riccati(const char* fn, bool discrete, const Eigen::Ref<co
   detail::ldexp_in_place(Rb, ce);
   detail::ldexp_in_place(Nb, ce);
 
-  // The extended pencil (H, J) of order 2n + m, compressed to order 2n by the orthogonal
-  // complement of its last block column [B; -N; R] (which removes the m infinite eigenvalues).
-  const Index s = 2 * n + m;
-  MatrixXd H = MatrixXd::Zero(s, s), J = MatrixXd::Zero(s, s);
-  H.topLeftCorner(n, n) = Ab;
-  H.topRightCorner(n, m) = Bb;
-  H.block(n, 0, n, n) = -Qb;
-  H.block(n, 2 * n, n, m) = -Nb;
-  H.block(2 * n, 0, m, n) = Nb.transpose();
-  H.bottomRightCorner(m, m) = Rb;
-  J.topLeftCorner(n, n).setIdentity();
-  if (discrete) {
-    H.block(n, n, n, n).setIdentity();
-    J.block(n, n, n, n) = Ab.transpose();
-    J.block(2 * n, n, m, n) = -Bb.transpose();
+  // The stable invariant (deflating) subspace, 2n x n, and the 2n eigenvalues in the order of
+  // the Schur form, the selected (stable) ones first.
+  MatrixXd Z;
+  VectorXcd lambda(2 * n);
+  int selected = 0;
+  bool reordering_unstable = false;
+  const Eigen::LDLT<MatrixXd> rfac(Rb);
+  const Eigen::VectorXd rd = rfac.vectorD().cwiseAbs();
+  if (!discrete && rd.minCoeff() >= 1e-6 * rd.maxCoeff()) {
+    // R well conditioned: the Hamiltonian [A^ -G; -Q^ -A^'] with A^ = A - B R^-1 N', G = B R^-1 B',
+    // Q^ = Q - N R^-1 N' (Laub's Schur method), ordered real Schur form (dgees): a third of the
+    // work of QZ on the pencil, and as accurate when R is well conditioned.
+    const MatrixXd RiBt = rfac.solve(Bb.transpose()), RiNt = rfac.solve(Nb.transpose());
+    MatrixXd H(2 * n, 2 * n);
+    H.topLeftCorner(n, n) = Ab - Bb * RiNt;
+    H.topRightCorner(n, n) = -(Bb * RiBt);
+    H.bottomLeftCorner(n, n) = -(Qb - Nb * RiNt);
+    H.bottomRightCorner(n, n) = -H.topLeftCorner(n, n).transpose();
+    const detail::LapackOrderedSchur sch = detail::lapack_ordered_schur(std::move(H));
+    Z = sch.U;
+    for (Index i = 0; i < 2 * n; ++i) lambda(i) = cd(sch.wr(i), sch.wi(i));
+    selected = sch.selected;
+    reordering_unstable = sch.reordering_unstable;
   } else {
-    H.block(n, n, n, n) = -Ab.transpose();
-    H.block(2 * n, n, m, n) = Bb.transpose();
-    J.block(n, n, n, n).setIdentity();
+    // The extended pencil (H, J) of order 2n + m, compressed to order 2n by the orthogonal
+    // complement of its last block column [B; -N; R] (which removes the m infinite eigenvalues):
+    // no inverse of R is formed.
+    const Index s = 2 * n + m;
+    MatrixXd H = MatrixXd::Zero(s, s), J = MatrixXd::Zero(s, s);
+    H.topLeftCorner(n, n) = Ab;
+    H.topRightCorner(n, m) = Bb;
+    H.block(n, 0, n, n) = -Qb;
+    H.block(n, 2 * n, n, m) = -Nb;
+    H.block(2 * n, 0, m, n) = Nb.transpose();
+    H.bottomRightCorner(m, m) = Rb;
+    J.topLeftCorner(n, n).setIdentity();
+    if (discrete) {
+      H.block(n, n, n, n).setIdentity();
+      J.block(n, n, n, n) = Ab.transpose();
+      J.block(2 * n, n, m, n) = -Bb.transpose();
+    } else {
+      H.block(n, n, n, n) = -Ab.transpose();
+      H.block(2 * n, n, m, n) = Bb.transpose();
+      J.block(n, n, n, n).setIdentity();
+    }
+    const Eigen::HouseholderQR<MatrixXd> qr(H.rightCols(m));
+    const MatrixXd W = (qr.householderQ() * MatrixXd::Identity(s, s)).rightCols(2 * n);
+    const detail::LapackOrderedQz qz =
+        detail::lapack_ordered_qz(W.transpose() * H.leftCols(2 * n), W.transpose() * J.leftCols(2 * n),
+                                  discrete ? detail::Region::open_unit_disc : detail::Region::open_left_half_plane);
+    Z = qz.Z;
+    for (Index i = 0; i < 2 * n; ++i) {
+      const double b = qz.beta(i);
+      lambda(i) = b == 0.0 ? cd(std::numeric_limits<double>::infinity(), 0.0) : cd(qz.alphar(i) / b, qz.alphai(i) / b);
+    }
+    selected = qz.selected;
+    reordering_unstable = qz.reordering_unstable;
   }
-  const Eigen::HouseholderQR<MatrixXd> qr(H.rightCols(m));
-  const MatrixXd W = (qr.householderQ() * MatrixXd::Identity(s, s)).rightCols(2 * n);
-  const detail::LapackOrderedQz qz =
-      detail::lapack_ordered_qz(W.transpose() * H.leftCols(2 * n), W.transpose() * J.leftCols(2 * n),
-                                discrete ? detail::Region::open_unit_disc : detail::Region::open_left_half_plane);
 
   // The stable subspace [U1; U2] gives Xb = U2 U1^-1.
+  const double scale = Ab.norm();
+  const auto on_boundary = [&](cd z) {
+    if (!detail::is_finite(z)) return false;
+    return discrete ? std::abs(std::abs(z) - 1.0) <= 1e-7 * std::max(1.0, std::abs(z))
+                    : std::abs(z.real()) <= 1e-7 * (std::abs(z) + scale);
+  };
   const auto fail = [&](const std::string& why) -> ControlError {
     const Structure st = stabilizability(StateSpace(A, B, MatrixXd::Zero(0, n), MatrixXd::Zero(0, m)));
     if (!st.holds) return ControlError(ControlFailure::not_stabilizable, std::string(fn) + ": (A, B) is not stabilizable: " + st.reason);
     // A generalised eigenvalue on the boundary: a mode that the weight does not see.
-    const double scale = Ab.norm();
     for (Index i = 0; i < 2 * n; ++i) {
-      const double b = qz.beta(i);
-      if (b == 0.0) continue;
-      const cd lambda(qz.alphar(i) / b, qz.alphai(i) / b);
-      const bool on = discrete ? std::abs(std::abs(lambda) - 1.0) <= 1e-7 * std::max(1.0, std::abs(lambda))
-                               : std::abs(lambda.real()) <= 1e-7 * (std::abs(lambda) + scale);
-      if (on) {
+      if (on_boundary(lambda(i))) {
         return ControlError(ControlFailure::mode_on_boundary,
-                            std::string(fn) + ": the Hamiltonian pencil has the eigenvalue " +
-                                format_short(lambda) + (discrete ? " on the unit circle" : " on the imaginary axis") +
+                            std::string(fn) + ": the Hamiltonian pencil has the eigenvalue " + format_short(lambda(i)) +
+                                (discrete ? " on the unit circle" : " on the imaginary axis") +
                                 ": a mode of A there is not weighted by Q (an unobservable mode of (Q, A)), so no stabilising solution exists");
       }
     }
     return ControlError(ControlFailure::no_stabilizing_solution, std::string(fn) + ": no stabilising solution: " + why);
   };
-  if (qz.selected != n || qz.reordering_unstable) {
-    throw fail("the pencil has " + std::to_string(qz.selected) + " stable eigenvalues, not " + std::to_string(n));
+  if (selected != n || reordering_unstable) {
+    throw fail("the pencil has " + std::to_string(selected) + " stable eigenvalues, not " + std::to_string(n));
   }
   // A boundary eigenvalue counted as stable by rounding is no better.
-  for (Index i = 0; i < 2 * n; ++i) {
-    const double b = qz.beta(i);
-    if (b == 0.0) continue;
-    const cd lambda(qz.alphar(i) / b, qz.alphai(i) / b);
-    const bool on = discrete ? std::abs(std::abs(lambda) - 1.0) <= 1e-7 * std::max(1.0, std::abs(lambda))
-                             : std::abs(lambda.real()) <= 1e-7 * (std::abs(lambda) + Ab.norm());
-    if (on) throw fail("an eigenvalue of the pencil is on the boundary");
-  }
-  const MatrixXd U1 = qz.Z.topLeftCorner(n, n), U2 = qz.Z.block(n, 0, n, n);
+  for (Index i = 0; i < 2 * n; ++i)
+    if (on_boundary(lambda(i))) throw fail("an eigenvalue of the pencil is on the boundary");
+  const MatrixXd U1 = Z.topLeftCorner(n, n), U2 = Z.block(n, 0, n, n);
   const Eigen::PartialPivLU<MatrixXd> lu(U1.transpose());
   if (!(lu.rcond() > 1e2 * eps)) {
     throw fail("the stable deflating subspace is not a graph (U1 singular, rcond " + format_short(lu.rcond()) + ")");
@@ -287,14 +324,9 @@ RiccatiSolution solve_riccati(const char* fn, bool discrete, const Eigen::Ref<co
   sol.K = tu.asDiagonal() * Kb * tx.cwiseInverse().asDiagonal();
   if (!sol.X.allFinite() || !sol.K.allFinite()) throw fail("the solution overflows");
 
-  const MatrixXd Acl = A - B * sol.K;
-  sol.closed_loop_eigenvalues = eigenvalues(Acl);  // balanced, so that units do not move them
-  for (Index i = 0; i < n; ++i) {
-    const cd z = sol.closed_loop_eigenvalues(i);
-    if (discrete ? !(std::abs(z) < 1.0) : !(z.real() < 0.0)) {
-      throw fail("A - B K has the eigenvalue " + format_short(z) + (discrete ? ", not inside the unit circle" : ", not in the left half-plane"));
-    }
-  }
+  // The closed-loop eigenvalues: the stable eigenvalues of the pencil (those of A - B K, computed
+  // in balanced units, so that units do not move them), checked above to be off the boundary.
+  sol.closed_loop_eigenvalues = detail::sorted(lambda.head(n));
 
   // The residual, relative to the terms of the equation, in the original units.
   const MatrixXd& X = sol.X;

@@ -166,6 +166,8 @@ void add_roa_options(CLI::App& app, RoaArgs& a, const std::string& states) {
       ->capture_default_str();
   app.add_option("--bound", a.bounds, "escaped: |x_i - x0_i| > bound, NAME=VALUE (repeatable; default 10 times the half-width of each gridded state's range)");
   app.add_option("--threads", a.threads, "worker threads, 0 = one per core")->capture_default_str();
+  app.add_option("--time-limit", a.time_limit, "wall-clock limit of the sweep [s], 0 = none (the runs not done are undecided)")
+      ->capture_default_str();
 }
 
 RoaOptions parse_roa(const RoaArgs& a, const std::vector<std::string_view>& states, const Eigen::VectorXd& x_eq) {
@@ -176,9 +178,14 @@ RoaOptions parse_roa(const RoaArgs& a, const std::vector<std::string_view>& stat
     if (!(v >= 0 && v <= hi && v == std::floor(v))) throw UsageError(std::string(what) + ": must be a whole number in [0, " + format_short(hi) + "]");
     return v;
   };
-  o.samples = static_cast<std::size_t>(whole(a.samples, "--samples", 1e8));
+  o.samples = static_cast<std::size_t>(whole(a.samples, "--samples", 1e6));
+  double points = 1;
+  for (const StateRange& r : o.ranges) points *= r.points;
+  if (o.samples == 0 && points > 1e6) throw UsageError("--grid: " + format_short(points) + " points; at most 10^6 (one output row each)");
   o.seed = static_cast<unsigned>(whole(a.seed, "--seed", 4294967295.0));
   o.threads = static_cast<unsigned>(whole(a.threads, "--threads", 1024));
+  o.time_limit = parse_number(a.time_limit, "--time-limit");
+  if (!(o.time_limit >= 0)) throw UsageError("--time-limit: must be >= 0");
   o.t_end = parse_number(a.t_end, "--t-end");
   o.dt = parse_number(a.dt, "--dt");
   o.dwell = parse_number(a.dwell, "--dwell");

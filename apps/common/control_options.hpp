@@ -68,7 +68,7 @@ auto design(F&& f) {
 /// The roa figures as typed.
 struct RoaArgs {
   std::string grid, samples = "0", seed = "1", t_end = "10", dt = "0.01", dwell = "1", tolerance = "1e-3", threads = "0",
-              format = "csv";
+              time_limit = "0", format = "csv";
   std::vector<std::string> bounds;
   CLI::Option *samples_opt = nullptr;
 };

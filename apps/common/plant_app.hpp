@@ -293,6 +293,7 @@ std::string roa_report(const ModelSetup<P>& s, const RegionOfAttraction<P::nx>& 
     j["escaped"] = r.escaped;
     j["undecided"] = r.undecided;
     j["fraction_converged"] = r.fraction();
+    j["stopped_by_time_limit"] = r.cancelled;
     return j;
   };
   if (json) {
@@ -318,7 +319,7 @@ std::string roa_report(const ModelSetup<P>& s, const RegionOfAttraction<P::nx>& 
   }
   out += "# " + std::to_string(r.converged) + " of " + std::to_string(r.points.size()) + " converged (" +
          format_short(100.0 * r.fraction(), 4) + " %), " + std::to_string(r.escaped) + " escaped, " +
-         std::to_string(r.undecided) + " undecided\n";
+         std::to_string(r.undecided) + " undecided" + (r.cancelled ? " (the sweep stopped at --time-limit)" : "") + "\n";
   return out;
 }
 

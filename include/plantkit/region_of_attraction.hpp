@@ -7,6 +7,7 @@
 
 #include <algorithm>
 #include <atomic>
+#include <chrono>
 #include <cmath>
 #include <cstddef>
 #include <exception>
@@ -68,6 +69,9 @@ struct RoaOptions {
   /// empty: none, only a blow-up escapes). The run stops there (an event; not with dopri5).
   std::vector<double> bounds;
   unsigned threads = 0;  ///< 0: std::thread::hardware_concurrency()
+  /// Wall-clock seconds for the whole sweep, 0 = none: when spent, the runs not started are
+  /// undecided and `cancelled` is set (each run also gets it as its own time limit).
+  double time_limit = 0.0;
   /// Per run (its progress callback is not used). A run that spends a limit is undecided; the
   /// default step limit of a run is 10^5 here (an escaping closed loop can become violent).
   SimulationOptions simulation = [] {
@@ -202,6 +206,13 @@ RegionOfAttraction<P::nx> region_of_attraction(const P& plant, const typename P:
   result.points.resize(starts.size());
   SimulationOptions sim = opt.simulation;
   sim.progress = nullptr;
+  if (!(opt.time_limit >= 0.0)) throw std::invalid_argument("region_of_attraction: time_limit must be >= 0");
+  if (opt.time_limit > 0.0 && (sim.time_limit == 0.0 || sim.time_limit > opt.time_limit)) sim.time_limit = opt.time_limit;
+  const auto started = std::chrono::steady_clock::now();
+  const auto out_of_time = [&] {
+    return opt.time_limit > 0.0 &&
+           std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count() > opt.time_limit;
+  };
 
   // Which of x_eq's neighbourhoods a state is in.
   const auto inside = [&](const auto& x, const std::vector<double>& lim) {
@@ -254,6 +265,10 @@ RegionOfAttraction<P::nx> region_of_attraction(const P& plant, const typename P:
     Simulator<P> simulator(plant, sim);
     for (;;) {
       if (stop.load(std::memory_order_relaxed)) return;
+      if (out_of_time()) {
+        stop = true;
+        return;
+      }
       const std::size_t k = next.fetch_add(1);
       if (k >= total) return;
       RoaPoint<P::nx>& pt = result.points[k];

@@ -6,6 +6,7 @@
 #include <fcntl.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cstddef>
 #include <cstdint>
 #include <iostream>
@@ -50,10 +51,17 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
       ++i;  // drop it and its value
       continue;
     }
-    simulate = simulate || args[i] == "simulate";
+    simulate = simulate || args[i] == "simulate" || args[i] == "roa";
     argv_strings.push_back(args[i]);
   }
-  if (simulate) argv_strings.insert(argv_strings.end(), {"--max-steps", "20000", "--time-limit", "5"});
+  if (simulate) {
+    const bool roa = std::find(argv_strings.begin(), argv_strings.end(), "roa") != argv_strings.end();
+    if (roa) {
+      argv_strings.insert(argv_strings.end(), {"--time-limit", "2", "--threads", "1"});
+    } else {
+      argv_strings.insert(argv_strings.end(), {"--max-steps", "20000", "--time-limit", "5"});
+    }
+  }
   std::vector<char*> argv;
   for (auto& s : argv_strings) argv.push_back(s.data());
   argv.push_back(nullptr);
