@@ -42,6 +42,7 @@ const char* to_string(ControlFailure f) {
     case ControlFailure::multiplicity_above_rank: return "multiplicity_above_rank";
     case ControlFailure::uncontrollable_mode: return "uncontrollable_mode";
     case ControlFailure::placement_failed: return "placement_failed";
+    case ControlFailure::not_stable: return "not_stable";
   }
   return "unknown";
 }
@@ -421,6 +422,54 @@ LyapunovSolution lyap(const Eigen::Ref<const MatrixXd>& A, const Eigen::Ref<cons
   const MatrixXd AX = A * sol.X;
   sol.residual = lyapunov_residual(AX + AX.transpose() + Q, 2.0 * fro(AX) + fro(Q));
   return sol;
+}
+
+LyapunovFactor lyap_cholesky(const Eigen::Ref<const MatrixXd>& A, const Eigen::Ref<const MatrixXd>& B) {
+  const char* fn = "lyap_cholesky";
+  const Index n = A.rows();
+  detail::require_shape(fn, "A", A, n, n);
+  detail::require_shape(fn, "B", B, n, B.cols());
+  const detail::LapackComplexSchur s = detail::lapack_complex_schur(A);
+  for (Index k = 0; k < n; ++k) {
+    if (!(s.T(k, k).real() < 0.0)) {
+      throw ControlError(ControlFailure::not_stable, std::string(fn) + ": A has the eigenvalue " + format_short(s.T(k, k)) +
+                                                         ", not in the open left half-plane: the solution has no Cholesky factor");
+    }
+  }
+  // T Y + Y T^H + C C^H = 0 with Y = U U^H, C = Q^H B. With T = [T1 t; 0 tau], U = [U1 u; 0 nu],
+  // C = [C1; beta]: nu = |beta| / sqrt(-2 Re tau), (T1 + conj(tau) I) u = -t nu - C1 beta^H / nu,
+  // and the leading part is the same equation with C1 - u beta / nu.
+  MatrixXcd C = s.U.adjoint() * B.cast<cd>();
+  MatrixXcd U = MatrixXcd::Zero(n, n);
+  for (Index k = n - 1; k >= 0; --k) {
+    const cd tau = s.T(k, k);
+    const Eigen::RowVectorXcd beta = C.row(k);
+    const double alpha = beta.norm();
+    const double nu = alpha / std::sqrt(-2.0 * tau.real());
+    U(k, k) = nu;
+    if (k == 0 || nu == 0.0) continue;
+    MatrixXcd M = s.T.topLeftCorner(k, k);
+    M.diagonal().array() += std::conj(tau);
+    const Eigen::VectorXcd rhs = -s.T.col(k).head(k) * nu - C.topRows(k) * beta.adjoint() / nu;
+    const Eigen::VectorXcd u = M.triangularView<Eigen::Upper>().solve(rhs);
+    U.col(k).head(k) = u;
+    C.topRows(k) -= u * beta / nu;
+  }
+  // X = (Q U)(Q U)^H = R^H R with (Q U)^H = Z R: R is the real Cholesky factor up to the phases of
+  // its rows (X is real), which are removed.
+  const MatrixXcd W = (s.U * U).adjoint();
+  const Eigen::HouseholderQR<MatrixXcd> qr(W);
+  MatrixXcd R = qr.matrixQR().triangularView<Eigen::Upper>();
+  for (Index i = 0; i < n; ++i) {
+    const cd d = R(i, i);
+    if (std::abs(d) > 0.0) R.row(i) *= std::conj(d) / std::abs(d);
+  }
+  LyapunovFactor f;
+  f.L = R.real().transpose();
+  if (!f.L.allFinite()) throw_singular(fn, "the factor overflows");
+  const MatrixXd X = f.L * f.L.transpose(), AX = A * X, BB = B * B.transpose();
+  f.residual = lyapunov_residual(AX + AX.transpose() + BB, 2.0 * fro(AX) + fro(BB));
+  return f;
 }
 
 LyapunovSolution dlyap(const Eigen::Ref<const MatrixXd>& A, const Eigen::Ref<const MatrixXd>& Q) {

@@ -280,6 +280,32 @@ TEST_CASE("lyap, dlyap, sylvester: closed forms, residuals and singular equation
   CHECK(failure_of([&] { lyap(MatrixXd::Identity(2, 3), MatrixXd::Identity(2, 2)); }) == ControlFailure::mis_sized);
 }
 
+TEST_CASE("lyap_cholesky: Hammarling's factor is the Cholesky factor of lyap's solution", "[control][lyapunov]") {
+  // Scalar: 2 a x + b^2 = 0, x = b^2 / (-2 a), L = |b| / sqrt(-2 a).
+  CHECK(lyap_cholesky(MatrixXd::Constant(1, 1, -2.0), MatrixXd::Constant(1, 1, 3.0)).L(0, 0) == Approx(1.5).epsilon(1e-15));
+  Random rnd(17);
+  for (int trial = 0; trial < 30; ++trial) {
+    const Eigen::Index n = 1 + trial % 9, m = 1 + trial % 3;
+    MatrixXd A = rnd.matrix(n, n);
+    A -= (A.eigenvalues().real().maxCoeff() + 0.3) * MatrixXd::Identity(n, n);
+    const MatrixXd B = rnd.matrix(n, m);
+    INFO("trial " << trial);
+    const LyapunovFactor f = lyap_cholesky(A, B);
+    CHECK(f.residual <= 1e-12);
+    CHECK(f.L.isLowerTriangular(1e-12 * f.L.norm()));
+    for (Eigen::Index i = 0; i < n; ++i) CHECK(f.L(i, i) >= -1e-14 * f.L.norm());
+    const LyapunovSolution x = lyap(A, B * B.transpose());
+    CHECK(rel(f.L * f.L.transpose(), x.X) <= 1e-10);
+  }
+  // A Gramian of a nearly uncontrollable pair: the factor keeps its tiny singular value.
+  const MatrixXd A = (MatrixXd(2, 2) << -1, 0, 0, -2).finished();
+  const MatrixXd B = (MatrixXd(2, 1) << 1, 1e-9).finished();
+  const LyapunovFactor f = lyap_cholesky(A, B);
+  // X = [1/2, e/3; e/3, e^2/4]: L22 = e sqrt(1/4 - 2/9) = e/6, below the rounding of X11.
+  CHECK(std::abs(f.L(1, 1)) == Approx(1e-9 / 6).epsilon(1e-6));
+  CHECK(failure_of([&] { lyap_cholesky(-A, B); }) == ControlFailure::not_stable);
+}
+
 TEST_CASE("lqe and dlqe: the duals of lqr and dlqr", "[control][kalman]") {
   Random rnd(5);
   for (int trial = 0; trial < 10; ++trial) {

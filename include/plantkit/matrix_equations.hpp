@@ -30,6 +30,7 @@ enum class ControlFailure {
   multiplicity_above_rank,  ///< a pole repeated more often than rank B
   uncontrollable_mode,      ///< an uncontrollable mode of A is not among the requested poles
   placement_failed,         ///< the placed poles are not the requested ones to working accuracy
+  not_stable,               ///< A is not asymptotically stable (lyap_cholesky needs it)
 };
 
 /// "not_stabilizable", ... (the JSON spelling).
@@ -76,6 +77,20 @@ struct LyapunovSolution {
 /// @throws ControlError: mis_sized, not_finite, not_symmetric (Q), singular_equation (two
 ///         eigenvalues of A add up to 0 to working precision, e.g. one on the imaginary axis).
 LyapunovSolution lyap(const Eigen::Ref<const Eigen::MatrixXd>& A, const Eigen::Ref<const Eigen::MatrixXd>& Q);
+
+/// A Cholesky factor of a Lyapunov solution: X = L L', L lower triangular.
+struct LyapunovFactor {
+  Eigen::MatrixXd L;
+  double residual = 0.0;  ///< relative residual of A X + X A' + B B' = 0 at X = L L'
+};
+
+/// The Cholesky factor of the solution of A X + X A' + B B' = 0 for a stable A (a
+/// controllability Gramian's square root, as balanced truncation wants), by Hammarling's method:
+/// on the complex Schur form A = Q T Q^H, the triangular factor U of Q^H X Q = U U^H is found
+/// column by column from the last, without forming X (so that its small eigenvalues keep their
+/// relative accuracy), then L from a QR factorisation of (Q U)^H.
+/// @throws ControlError: mis_sized, not_finite, not_stable (an eigenvalue of A with Re >= 0).
+LyapunovFactor lyap_cholesky(const Eigen::Ref<const Eigen::MatrixXd>& A, const Eigen::Ref<const Eigen::MatrixXd>& B);
 
 /// Discrete Lyapunov (Stein) equation A X A' - X + Q = 0 (MATLAB's dlyap(A, Q)), Q symmetric.
 /// Bartels-Stewart on the complex Schur form of A (zgees), one triangular solve per column.

@@ -16,6 +16,7 @@
 #include <Eigen/Core>
 
 #include "plantkit/analysis.hpp"
+#include "plantkit/matrix_equations.hpp"
 #include "plantkit/integrator.hpp"
 #include "plantkit/trim.hpp"
 
@@ -133,6 +134,8 @@ void documented_errors_only(const Body& body) {
   } catch (const plantkit::SimulationError& e) {
     check(e.trajectory());
     require_finite(e.time(), "SimulationError::time");
+    if (std::string(e.what()).find('\n') != std::string::npos) fail("multi-line message");
+  } catch (const plantkit::ControlError& e) {
     if (std::string(e.what()).find('\n') != std::string::npos) fail("multi-line message");
   } catch (const plantkit::TrimError&) {
   } catch (const std::invalid_argument&) {

@@ -1,11 +1,14 @@
 // The analysis of arbitrary state-space systems: any shape up to 8 states, 3 inputs and 3
-// outputs, any entries (zeros, extreme magnitudes, Inf, NaN). Oracle: finite results,
-// documented exceptions only.
+// outputs, any entries (zeros, extreme magnitudes, Inf, NaN), and the control design on them (lqr,
+// dlqr, place, lyap, dlyap). Oracle: finite results, documented exceptions only.
 
 #include <cstddef>
+#include <complex>
 #include <cstdint>
+#include <vector>
 
 #include "fuzz_common.hpp"
+#include "plantkit/control_design.hpp"
 #include "plantkit/zeros.hpp"
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
@@ -27,6 +30,29 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
     const auto z = plantkit::zeros(sys);
     fuzz::require_finite(z.invariant, "invariant zeros");
     fuzz::require_finite(z.transmission, "transmission zeros");
+  });
+  // Control design on the same system: Q = C'C + I (positive definite), R = I, real poles.
+  const Eigen::MatrixXd Q = C.transpose() * C + Eigen::MatrixXd::Identity(n, n), R = Eigen::MatrixXd::Identity(m, m);
+  fuzz::documented_errors_only([&] {
+    const plantkit::LqrResult r = plantkit::lqr(plantkit::StateSpace(A, B, C, D), Q, R);
+    fuzz::require_finite(r.K, "lqr K");
+    fuzz::require_finite(r.S, "lqr S");
+    fuzz::require_finite(r.closed_loop_eigenvalues, "lqr closed-loop eigenvalues");
+  });
+  fuzz::documented_errors_only([&] {
+    const plantkit::LqrResult r = plantkit::dlqr(A, B, Q, R);
+    fuzz::require_finite(r.K, "dlqr K");
+  });
+  fuzz::documented_errors_only([&] {
+    std::vector<std::complex<double>> poles;
+    for (int i = 0; i < n; ++i) poles.emplace_back(-1.0 - i, 0.0);
+    const plantkit::PlacementResult r = plantkit::place(plantkit::StateSpace(A, B, C, D), poles);
+    fuzz::require_finite(r.K, "place K");
+    fuzz::require_finite(r.achieved, "placed poles");
+  });
+  fuzz::documented_errors_only([&] {
+    fuzz::require_finite(plantkit::lyap(A, Eigen::MatrixXd::Identity(n, n)).X, "lyap X");
+    fuzz::require_finite(plantkit::dlyap(A, Eigen::MatrixXd::Identity(n, n)).X, "dlyap X");
   });
   return 0;
 }
