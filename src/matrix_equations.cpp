@@ -149,6 +149,12 @@ using detail::eps;
 
 double fro(const MatrixXd& M) { return M.size() ? M.norm() : 0.0; }
 
+// The balanced problem does not fit in double precision (LAPACK refuses Inf and NaN).
+[[noreturn]] void throw_overflow(const char* fn) {
+  throw ControlError(ControlFailure::not_finite,
+                     std::string(fn) + ": the problem overflows in double precision (an entry of its balanced pencil is beyond 1.8e308)");
+}
+
 // The Riccati problem of care() and dare(): the checks, the balancing, the pencil and the
 // diagnosis of a failure are the same, the pencil's second matrix and the region differ.
 RiccatiSolution solve_riccati(const char* fn, bool discrete, const Eigen::Ref<const MatrixXd>& A,
@@ -199,6 +205,7 @@ RiccatiSolution solve_riccati(const char* fn, bool discrete, const Eigen::Ref<co
     H.topRightCorner(n, n) = -(Bb * RiBt);
     H.bottomLeftCorner(n, n) = -(Qb - Nb * RiNt);
     H.bottomRightCorner(n, n) = -H.topLeftCorner(n, n).transpose();
+    if (!H.allFinite()) throw_overflow(fn);
     const detail::LapackOrderedSchur sch = detail::lapack_ordered_schur(std::move(H));
     Z = sch.U;
     for (Index i = 0; i < 2 * n; ++i) lambda(i) = cd(sch.wr(i), sch.wi(i));
@@ -228,9 +235,10 @@ RiccatiSolution solve_riccati(const char* fn, bool discrete, const Eigen::Ref<co
     }
     const Eigen::HouseholderQR<MatrixXd> qr(H.rightCols(m));
     const MatrixXd W = (qr.householderQ() * MatrixXd::Identity(s, s)).rightCols(2 * n);
-    const detail::LapackOrderedQz qz =
-        detail::lapack_ordered_qz(W.transpose() * H.leftCols(2 * n), W.transpose() * J.leftCols(2 * n),
-                                  discrete ? detail::Region::open_unit_disc : detail::Region::open_left_half_plane);
+    MatrixXd Hc = W.transpose() * H.leftCols(2 * n), Jc = W.transpose() * J.leftCols(2 * n);
+    if (!Hc.allFinite() || !Jc.allFinite()) throw_overflow(fn);
+    const detail::LapackOrderedQz qz = detail::lapack_ordered_qz(
+        std::move(Hc), std::move(Jc), discrete ? detail::Region::open_unit_disc : detail::Region::open_left_half_plane);
     Z = qz.Z;
     for (Index i = 0; i < 2 * n; ++i) {
       const double b = qz.beta(i);
@@ -385,6 +393,7 @@ MatrixEquationSolution sylvester(const Eigen::Ref<const MatrixXd>& A, const Eige
       }
     }
   MatrixXd Y = sa.U.transpose() * C * sb.U;
+  if (!Y.allFinite()) throw_singular(fn, "the transformed right-hand side overflows");
   const detail::TrsylResult t = detail::lapack_trsyl('N', 'N', 1, sa.T, sb.T, Y);
   if (t.perturbed) throw_singular(fn, "A and -B have nearly equal eigenvalues");
   MatrixEquationSolution sol;
@@ -414,6 +423,7 @@ LyapunovSolution lyap(const Eigen::Ref<const MatrixXd>& A, const Eigen::Ref<cons
       }
     }
   MatrixXd Y = -(s.U.transpose() * Q * s.U);
+  if (!Y.allFinite()) throw_singular(fn, "the transformed right-hand side overflows");
   const detail::TrsylResult t = detail::lapack_trsyl('N', 'T', 1, s.T, s.T, Y);
   if (t.perturbed) throw_singular(fn, "two eigenvalues of A nearly add up to 0");
   MatrixXd X = s.U * Y * s.U.transpose() / t.scale;

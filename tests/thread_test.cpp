@@ -1,5 +1,5 @@
 // Separate Simulator objects on separate threads are safe and give the results of a serial run,
-// bit for bit (run under ThreadSanitizer by scripts/test --tsan).
+// bit for bit, and so is the region-of-attraction pool (run under ThreadSanitizer by scripts/test --tsan).
 
 #include <thread>
 #include <vector>
@@ -7,7 +7,9 @@
 #include <catch2/catch.hpp>
 
 #include "plantkit/analysis.hpp"
+#include "plantkit/controllers.hpp"
 #include "plantkit/linearize.hpp"
+#include "plantkit/region_of_attraction.hpp"
 #include "plantkit/plants/cart_pendulum.hpp"
 #include "plantkit/plants/manipulator.hpp"
 #include "plantkit/simulate.hpp"
@@ -66,4 +68,33 @@ TEST_CASE("threads: linearize and analyze may run on many threads at once", "[th
   }
   for (auto& th : pool) th.join();
   for (int s : same) CHECK(s == 20);
+}
+
+TEST_CASE("threads: the region-of-attraction pool is race-free and independent of the thread count", "[threads][roa]") {
+  const Cart plant;
+  const auto model = linearize(plant, Cart::State::Zero(), Cart::Input::Zero());
+  const Eigen::RowVector4d K(-54.6334, -9.40141, -10.0, -9.76643);  // the LQR gain of docs/control.md
+  const StateFeedback<Cart> k(K, model);
+  RoaOptions opt;
+  opt.ranges = {{"theta", -1.2, 1.2, 4}, {"theta_dot", -3.0, 3.0, 3}};
+  opt.t_end = 3.0;
+  opt.dt = 0.05;
+  opt.dwell = 0.5;
+  opt.tolerance = {0.05};
+  opt.bounds = {1.6, 100.0, 100.0, 100.0};
+  std::size_t calls = 0;
+  opt.progress = [&calls](std::size_t, std::size_t) {
+    ++calls;  // serialised by region_of_attraction: no race on calls
+    return true;
+  };
+  opt.threads = 1;
+  const auto one = region_of_attraction(plant, Cart::State::Zero(), k, opt);
+  opt.threads = 4;
+  const auto four = region_of_attraction(plant, Cart::State::Zero(), k, opt);
+  REQUIRE(one.points.size() == 12);
+  for (std::size_t i = 0; i < 12; ++i) {
+    CHECK(one.points[i].outcome == four.points[i].outcome);
+    CHECK(one.points[i].time == four.points[i].time);
+  }
+  CHECK(calls >= 2);
 }

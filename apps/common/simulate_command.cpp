@@ -7,7 +7,7 @@ namespace plantkit::apps {
 
 CLI::App* add_simulate_command(CLI::App& app, SimulateArgs& args, const std::vector<std::string_view>& states,
                                const std::vector<std::string_view>& inputs, const std::string& parameters) {
-  CLI::App* sim = app.add_subcommand("simulate", "integrate the nonlinear model with CVODE from --x0 under a constant input");
+  CLI::App* sim = app.add_subcommand("simulate", "integrate the nonlinear model from --x0 under a constant input (--u) or a feedback (--controller)");
   sim->add_option("--param", args.params, "set a parameter, NAME=VALUE (repeatable); names: " + parameters);
   sim->add_option("--x0", args.x0, "initial state, comma-separated: " + join(states))->required();
   args.u_option = sim->add_option("--u", args.u, "constant input, comma-separated: " + join(inputs) + " (default 0)");
