@@ -30,18 +30,10 @@ const auto& cart_model() {
 MatrixXd cart_q() { return Eigen::Vector4d(10, 1, 10, 1).asDiagonal(); }
 const std::vector<std::complex<double>> cart_poles{-2.0, -3.0, {-1.0, 2.0}, {-1.0, -2.0}};
 
-template <class Body>
-void counted(benchmark::State& state, Body body) {
-  const std::size_t before = bench::allocations();
-  for (auto _ : state) body();
-  state.counters["allocs_per_call"] =
-      benchmark::Counter(static_cast<double>(bench::allocations() - before), benchmark::Counter::kAvgIterations);
-}
-
 void plantkit_lqr_cart(benchmark::State& st) {
   const plantkit::StateSpace sys(cart_model());
   const MatrixXd Q = cart_q(), R = MatrixXd::Constant(1, 1, 0.1);
-  counted(st, [&] { benchmark::DoNotOptimize(plantkit::lqr(sys, Q, R)); });
+  bench::with_allocation_counter(st, [&] { benchmark::DoNotOptimize(plantkit::lqr(sys, Q, R)); });
 }
 BENCHMARK(plantkit_lqr_cart);
 
@@ -63,7 +55,7 @@ BENCHMARK(baseline_lqr_cart);
 
 void plantkit_place_cart(benchmark::State& st) {
   const plantkit::StateSpace sys(cart_model());
-  counted(st, [&] { benchmark::DoNotOptimize(plantkit::place(sys, cart_poles)); });
+  bench::with_allocation_counter(st, [&] { benchmark::DoNotOptimize(plantkit::place(sys, cart_poles)); });
 }
 BENCHMARK(plantkit_place_cart);
 
@@ -97,7 +89,7 @@ void plantkit_place_random_5x2(benchmark::State& st) {
   B << 1, 0, 0, 1, 0.5, 0.5, 0, 1, 1, 0;
   const plantkit::StateSpace sys(A, B, MatrixXd::Zero(0, 5), MatrixXd::Zero(0, 2));
   const std::vector<std::complex<double>> poles{-1.0, -2.0, -3.0, {-1.0, 1.0}, {-1.0, -1.0}};
-  counted(st, [&] { benchmark::DoNotOptimize(plantkit::place(sys, poles)); });
+  bench::with_allocation_counter(st, [&] { benchmark::DoNotOptimize(plantkit::place(sys, poles)); });
 }
 BENCHMARK(plantkit_place_random_5x2);
 
@@ -105,14 +97,14 @@ void plantkit_dlqr_cart(benchmark::State& st) {
   // The cart sampled at 10 ms (Euler: only the solver's cost matters here).
   const MatrixXd A = MatrixXd::Identity(4, 4) + 0.01 * cart_model().A, B = 0.01 * cart_model().B;
   const MatrixXd Q = cart_q(), R = MatrixXd::Constant(1, 1, 0.1);
-  counted(st, [&] { benchmark::DoNotOptimize(plantkit::dlqr(A, B, Q, R)); });
+  bench::with_allocation_counter(st, [&] { benchmark::DoNotOptimize(plantkit::dlqr(A, B, Q, R)); });
 }
 BENCHMARK(plantkit_dlqr_cart);
 
 void plantkit_lyap_cart_closed_loop(benchmark::State& st) {
   const MatrixXd Acl = cart_model().A - cart_model().B * plantkit::lqr(cart_model(), cart_q(), MatrixXd::Constant(1, 1, 0.1)).K;
   const MatrixXd Q = MatrixXd::Identity(4, 4);
-  counted(st, [&] { benchmark::DoNotOptimize(plantkit::lyap(Acl, Q)); });
+  bench::with_allocation_counter(st, [&] { benchmark::DoNotOptimize(plantkit::lyap(Acl, Q)); });
 }
 BENCHMARK(plantkit_lyap_cart_closed_loop);
 

@@ -24,21 +24,13 @@ void perturb(V& x) {
   benchmark::DoNotOptimize(x.data());
 }
 
-template <class Body>
-void with_allocation_counter(benchmark::State& state, Body body) {
-  const std::size_t before = bench::allocations();
-  for (auto _ : state) body();
-  state.counters["allocs_per_call"] =
-      benchmark::Counter(static_cast<double>(bench::allocations() - before), benchmark::Counter::kAvgIterations);
-}
-
 // plantkit's kernel `call(plant, x, u)` with the allocations it makes per call, and the
 // hand-written one `call(x)`, both on a state the optimiser cannot see through.
 template <class Plant, class Call>
 void plantkit_kernel(benchmark::State& st, typename Plant::State x, Call call) {
   const Plant plant;
   const typename Plant::Input u(1.5);
-  with_allocation_counter(st, [&] {
+  bench::with_allocation_counter(st, [&] {
     perturb(x);
     benchmark::DoNotOptimize(call(plant, x, u));
   });
@@ -113,7 +105,7 @@ void plantkit_cart_linearize(benchmark::State& st) {
   const Cart plant;
   Cart::State x(0.3, -1.0, 0.2, 0.5);
   const Cart::Input u(1.5);
-  with_allocation_counter(st, [&] {
+  bench::with_allocation_counter(st, [&] {
     perturb(x);
     benchmark::DoNotOptimize(plantkit::linearize(plant, x, u));
   });

@@ -16,6 +16,7 @@
 #include "plantkit/eigenvalues.hpp"
 #include "plantkit/format.hpp"
 #include "plantkit/structure.hpp"
+#include "staircase.hpp"
 
 namespace plantkit {
 
@@ -28,13 +29,14 @@ using detail::eps;
 
 namespace {
 
-// The estimator problems are the regulator problems of the dual system: an error of care/dare
-// about (A, B) is one about (C, A), and says so.
-[[noreturn]] void rethrow_dual(const ControlError& e, const char* fn) {
+// An error of care/dare, renamed for the function the user called ("care: ..." becomes
+// "lqr: ..."). The estimator problems are the regulator problems of the dual system (dual =
+// true): an error about (A, B) is one about (C, A), and says so.
+[[noreturn]] void rethrow_as(const ControlError& e, const char* fn, bool dual = false) {
   std::string what = e.what();
   const std::size_t colon = what.find(": ");
   what = std::string(fn) + (colon == std::string::npos ? ": " + what : what.substr(colon));
-  if (e.reason() == ControlFailure::not_stabilizable) {
+  if (dual && e.reason() == ControlFailure::not_stabilizable) {
     const std::size_t at = what.find("(A, B) is not stabilizable");
     if (at != std::string::npos) what.replace(at, 26, "(C, A) is not detectable");
   }
@@ -53,8 +55,7 @@ LqrResult lqr(const StateSpace& sys, const Eigen::Ref<const MatrixXd>& Q, const 
     try {
       return care(sys.A(), sys.B(), Q, R, N);
     } catch (const ControlError& e) {
-      std::string what = e.what();
-      throw ControlError(e.reason(), "lqr" + what.substr(what.find(':')));
+      rethrow_as(e, "lqr");
     }
   }();
   LqrResult r;
@@ -74,8 +75,7 @@ LqrResult dlqr(const Eigen::Ref<const MatrixXd>& A, const Eigen::Ref<const Matri
     try {
       return dare(A, B, Q, R, N);
     } catch (const ControlError& e) {
-      std::string what = e.what();
-      throw ControlError(e.reason(), "dlqr" + what.substr(what.find(':')));
+      rethrow_as(e, "dlqr");
     }
   }();
   return LqrResult{std::move(s.K), std::move(s.X), std::move(s.closed_loop_eigenvalues), Stability::asymptotically_stable,
@@ -103,7 +103,7 @@ EstimatorResult estimator(const char* fn, bool discrete, const MatrixXd& A, cons
       return discrete ? dare(A.transpose(), C.transpose(), 0.5 * (Qx + Qx.transpose()), Rn, G * Nn)
                       : care(A.transpose(), C.transpose(), 0.5 * (Qx + Qx.transpose()), Rn, G * Nn);
     } catch (const ControlError& e) {
-      rethrow_dual(e, fn);
+      rethrow_as(e, fn, true);
     }
   }();
   EstimatorResult r;
@@ -143,17 +143,109 @@ struct Slot {
   bool leader = true;  // the first of a pair (or a real pole): the sweep updates it
 };
 
-// The orthonormal null space of M (rows x n) from a column-pivoted QR of M^H.
-MatrixXcd null_space(const MatrixXcd& M, Index n) {
+// The orthonormal null space of M (rows x n) from a column-pivoted QR of M^H: real for a real M.
+template <class Matrix>
+MatrixXcd null_space(const Matrix& M, Index n) {
   if (M.rows() == 0) return MatrixXcd::Identity(n, n);
-  Eigen::ColPivHouseholderQR<MatrixXcd> qr(M.adjoint());
+  Eigen::ColPivHouseholderQR<Matrix> qr(M.adjoint());
   qr.setThreshold(1e-10);
   const Index rank = qr.rank();
-  const MatrixXcd Qf = qr.householderQ() * MatrixXcd::Identity(n, n);
-  return Qf.rightCols(n - rank);
+  const Matrix Qf = qr.householderQ() * Matrix::Identity(n, n);
+  return Qf.rightCols(n - rank).template cast<cd>();
+}
+
+// The eigenvector of a single-input controllable pair in staircase form (At upper Hessenberg
+// with a nonzero subdiagonal, Bt = beta e1) for the pole lambda: rows 2..n of
+// (At - lambda I) x = 0 fix it up to scale, by back substitution from x_n = 1. Unit norm.
+Eigen::VectorXcd hessenberg_eigenvector(const MatrixXd& At, cd lambda) {
+  const Index n = At.rows();
+  Eigen::VectorXcd x = Eigen::VectorXcd::Zero(n);
+  x(n - 1) = 1.0;
+  for (Index k = n - 1; k >= 1; --k) {
+    cd sum = (At(k, k) - lambda) * x(k);
+    for (Index j = k + 1; j < n; ++j) sum += At(k, j) * x(j);
+    x(k - 1) = -sum / At(k, k - 1);
+    // Keep the entries representable when the subdiagonal is small (only the direction matters).
+    if (std::abs(x(k - 1)) > 1e150) x.tail(n - k + 1) *= 1e-150;
+  }
+  return x / x.norm();
 }
 
 double abs_det(const MatrixXcd& X) { return std::abs(X.partialPivLu().determinant()); }
+
+// Kautsky-Nichols-Van Dooren method 0 for the balanced pair (A, B) with B = U0 Z, U = [U0 U1]
+// orthogonal and r = rank B: the eigenvector of each pole lies in the null space of
+// U1' (A - lambda I); each eigenvector in turn is replaced by the allowed direction closest to
+// the normal of the others, which increases |det X| (unit columns). Real poles keep real
+// vectors, a conjugate pair conjugate ones. Writes X, returns the number of sweeps.
+int robust_eigenvectors(const MatrixXd& A, const MatrixXd& U1, Index r, const std::vector<cd>& lam,
+                        const std::vector<bool>& is_real, const std::vector<Index>& partner, double scale,
+                        const std::vector<cd>& want, MatrixXcd& X) {
+  const Index n = A.rows();
+  // The allowed eigenvectors of each pole, and a first choice: the copies of a repeated pole
+  // start from different basis vectors.
+  std::vector<Slot> slots(static_cast<std::size_t>(n));
+  for (Index i = 0; i < n; ++i) {
+    auto& s = slots[static_cast<std::size_t>(i)];
+    s.lambda = lam[static_cast<std::size_t>(i)];
+    s.real = is_real[static_cast<std::size_t>(i)];
+    s.partner = partner[static_cast<std::size_t>(i)];
+    s.leader = s.real || s.partner > i;
+  }
+  for (Index i = 0; i < n; ++i) {
+    auto& s = slots[static_cast<std::size_t>(i)];
+    if (!s.leader) continue;
+    MatrixXcd M = U1.transpose().cast<cd>() * A.cast<cd>();
+    M -= s.lambda * U1.transpose().cast<cd>();
+    // A real basis for a real pole, so that its eigenvector stays real.
+    s.S = s.real ? null_space(MatrixXd(M.real()), n) : null_space(M, n);
+    if (s.S.cols() == 0) {
+      throw ControlError(ControlFailure::placement_failed, "place: no eigenvector can be assigned to the pole " +
+                                                               format_short(want[static_cast<std::size_t>(i)]));
+    }
+    int copy = 0;
+    for (Index j = 0; j < i; ++j) copy += slots[static_cast<std::size_t>(j)].leader && std::abs(slots[static_cast<std::size_t>(j)].lambda - s.lambda) <= 1e-10 * scale;
+    // A complex pole needs a complex vector (its conjugate is its partner's): mix two basis vectors.
+    X.col(i) = s.S.col(copy % s.S.cols());
+    if (!s.real && s.S.cols() >= 2) X.col(i) = (s.S.col(copy % s.S.cols()) + cd(0.0, 1.0) * s.S.col((copy + 1) % s.S.cols())) / std::sqrt(2.0);
+    if (s.partner >= 0) {
+      auto& t = slots[static_cast<std::size_t>(s.partner)];
+      t.S = s.S.conjugate();
+      X.col(s.partner) = X.col(i).conjugate();
+    }
+  }
+  if (r <= 1) return 0;
+  int sweeps = 0;
+  double det = abs_det(X);
+  for (int sweep = 0; sweep < 100; ++sweep) {
+    for (Index i = 0; i < n; ++i) {
+      auto& s = slots[static_cast<std::size_t>(i)];
+      if (!s.leader || s.S.cols() == 1) continue;
+      MatrixXcd others(n, n - 1);
+      for (Index j = 0, k = 0; j < n; ++j)
+        if (j != i) others.col(k++) = X.col(j);
+      const Eigen::HouseholderQR<MatrixXcd> qr(others);
+      const Eigen::VectorXcd y = (qr.householderQ() * MatrixXcd::Identity(n, n)).col(n - 1);
+      Eigen::VectorXcd x;
+      if (s.real) {
+        const Eigen::VectorXcd a = s.S * (s.S.adjoint() * Eigen::VectorXcd(y.real().cast<cd>()));
+        const Eigen::VectorXcd b = s.S * (s.S.adjoint() * Eigen::VectorXcd(y.imag().cast<cd>()));
+        x = a.norm() >= b.norm() ? a : b;
+      } else {
+        x = s.S * (s.S.adjoint() * y);
+      }
+      if (!(x.norm() > 1e-12)) continue;
+      X.col(i) = x / x.norm();
+      if (s.partner >= 0) X.col(s.partner) = X.col(i).conjugate();
+    }
+    ++sweeps;
+    const double next = abs_det(X);
+    const bool done = next - det <= 1e-6 * next;
+    det = next;
+    if (done) break;
+  }
+  return sweeps;
+}
 
 // Nearest-neighbour matching of b to a: max |a_i - b_j| over the matched pairs, and the
 // matched b per a.
@@ -229,13 +321,23 @@ PlacementResult place(const StateSpace& sys, const std::vector<cd>& poles) {
   std::vector<cd> lam(want.size());
   for (std::size_t i = 0; i < want.size(); ++i) lam[i] = detail::ldexp(want[i], -e);
 
-  // B_b = U0 Z with U0 orthonormal n x r, r = rank B.
-  Eigen::ColPivHouseholderQR<MatrixXd> bqr(Bb);
-  bqr.setThreshold(1e-10);
-  const Index r = bqr.rank();
-  const MatrixXd U = bqr.householderQ() * MatrixXd::Identity(n, n);
-  const MatrixXd U0 = U.leftCols(r), U1 = U.rightCols(n - r);
-  const MatrixXd Z = (MatrixXd(bqr.matrixR().topRows(r).triangularView<Eigen::Upper>()) * bqr.colsPermutation().transpose());
+  // The controllability staircase of the balanced pair: its order says which modes the inputs
+  // move; for one input and a controllable pair its A is Hessenberg and gives the gain directly.
+  const detail::Staircase st = detail::staircase(Ab, Bb, Tolerances{});
+  const bool single_input = m == 1 && st.order == n;
+  // Otherwise B_b = U0 Z with U0 orthonormal n x r, r = rank B.
+  MatrixXd U0, U1, Z;
+  Index r = 1;
+  if (!single_input) {
+    Eigen::ColPivHouseholderQR<MatrixXd> bqr;
+    bqr.setThreshold(1e-10);
+    bqr.compute(Bb);
+    r = bqr.rank();
+    const MatrixXd U = bqr.householderQ() * MatrixXd::Identity(n, n);
+    U0 = U.leftCols(r);
+    U1 = U.rightCols(n - r);
+    Z = MatrixXd(bqr.matrixR().topRows(r).triangularView<Eigen::Upper>()) * bqr.colsPermutation().transpose();
+  }
 
   const double scale = Ab.norm() + 1.0;
   for (Index i = 0; i < n; ++i) {
@@ -248,11 +350,9 @@ PlacementResult place(const StateSpace& sys, const std::vector<cd>& poles) {
     }
   }
   // Modes the inputs cannot move must be among the poles (they stay where they are).
-  std::vector<bool> hidden_match(static_cast<std::size_t>(n), false);
-  const ControllabilityStaircase st = controllability_staircase(Ab, Bb);
-  if (st.controllable < n) {
-    const MatrixXd Au = (st.Q.transpose() * Ab * st.Q).bottomRightCorner(n - st.controllable, n - st.controllable);
-    const VectorXcd hidden = eigenvalues(Au);
+  if (st.order < n) {
+    std::vector<bool> hidden_match(static_cast<std::size_t>(n), false);
+    const VectorXcd hidden = eigenvalues(st.At.bottomRightCorner(n - st.order, n - st.order));
     for (Index k = 0; k < hidden.size(); ++k) {
       Index best = -1;
       for (Index i = 0; i < n; ++i) {
@@ -271,101 +371,45 @@ PlacementResult place(const StateSpace& sys, const std::vector<cd>& poles) {
     }
   }
 
-  // The allowed eigenvectors of each pole, and a first choice: the copies of a repeated pole
-  // start from different basis vectors.
-  std::vector<Slot> slots(static_cast<std::size_t>(n));
-  MatrixXcd X(n, n);
-  for (Index i = 0; i < n; ++i) {
-    auto& s = slots[static_cast<std::size_t>(i)];
-    s.lambda = lam[static_cast<std::size_t>(i)];
-    s.real = is_real[static_cast<std::size_t>(i)];
-    s.partner = partner[static_cast<std::size_t>(i)];
-    s.leader = s.real || s.partner > i;
-  }
-  for (Index i = 0; i < n; ++i) {
-    auto& s = slots[static_cast<std::size_t>(i)];
-    if (!s.leader) continue;
-    MatrixXcd M = U1.transpose().cast<cd>() * Ab.cast<cd>();
-    M -= s.lambda * U1.transpose().cast<cd>();
-    if (s.real) {
-      // A real basis for a real pole, so that its eigenvector stays real.
-      const MatrixXd Mr = M.real();
-      if (Mr.rows() == 0) {
-        s.S = MatrixXcd::Identity(n, n);
-      } else {
-        Eigen::ColPivHouseholderQR<MatrixXd> qr(Mr.transpose());
-        qr.setThreshold(1e-10);
-        s.S = (qr.householderQ() * MatrixXd::Identity(n, n)).rightCols(n - qr.rank()).cast<cd>();
-      }
-    } else {
-      s.S = null_space(M, n);
-    }
-    if (s.S.cols() == 0) {
-      throw ControlError(ControlFailure::placement_failed, "place: no eigenvector can be assigned to the pole " +
-                                                               format_short(want[static_cast<std::size_t>(i)]));
-    }
-    int copy = 0;
-    for (Index j = 0; j < i; ++j) copy += slots[static_cast<std::size_t>(j)].leader && std::abs(slots[static_cast<std::size_t>(j)].lambda - s.lambda) <= 1e-10 * scale;
-    // A complex pole needs a complex vector (its conjugate is its partner's): mix two basis vectors.
-    X.col(i) = s.S.col(copy % s.S.cols());
-    if (!s.real && s.S.cols() >= 2) X.col(i) = (s.S.col(copy % s.S.cols()) + cd(0.0, 1.0) * s.S.col((copy + 1) % s.S.cols())) / std::sqrt(2.0);
-    if (s.partner >= 0) {
-      auto& t = slots[static_cast<std::size_t>(s.partner)];
-      t.S = s.S.conjugate();
-      X.col(s.partner) = X.col(i).conjugate();
-    }
-  }
-
-  // Kautsky-Nichols-Van Dooren method 0: each eigenvector in turn is replaced by the allowed
-  // direction closest to the normal of the others, which increases |det X| (unit columns).
+  // The closed-loop eigenvectors X (unit columns): unique for one input, chosen by the robust
+  // method for several.
   PlacementResult res;
-  if (r > 1) {
-    double det = abs_det(X);
-    for (int sweep = 0; sweep < 100; ++sweep) {
-      for (Index i = 0; i < n; ++i) {
-        auto& s = slots[static_cast<std::size_t>(i)];
-        if (!s.leader || s.S.cols() == 1) continue;
-        MatrixXcd others(n, n - 1);
-        for (Index j = 0, k = 0; j < n; ++j)
-          if (j != i) others.col(k++) = X.col(j);
-        const Eigen::HouseholderQR<MatrixXcd> qr(others);
-        const Eigen::VectorXcd y = (qr.householderQ() * MatrixXcd::Identity(n, n)).col(n - 1);
-        Eigen::VectorXcd x;
-        if (s.real) {
-          const Eigen::VectorXcd a = s.S * (s.S.adjoint() * Eigen::VectorXcd(y.real().cast<cd>()));
-          const Eigen::VectorXcd b = s.S * (s.S.adjoint() * Eigen::VectorXcd(y.imag().cast<cd>()));
-          x = a.norm() >= b.norm() ? a : b;
-        } else {
-          x = s.S * (s.S.adjoint() * y);
-        }
-        if (!(x.norm() > 1e-12)) continue;
-        X.col(i) = x / x.norm();
-        if (s.partner >= 0) X.col(s.partner) = X.col(i).conjugate();
-      }
-      ++res.iterations;
-      const double next = abs_det(X);
-      const bool done = next - det <= 1e-6 * next;
-      det = next;
-      if (done) break;
+  MatrixXcd X(n, n);
+  if (single_input) {
+    for (Index i = 0; i < n; ++i) {
+      const Index j = partner[static_cast<std::size_t>(i)];
+      X.col(i) = j >= 0 && j < i ? Eigen::VectorXcd(X.col(j).conjugate()) : hessenberg_eigenvector(st.At, lam[static_cast<std::size_t>(i)]);
     }
+  } else {
+    res.iterations = robust_eigenvectors(Ab, U1, r, lam, is_real, partner, scale, want, X);
   }
 
-  // A_b - B_b K_b = X diag(lambda) X^-1, so K_b = Z^+ U0' (A_b - X diag(lambda) X^-1).
   // kappa_2(X) = sqrt(lambda_max / lambda_min) of X^H X (X has unit columns): the conditioning
   // reported, and the test for independent eigenvectors.
   const Eigen::SelfAdjointEigenSolver<MatrixXcd> gram(MatrixXcd(X.adjoint() * X), Eigen::EigenvaluesOnly);
   const double lo = gram.eigenvalues()(0), hi = gram.eigenvalues()(n - 1);
   res.eigenvector_condition = lo > 0.0 ? std::max(1.0, std::sqrt(hi / lo)) : std::numeric_limits<double>::infinity();
-  const Eigen::PartialPivLU<MatrixXcd> xlu(X.transpose());
   if (!(res.eigenvector_condition < 1e-2 / eps)) {
     throw ControlError(ControlFailure::placement_failed, "place: the closed-loop eigenvectors are linearly dependent (the poles cannot be placed with a diagonalisable closed loop)");
   }
+  const Eigen::PartialPivLU<MatrixXcd> xlu(X.transpose());
   Eigen::VectorXcd lv(n);
-  for (Index i = 0; i < n; ++i) lv(i) = slots[static_cast<std::size_t>(i)].lambda;
-  const MatrixXcd XL = X * lv.asDiagonal();
-  const MatrixXd Mcl = xlu.solve(XL.transpose()).transpose().real();
-  const MatrixXd Zp = Z.transpose() * (Z * Z.transpose()).inverse();
-  const MatrixXd Kb = Zp * (U0.transpose() * (Ab - Mcl));
+  for (Index i = 0; i < n; ++i) lv(i) = lam[static_cast<std::size_t>(i)];
+  MatrixXd Kb;
+  if (single_input) {
+    // In staircase coordinates only the first row of A_t - B_t K_t is moved: with
+    // B_t = beta e1, beta (K_t x_i) = ((A_t - lambda_i I) x_i)_1 for every pole, so
+    // K_t = rho X^-1 / beta, and K_b = K_t Q^T.
+    const Eigen::VectorXcd rho = (st.At.row(0).cast<cd>() * X).transpose() - lv.cwiseProduct(X.row(0).transpose());
+    const Eigen::VectorXd kt = xlu.solve(rho).real() / st.Bt(0, 0);
+    Kb = kt.transpose() * st.Q.transpose();
+  } else {
+    // A_b - B_b K_b = X diag(lambda) X^-1, so K_b = Z^+ U0' (A_b - X diag(lambda) X^-1).
+    const MatrixXcd XL = X * lv.asDiagonal();
+    const MatrixXd Mcl = xlu.solve(XL.transpose()).transpose().real();
+    const MatrixXd Zp = Z.transpose() * (Z * Z.transpose()).inverse();
+    Kb = Zp * (U0.transpose() * (Ab - Mcl));
+  }
   const Eigen::VectorXd& tx = bal.scaling.state;
   const Eigen::VectorXd& tu = bal.scaling.input;
   res.K = tu.asDiagonal() * Kb * tx.cwiseInverse().asDiagonal();
@@ -387,7 +431,7 @@ PlacementResult place(const StateSpace& sys, const std::vector<cd>& poles) {
   const double allowed = std::ldexp(1e3 * static_cast<double>(n) * eps * res.eigenvector_condition *
                                         (Ab.norm() + (Bb * Kb).norm()),
                                     e) +
-                         (st.controllable < n ? std::ldexp(1e-6 * scale, e) : 0.0);
+                         (st.order < n ? std::ldexp(1e-6 * scale, e) : 0.0);
   if (!(res.max_error <= allowed)) {
     throw ControlError(ControlFailure::placement_failed, "place: the closed-loop poles miss the requested ones by " +
                                                              format_short(res.max_error) + " (eigenvector condition number " +

@@ -34,6 +34,15 @@ Compression compress_rows(const MatrixXd& M, double threshold) {
   Eigen::VectorXd sv;
   if (k == 1) {
     sv = Eigen::VectorXd::Constant(1, sub.norm());  // one row: no rotation at all
+  } else if (sub.cols() == 1) {
+    // One column (every step of a single-input staircase): the Householder reflection that maps
+    // it onto the first axis; its one singular value is its norm.
+    Eigen::VectorXd essential(k - 1);
+    double tau = 0.0, beta = 0.0;
+    sub.col(0).makeHouseholder(essential, tau, beta);
+    Eigen::VectorXd work(k);
+    Us.applyHouseholderOnTheLeft(essential, tau, work.data());
+    sv = Eigen::VectorXd::Constant(1, std::abs(beta));
   } else {
     const Eigen::JacobiSVD<MatrixXd> svd(sub, Eigen::ComputeFullU);
     Us = svd.matrixU();

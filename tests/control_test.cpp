@@ -9,6 +9,7 @@
 #include <vector>
 
 #include <catch2/catch.hpp>
+#include <Eigen/SVD>
 #include <unsupported/Eigen/MatrixFunctions>
 
 #include "plantkit/matrix_equations.hpp"
@@ -388,6 +389,41 @@ TEST_CASE("place: single- and multi-input, complex pairs, repeated poles, within
     ++placed;
   }
   CHECK(placed == 80);
+}
+
+TEST_CASE("place: one input gives Ackermann's gain (an identity between two methods)", "[control][place]") {
+  // K = e_n' C^-1 p(A), C = [B AB ... A^(n-1) B], p the monic polynomial with the poles as roots:
+  // exact in exact arithmetic; compared where C is well conditioned.
+  Random rnd(17);
+  int compared = 0;
+  for (int trial = 0; trial < 60; ++trial) {
+    const Eigen::Index n = 1 + trial % 5;
+    const MatrixXd A = rnd.matrix(n, n), B = rnd.matrix(n, 1);
+    MatrixXd C(n, n);
+    C.col(0) = B;
+    for (Eigen::Index k = 1; k < n; ++k) C.col(k) = A * C.col(k - 1);
+    const Eigen::JacobiSVD<MatrixXd> svd(C);
+    if (svd.singularValues()(n - 1) < 1e-3 * svd.singularValues()(0)) continue;
+    std::vector<cd> poles;
+    for (Eigen::Index k = 0; k + 1 < n; k += 2) {
+      const double d = static_cast<double>(k);
+      poles.insert(poles.end(), {cd(-1.0 - 0.5 * d, 1.0 + d), cd(-1.0 - 0.5 * d, -1.0 - d)});
+    }
+    if (poles.size() < static_cast<std::size_t>(n)) poles.push_back(-0.7);
+    MatrixXd pA = MatrixXd::Identity(n, n);
+    for (const cd& z : poles) {
+      if (z.imag() < 0) continue;
+      if (z.imag() == 0) pA = pA * (A - z.real() * MatrixXd::Identity(n, n));
+      else pA = pA * (A * A - 2 * z.real() * A + std::norm(z) * MatrixXd::Identity(n, n));
+    }
+    const Eigen::RowVectorXd ack = C.transpose().partialPivLu().solve(Eigen::VectorXd::Unit(n, n - 1)).transpose() * pA;
+    const PlacementResult p = place(with_states(A, B), poles);
+    INFO("trial " << trial << " n = " << n);
+    CHECK(rel(p.K, ack) <= 1e-9 * p.eigenvector_condition);
+    CHECK(p.iterations == 0);
+    ++compared;
+  }
+  CHECK(compared >= 40);
 }
 
 TEST_CASE("place: the robust method conditions the eigenvectors better than the first choice", "[control][place]") {
