@@ -45,6 +45,7 @@ add_library(plantkit
   src/analysis.cpp
   src/balance.cpp
   src/control_design.cpp
+  src/discrete.cpp
   src/eigenvalues.cpp
   src/format.cpp
   src/integrator.cpp

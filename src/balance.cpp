@@ -77,7 +77,10 @@ BalancedSystem balance(const StateSpace& sys) {
   const Index n = A.rows(), m = B.cols(), p = C.rows();
   SystemScaling sc{Eigen::VectorXd::Ones(n), Eigen::VectorXd::Ones(m), Eigen::VectorXd::Ones(p), 0};
   // Time unit: the largest entry of A in [1, 2). B carries the same factor (x' = A x + B u).
+  // A discrete model has no time unit to choose: its A maps one sample to the next, and scaling
+  // it would move the unit circle.
   const auto time_unit = [&] {
+    if (sys.is_discrete()) return false;
     const int e = detail::exponent_of(A);
     if (e == 0) return false;
     detail::ldexp_in_place(A, -e);
@@ -131,7 +134,7 @@ BalancedSystem balance(const StateSpace& sys) {
     input_units();
     output_units();
   }
-  return {StateSpace(std::move(A), std::move(B), std::move(C), std::move(D)), sc};
+  return {StateSpace(std::move(A), std::move(B), std::move(C), std::move(D), sys.sample_time()), sc};
 }
 
 }  // namespace plantkit

@@ -43,6 +43,16 @@ namespace {
   throw ControlError(e.reason(), what);
 }
 
+// A continuous-time design refuses a discrete model and a discrete one a continuous model.
+void require_time_domain(const char* fn, const StateSpace& sys, bool discrete) {
+  if (sys.is_discrete() == discrete) return;
+  throw ControlError(ControlFailure::wrong_time_domain,
+                     std::string(fn) + (discrete ? ": the model is continuous-time; discretise it first (c2d) or use " +
+                                                       std::string(fn).substr(1)
+                                                 : ": the model is discrete-time (sample time " + format_short(sys.sample_time()) +
+                                                       " s); use d" + std::string(fn)));
+}
+
 MatrixXd or_zero(const Eigen::Ref<const MatrixXd>& M, Index rows, Index cols) {
   return M.size() == 0 ? MatrixXd::Zero(rows, cols) : MatrixXd(M);
 }
@@ -51,6 +61,7 @@ MatrixXd or_zero(const Eigen::Ref<const MatrixXd>& M, Index rows, Index cols) {
 
 LqrResult lqr(const StateSpace& sys, const Eigen::Ref<const MatrixXd>& Q, const Eigen::Ref<const MatrixXd>& R,
               const Eigen::Ref<const MatrixXd>& N) {
+  require_time_domain("lqr", sys, false);
   RiccatiSolution s = [&] {
     try {
       return care(sys.A(), sys.B(), Q, R, N);
@@ -80,6 +91,12 @@ LqrResult dlqr(const Eigen::Ref<const MatrixXd>& A, const Eigen::Ref<const Matri
   }();
   return LqrResult{std::move(s.K), std::move(s.X), std::move(s.closed_loop_eigenvalues), Stability::asymptotically_stable,
                    s.residual};
+}
+
+LqrResult dlqr(const StateSpace& sys, const Eigen::Ref<const MatrixXd>& Q, const Eigen::Ref<const MatrixXd>& R,
+               const Eigen::Ref<const MatrixXd>& N) {
+  require_time_domain("dlqr", sys, true);
+  return dlqr(sys.A(), sys.B(), Q, R, N);
 }
 
 namespace {
@@ -118,6 +135,7 @@ EstimatorResult estimator(const char* fn, bool discrete, const MatrixXd& A, cons
 
 EstimatorResult lqe(const StateSpace& sys, const Eigen::Ref<const MatrixXd>& G, const Eigen::Ref<const MatrixXd>& Qn,
                     const Eigen::Ref<const MatrixXd>& Rn, const Eigen::Ref<const MatrixXd>& Nn) {
+  require_time_domain("lqe", sys, false);
   return estimator("lqe", false, sys.A(), sys.C(), G, Qn, Rn, Nn);
 }
 
@@ -438,6 +456,12 @@ PlacementResult place(const StateSpace& sys, const std::vector<cd>& poles) {
                                                              format_short(res.eigenvector_condition) + ")");
   }
   return res;
+}
+
+EstimatorResult dlqe(const StateSpace& sys, const Eigen::Ref<const MatrixXd>& G, const Eigen::Ref<const MatrixXd>& Qn,
+                     const Eigen::Ref<const MatrixXd>& Rn, const Eigen::Ref<const MatrixXd>& Nn) {
+  require_time_domain("dlqe", sys, true);
+  return dlqe(sys.A(), sys.C(), G, Qn, Rn, Nn);
 }
 
 }  // namespace plantkit

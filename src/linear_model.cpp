@@ -1,5 +1,6 @@
 #include "plantkit/linear_model.hpp"
 
+#include <cmath>
 #include <stdexcept>
 #include <string>
 
@@ -14,8 +15,12 @@ std::string shape(const Eigen::MatrixXd& M) {
 
 }  // namespace
 
-StateSpace::StateSpace(Eigen::MatrixXd A, Eigen::MatrixXd B, Eigen::MatrixXd C, Eigen::MatrixXd D)
-    : A_(std::move(A)), B_(std::move(B)), C_(std::move(C)), D_(std::move(D)) {
+StateSpace::StateSpace(Eigen::MatrixXd A, Eigen::MatrixXd B, Eigen::MatrixXd C, Eigen::MatrixXd D, double sample_time)
+    : A_(std::move(A)), B_(std::move(B)), C_(std::move(C)), D_(std::move(D)), Ts_(sample_time) {
+  if (!(sample_time >= 0.0) || !std::isfinite(sample_time)) {
+    throw std::invalid_argument("StateSpace: the sample time " + std::to_string(sample_time) +
+                                " is not a finite number >= 0 (0 means continuous time)");
+  }
   const auto refuse = [&](const std::string& why) {
     throw std::invalid_argument("StateSpace: " + why + " (A " + shape(A_) + ", B " + shape(B_) +
                                 ", C " + shape(C_) + ", D " + shape(D_) + ")");
@@ -36,7 +41,7 @@ StateSpace StateSpace::channel(Eigen::Index output, Eigen::Index input) const {
                             std::to_string(input) + ") is outside " + std::to_string(ny()) + " outputs x " +
                             std::to_string(nu()) + " inputs");
   }
-  return StateSpace(A_, B_.col(input), C_.row(output), D_.block(output, input, 1, 1));
+  return StateSpace(A_, B_.col(input), C_.row(output), D_.block(output, input, 1, 1), Ts_);
 }
 
 Eigen::MatrixXcd StateSpace::frequency_response(std::complex<double> s) const {

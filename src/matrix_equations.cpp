@@ -43,6 +43,7 @@ const char* to_string(ControlFailure f) {
     case ControlFailure::uncontrollable_mode: return "uncontrollable_mode";
     case ControlFailure::placement_failed: return "placement_failed";
     case ControlFailure::not_stable: return "not_stable";
+    case ControlFailure::wrong_time_domain: return "wrong_time_domain";
   }
   return "unknown";
 }
@@ -55,7 +56,8 @@ bool ControlError::bad_input() const {
     case ControlFailure::not_positive_definite:
     case ControlFailure::not_positive_semidefinite:
     case ControlFailure::invalid_poles:
-    case ControlFailure::multiplicity_above_rank: return true;
+    case ControlFailure::multiplicity_above_rank:
+    case ControlFailure::wrong_time_domain: return true;
     default: return false;
   }
 }
@@ -256,7 +258,8 @@ RiccatiSolution solve_riccati(const char* fn, bool discrete, const Eigen::Ref<co
                     : std::abs(z.real()) <= 1e-7 * (std::abs(z) + scale);
   };
   const auto fail = [&](const std::string& why) -> ControlError {
-    const Structure st = stabilizability(StateSpace(A, B, MatrixXd::Zero(0, n), MatrixXd::Zero(0, m)));
+    // Stabilizable about the unit circle for the discrete equation (any Ts > 0 says discrete).
+    const Structure st = stabilizability(StateSpace(A, B, MatrixXd::Zero(0, n), MatrixXd::Zero(0, m), discrete ? 1.0 : 0.0));
     if (!st.holds) return ControlError(ControlFailure::not_stabilizable, std::string(fn) + ": (A, B) is not stabilizable: " + st.reason);
     // A generalised eigenvalue on the boundary: a mode that the weight does not see.
     for (Index i = 0; i < 2 * n; ++i) {

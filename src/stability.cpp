@@ -39,31 +39,41 @@ std::string_view to_string(Stability s) {
   return "unknown";
 }
 
-StabilityReport stability(const Eigen::Ref<const Eigen::MatrixXd>& A, const Tolerances& tol) {
+namespace {
+
+// The verdict about the imaginary axis (continuous time) or the unit circle (discrete time).
+StabilityReport judge(const Eigen::Ref<const Eigen::MatrixXd>& A, const Tolerances& tol, bool discrete) {
   const Spectrum sp = spectrum(A, tol);
   StabilityReport rep;
+  rep.discrete = discrete;
   rep.eigenvalues = sp.values;
   rep.uncertainty = sp.uncertainty;
   std::optional<BalancedMatrix> bal;
   for (const EigenvalueCluster& c : sp.clusters) {
-    if (c.value.real() > c.uncertainty) {
+    // The signed distance from the boundary, positive on the unstable side.
+    const double out = discrete ? std::abs(c.value) - 1.0 : c.value.real();
+    if (out > c.uncertainty) {
       rep.right_half_plane.push_back(c.value);
-    } else if (c.value.real() >= -c.uncertainty) {
+    } else if (out >= -c.uncertainty) {
       if (!bal) bal = balance_matrix(A);
-      const cd on_axis(0.0, c.value.imag());
-      rep.imaginary_axis.push_back({on_axis, c.multiplicity, geometric_multiplicity(*bal, c, on_axis, tol), c.uncertainty});
+      const cd on_boundary = discrete ? (c.value == cd(0.0, 0.0) ? cd(1.0, 0.0) : c.value / std::abs(c.value))
+                                      : cd(0.0, c.value.imag());
+      rep.imaginary_axis.push_back({on_boundary, c.multiplicity, geometric_multiplicity(*bal, c, on_boundary, tol), c.uncertainty});
     }
   }
 
+  const std::string boundary = discrete ? "on the unit circle" : "on the imaginary axis";
   std::vector<std::string> why;
   if (!rep.right_half_plane.empty()) {
-    why.push_back("eigenvalue " + format_short(rep.right_half_plane.front()) + " has positive real part");
+    why.push_back("eigenvalue " + format_short(rep.right_half_plane.front()) +
+                  (discrete ? " lies outside the unit circle" : " has positive real part"));
   }
   for (const auto& c : rep.imaginary_axis) {
     if (!c.semisimple()) {
-      why.push_back("eigenvalue " + format_short(c.value) + " on the imaginary axis has algebraic multiplicity " +
+      why.push_back("eigenvalue " + format_short(c.value) + " " + boundary + " has algebraic multiplicity " +
                     std::to_string(c.algebraic) + " but geometric multiplicity " + std::to_string(c.geometric) +
-                    " (a Jordan block: solutions grow polynomially in t)");
+                    (discrete ? " (a Jordan block: solutions grow polynomially in k)"
+                              : " (a Jordan block: solutions grow polynomially in t)"));
     }
   }
   if (!why.empty()) {
@@ -78,8 +88,8 @@ StabilityReport stability(const Eigen::Ref<const Eigen::MatrixXd>& A, const Tole
       if (c.algebraic > 1) values += " (x" + std::to_string(c.algebraic) + ")";
     }
     rep.verdict = Stability::marginally_stable;
-    rep.reason = "no eigenvalue in the right half-plane; those on the imaginary axis (" + values +
-                 ", to within their uncertainty) are semisimple";
+    rep.reason = std::string(discrete ? "no eigenvalue outside the unit circle" : "no eigenvalue in the right half-plane") +
+                 "; those " + boundary + " (" + values + ", to within their uncertainty) are semisimple";
     return rep;
   }
   rep.verdict = Stability::asymptotically_stable;
@@ -87,10 +97,19 @@ StabilityReport stability(const Eigen::Ref<const Eigen::MatrixXd>& A, const Tole
     rep.reason = "no states: nothing can grow";
     return rep;
   }
-  rep.reason = "every eigenvalue has negative real part, beyond its uncertainty";
+  rep.reason = discrete ? "every eigenvalue lies inside the unit circle, beyond its uncertainty"
+                        : "every eigenvalue has negative real part, beyond its uncertainty";
   return rep;
 }
 
-StabilityReport stability(const StateSpace& sys, const Tolerances& tol) { return stability(sys.A(), tol); }
+}  // namespace
+
+StabilityReport stability(const Eigen::Ref<const Eigen::MatrixXd>& A, const Tolerances& tol) { return judge(A, tol, false); }
+
+StabilityReport discrete_stability(const Eigen::Ref<const Eigen::MatrixXd>& A, const Tolerances& tol) {
+  return judge(A, tol, true);
+}
+
+StabilityReport stability(const StateSpace& sys, const Tolerances& tol) { return judge(sys.A(), tol, sys.is_discrete()); }
 
 }  // namespace plantkit

@@ -173,7 +173,9 @@ enum class Kind { controllable, stabilizable };
 
 // The staircase verdict on (A, B) (balanced, frequency exponent e), with its evidence.
 // `subject` names the property's pair in messages: "the inputs" or "the outputs".
-Structure decide(const MatrixXd& A, const MatrixXd& B, int e, Kind kind, const Tolerances& tol, bool dual) {
+// `discrete`: the unstable modes are those on or outside the unit circle, not in the closed
+// right half-plane.
+Structure decide(const MatrixXd& A, const MatrixXd& B, int e, Kind kind, const Tolerances& tol, bool dual, bool discrete) {
   validate(tol);
   const Index n = A.rows();
   const detail::Staircase st = detail::staircase(A, B, tol);
@@ -187,7 +189,7 @@ Structure decide(const MatrixXd& A, const MatrixXd& B, int e, Kind kind, const T
     if (kind == Kind::controllable) {
       s.holds = false;
     } else {
-      s.holds = stability(hidden, tol).verdict == Stability::asymptotically_stable;
+      s.holds = (discrete ? discrete_stability(hidden, tol) : stability(hidden, tol)).verdict == Stability::asymptotically_stable;
     }
   }
   const std::string space = dual ? "observable" : "controllable";
@@ -205,9 +207,14 @@ Structure decide(const MatrixXd& A, const MatrixXd& B, int e, Kind kind, const T
     s.pbh = pbh_test(A, B, e, tol, [](const EigenvalueCluster&) { return true; },
                      dual ? "PBH: rank [A - lambda I; C] at every eigenvalue" : "PBH: rank [A - lambda I, B] at every eigenvalue");
   } else {
-    s.pbh = pbh_test(A, B, e, tol, [](const EigenvalueCluster& c) { return c.value.real() >= -c.uncertainty; },
-                     dual ? "PBH: rank [A - lambda I; C] at every eigenvalue with Re >= 0"
-                          : "PBH: rank [A - lambda I, B] at every eigenvalue with Re >= 0");
+    s.pbh = pbh_test(A, B, e, tol,
+                     [discrete](const EigenvalueCluster& c) {
+                       return (discrete ? std::abs(c.value) - 1.0 : c.value.real()) >= -c.uncertainty;
+                     },
+                     dual ? (discrete ? "PBH: rank [A - lambda I; C] at every eigenvalue with |lambda| >= 1"
+                                      : "PBH: rank [A - lambda I; C] at every eigenvalue with Re >= 0")
+                          : (discrete ? "PBH: rank [A - lambda I, B] at every eigenvalue with |lambda| >= 1"
+                                      : "PBH: rank [A - lambda I, B] at every eigenvalue with Re >= 0"));
   }
   return s;
 }
@@ -215,8 +222,8 @@ Structure decide(const MatrixXd& A, const MatrixXd& B, int e, Kind kind, const T
 Structure test_pair(const StateSpace& sys, Kind kind, bool dual, const Tolerances& tol) {
   const BalancedSystem b = balance(sys);
   const StateSpace& s = b.system;
-  if (dual) return decide(s.A().transpose(), s.C().transpose(), b.scaling.frequency_exponent, kind, tol, true);
-  return decide(s.A(), s.B(), b.scaling.frequency_exponent, kind, tol, false);
+  if (dual) return decide(s.A().transpose(), s.C().transpose(), b.scaling.frequency_exponent, kind, tol, true, s.is_discrete());
+  return decide(s.A(), s.B(), b.scaling.frequency_exponent, kind, tol, false, s.is_discrete());
 }
 
 }  // namespace
@@ -263,7 +270,7 @@ MinimalRealization minimal_realization(const StateSpace& sys, const Tolerances& 
   m.B = m.B * sc.input.cwiseInverse().asDiagonal();
   m.C = sc.output.asDiagonal() * m.C;
   const int e = sc.frequency_exponent;
-  return {StateSpace(std::move(m.A), std::move(m.B), std::move(m.C), sys.D()),
+  return {StateSpace(std::move(m.A), std::move(m.B), std::move(m.C), sys.D(), sys.sample_time()),
           detail::unscaled(m.uncontrollable, e, "minimal_realization: a mode"),
           detail::unscaled(m.unobservable, e, "minimal_realization: a mode")};
 }

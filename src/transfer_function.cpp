@@ -1,6 +1,7 @@
 #include "plantkit/transfer_function.hpp"
 
 #include <cmath>
+#include <limits>
 #include <stdexcept>
 
 #include "numeric.hpp"
@@ -25,14 +26,17 @@ Eigen::VectorXcd concat(const Eigen::VectorXcd& a, const Eigen::VectorXcd& b) {
   return v;
 }
 
-// gain * prod(-z) / prod(-p), the factors interleaved so that no partial product overflows early.
-std::optional<double> dc_gain(double gain, const Eigen::VectorXcd& z, const Eigen::VectorXcd& p) {
+// G(at) = gain * prod(at - z) / prod(at - p) with at = 0 (continuous) or 1 (discrete), the
+// factors interleaved so that no partial product overflows early. A pole at s = 0 is exactly 0
+// (the balanced eigenvalue problem keeps structural zeros); one at z = 1 is within rounding of it.
+std::optional<double> dc_gain(double gain, const Eigen::VectorXcd& z, const Eigen::VectorXcd& p, bool discrete) {
+  const cd at = discrete ? 1.0 : 0.0;
   for (const auto& pole : p)
-    if (pole == cd(0.0, 0.0)) return std::nullopt;
+    if (discrete ? std::abs(pole - at) <= 64.0 * std::numeric_limits<double>::epsilon() : pole == at) return std::nullopt;
   cd v = gain;
   for (Index k = 0; k < std::max(z.size(), p.size()); ++k) {
-    if (k < z.size()) v *= -z(k);
-    if (k < p.size()) v /= -p(k);
+    if (k < z.size()) v *= at - z(k);
+    if (k < p.size()) v /= at - p(k);
   }
   if (!std::isfinite(v.real())) throw std::overflow_error("transfer_function: the DC gain is outside the double range");
   return v.real();
@@ -46,6 +50,7 @@ TransferFunction channel_tf(const BalancedSystem& b, Index output, Index input, 
   TransferFunction tf;
   tf.output = output;
   tf.input = input;
+  tf.sample_time = ch.sample_time();
   tf.cancelled = detail::unscaled(concat(m.uncontrollable, m.unobservable), e, "transfer_function: a pole or zero");
   const detail::Reduced r = detail::reduce(m.A, m.B, m.C, m.D, tol, detail::rounding_floor(m.A, m.B, m.C, m.D));
   if (r.C.rows() == 0) {  // no transfer at all: every mode is cancelled
@@ -67,10 +72,15 @@ TransferFunction channel_tf(const BalancedSystem& b, Index output, Index input, 
   if (!std::isfinite(tf.gain)) throw std::overflow_error("transfer_function: the gain is outside the double range");
   tf.num = poly_from_roots(tf.zeros, tf.gain);
   tf.den = poly_from_roots(tf.poles);
-  tf.dc_gain = dc_gain(tf.gain, tf.zeros, tf.poles);
+  tf.dc_gain = dc_gain(tf.gain, tf.zeros, tf.poles, ch.is_discrete());
   for (const auto& p : tf.poles) {
-    const double wn = std::abs(p);
-    tf.pole_info.push_back({p, wn, wn > 0 ? std::optional<double>(-p.real() / wn) : std::nullopt});
+    if (ch.is_discrete() && p == cd(0.0, 0.0)) {
+      tf.pole_info.push_back({p, std::nullopt, 1.0});
+      continue;
+    }
+    const cd s = ch.is_discrete() ? std::log(p) / ch.sample_time() : p;
+    const double wn = std::abs(s);
+    tf.pole_info.push_back({p, wn, wn > 0 ? std::optional<double>(-s.real() / wn) : std::nullopt});
   }
   return tf;
 }

@@ -8,6 +8,7 @@ set(PLANTKIT_TESTS
   closed_loop_test
   control_test
   dc_motor_test
+  discrete_test
   eigenvalues_test
   integrator_test
   jacobian_check_test

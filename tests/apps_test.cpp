@@ -617,3 +617,61 @@ TEST_CASE("apps: bad control input exits 2, no stabilising solution exits 1, one
   CHECK(std::count(r.err.begin(), r.err.end(), '\n') == 1);
   CHECK(r.err.find("imaginary axis") != std::string::npos);
 }
+
+TEST_CASE("apps: discretize --format json is c2d of the linearisation, with its sample time and method", "[apps][discrete]") {
+  const json j = run_json("plantkit-cart-pendulum", {"discretize", "--sample-time", "0.01", "--format", "json"});
+  for (const char* key : {"plant", "parameters", "states", "inputs", "outputs", "x0", "u0", "y0", "residual", "equilibrium",
+                          "sample_time", "method", "A", "B", "C", "D", "eigenvalues", "stability", "controllable",
+                          "observable", "transfer_functions", "stabilizable", "detectable", "structure_tests"}) {
+    CHECK(j.contains(key));
+  }
+  CHECK(j["sample_time"].get<double>() == 0.01);
+  CHECK(j["method"] == "zoh");
+  CHECK(j["stability"] == "unstable");
+  const plantkit::CartPendulum<> cart;
+  const auto model = plantkit::linearize(cart, plantkit::CartPendulum<>::State::Zero(), plantkit::CartPendulum<>::Input::Zero());
+  const plantkit::StateSpace d = plantkit::c2d(model, 0.01);
+  CHECK(matrix(j["A"]) == d.A());  // shortest round trip: bit for bit
+  CHECK(matrix(j["B"]) == d.B());
+  // theta/u: the poles are exp(+-sqrt(g (M + m) / (M l)) Ts).
+  const double w = std::sqrt(9.81 * 1.3 / 0.3);
+  const auto& poles = j["transfer_functions"][0]["poles"];
+  REQUIRE(poles.size() == 2);
+  for (const auto& p : poles) {
+    const double re = p["re"].get<double>();
+    CHECK(std::min(std::abs(re - std::exp(w * 0.01)), std::abs(re - std::exp(-w * 0.01))) <= 1e-12);
+  }
+  // Every method of the manipulator (one input, one output) gives a model; matched a realisation.
+  // Each keeps the continuous verdict (the manipulator at pi/4 is unstable).
+  const json lin = run_json("plantkit-manipulator", {"linearize", "--format", "json"});
+  for (const char* method : {"zoh", "foh", "tustin", "matched", "impulse"}) {
+    const json m = run_json("plantkit-manipulator", {"discretize", "--sample-time", "0.05", "--method", method, "--format", "json"});
+    CHECK(m["method"] == method);
+    CHECK(m["stability"] == lin["stability"]);
+    CHECK(m.contains("realization_states") == (std::string(method) == "matched"));
+  }
+  const json pw = run_json("plantkit-dc-motor", {"discretize", "--sample-time", "0.1", "--method", "tustin", "--prewarp", "10", "--format", "json"});
+  CHECK(pw["method"] == "tustin");
+}
+
+TEST_CASE("apps: discretize refuses bad input with exit 2 and one line", "[apps][discrete][errors]") {
+  const std::vector<std::pair<std::vector<std::string>, std::string>> bad{
+      {{"discretize", "--sample-time", "0"}, "--sample-time must be > 0"},
+      {{"discretize", "--sample-time", "-0.1"}, "--sample-time must be > 0"},
+      {{"discretize", "--sample-time", "nan"}, "--sample-time"},
+      {{"discretize", "--sample-time", "inf"}, "--sample-time"},
+      {{"discretize"}, "--sample-time is required"},
+      {{"discretize", "--sample-time", "0.1", "--method", "bilinear"}, "--method"},
+      {{"discretize", "--sample-time", "0.1", "--method", "matched"}, "single channel"},
+      {{"discretize", "--sample-time", "0.1", "--prewarp", "1"}, "--prewarp is for --method tustin only"},
+      {{"discretize", "--sample-time", "0.1", "--method", "tustin", "--prewarp", "40"}, "Nyquist"},
+  };
+  for (const auto& [args, message] : bad) {
+    const Run r = run("plantkit-cart-pendulum", args);
+    INFO(args.back() << " : " << r.err);
+    CHECK(r.rc == 2);
+    CHECK(r.out.empty());
+    CHECK(std::count(r.err.begin(), r.err.end(), '\n') == 1);
+    CHECK(r.err.find(message) != std::string::npos);
+  }
+}

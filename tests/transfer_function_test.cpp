@@ -185,7 +185,7 @@ TEST_CASE("transfer functions: the cases the usual tools get wrong", "[transfer_
     check_same_roots(tf.poles, {cd(0, 2), cd(0, -2)}, 1e-14);
     for (const auto& p : tf.poles) CHECK(p.real() == 0.0);
     CHECK(tf.pole_info[0].damping.value() == 0.0);
-    CHECK(tf.pole_info[0].natural_frequency == Approx(2.0));
+    CHECK(tf.pole_info[0].natural_frequency.value() == Approx(2.0));
     CHECK(*tf.dc_gain == Approx(0.25));
   }
   SECTION("D != 0: (s + 3) / (s + 1) = 1 + 2 / (s + 1)") {

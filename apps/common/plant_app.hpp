@@ -15,6 +15,7 @@
 #include "plantkit/analysis.hpp"
 #include "plantkit/control_design.hpp"
 #include "plantkit/controllers.hpp"
+#include "plantkit/discrete.hpp"
 #include "plantkit/region_of_attraction.hpp"
 #include "plantkit/linearize.hpp"
 #include "plantkit/simulate.hpp"
@@ -366,6 +367,16 @@ int plant_main(int argc, char** argv, const PlantAppSpec& spec) {
   CLI::Option* u_max_opt = sim->add_option("--u-max", u_max, "upper input limits of the controller, comma-separated: " + input_names)
                                ->needs(sim_design.controller_opt);
 
+  OperatingPointArgs disc_args;
+  std::string disc_ts, disc_method = "zoh", disc_prewarp, disc_format = "text";
+  CLI::App* disc_cmd = app.add_subcommand("discretize", "the discrete-time model of the linearisation at a sample time, analysed");
+  add_operating_point_options<P>(*disc_cmd, disc_args, spec);
+  disc_cmd->add_option("--sample-time", disc_ts, "sample time Ts [s], > 0")->required();
+  disc_cmd->add_option("--method", disc_method, "zoh (default), foh, tustin, matched (one output and one input) or impulse")
+      ->check(CLI::IsMember({"zoh", "foh", "tustin", "matched", "impulse"}));
+  CLI::Option* prewarp_opt = disc_cmd->add_option("--prewarp", disc_prewarp, "tustin only: the frequency [rad/s] matched exactly, below pi / Ts");
+  add_format_option(*disc_cmd, disc_format, {"text", "json"});
+
   OperatingPointArgs roa_op;
   DesignArgs roa_design;
   RoaArgs roa_args;
@@ -410,6 +421,23 @@ int plant_main(int argc, char** argv, const PlantAppSpec& spec) {
     if (place_cmd->parsed()) {
       const ModelSetup<P> ms = model_setup<P>(place_args.params, place_args, spec.program);
       return place_report(ms, parse_poles(place_design.poles, "--poles"), place_format == "json");
+    }
+    if (disc_cmd->parsed()) {
+      const double ts = parse_number(disc_ts, "--sample-time");
+      if (!(ts > 0.0)) throw UsageError("--sample-time must be > 0, not " + disc_ts);
+      const Discretization method = discretization_from_string(disc_method);
+      double prewarp = 0.0;
+      if (prewarp_opt->count() > 0) {
+        if (method != Discretization::tustin) throw UsageError("--prewarp is for --method tustin only");
+        prewarp = parse_number(disc_prewarp, "--prewarp");
+      }
+      const ModelSetup<P> ms = model_setup<P>(disc_args.params, disc_args, spec.program);
+      const StateSpace d = c2d(ms.model, ts, method, prewarp);
+      const Analysis analysis = analyze(d);
+      const bool plant_states = method != Discretization::matched;
+      return disc_format == "json" ? discretization_json(ms.plant, ms.model, d, disc_method, plant_states, analysis).dump(2) + "\n"
+                                   : std::string(P::name) + ": discretisation of the linearisation " + ms.op.how + "\n" +
+                                         discretization_text(ms.plant, ms.model, d, disc_method, plant_states, analysis);
     }
     if (roa_cmd->parsed()) {
       const ModelSetup<P> ms = model_setup<P>(roa_op.params, roa_op, spec.program);

@@ -95,13 +95,13 @@ std::string list(const Eigen::VectorXcd& v) {
   return out;
 }
 
-// A polynomial with its factor s^k pulled out: "s^2 (s^2 - 42.51)".
-std::string factored(const Eigen::VectorXd& c, bool parenthesise) {
+// A polynomial with its factor s^k pulled out: "s^2 (s^2 - 42.51)" (in `var`: s, or z).
+std::string factored(const Eigen::VectorXd& c, bool parenthesise, const std::string& var) {
   Eigen::Index k = 0;
   while (k + 1 < c.size() && c(c.size() - 1 - k) == 0.0) ++k;
   const Eigen::VectorXd rest = c.head(c.size() - k);
-  std::string s_part = k == 0 ? "" : (k == 1 ? "s" : "s^" + std::to_string(k));
-  const std::string r = format_polynomial(rest);
+  std::string s_part = k == 0 ? "" : (k == 1 ? var : var + "^" + std::to_string(k));
+  const std::string r = format_polynomial(rest, var);
   if (k > 0 && rest.size() == 1 && rest(0) == 1.0) return s_part;
   const bool several = rest.size() > 1 && (rest.tail(rest.size() - 1).array() != 0.0).any();
   if (k == 0) return several && parenthesise ? "(" + r + ")" : r;
@@ -153,16 +153,19 @@ std::string text_transfer_function(const TransferFunction& tf, const ChannelName
   if (tf.is_zero()) {
     out += "0";
   } else {
-    out += factored(tf.num, tf.den.size() > 1 && tf.num.size() > 1);
-    if (tf.den.size() > 1) out += " / " + factored(tf.den, true);
+    const std::string var = tf.sample_time > 0.0 ? "z" : "s";
+    out += factored(tf.num, tf.den.size() > 1 && tf.num.size() > 1, var);
+    if (tf.den.size() > 1) out += " / " + factored(tf.den, true, var);
   }
   out += "\n    zeros: " + list(tf.zeros) + "; poles: " + list(tf.poles) + "; gain " + format_short(tf.gain) +
-         "; DC gain " + (tf.dc_gain ? format_short(*tf.dc_gain) : std::string("infinite (pole at 0)")) + "\n";
+         "; DC gain " +
+         (tf.dc_gain ? format_short(*tf.dc_gain) : std::string(tf.sample_time > 0.0 ? "infinite (pole at z = 1)" : "infinite (pole at 0)")) +
+         "\n";
   if (!tf.pole_info.empty()) {
     out += "    poles' natural frequency [rad/s] and damping:";
     for (std::size_t i = 0; i < tf.pole_info.size(); ++i) {
       const auto& p = tf.pole_info[i];
-      out += std::string(i ? "," : "") + " " + format_short(p.natural_frequency) + " (" +
+      out += std::string(i ? "," : "") + " " + (p.natural_frequency ? format_short(*p.natural_frequency) : std::string("inf")) + " (" +
              (p.damping ? format_short(*p.damping) : std::string("-")) + ")";
     }
     out += "\n";
@@ -186,7 +189,7 @@ Json json_transfer_function(const TransferFunction& tf, const ChannelNames& n) {
   j["dc_gain"] = tf.dc_gain ? Json(*tf.dc_gain) : Json(nullptr);
   Json damping = Json::array();
   for (const auto& p : tf.pole_info) {
-    damping.push_back(Json{{"natural_frequency", p.natural_frequency},
+    damping.push_back(Json{{"natural_frequency", p.natural_frequency ? Json(*p.natural_frequency) : Json(nullptr)},
                            {"damping", p.damping ? Json(*p.damping) : Json(nullptr)}});
   }
   j["pole_damping"] = damping;
@@ -222,6 +225,33 @@ std::string text_stability(const StabilityReport& s, std::string_view matrix) {
   std::string out = "eigenvalues of " + std::string(matrix) + ":";
   for (Eigen::Index i = 0; i < s.eigenvalues.size(); ++i) out += (i ? ", " : " ") + format_short(s.eigenvalues(i));
   out += "\nstability: " + std::string(to_string(s.verdict)) + ": " + s.reason + "\n";
+  return out;
+}
+
+void add_analysis_json(Json& j, const Analysis& a, const std::vector<ChannelNames>& channels) {
+  const StabilityReport& s = a.stability;
+  j["eigenvalues"] = json_complex(s.eigenvalues);
+  j["stability"] = std::string(to_string(s.verdict));
+  j["controllable"] = a.controllability.holds;
+  j["observable"] = a.observability.holds;
+  Json tfs = Json::array();
+  for (std::size_t k = 0; k < a.transfer_functions.size(); ++k) {
+    tfs.push_back(json_transfer_function(a.transfer_functions[k], channels[k]));
+  }
+  j["transfer_functions"] = tfs;
+  j["stabilizable"] = a.stabilizability.holds;
+  j["detectable"] = a.detectability.holds;
+  j["structure_tests"] = json_structure_tests(a);
+}
+
+std::string analysis_text(const Analysis& a, const std::vector<ChannelNames>& channels, std::string_view matrix) {
+  std::string out = text_stability(a.stability, matrix);
+  out += text_structure(a);
+  out += "transfer functions (minimal per channel; cancelled = modes uncontrollable from the input or "
+         "unobservable from the output):\n";
+  for (std::size_t k = 0; k < a.transfer_functions.size(); ++k) {
+    out += text_transfer_function(a.transfer_functions[k], channels[k]);
+  }
   return out;
 }
 

@@ -84,11 +84,16 @@ std::vector<ChannelNames> channel_names(const std::vector<std::string>& exercise
   return out;
 }
 
-/// The DESIGN.md linearisation object.
+/// The fields every model report ends with, in DESIGN.md's order: eigenvalues, stability,
+/// controllable, observable, transfer_functions, stabilizable, detectable, structure_tests.
+void add_analysis_json(Json& j, const Analysis& a, const std::vector<ChannelNames>& channels);
+
+/// The analysis as text: eigenvalues and verdict, the structure tests, every transfer function.
+std::string analysis_text(const Analysis& a, const std::vector<ChannelNames>& channels, std::string_view matrix = "A");
+
+/// The plant, its parameters, signal names and operating point: the head of a model report.
 template <ParametrizedPlant P>
-Json linearization_json(const P& plant, const LinearModelOf<P>& m, const Analysis& a,
-                        const std::vector<std::string>& tf_names = {}) {
-  const StabilityReport& s = a.stability;
+Json model_json_head(const P& plant, const LinearModelOf<P>& m) {
   Json j;
   j["plant"] = std::string(P::name);
   j["parameters"] = parameters_json<P>(plant.params());
@@ -100,31 +105,26 @@ Json linearization_json(const P& plant, const LinearModelOf<P>& m, const Analysi
   j["y0"] = json_vector(m.y0);
   j["residual"] = json_vector(m.residual);
   j["equilibrium"] = m.is_equilibrium();
+  return j;
+}
+
+/// The DESIGN.md linearisation object.
+template <ParametrizedPlant P>
+Json linearization_json(const P& plant, const LinearModelOf<P>& m, const Analysis& a,
+                        const std::vector<std::string>& tf_names = {}) {
+  Json j = model_json_head(plant, m);
   j["A"] = json_matrix(m.A);
   j["B"] = json_matrix(m.B);
   j["C"] = json_matrix(m.C);
   j["D"] = json_matrix(m.D);
-  j["eigenvalues"] = json_complex(s.eigenvalues);
-  j["stability"] = std::string(to_string(s.verdict));
-  j["controllable"] = a.controllability.holds;
-  j["observable"] = a.observability.holds;
-  const auto channels = channel_names<P>(tf_names);
-  Json tfs = Json::array();
-  for (std::size_t k = 0; k < a.transfer_functions.size(); ++k) {
-    tfs.push_back(json_transfer_function(a.transfer_functions[k], channels[k]));
-  }
-  j["transfer_functions"] = tfs;
-  j["stabilizable"] = a.stabilizability.holds;
-  j["detectable"] = a.detectability.holds;
-  j["structure_tests"] = json_structure_tests(a);
+  add_analysis_json(j, a, channel_names<P>(tf_names));
   require_finite(j);
   return j;
 }
 
-/// The linearisation as a student would want to read it.
+/// The operating point as text (the head of a model report).
 template <ParametrizedPlant P>
-std::string linearization_text(const P& plant, const LinearModelOf<P>& m, const Analysis& a,
-                               const std::vector<std::string>& tf_names = {}) {
+std::string operating_point_text(const P& plant, const LinearModelOf<P>& m) {
   std::string out = parameters_text<P>(plant.params());
   out += "operating point:\n";
   out += "  x0 = [" + text_values(m.x0, infos(P::states)) + "]\n";
@@ -134,21 +134,72 @@ std::string linearization_text(const P& plant, const LinearModelOf<P>& m, const 
   for (Eigen::Index i = 0; i < m.residual.size(); ++i) out += (i ? ", " : "") + format_short(m.residual(i));
   out += m.is_equilibrium() ? "]  (an equilibrium)\n"
                             : "]  (NOT an equilibrium: the model below is affine, x' ~ f(x0,u0) + A dx + B du)\n";
+  return out;
+}
+
+/// The linearisation as a student would want to read it.
+template <ParametrizedPlant P>
+std::string linearization_text(const P& plant, const LinearModelOf<P>& m, const Analysis& a,
+                               const std::vector<std::string>& tf_names = {}) {
+  std::string out = operating_point_text(plant, m);
   out += "linearised model: dx' = A dx + B du, dy = C dx + D du  (dx = x - x0, du = u - u0, dy = y - y0)\n";
   const auto xdot = labels(P::states, "'");
   out += text_matrix("A = df/dx", m.A, xdot, labels(P::states));
   out += text_matrix("B = df/du", m.B, xdot, labels(P::inputs));
   out += text_matrix("C = dh/dx", m.C, labels(P::outputs), labels(P::states));
   out += text_matrix("D = dh/du", m.D, labels(P::outputs), labels(P::inputs));
-  out += text_stability(a.stability);
-  out += text_structure(a);
-  out += "transfer functions (minimal per channel; cancelled = modes uncontrollable from the input or "
-         "unobservable from the output):\n";
-  const auto channels = channel_names<P>(tf_names);
-  for (std::size_t k = 0; k < a.transfer_functions.size(); ++k) {
-    out += text_transfer_function(a.transfer_functions[k], channels[k]);
-  }
+  return out + analysis_text(a, channel_names<P>(tf_names));
+}
+
+/// The state labels of a discrete model of P: the plant's, or x1..xn for a realisation in other
+/// coordinates (the matched method's canonical form).
+template <ParametrizedPlant P>
+std::vector<std::string> discrete_state_labels(const StateSpace& d, bool plant_states) {
+  if (plant_states) return labels(P::states);
+  std::vector<std::string> out;
+  for (Eigen::Index i = 0; i < d.nx(); ++i) out.push_back("x" + std::to_string(i + 1));
   return out;
+}
+
+/// The DESIGN.md `discretize` object: the linearize fields for the discrete model (transfer
+/// functions in z), plus "sample_time", "method" and, when the states are not the plant's
+/// (matched), "realization_states".
+template <ParametrizedPlant P>
+Json discretization_json(const P& plant, const LinearModelOf<P>& m, const StateSpace& d, std::string_view method,
+                         bool plant_states, const Analysis& a) {
+  Json j = model_json_head(plant, m);
+  j["sample_time"] = d.sample_time();
+  j["method"] = std::string(method);
+  if (!plant_states) {
+    Json st = Json::array();
+    for (const auto& l : discrete_state_labels<P>(d, false)) st.push_back(l);
+    j["realization_states"] = st;
+  }
+  j["A"] = json_matrix(d.A());
+  j["B"] = json_matrix(d.B());
+  j["C"] = json_matrix(d.C());
+  j["D"] = json_matrix(d.D());
+  add_analysis_json(j, a, channel_names<P>());
+  require_finite(j);
+  return j;
+}
+
+/// The discrete model as text.
+template <ParametrizedPlant P>
+std::string discretization_text(const P& plant, const LinearModelOf<P>& m, const StateSpace& d, std::string_view method,
+                                bool plant_states, const Analysis& a) {
+  std::string out = operating_point_text(plant, m);
+  out += "discrete model (" + std::string(method) + ", sample time Ts = " + format_short(d.sample_time()) +
+         " s): dx[k+1] = Ad dx[k] + Bd du[k], dy[k] = Cd dx[k] + Dd du[k]\n";
+  if (!plant_states) out += "  (a realisation of the matched transfer function: its states are not the plant's)\n";
+  const auto xs = discrete_state_labels<P>(d, plant_states);
+  std::vector<std::string> next;
+  for (const auto& x : xs) next.push_back(x + "[k+1]");
+  out += text_matrix("Ad", d.A(), next, xs);
+  out += text_matrix("Bd", d.B(), next, labels(P::inputs));
+  out += text_matrix("Cd", d.C(), labels(P::outputs), xs);
+  out += text_matrix("Dd", d.D(), labels(P::outputs), labels(P::inputs));
+  return out + analysis_text(a, channel_names<P>(), "Ad");
 }
 
 }  // namespace plantkit::apps

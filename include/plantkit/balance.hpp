@@ -31,8 +31,9 @@ struct BalancedSystem {
 /// Balances `sys`: the states as SLICOT TB01ID does (the rows of [A B] and the columns of [A; C]
 /// equilibrated by a diagonal similarity, the diagonal of A excluded), each input column of
 /// [B; D] and output row of [C D] brought to a largest entry in [1, 2), and the time unit chosen
-/// so that the largest entry of A is in [1, 2); repeated until nothing changes (at most 20
-/// sweeps). Exact: every factor is a power of 2.
+/// so that the largest entry of A is in [1, 2) (continuous time only: a discrete model keeps
+/// e = 0 and its sample time); repeated until nothing changes (at most 20 sweeps). Exact: every
+/// factor is a power of 2.
 BalancedSystem balance(const StateSpace& sys);
 
 }  // namespace plantkit

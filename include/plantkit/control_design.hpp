@@ -28,7 +28,7 @@ struct LqrResult {
 
 /// Minimises the integral of dx'Q dx + du'R du + 2 dx'N du for x' = A x + B u (the model's A, B;
 /// a LinearModel converts): K = R^-1 (B'S + N'). N empty = zero.
-/// @throws ControlError as care().
+/// @throws ControlError as care(); wrong_time_domain for a discrete model (use dlqr).
 LqrResult lqr(const StateSpace& sys, const Eigen::Ref<const Eigen::MatrixXd>& Q, const Eigen::Ref<const Eigen::MatrixXd>& R,
               const Eigen::Ref<const Eigen::MatrixXd>& N = Eigen::MatrixXd());
 
@@ -37,6 +37,11 @@ LqrResult lqr(const StateSpace& sys, const Eigen::Ref<const Eigen::MatrixXd>& Q,
 /// closed loop is inside the unit circle, or the call throws). @throws ControlError as dare().
 LqrResult dlqr(const Eigen::Ref<const Eigen::MatrixXd>& A, const Eigen::Ref<const Eigen::MatrixXd>& B,
                const Eigen::Ref<const Eigen::MatrixXd>& Q, const Eigen::Ref<const Eigen::MatrixXd>& R,
+               const Eigen::Ref<const Eigen::MatrixXd>& N = Eigen::MatrixXd());
+
+/// dlqr of a discrete model (c2d's output). @throws ControlError as dare(); wrong_time_domain for
+/// a continuous model (use lqr, or c2d first).
+LqrResult dlqr(const StateSpace& sys, const Eigen::Ref<const Eigen::MatrixXd>& Q, const Eigen::Ref<const Eigen::MatrixXd>& R,
                const Eigen::Ref<const Eigen::MatrixXd>& N = Eigen::MatrixXd());
 
 /// A Kalman estimator x^' = A x^ + B u + L (y - C x^ - D u).
@@ -50,7 +55,8 @@ struct EstimatorResult {
 /// Continuous Kalman-Bucy filter of x' = A x + B u + G w, y = C x + D u + v with
 /// E[w w'] = Qn, E[v v'] = Rn, E[w v'] = Nn (white): L = (P C' + G Nn) Rn^-1, P the stabilising
 /// solution of the dual Riccati equation (A', C', G Qn G', Rn, G Nn). G empty = identity.
-/// @throws ControlError as care(), the pair named being (C, A) (not_stabilizable means not detectable).
+/// @throws ControlError as care(), the pair named being (C, A) (not_stabilizable means not
+///         detectable); wrong_time_domain for a discrete model (use dlqe).
 EstimatorResult lqe(const StateSpace& sys, const Eigen::Ref<const Eigen::MatrixXd>& G,
                     const Eigen::Ref<const Eigen::MatrixXd>& Qn, const Eigen::Ref<const Eigen::MatrixXd>& Rn,
                     const Eigen::Ref<const Eigen::MatrixXd>& Nn = Eigen::MatrixXd());
@@ -61,6 +67,11 @@ EstimatorResult lqe(const StateSpace& sys, const Eigen::Ref<const Eigen::MatrixX
 EstimatorResult dlqe(const Eigen::Ref<const Eigen::MatrixXd>& A, const Eigen::Ref<const Eigen::MatrixXd>& C,
                      const Eigen::Ref<const Eigen::MatrixXd>& G, const Eigen::Ref<const Eigen::MatrixXd>& Qn,
                      const Eigen::Ref<const Eigen::MatrixXd>& Rn, const Eigen::Ref<const Eigen::MatrixXd>& Nn = Eigen::MatrixXd());
+
+/// dlqe of a discrete model's A and C. @throws as dlqe(); wrong_time_domain for a continuous model.
+EstimatorResult dlqe(const StateSpace& sys, const Eigen::Ref<const Eigen::MatrixXd>& G,
+                     const Eigen::Ref<const Eigen::MatrixXd>& Qn, const Eigen::Ref<const Eigen::MatrixXd>& Rn,
+                     const Eigen::Ref<const Eigen::MatrixXd>& Nn = Eigen::MatrixXd());
 
 /// A placement u = -K dx.
 struct PlacementResult {

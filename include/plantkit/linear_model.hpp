@@ -49,13 +49,20 @@ struct LinearModel {
   }
 };
 
-/// x' = A x + B u, y = C x + D u with A n x n, B n x m, C p x n, D p x m (dynamic sizes).
+/// x' = A x + B u, y = C x + D u with A n x n, B n x m, C p x n, D p x m (dynamic sizes), or,
+/// with a sample time Ts > 0, the discrete-time model x[k+1] = A x[k] + B u[k],
+/// y[k] = C x[k] + D u[k]. The model carries its sample time, and every function that takes a
+/// StateSpace reads it: stability is judged against the imaginary axis or the unit circle,
+/// transfer functions are in s or z, a continuous-time design (lqr, lqe, c2d) refuses a discrete
+/// model and a discrete one (dlqr, dlqe, d2c) a continuous model.
 /// The constructors refuse matrices that do not fit together or hold a non-finite entry.
 class StateSpace {
  public:
+  /// @param sample_time 0 for continuous time (the default), or Ts > 0 [s] for discrete time.
   /// @throws std::invalid_argument naming the matrix and both shapes, if the shapes do not fit,
-  ///         or naming the matrix and the entry if it is not finite.
-  StateSpace(Eigen::MatrixXd A, Eigen::MatrixXd B, Eigen::MatrixXd C, Eigen::MatrixXd D);
+  ///         naming the matrix and the entry if it is not finite, or if the sample time is
+  ///         negative or not finite.
+  StateSpace(Eigen::MatrixXd A, Eigen::MatrixXd B, Eigen::MatrixXd C, Eigen::MatrixXd D, double sample_time = 0.0);
 
   /// The linear part (A, B, C, D) of a linearisation, in the deviations from its operating point
   /// (implicit: a LinearModel is accepted wherever a StateSpace is).
@@ -70,17 +77,22 @@ class StateSpace {
   Eigen::Index nx() const { return A_.rows(); }  ///< number of states n
   Eigen::Index nu() const { return B_.cols(); }  ///< number of inputs m
   Eigen::Index ny() const { return C_.rows(); }  ///< number of outputs p
+  double sample_time() const { return Ts_; }     ///< Ts [s], 0 for a continuous-time model
+  bool is_discrete() const { return Ts_ > 0.0; }
 
-  /// The single-input single-output channel from input `input` to output `output`.
+  /// The single-input single-output channel from input `input` to output `output` (the same
+  /// sample time).
   /// @throws std::out_of_range if an index is out of range.
   StateSpace channel(Eigen::Index output, Eigen::Index input) const;
 
-  /// C (sI - A)^-1 B + D at the complex frequency s, by a linear solve (no polynomials).
+  /// C (sI - A)^-1 B + D at the complex point s (the frequency s, or z for a discrete model: pass
+  /// z = exp(j w Ts) for the frequency w), by a linear solve (no polynomials).
   /// @throws std::domain_error if s is an eigenvalue of A (to working precision).
   Eigen::MatrixXcd frequency_response(std::complex<double> s) const;
 
  private:
   Eigen::MatrixXd A_, B_, C_, D_;
+  double Ts_ = 0.0;
 };
 
 }  // namespace plantkit

@@ -31,6 +31,7 @@ enum class ControlFailure {
   uncontrollable_mode,      ///< an uncontrollable mode of A is not among the requested poles
   placement_failed,         ///< the placed poles are not the requested ones to working accuracy
   not_stable,               ///< A is not asymptotically stable (lyap_cholesky needs it)
+  wrong_time_domain,        ///< a discrete model given to a continuous-time design, or the other way
 };
 
 /// "not_stabilizable", ... (the JSON spelling).

@@ -11,6 +11,7 @@
 #include "plantkit/linear_model.hpp"
 #include "plantkit/control_design.hpp"
 #include "plantkit/controllers.hpp"
+#include "plantkit/discrete.hpp"
 #include "plantkit/linearize.hpp"
 #include "plantkit/matrix_equations.hpp"
 #include "plantkit/parameters.hpp"

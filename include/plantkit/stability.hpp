@@ -17,7 +17,7 @@
 
 namespace plantkit {
 
-/// The three-way Lyapunov verdict.
+/// The three-way Lyapunov verdict (for a discrete model: about the unit circle, |z| < 1 stable).
 enum class Stability {
   asymptotically_stable,  ///< every eigenvalue has Re < 0 beyond its uncertainty
   marginally_stable,      ///< none has Re > 0; those on the axis (within their uncertainty) are semisimple
@@ -36,9 +36,13 @@ struct AxisEigenvalue {
   bool semisimple() const { return algebraic == geometric; }
 };
 
-/// The stability verdict with its evidence.
+/// The stability verdict with its evidence. For a discrete-time model (`discrete`), the boundary
+/// is the unit circle: `right_half_plane` holds the eigenvalues outside it (|z| > 1 beyond their
+/// uncertainty) and `imaginary_axis` those on it (value = the cluster's mean projected on the
+/// circle).
 struct StabilityReport {
   Stability verdict = Stability::asymptotically_stable;
+  bool discrete = false;         ///< judged against the unit circle
   Eigen::VectorXcd eigenvalues;  ///< as eigenvalues(A)
   Eigen::VectorXd uncertainty;   ///< per eigenvalue: the radius within which it is uncertain
   std::vector<std::complex<double>> right_half_plane;  ///< eigenvalues (clusters) with Re > their uncertainty
@@ -53,8 +57,14 @@ struct StabilityReport {
 /// @throws as spectrum().
 StabilityReport stability(const Eigen::Ref<const Eigen::MatrixXd>& A, const Tolerances& tol = {});
 
-/// Stability of a model's A (a LinearModel converts). Meaningful as Lyapunov stability of the
-/// operating point only at an equilibrium (LinearModel::is_equilibrium()).
+/// Classifies x[k+1] = A x[k] about the unit circle, as stability() does about the axis: a
+/// cluster is on the circle when ||z| - 1| is within its uncertainty, and is then checked for
+/// a Jordan block at |z| = 1.
+StabilityReport discrete_stability(const Eigen::Ref<const Eigen::MatrixXd>& A, const Tolerances& tol = {});
+
+/// Stability of a model's A (a LinearModel converts): about the unit circle for a discrete model.
+/// Meaningful as Lyapunov stability of the operating point only at an equilibrium
+/// (LinearModel::is_equilibrium()).
 StabilityReport stability(const StateSpace& sys, const Tolerances& tol = {});
 
 }  // namespace plantkit

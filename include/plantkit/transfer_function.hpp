@@ -17,14 +17,17 @@
 
 namespace plantkit {
 
-/// One pole with its natural frequency and damping ratio.
+/// One pole with its natural frequency and damping ratio. For a discrete model they are those of
+/// the equivalent continuous pole s = ln(z) / Ts (principal logarithm), as MATLAB's `damp` gives.
 struct PoleInfo {
   std::complex<double> pole;
-  double natural_frequency;       ///< |pole| [rad/s]
-  std::optional<double> damping;  ///< -Re(pole) / |pole|; absent for a pole at 0
+  /// |s| [rad/s]; absent for a discrete pole at z = 0 (a pure delay: infinitely fast, damping 1)
+  std::optional<double> natural_frequency;
+  std::optional<double> damping;  ///< -Re(s) / |s|; absent for s = 0 (z = 1)
 };
 
-/// G(s) = gain * prod (s - zeros) / prod (s - poles) = num(s) / den(s), minimal.
+/// G(s) = gain * prod (s - zeros) / prod (s - poles) = num(s) / den(s), minimal; for a discrete
+/// model (sample_time > 0) the same in z.
 struct TransferFunction {
   Eigen::Index output = 0;     ///< output index of the channel
   Eigen::Index input = 0;      ///< input index of the channel
@@ -35,10 +38,11 @@ struct TransferFunction {
   Eigen::VectorXd num;         ///< gain * prod (s - z), highest power first
   Eigen::VectorXd den;         ///< prod (s - p), monic, highest power first
   Eigen::VectorXcd cancelled;  ///< modes removed: uncontrollable from the input or unobservable from the output
-  std::optional<double> dc_gain;    ///< G(0), absent when there is a pole at s = 0
+  std::optional<double> dc_gain;    ///< G(0), or G(1) in z; absent when there is a pole there
+  double sample_time = 0.0;         ///< the model's: 0 for G(s), Ts > 0 for G(z)
   std::vector<PoleInfo> pole_info;  ///< natural frequency and damping per pole
 
-  /// num(s) / den(s) at the complex frequency s.
+  /// num(s) / den(s) at the complex point s (z for a discrete model).
   std::complex<double> operator()(std::complex<double> s) const;
   bool is_zero() const { return gain == 0.0; }  ///< no transfer at all
 };

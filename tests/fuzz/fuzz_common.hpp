@@ -104,7 +104,7 @@ inline void check(const plantkit::Analysis& a) {
     require_finite(tf.poles, "poles");
     if (tf.dc_gain) require_finite(*tf.dc_gain, "DC gain");
     for (const auto& p : tf.pole_info) {
-      require_finite(p.natural_frequency, "natural frequency");
+      if (p.natural_frequency) require_finite(*p.natural_frequency, "natural frequency");
       if (p.damping) require_finite(*p.damping, "damping");
     }
   }
