@@ -16,6 +16,7 @@ set(PLANTKIT_TESTS
   linearize_test
   manipulator_test
   parameters_test
+  sampled_test
   simulate_test
   stability_test
   structure_test

@@ -675,3 +675,33 @@ TEST_CASE("apps: discretize refuses bad input with exit 2 and one line", "[apps]
     CHECK(r.err.find(message) != std::string::npos);
   }
 }
+
+TEST_CASE("apps: simulate --sample-time runs dlqr sampled on the nonlinear cart", "[apps][discrete][simulate]") {
+  const std::vector<std::string> base{"simulate", "--x0", "0.3,0,0,0", "--t-end", "5", "--dt", "0.5", "--controller", "lqr",
+                                      "--q", "10,1,10,1", "--r", "0.1", "--format", "json"};
+  std::vector<std::string> args = base;
+  args.insert(args.end(), {"--sample-time", "0.01"});
+  const json j = run_json("plantkit-cart-pendulum", args);
+  REQUIRE(j.contains("samples"));
+  CHECK(j["samples"]["t"].size() == 500);
+  CHECK(j["samples"]["u"].size() == 500);
+  CHECK(std::abs(j["x"].back()[0].get<double>()) < 1e-2);  // caught
+  // The held input between samples is the last sample's.
+  CHECK(j["u"][1][0].get<double>() == j["samples"]["u"][50][0].get<double>());
+  // With one sample of delay the first input is u0 (= 0).
+  args.push_back("--delay");
+  const json d = run_json("plantkit-cart-pendulum", args);
+  CHECK(d["samples"]["u"][0][0].get<double>() == 0.0);
+  for (const auto& [extra, message] : std::vector<std::pair<std::vector<std::string>, std::string>>{
+           {{"--sample-time", "0"}, "--sample-time must be > 0"},
+           {{"--sample-time", "x"}, "--sample-time"},
+           {{"--delay"}, "--delay requires --sample-time"}}) {
+    std::vector<std::string> a = base;
+    a.insert(a.end(), extra.begin(), extra.end());
+    const Run r = run("plantkit-cart-pendulum", a);
+    INFO(r.err);
+    CHECK(r.rc == 2);
+    CHECK(r.out.empty());
+    CHECK(r.err.find(message) != std::string::npos);
+  }
+}

@@ -17,6 +17,7 @@
 #include "plantkit/controllers.hpp"
 #include "plantkit/discrete.hpp"
 #include "plantkit/region_of_attraction.hpp"
+#include "plantkit/sampled.hpp"
 #include "plantkit/linearize.hpp"
 #include "plantkit/simulate.hpp"
 #include "plantkit/version.hpp"
@@ -184,20 +185,25 @@ ModelSetup<P> model_setup(const std::vector<std::string>& params, const Operatin
   return {parameters, plant, std::move(op), model};
 }
 
-/// The gain of the typed controller (lqr, place or k) for the model.
+/// The gain of the typed controller (lqr, place or k) for the model. With a sample time Ts > 0
+/// the design is discrete, on the zero-order-hold model c2d(model, Ts): dlqr for lqr, the poles
+/// exp(p Ts) for place; a --k gain is used as given.
 template <ParametrizedPlant P>
-Eigen::MatrixXd controller_gain(const DesignArgs& d, const LinearModelOf<P>& model) {
+Eigen::MatrixXd controller_gain(const DesignArgs& d, const LinearModelOf<P>& model, double sample_time = 0.0) {
   if (d.controller == "k") {
     if (!d.k_opt || d.k_opt->count() == 0) throw UsageError("--controller k needs --k (inputs x states)");
     return parse_matrix(d.k, "--k", P::nu, P::nx);
   }
+  const StateSpace sys = sample_time > 0.0 ? c2d(model, sample_time) : StateSpace(model);
   if (d.controller == "place") {
     if (!d.poles_opt || d.poles_opt->count() == 0) throw UsageError("--controller place needs --poles");
-    const auto poles = parse_poles(d.poles, "--poles");
-    return design([&] { return place(model, poles).K; });
+    auto poles = parse_poles(d.poles, "--poles");
+    if (sample_time > 0.0)
+      for (auto& p : poles) p = std::exp(p * sample_time);
+    return design([&] { return place(sys, poles).K; });
   }
   const Weights w = parse_weights(d, P::nx, P::nu);
-  return design([&] { return lqr(model, w.Q, w.R, w.N).K; });
+  return design([&] { return sample_time > 0.0 ? dlqr(sys, w.Q, w.R, w.N).K : lqr(sys, w.Q, w.R, w.N).K; });
 }
 
 /// The header of every design report: plant, parameters, operating point.
@@ -366,6 +372,14 @@ int plant_main(int argc, char** argv, const PlantAppSpec& spec) {
                                ->needs(sim_design.controller_opt);
   CLI::Option* u_max_opt = sim->add_option("--u-max", u_max, "upper input limits of the controller, comma-separated: " + input_names)
                                ->needs(sim_design.controller_opt);
+  std::string sim_ts;
+  bool sim_delay = false;
+  CLI::Option* sim_ts_opt =
+      sim->add_option("--sample-time", sim_ts,
+                      "run the controller sampled every TS [s] with zero-order hold (lqr becomes dlqr and the poles of place "
+                      "exp(p TS), on the zoh model)")
+          ->needs(sim_design.controller_opt);
+  sim->add_flag("--delay", sim_delay, "with --sample-time: apply each input one sample after it is computed")->needs(sim_ts_opt);
 
   OperatingPointArgs disc_args;
   std::string disc_ts, disc_method = "zoh", disc_prewarp, disc_format = "text";
@@ -398,8 +412,13 @@ int plant_main(int argc, char** argv, const PlantAppSpec& spec) {
         return setup.csv ? trajectory_csv(tr, names(P::states), names(P::inputs)) : trajectory_json(tr).dump(2) + "\n";
       };
       if (sim_design.controller_opt->count() > 0) {
+        double ts = 0.0;
+        if (sim_ts_opt->count() > 0) {
+          ts = parse_number(sim_ts, "--sample-time");
+          if (!(ts > 0.0)) throw UsageError("--sample-time must be > 0, not " + sim_ts);
+        }
         const ModelSetup<P> ms = model_setup<P>(sim_args.params, sim_op, spec.program, "--x-op", "--u-op");
-        StateFeedback<P> feedback(controller_gain<P>(sim_design, ms.model), ms.model);
+        StateFeedback<P> feedback(controller_gain<P>(sim_design, ms.model, ts), ms.model);
         if (u_min_opt->count() > 0 || u_max_opt->count() > 0) {
           typename P::Input lo = P::Input::Constant(-std::numeric_limits<double>::infinity());
           typename P::Input hi = P::Input::Constant(std::numeric_limits<double>::infinity());
@@ -407,6 +426,21 @@ int plant_main(int argc, char** argv, const PlantAppSpec& spec) {
           if (u_max_opt->count() > 0) hi = parse_vector(u_max, "--u-max", P::nu, names(P::inputs));
           if (!(lo.array() <= hi.array()).all()) throw UsageError("--u-min must not exceed --u-max");
           feedback.with_limits(lo, hi);
+        }
+        if (ts > 0.0) {
+          // The same law, evaluated at the samples only and held in between.
+          auto law = [&feedback](std::size_t k, const Eigen::VectorXd& x) {
+            return feedback(static_cast<double>(k), typename P::State(x));
+          };
+          SampledOptions so;
+          so.sample_time = ts;
+          so.delay = sim_delay;
+          const SampledTrajectory s = simulate_sampled(plant, x0, law, setup.times, so, setup.options, ms.model.u0);
+          if (setup.csv) return trajectory_csv(s.trajectory, names(P::states), names(P::inputs));
+          Json j = trajectory_json(s.trajectory);
+          j["samples"] = Json{{"t", s.sample_times}, {"u", json_matrix(s.applied.transpose())}};
+          require_finite(j);
+          return j.dump(2) + "\n";
         }
         return output(simulate(plant, x0, feedback, setup.times, setup.options));
       }

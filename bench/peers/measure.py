@@ -41,3 +41,9 @@ try:
     import slycot; print("slycot", slycot.__version__)
 except ImportError:
     print("slycot not installed (control uses scipy backend)")
+
+# c2d of the cart at 10 ms (issue 11): python-control's sample_system and scipy's cont2discrete.
+sys_c = control.ss(A, B, np.eye(4)[[0, 2]], np.zeros((2, 1)))
+bench("control.sample_system zoh", lambda: control.sample_system(sys_c, 0.01, method="zoh"))
+bench("control.sample_system tustin", lambda: control.sample_system(sys_c, 0.01, method="tustin"))
+bench("scipy cont2discrete zoh", lambda: scipy.signal.cont2discrete((A, B, np.eye(4)[[0, 2]], np.zeros((2, 1))), 0.01, method="zoh"))

@@ -21,6 +21,7 @@
 #include "plantkit/plants/manipulator.hpp"
 #include "plantkit/polynomial.hpp"
 #include "plantkit/region_of_attraction.hpp"
+#include "plantkit/sampled.hpp"
 #include "plantkit/simulate.hpp"
 #include "plantkit/stability.hpp"
 #include "plantkit/structure.hpp"

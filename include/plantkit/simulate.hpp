@@ -141,6 +141,7 @@ class Simulator {
 
   explicit Simulator(P plant, SimulationOptions options = {}) : plant_(std::move(plant)), options_(std::move(options)) {}
 
+  const P& plant() const { return plant_; }
   const SimulationOptions& options() const { return options_; }
   SimulationOptions& options() { return options_; }
 
