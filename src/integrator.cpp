@@ -404,12 +404,7 @@ Trajectory Integrator::run(const OdeSystem& sys, const double* x0, const std::ve
   if (!directions.empty()) im.check(CVodeSetRootDirection(mem, directions.data()), "CVodeSetRootDirection");
 
   // Breakpoints strictly inside (t0, last output time], then the stop time.
-  std::vector<double> breaks;
-  for (double b : opt.breakpoints) {
-    if (b > t0 && b <= times.back()) breaks.push_back(b);
-  }
-  std::sort(breaks.begin(), breaks.end());
-  breaks.erase(std::unique(breaks.begin(), breaks.end()), breaks.end());
+  const std::vector<double> breaks = segment_breaks(opt.breakpoints, times);
   const double final_stop = opt.stop_time ? *opt.stop_time : HUGE_VAL;
   std::size_t next_break = 0;
   const auto segment_end = [&] { return next_break < breaks.size() ? breaks[next_break] : final_stop; };
@@ -533,6 +528,27 @@ Trajectory Integrator::run(const OdeSystem& sys, const double* x0, const std::ve
 }  // namespace plantkit::detail
 
 namespace plantkit {
+
+std::vector<double> detail::segment_breaks(const std::vector<double>& breakpoints, const std::vector<double>& times) {
+  const double t0 = times.front(), t_last = times.back();
+  const auto close = [](double a, double b) {
+    return std::abs(a - b) <= 8.0 * std::numeric_limits<double>::epsilon() * std::max(std::abs(a), std::abs(b));
+  };
+  std::vector<double> breaks;
+  for (double b : breakpoints) {
+    // Onto the nearest output time when within rounding of it.
+    const auto it = std::lower_bound(times.begin(), times.end(), b);
+    if (it != times.end() && close(*it, b)) b = *it;
+    else if (it != times.begin() && close(*(it - 1), b)) b = *(it - 1);
+    if (b > t0 && b <= t_last) breaks.push_back(b);
+  }
+  std::sort(breaks.begin(), breaks.end());
+  std::vector<double> out;
+  for (double b : breaks) {
+    if (out.empty() ? !close(b, t0) : !close(b, out.back())) out.push_back(b);
+  }
+  return out;
+}
 
 std::vector<double> output_times(double t0, double t_end, double dt) {
   if (!std::isfinite(t0) || !std::isfinite(t_end) || !(t_end > t0)) {

@@ -705,3 +705,49 @@ TEST_CASE("apps: simulate --sample-time runs dlqr sampled on the nonlinear cart"
     CHECK(r.err.find(message) != std::string::npos);
   }
 }
+
+TEST_CASE("apps: simulate --input FILE.csv replays a signal; a malformed file is refused naming its line", "[apps][simulate][input]") {
+  const auto file = [](const std::string& name, const std::string& text) {
+    const std::string path = (std::filesystem::temp_directory_path() / ("plantkit_input_" + name + ".csv")).string();
+    std::ofstream(path) << text;
+    return path;
+  };
+  const std::string good = file("good", "t,V\n0,1\n0.5,0\r\n\n1,2\n");
+  const std::vector<std::string> base{"simulate", "--x0", "0,0,0", "--t-end", "1.5", "--dt", "0.25", "--format", "json"};
+  std::vector<std::string> args = base;
+  args.insert(args.end(), {"--input", good});
+  const json j = run_json("plantkit-dc-motor", args);
+  const std::vector<double> zoh{1, 1, 0, 0, 2, 2, 2};
+  for (std::size_t k = 0; k < zoh.size(); ++k) CHECK(j["u"][k][0].get<double>() == zoh[k]);
+  args.insert(args.end(), {"--hold", "linear"});
+  const json l = run_json("plantkit-dc-motor", args);
+  CHECK(l["u"][1][0].get<double>() == Approx(0.5));
+  CHECK(l["u"][3][0].get<double>() == Approx(1.0));
+  const std::vector<std::pair<std::string, std::string>> bad{
+      {"t,u\n0,1\n", ":1: the header must be 't,V'"},
+      {"t,V\n0,1\n0.5\n", ":3: 1 fields, expected 2"},
+      {"t,V\n0,1\n0.5,abc\n", ":3: V: 'abc' is not a number"},
+      {"t,V\n0,1\n0.5,inf\n", ":3: V: 'inf' is not a finite number"},
+      {"t,V\n0,1\n0,2\n", ":3: t = 0 does not come after"},
+      {"t,V\n0.5,1\n", "the first row is at t = 0.5, after the start time 0"},
+      {"t,V\n", "no rows after the header"},
+      {"", "empty"},
+  };
+  int n = 0;
+  for (const auto& [text, message] : bad) {
+    std::vector<std::string> a = base;
+    a.insert(a.end(), {"--input", file("bad" + std::to_string(n++), text)});
+    const Run r = run("plantkit-dc-motor", a);
+    INFO(text << " -> " << r.err);
+    CHECK(r.rc == 2);
+    CHECK(r.out.empty());
+    CHECK(std::count(r.err.begin(), r.err.end(), '\n') == 1);
+    CHECK(r.err.find(message) != std::string::npos);
+  }
+  std::vector<std::string> missing = base;
+  missing.insert(missing.end(), {"--input", "/nonexistent/plantkit.csv"});
+  CHECK(run("plantkit-dc-motor", missing).rc == 2);
+  std::vector<std::string> both = base;
+  both.insert(both.end(), {"--input", good, "--u", "1"});
+  CHECK(run("plantkit-dc-motor", both).rc == 2);
+}

@@ -140,3 +140,30 @@ TEST_CASE("simulate_sampled: dlqr on the zoh model holds the cart pendulum at 10
   CHECK(caught(0.05));
   CHECK_FALSE(caught(0.5));
 }
+
+TEST_CASE("TabulatedInput: zoh is the piecewise-constant input, linear interpolates, both restart at every row", "[simulate][input]") {
+  const Motor motor;
+  const std::vector<double> t{0.0, 0.3, 0.7};
+  const std::vector<Motor::Input> v{Motor::Input(1.0), Motor::Input(-0.5), Motor::Input(2.0)};
+  const TabulatedInput<Motor> zoh(t, v);
+  const PiecewiseConstantInput<Motor> pwc({0.3, 0.7}, v);
+  const auto times = output_times(0.0, 1.0, 0.1);
+  const Trajectory a = simulate(motor, Motor::State::Zero(), zoh, times);
+  const Trajectory b = simulate(motor, Motor::State::Zero(), pwc, times);
+  CHECK((a.x - b.x).cwiseAbs().maxCoeff() <= 1e-12);
+  CHECK(a.u == b.u);
+  // The row at 0.3 is within rounding of the output time 3 * 0.1 = 0.30000000000000004: both
+  // methods restart there without a segment too short to integrate (CVODE's CV_TOO_CLOSE).
+  SimulationOptions dp;
+  dp.method = Method::dopri5;
+  if (PLANTKIT_HAS_ODEINT) CHECK((simulate(motor, Motor::State::Zero(), zoh, times, dp).x - a.x).cwiseAbs().maxCoeff() <= 1e-6);
+  const TabulatedInput<Motor> lin(t, v, Hold::linear);
+  CHECK(lin(0.15, Motor::State::Zero())(0) == Approx(0.25));
+  CHECK(lin(0.5, Motor::State::Zero())(0) == Approx(0.75));
+  CHECK(lin(-1.0, Motor::State::Zero())(0) == 1.0);  // before the first row: the first value
+  CHECK(lin(5.0, Motor::State::Zero())(0) == 2.0);   // after the last: the last
+  CHECK(simulate(motor, Motor::State::Zero(), lin, times).stats.restarts >= 2);
+  CHECK_THROWS_AS(TabulatedInput<Motor>({0.0, 0.0}, {Motor::Input(1.0), Motor::Input(1.0)}), std::invalid_argument);
+  CHECK_THROWS_AS(TabulatedInput<Motor>({0.0}, {Motor::Input(NAN)}), std::invalid_argument);
+  CHECK_THROWS_AS(TabulatedInput<Motor>({}, {}), std::invalid_argument);
+}

@@ -10,6 +10,7 @@
 
 #include "common/cli.hpp"
 #include "common/control_options.hpp"
+#include "common/input_file.hpp"
 #include "common/operating_points.hpp"
 #include "common/report.hpp"
 #include "plantkit/analysis.hpp"
@@ -372,6 +373,15 @@ int plant_main(int argc, char** argv, const PlantAppSpec& spec) {
                                ->needs(sim_design.controller_opt);
   CLI::Option* u_max_opt = sim->add_option("--u-max", u_max, "upper input limits of the controller, comma-separated: " + input_names)
                                ->needs(sim_design.controller_opt);
+  std::string sim_input, sim_hold = "zoh";
+  CLI::Option* sim_input_opt = sim->add_option("--input", sim_input,
+                                               "an input signal from a CSV file: a header t," + input_names +
+                                                   ", then one row per time (held after the last row)")
+                                   ->excludes(sim_args.u_option)
+                                   ->excludes(sim_design.controller_opt);
+  sim->add_option("--hold", sim_hold, "how --input is read between rows: zoh (each row holds until the next) or linear")
+      ->check(CLI::IsMember({"zoh", "linear"}))
+      ->needs(sim_input_opt);
   std::string sim_ts;
   bool sim_delay = false;
   CLI::Option* sim_ts_opt =
@@ -443,6 +453,13 @@ int plant_main(int argc, char** argv, const PlantAppSpec& spec) {
           return j.dump(2) + "\n";
         }
         return output(simulate(plant, x0, feedback, setup.times, setup.options));
+      }
+      if (sim_input_opt->count() > 0) {
+        const InputTable table = read_input_csv(sim_input, names(P::inputs), setup.times.front());
+        std::vector<typename P::Input> values;
+        for (const auto& v : table.u) values.emplace_back(v);
+        const TabulatedInput<P> signal(table.t, std::move(values), sim_hold == "linear" ? Hold::linear : Hold::zoh);
+        return output(simulate(plant, x0, signal, setup.times, setup.options));
       }
       typename P::Input u = P::Input::Zero();
       if (sim_args.u_option->count() > 0) u = parse_vector(sim_args.u, "--u", P::nu, names(P::inputs));

@@ -133,6 +133,12 @@ class SimulationError : public std::runtime_error {
 
 namespace detail {
 
+/// The breakpoints of a run through `times`, as every method takes them: those in
+/// (t0, t_last], sorted, without repeats, each within a few units of rounding of an output time
+/// (or of the one before it) moved onto it, so that no integration segment is shorter than the
+/// integrator can resolve (CVODE refuses a target within rounding of its start).
+std::vector<double> segment_breaks(const std::vector<double>& breakpoints, const std::vector<double>& times);
+
 /// The system as the integrator sees it: plain functions on double arrays and a context. The
 /// integrator evaluates the input first (u = input(t, x)) and checks it, then f(x, u).
 /// The functions may throw: the integrator catches at the C boundary, calls no user function

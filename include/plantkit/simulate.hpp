@@ -3,8 +3,11 @@
 /// Simulation of any Plant with CVODE: the template glue from a plant and an input to the
 /// compiled integrator (integrator.hpp, src/integrator.cpp).
 
+#include <algorithm>
+#include <cmath>
 #include <concepts>
 #include <functional>
+#include <stdexcept>
 #include <string>
 #include <type_traits>
 #include <utility>
@@ -57,6 +60,49 @@ class PiecewiseConstantInput {
  private:
   std::vector<double> times_;
   std::vector<typename P::Input> values_;
+};
+
+/// How a tabulated signal is read between its rows.
+enum class Hold {
+  zoh,     ///< each row's value holds until the next row (right-continuous)
+  linear,  ///< linear interpolation between rows
+};
+
+/// A recorded or designed input signal: rows (t_k, u_k) with strictly increasing times, read with
+/// a zero-order or a linear hold; before the first row the first value, after the last row the
+/// last value. Every row time is a breakpoint, so that simulate() restarts there (where a zoh
+/// signal jumps and a linear one has a kink).
+template <Plant P>
+class TabulatedInput {
+ public:
+  /// @throws std::invalid_argument unless there is a value per time, at least one row, the times
+  ///         are finite and strictly increasing and every value is finite (the message names the row).
+  TabulatedInput(std::vector<double> times, std::vector<typename P::Input> values, Hold hold = Hold::zoh)
+      : times_(std::move(times)), values_(std::move(values)), hold_(hold) {
+    if (times_.empty() || values_.size() != times_.size()) {
+      throw std::invalid_argument("TabulatedInput: need one value per time, and at least one row");
+    }
+    for (std::size_t k = 0; k < times_.size(); ++k) {
+      if (!std::isfinite(times_[k]) || (k > 0 && !(times_[k] > times_[k - 1]))) {
+        throw std::invalid_argument("TabulatedInput: row " + std::to_string(k) + ": the times must be finite and strictly increasing");
+      }
+      if (!values_[k].allFinite()) throw std::invalid_argument("TabulatedInput: row " + std::to_string(k) + ": a value is not finite");
+    }
+  }
+  typename P::Input operator()(double t, const typename P::State& /*x*/) const {
+    const auto it = std::upper_bound(times_.begin(), times_.end(), t);  // the first row after t
+    if (it == times_.begin()) return values_.front();
+    const auto k = static_cast<std::size_t>(it - times_.begin()) - 1;  // times_[k] <= t
+    if (hold_ == Hold::zoh || k + 1 == times_.size()) return values_[k];
+    const double w = (t - times_[k]) / (times_[k + 1] - times_[k]);
+    return (1.0 - w) * values_[k] + w * values_[k + 1];
+  }
+  const std::vector<double>& breakpoints() const { return times_; }
+
+ private:
+  std::vector<double> times_;
+  std::vector<typename P::Input> values_;
+  Hold hold_;
 };
 
 /// u = before for t < t_step, after from t_step on (right-continuous), with its breakpoint.

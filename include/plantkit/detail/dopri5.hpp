@@ -42,13 +42,9 @@ Trajectory run_dopri5(const Rhs& f, const InputFn& input, const State& x0, const
   }
 
   const double t0 = times.front(), t_last = times.back();
-  std::vector<double> ends;  // segment ends: breakpoints inside (t0, t_last), then t_last
-  for (double b : opt.breakpoints) {
-    if (b > t0 && b < t_last) ends.push_back(b);
-  }
-  std::sort(ends.begin(), ends.end());
-  ends.erase(std::unique(ends.begin(), ends.end()), ends.end());
-  ends.push_back(t_last);
+  // Segment ends: the breakpoints inside (t0, t_last), as CVODE takes them, then t_last.
+  std::vector<double> ends = segment_breaks(opt.breakpoints, times);
+  if (ends.empty() || ends.back() < t_last) ends.push_back(t_last);
 
   Trajectory tr;
   const auto n_out = static_cast<Eigen::Index>(times.size());
