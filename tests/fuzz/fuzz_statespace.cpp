@@ -1,6 +1,7 @@
 // The analysis of arbitrary state-space systems: any shape up to 8 states, 3 inputs and 3
 // outputs, any entries (zeros, extreme magnitudes, Inf, NaN), and the control design on them (lqr,
-// dlqr, place, lyap, dlyap). Oracle: finite results, documented exceptions only.
+// dlqr, place, lyap, dlyap), its discretisation (c2d by every method, the analysis of the discrete
+// model, d2c back). Oracle: finite results, documented exceptions only.
 
 #include <cstddef>
 #include <complex>
@@ -9,6 +10,7 @@
 
 #include "fuzz_common.hpp"
 #include "plantkit/control_design.hpp"
+#include "plantkit/discrete.hpp"
 #include "plantkit/zeros.hpp"
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
@@ -53,6 +55,16 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   fuzz::documented_errors_only([&] {
     fuzz::require_finite(plantkit::lyap(A, Eigen::MatrixXd::Identity(n, n)).X, "lyap X");
     fuzz::require_finite(plantkit::dlyap(A, Eigen::MatrixXd::Identity(n, n)).X, "dlyap X");
+  });
+  fuzz::documented_errors_only([&] {
+    const auto method = static_cast<plantkit::Discretization>(in.byte() % 5);
+    const plantkit::StateSpace d = plantkit::c2d(plantkit::StateSpace(A, B, C, D), 0.1, method);
+    fuzz::check(plantkit::analyze(d));
+    if (method == plantkit::Discretization::zoh || method == plantkit::Discretization::tustin) {
+      const plantkit::StateSpace c = plantkit::d2c(d, method);
+      fuzz::require_finite(c.A(), "d2c A");
+      fuzz::require_finite(c.B(), "d2c B");
+    }
   });
   return 0;
 }
