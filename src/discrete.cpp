@@ -38,6 +38,18 @@ Eigen::PartialPivLU<MatrixXd> invertible(const MatrixXd& M, const std::string& w
   return lu;
 }
 
+// exp(M), for an M whose 1-norm is representable with room to spare: beyond that the sample time
+// is so long against the model's time scales that the exponential is not representable either
+// (and Eigen's scaling-and-squaring count would come from an infinite norm).
+MatrixXd expm(const MatrixXd& M) {
+  const double norm = M.size() ? M.cwiseAbs().colwise().sum().maxCoeff() : 0.0;
+  if (!(norm <= 1e300)) {
+    throw std::domain_error("c2d: the sample time is far beyond the model's time scales: |A Ts| = " + format_short(norm) +
+                            " leaves exp(A Ts) outside the double range");
+  }
+  return M.exp();
+}
+
 // The bilinear step h: Ts, or 2 tan(w Ts / 2) / w pre-warped at w.
 double bilinear_step(const char* fn, double Ts, double prewarp) {
   if (prewarp == 0.0) return Ts;
@@ -57,7 +69,7 @@ Matrices c2d_balanced(const Matrices& s, double h, Discretization method, double
       MatrixXd M = MatrixXd::Zero(n + m, n + m);
       M.topLeftCorner(n, n) = s.A * h;
       M.topRightCorner(n, m) = s.B * h;
-      const MatrixXd E = M.exp();
+      const MatrixXd E = expm(M);
       return {E.topLeftCorner(n, n), E.topRightCorner(n, m), s.C, s.D};
     }
     case Discretization::foh: {
@@ -65,7 +77,7 @@ Matrices c2d_balanced(const Matrices& s, double h, Discretization method, double
       M.topLeftCorner(n, n) = s.A * h;
       M.block(0, n, n, m) = s.B * h;
       M.block(n, n + m, m, m) = I(m);
-      const MatrixXd E = M.exp();
+      const MatrixXd E = expm(M);
       const MatrixXd Phi = E.topLeftCorner(n, n), G1 = E.block(0, n, n, m), G2 = E.block(0, n + m, n, m);
       return {Phi, G1 - G2 + Phi * G2, s.C, s.D + s.C * G2};
     }
@@ -80,7 +92,7 @@ Matrices c2d_balanced(const Matrices& s, double h, Discretization method, double
       return {Ad, Bd, Cd, s.D + 0.5 * s.C * Bd};
     }
     case Discretization::impulse: {
-      const MatrixXd Ad = (s.A * h).exp();
+      const MatrixXd Ad = expm(s.A * h);
       return {Ad, Ad * s.B * h, s.C, s.C * s.B * h};
     }
     case Discretization::matched: break;  // on the transfer function, not here
@@ -244,6 +256,13 @@ StateSpace d2c(const StateSpace& sys, Discretization method, double prewarp) {
     MatrixXd M = MatrixXd::Identity(n + m, n + m);
     M.topLeftCorner(n, n) = Ad;
     M.topRightCorner(n, m) = Bd;
+    // The logarithm takes square roots until M is near I: entries far outside the double range's
+    // middle would overflow on the way (and the iteration would not end on what overflowed).
+    const double norm = M.cwiseAbs().colwise().sum().maxCoeff();
+    if (!(norm <= 1e100)) {
+      throw std::domain_error("d2c: the model's entries (1-norm " + format_short(norm) +
+                              " after balancing) are too large for the matrix logarithm");
+    }
     const MatrixXd L = M.log() / Ts;
     r = {L.topLeftCorner(n, n), L.topRightCorner(n, m), b.system.C(), b.system.D()};
   } else {
