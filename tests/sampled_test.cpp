@@ -167,3 +167,15 @@ TEST_CASE("TabulatedInput: zoh is the piecewise-constant input, linear interpola
   CHECK_THROWS_AS(TabulatedInput<Motor>({0.0}, {Motor::Input(NAN)}), std::invalid_argument);
   CHECK_THROWS_AS(TabulatedInput<Motor>({}, {}), std::invalid_argument);
 }
+
+TEST_CASE("simulate_sampled: output times within rounding of a sample", "[sampled]") {
+  // The sample 7 * 0.1 = 0.7000000000000001, and output times one ulp below it (0.7) and one
+  // above it: CVODE cannot start a segment towards a target within rounding of its start.
+  const Motor motor;
+  auto ctrl = [](std::size_t, const VectorXd& x) { return -x(0); };
+  const double t7 = 7 * 0.1;
+  const std::vector<double> times{0.0, 0.35, std::nextafter(t7, 0.0), std::nextafter(t7, 1.0), 1.0};
+  const SampledTrajectory s = simulate_sampled(motor, Motor::State(0.1, 0.0, 0.0), ctrl, times, {0.1});
+  CHECK(s.trajectory.x.cols() == 5);
+  CHECK(s.trajectory.x.allFinite());
+}

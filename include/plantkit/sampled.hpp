@@ -6,8 +6,10 @@
 /// hold) until the next sample, optionally after one sample of computation delay. The integrator
 /// restarts exactly at each sample, so no step crosses one.
 
+#include <algorithm>
 #include <cmath>
 #include <cstddef>
+#include <limits>
 #include <stdexcept>
 #include <string>
 #include <type_traits>
@@ -127,11 +129,17 @@ SampledTrajectory simulate_sampled(Simulator<P>& sim, const typename P::State& x
     out.applied.col(k) = held;
     // Integrate over [t_k, t_next] with the input held: the output times in [t_k, t_next), and
     // t_end itself on the last interval.
+    // An output time within rounding of a sample is taken at the sample (no segment shorter
+    // than the integrator can resolve).
+    const auto close = [](double a, double b) {
+      return std::abs(a - b) <= 8.0 * std::numeric_limits<double>::epsilon() * std::max(std::abs(a), std::abs(b));
+    };
     std::vector<double> local{tk};
     std::vector<std::size_t> slots;  // local index -> output index
     std::vector<Eigen::Index> local_of;
-    while (next_out < times.size() && (times[next_out] < tnext || (k + 1 == K && times[next_out] <= tnext))) {
-      if (times[next_out] > tk) local.push_back(times[next_out]);
+    while (next_out < times.size() &&
+           ((times[next_out] < tnext && !close(times[next_out], tnext)) || (k + 1 == K && times[next_out] <= tnext))) {
+      if (times[next_out] > tk && !close(times[next_out], tk)) local.push_back(times[next_out]);
       local_of.push_back(static_cast<Eigen::Index>(local.size() - 1));
       slots.push_back(next_out++);
     }
