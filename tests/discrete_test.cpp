@@ -187,7 +187,6 @@ TEST_CASE("tustin maps the imaginary axis onto the unit circle; pre-warping matc
   const StateSpace d = c2d(s, T, Discretization::tustin);
   for (double w : {0.1, 1.0, 10.0, 100.0}) {
     // G_d(e^{j w T}) = G(j w') with w' = (2 / T) tan(w T / 2).
-    const MatrixXd dummy;
     const Eigen::MatrixXcd gd = d.frequency_response(std::exp(cd(0.0, w * T)));
     const Eigen::MatrixXcd gc = s.frequency_response(cd(0.0, 2.0 / T * std::tan(w * T / 2)));
     CHECK((gd - gc).norm() <= 1e-9 * gc.norm());
