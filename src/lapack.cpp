@@ -147,8 +147,10 @@ LapackOrderedQz lapack_ordered_qz(Eigen::MatrixXd H, Eigen::MatrixXd J, Region r
                                         q.beta.data(), &vsl, 1, q.Z.data(), n);
   if (info < 0) check(info, "dgges");
   if (info > 0 && info <= n + 1) throw std::runtime_error("dgges: the QZ iteration did not converge");
-  q.reordering_unstable = info == n + 2;
-  if (info > n + 2) throw std::runtime_error("dgges: the eigenvalues could not be reordered");
+  // INFO = n + 2: rounding moved a reordered eigenvalue across the boundary; n + 3: dtgsen
+  // refused a swap (the eigenvalues to be exchanged are too close). Either way the region's
+  // eigenvalues cannot be separated from the others to working accuracy.
+  q.reordering_failed = info > n + 1;
   q.selected = static_cast<int>(sdim);
   q.Z = rscale.asDiagonal() * q.Z;
   return q;
@@ -166,7 +168,8 @@ LapackOrderedSchur lapack_ordered_schur(Eigen::MatrixXd A) {
                                         s.wr.data(), s.wi.data(), s.U.data(), n);
   if (info < 0) check(info, "dgees");
   if (info > 0 && info <= n) throw std::runtime_error("dgees: the QR iteration did not converge");
-  s.reordering_unstable = info > n;
+  // INFO = n + 1: dtrsen refused a swap; n + 2: rounding moved an eigenvalue across the axis.
+  s.reordering_failed = info > n;
   s.selected = static_cast<int>(sdim);
   return s;
 }

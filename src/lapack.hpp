@@ -74,7 +74,7 @@ struct LapackOrderedQz {
   Eigen::MatrixXd Z;                   ///< unbalanced right Schur vectors
   Eigen::VectorXd alphar, alphai, beta;  ///< eigenvalues (alphar + i alphai) / beta, in Schur order
   int selected = 0;                    ///< number of eigenvalues in the region (sdim)
-  bool reordering_unstable = false;    ///< dgges INFO = n + 2: rounding moved an eigenvalue across the boundary
+  bool reordering_failed = false;      ///< dgges INFO n + 2 or n + 3: the region cannot be separated to working accuracy
 };
 LapackOrderedQz lapack_ordered_qz(Eigen::MatrixXd H, Eigen::MatrixXd J, Region region);
 
@@ -83,7 +83,7 @@ struct LapackOrderedSchur {
   Eigen::MatrixXd U;
   Eigen::VectorXd wr, wi;              ///< eigenvalues in Schur order
   int selected = 0;                    ///< sdim
-  bool reordering_unstable = false;    ///< dgees INFO = n + 1 or n + 2
+  bool reordering_failed = false;      ///< dgees INFO n + 1 or n + 2: the region cannot be separated to working accuracy
 };
 LapackOrderedSchur lapack_ordered_schur(Eigen::MatrixXd A);
 

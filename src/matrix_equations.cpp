@@ -194,7 +194,7 @@ RiccatiSolution solve_riccati(const char* fn, bool discrete, const Eigen::Ref<co
   MatrixXd Z;
   VectorXcd lambda(2 * n);
   int selected = 0;
-  bool reordering_unstable = false;
+  bool reordering_failed = false;
   const Eigen::LDLT<MatrixXd> rfac(Rb);
   const Eigen::VectorXd rd = rfac.vectorD().cwiseAbs();
   if (!discrete && rd.minCoeff() >= 1e-6 * rd.maxCoeff()) {
@@ -212,7 +212,7 @@ RiccatiSolution solve_riccati(const char* fn, bool discrete, const Eigen::Ref<co
     Z = sch.U;
     for (Index i = 0; i < 2 * n; ++i) lambda(i) = cd(sch.wr(i), sch.wi(i));
     selected = sch.selected;
-    reordering_unstable = sch.reordering_unstable;
+    reordering_failed = sch.reordering_failed;
   } else {
     // The extended pencil (H, J) of order 2n + m, compressed to order 2n by the orthogonal
     // complement of its last block column [B; -N; R] (which removes the m infinite eigenvalues):
@@ -247,7 +247,7 @@ RiccatiSolution solve_riccati(const char* fn, bool discrete, const Eigen::Ref<co
       lambda(i) = b == 0.0 ? cd(std::numeric_limits<double>::infinity(), 0.0) : cd(qz.alphar(i) / b, qz.alphai(i) / b);
     }
     selected = qz.selected;
-    reordering_unstable = qz.reordering_unstable;
+    reordering_failed = qz.reordering_failed;
   }
 
   // The stable subspace [U1; U2] gives Xb = U2 U1^-1.
@@ -272,7 +272,10 @@ RiccatiSolution solve_riccati(const char* fn, bool discrete, const Eigen::Ref<co
     }
     return ControlError(ControlFailure::no_stabilizing_solution, std::string(fn) + ": no stabilising solution: " + why);
   };
-  if (selected != n || reordering_unstable) {
+  if (reordering_failed) {
+    throw fail("the stable and unstable eigenvalues of the pencil are too close to be separated to working accuracy");
+  }
+  if (selected != n) {
     throw fail("the pencil has " + std::to_string(selected) + " stable eigenvalues, not " + std::to_string(n));
   }
   // A boundary eigenvalue counted as stable by rounding is no better.

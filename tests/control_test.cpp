@@ -240,6 +240,20 @@ TEST_CASE("care and dare: every refusal names its reason", "[control][riccati]")
   // But a stable unobserved mode is fine, and so is an observed oscillator.
   CHECK_NOTHROW(care(Ao, Bu, MatrixXd::Identity(2, 2), R));
   CHECK_NOTHROW(care(-MatrixXd::Identity(2, 2), Bu, MatrixXd::Zero(2, 2), R));
+  // Found by fuzz_statespace: entries from 1e-310 to 1e258 and no input. LAPACK cannot reorder
+  // the pencil's eigenvalues (dgges INFO = n + 3); that is a ControlError with its reason, not
+  // a LAPACK failure.
+  const MatrixXd Ax = (MatrixXd(3, 3) << 0, -3.0841e238, 3.9062499998849711e-311,  //
+                       3.3633675607836841e258, 1.1699999999999831e-310, -1e-5,     //
+                       -2.174537840505558e-272, 32.567, 0).finished();
+  for (const bool discrete : {false, true}) {
+    const auto solve = [&] {
+      if (discrete) dare(Ax, MatrixXd::Zero(3, 1), MatrixXd::Identity(3, 3), R);
+      else care(Ax, MatrixXd::Zero(3, 1), MatrixXd::Identity(3, 3), R);
+    };
+    const ControlFailure f = failure_of(solve);
+    CHECK((f == ControlFailure::not_stabilizable || f == ControlFailure::no_stabilizing_solution));
+  }
 }
 
 TEST_CASE("lyap, dlyap, sylvester: closed forms, residuals and singular equations", "[control][lyapunov]") {
