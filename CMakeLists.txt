@@ -18,7 +18,7 @@ endif()
 set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bin)
 
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
-set(PLANTKIT_SUNDIALS_COMPONENTS cvode nvecserial sunmatrixdense sunlinsoldense sunnonlinsolfixedpoint)
+set(PLANTKIT_SUNDIALS_COMPONENTS cvodes nvecserial sunmatrixdense sunlinsoldense sunnonlinsolfixedpoint)
 find_package(SUNDIALS 6.4 REQUIRED COMPONENTS ${PLANTKIT_SUNDIALS_COMPONENTS})
 # LAPACK (Debian's liblapack-dev) through its C interface LAPACKE (liblapacke-dev).
 list(APPEND CMAKE_MODULE_PATH ${PROJECT_SOURCE_DIR}/cmake)
@@ -45,14 +45,15 @@ add_library(plantkit
   src/analysis.cpp
   src/balance.cpp
   src/control_design.cpp
+  src/cvode_integrator.cpp
   src/discrete.cpp
   src/eigenvalues.cpp
   src/format.cpp
-  src/integrator.cpp
   src/lapack.cpp
   src/linear_model.cpp
   src/matrix_equations.cpp
   src/polynomial.cpp
+  src/simulation.cpp
   src/stability.cpp
   src/structure.cpp
   src/tolerances.cpp
@@ -65,10 +66,11 @@ set_target_properties(plantkit PROPERTIES CXX_EXTENSIONS OFF POSITION_INDEPENDEN
                                           VERSION ${PROJECT_VERSION} SOVERSION ${PROJECT_VERSION_MAJOR})
 target_include_directories(plantkit PUBLIC
   $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include>
+  $<BUILD_INTERFACE:${PROJECT_BINARY_DIR}/include>
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 target_link_libraries(plantkit
   PUBLIC Eigen3::Eigen
-  PRIVATE LAPACKE::LAPACKE SUNDIALS::cvode SUNDIALS::nvecserial SUNDIALS::sunmatrixdense SUNDIALS::sunlinsoldense
+  PRIVATE LAPACKE::LAPACKE SUNDIALS::cvodes SUNDIALS::nvecserial SUNDIALS::sunmatrixdense SUNDIALS::sunlinsoldense
           SUNDIALS::sunnonlinsolfixedpoint $<BUILD_INTERFACE:plantkit_warnings>)
 target_compile_definitions(plantkit PRIVATE PLANTKIT_VERSION_STRING="${PROJECT_VERSION}")
 
@@ -81,7 +83,9 @@ if(PLANTKIT_WITH_ODEINT)
     target_link_libraries(plantkit PUBLIC Boost::headers)
   endif()
 endif()
-target_compile_definitions(plantkit PUBLIC PLANTKIT_HAS_ODEINT=${PLANTKIT_HAS_ODEINT})
+# The build switches in an installed, generated header (not compile definitions), so that CMake
+# and pkg-config users see the same library.
+configure_file(cmake/config.hpp.in ${PROJECT_BINARY_DIR}/include/plantkit/config.hpp @ONLY)
 message(STATUS "plantkit: Dormand-Prince through Boost.Odeint: ${PLANTKIT_HAS_ODEINT}")
 
 if(PLANTKIT_BUILD_APPS)
@@ -109,6 +113,7 @@ include(CMakePackageConfigHelpers)
 set(PLANTKIT_CMAKE_DIR ${CMAKE_INSTALL_LIBDIR}/cmake/plantkit)
 
 install(DIRECTORY include/plantkit DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+install(FILES ${PROJECT_BINARY_DIR}/include/plantkit/config.hpp DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/plantkit)
 install(TARGETS plantkit EXPORT plantkitTargets
         ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
         LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}

@@ -1,9 +1,10 @@
 find_package(benchmark 1.7 REQUIRED)
 
-# The baselines call CVODE directly, so this binary links SUNDIALS itself.
+# The baselines call CVODE directly, so this binary links SUNDIALS itself: CVODES, as the library
+# does (libsundials_cvode and libsundials_cvodes define the same CVode* symbols).
 add_executable(plantkit_bench kernels_bench.cpp simulate_bench.cpp control_bench.cpp discrete_bench.cpp alloc_counter.cpp)
 target_link_libraries(plantkit_bench PRIVATE plantkit::plantkit benchmark::benchmark benchmark::benchmark_main
-                      SUNDIALS::cvode SUNDIALS::nvecserial SUNDIALS::sunmatrixdense SUNDIALS::sunlinsoldense)
+                      SUNDIALS::cvodes SUNDIALS::nvecserial SUNDIALS::sunmatrixdense SUNDIALS::sunlinsoldense)
 
 add_executable(plantkit_work_precision work_precision.cpp)
 target_link_libraries(plantkit_work_precision PRIVATE plantkit::plantkit)

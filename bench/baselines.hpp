@@ -1,13 +1,14 @@
 #pragma once
 // Hand-written baselines: the models as plain fixed-size Eigen code, and the same simulation
-// written directly on the CVODE C API (BDF, dense solver, analytic Jacobian). Nothing from
+// written directly on the CVODE C API (BDF, dense solver, analytic Jacobian; CVODES, whose CVODE
+// part is the same code and which the library links). Nothing from
 // plantkit is used here, so that the ratios measure plantkit's overhead.
 
 #include <cmath>
 #include <vector>
 
 #include <Eigen/Core>
-#include <cvode/cvode.h>
+#include <cvodes/cvodes.h>
 #include <nvector/nvector_serial.h>
 #include <sundials/sundials_context.h>
 #include <sunlinsol/sunlinsol_dense.h>

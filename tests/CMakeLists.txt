@@ -9,6 +9,7 @@ set(PLANTKIT_TESTS
   control_test
   dc_motor_test
   discrete_test
+  discretized_plant_test
   eigenvalues_test
   integrator_test
   jacobian_check_test

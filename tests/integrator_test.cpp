@@ -1,4 +1,4 @@
-#include "plantkit/integrator.hpp"
+#include "plantkit/detail/integrator.hpp"
 
 #include <cmath>
 #include <limits>

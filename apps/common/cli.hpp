@@ -11,7 +11,7 @@
 #include <CLI/CLI.hpp>
 #include <Eigen/Core>
 
-#include "plantkit/integrator.hpp"
+#include "plantkit/simulation.hpp"
 #include "plantkit/parameters.hpp"
 #include "plantkit/plant.hpp"
 

@@ -29,14 +29,16 @@ struct LinearModel {
   Eigen::Matrix<double, NX, 1> x0;  ///< operating state
   Eigen::Matrix<double, NU, 1> u0;  ///< operating input
   Eigen::Matrix<double, NY, 1> y0;  ///< h(x0, u0)
-  Eigen::Matrix<double, NX, 1> residual;  ///< f(x0, u0): zero at an equilibrium
+  /// f(x0, u0), zero at an equilibrium; for a discrete plant f(x0, u0) - x0, zero at a fixed point.
+  Eigen::Matrix<double, NX, 1> residual;
+  double sample_time = 0.0;  ///< 0 for a continuous plant, Ts [s] for a discrete one (DiscretePlant)
 
-  /// True if max_i |f_i(x0, u0)| <= tol (absolute, in the units of x').
+  /// True if max_i |residual_i| <= tol (absolute, in the units of x', or of x for a discrete plant).
   bool is_equilibrium(double tol = 1e-9) const {
     return residual.size() == 0 || residual.cwiseAbs().maxCoeff() <= tol;
   }
 
-  /// The affine prediction of x' at (x, u), residual included.
+  /// The affine prediction of x' at (x, u), residual included (of x[k+1] - x0 for a discrete plant).
   Eigen::Matrix<double, NX, 1> xdot(const Eigen::Matrix<double, NX, 1>& x,
                                     const Eigen::Matrix<double, NU, 1>& u) const {
     return residual + A * (x - x0) + B * (u - u0);
@@ -68,7 +70,7 @@ class StateSpace {
   /// (implicit: a LinearModel is accepted wherever a StateSpace is).
   template <int NX, int NU, int NY>
   StateSpace(const LinearModel<NX, NU, NY>& m)  // NOLINT(google-explicit-constructor)
-      : StateSpace(m.A, m.B, m.C, m.D) {}
+      : StateSpace(m.A, m.B, m.C, m.D, m.sample_time) {}
 
   const Eigen::MatrixXd& A() const { return A_; }
   const Eigen::MatrixXd& B() const { return B_; }

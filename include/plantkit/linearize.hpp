@@ -60,8 +60,21 @@ PLANTKIT_ALWAYS_INLINE LinearModelOf<P> linearize(const P& plant, const typename
   // common terms between f and the Jacobians.
   const typename P::State x = x0;
   const typename P::Input u = u0;
-  LinearModelOf<P> m{plant.dfdx(x, u), plant.dfdu(x, u), plant.dhdx(x, u), plant.dhdu(x, u),
-                     x,                u,                plant.h(x, u),    plant.f(x, u)};
+  LinearModelOf<P> m = [&] {
+    if constexpr (requires { plant.step(x, u); }) {
+      // A plant that computes its map and both Jacobians in one go (a discretised plant: one
+      // integration with sensitivities instead of three).
+      const auto s = plant.step(x, u);
+      return LinearModelOf<P>{s.dfdx, s.dfdu, plant.dhdx(x, u), plant.dhdu(x, u), x, u, plant.h(x, u), s.f};
+    } else {
+      return LinearModelOf<P>{plant.dfdx(x, u), plant.dfdu(x, u), plant.dhdx(x, u), plant.dhdu(x, u),
+                              x,                u,                plant.h(x, u),    plant.f(x, u)};
+    }
+  }();
+  if constexpr (DiscretePlant<P>) {
+    m.residual -= x;  // a discrete equilibrium is a fixed point of f
+    m.sample_time = plant.sample_time();
+  }
   const double probe = detail::finite_probe(m.A) + detail::finite_probe(m.B) + detail::finite_probe(m.C) +
                        detail::finite_probe(m.D) + detail::finite_probe(m.y0) + detail::finite_probe(m.residual);
   if (probe != 0.0) [[unlikely]] detail::throw_model_not_finite(m);

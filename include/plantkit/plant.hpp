@@ -66,6 +66,18 @@ concept Plant = requires(const P& p, const typename P::State& x, const typename 
 template <class P>
 concept DoublePlant = Plant<P> && std::same_as<typename P::Scalar, double>;
 
+/// A discrete-time plant x[k+1] = f(x[k], u[k]), y[k] = h(x[k], u[k]): a Plant whose f is the
+/// one-sample map (and dfdx, dfdu its Jacobians), with `sample_time()` > 0 [s]. linearize() gives
+/// its discrete-time model; simulate() and trim() take continuous plants only.
+template <class P>
+concept DiscretePlant = Plant<P> && requires(const P& p) {
+  { p.sample_time() } -> std::convertible_to<double>;
+};
+
+/// A continuous-time plant x' = f(x, u), y = h(x, u).
+template <class P>
+concept ContinuousPlant = Plant<P> && !DiscretePlant<P>;
+
 /// A plant that can be rebuilt with another scalar from its parameters:
 /// `typename P::template rebind<U>` is the same plant on scalar U, constructible from
 /// `p.params()`. check_jacobians uses it to differentiate f and h automatically.

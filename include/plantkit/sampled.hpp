@@ -59,6 +59,7 @@ struct SampledTrajectory {
 ///         Simulator::run (the whole-run limits of the options apply to each sample interval),
 ///         with the trajectory up to the last sample reached.
 template <DoublePlant P, class Controller>
+  requires ContinuousPlant<P>
 SampledTrajectory simulate_sampled(Simulator<P>& sim, const typename P::State& x0, Controller& controller,
                                    const std::vector<double>& times, const SampledOptions& so,
                                    const typename P::Input& u_initial = P::Input::Zero()) {
@@ -174,6 +175,7 @@ SampledTrajectory simulate_sampled(Simulator<P>& sim, const typename P::State& x
 
 /// simulate_sampled on a fresh Simulator(plant, options).
 template <DoublePlant P, class Controller>
+  requires ContinuousPlant<P>
 SampledTrajectory simulate_sampled(const P& plant, const typename P::State& x0, Controller& controller,
                                    const std::vector<double>& times, const SampledOptions& so,
                                    const SimulationOptions& options = {},

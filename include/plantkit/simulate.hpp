@@ -1,7 +1,7 @@
 #pragma once
 /// @file
-/// Simulation of any Plant with CVODE: the template glue from a plant and an input to the
-/// compiled integrator (integrator.hpp, src/integrator.cpp).
+/// Simulation of any Plant: the template glue from a plant and an input to the integrators
+/// (simulation.hpp for the types, detail/integrator.hpp behind them).
 
 #include <algorithm>
 #include <cmath>
@@ -16,8 +16,10 @@
 #include <Eigen/Core>
 
 #include "plantkit/detail/checks.hpp"
-#include "plantkit/integrator.hpp"
+#include "plantkit/config.hpp"
+#include "plantkit/detail/integrator.hpp"
 #include "plantkit/plant.hpp"
+#include "plantkit/simulation.hpp"
 
 #if PLANTKIT_HAS_ODEINT
 #include "plantkit/detail/dopri5.hpp"
@@ -117,10 +119,6 @@ auto constant_input(const typename P::Input& u) {
   return [u](double, const typename P::State&) { return u; };
 }
 
-/// Output times t0, t0 + dt, ..., up to and including t_end (t_end is the last even when it is
-/// not a multiple of dt). @throws std::invalid_argument unless dt > 0 and t_end > t0, finite.
-std::vector<double> output_times(double t0, double t_end, double dt);
-
 /// An input that declares its Jacobian du/dx (StateFeedback does): simulate() then gives BDF the
 /// exact closed-loop Jacobian df/dx + df/du du/dx instead of df/dx.
 template <class InputFn, class P>
@@ -181,6 +179,7 @@ struct PlantSystem {
 /// Simulates one plant many times, keeping its CVODE memory: each run re-initialises it
 /// (CVodeReInit) instead of allocating again, and gives the same result as a fresh simulate().
 template <DoublePlant P>
+  requires ContinuousPlant<P>
 class Simulator {
  public:
   using State = typename P::State;
@@ -242,16 +241,13 @@ class Simulator {
                       const detail::OdeSystem& sys) {
     if (opt.method != Method::dopri5) return integrator_.run(sys, x0.data(), times, opt);
 #if PLANTKIT_HAS_ODEINT
-    if (!events.empty()) {
-      throw std::invalid_argument("simulate: events need a CVODE method (bdf or adams); dopri5 does not locate them");
-    }
     const auto input = [&glue](double t, const State& x) { return Glue::input_at(glue, t, x); };
     const auto rhs = [&glue](const State& x, const typename P::Input& u) { return glue.plant->f(x, u); };
-    return detail::run_dopri5<State, typename P::Input>(rhs, input, x0, times, opt);
+    return detail::run_dopri5<State, typename P::Input>(rhs, input, x0, times, opt, events.size());
 #else
     (void)glue;
-    (void)events;
-    throw std::invalid_argument("simulate: method dopri5 needs plantkit built with Boost.Odeint (libboost-dev)");
+    detail::validate_simulation(P::nx, x0.data(), times, opt, events.size());  // refuses dopri5
+    throw std::logic_error("simulate: dopri5 is not built in");
 #endif
   }
 
@@ -262,6 +258,7 @@ class Simulator {
 
 /// Simulates `plant` once: Simulator(plant, options).run(x0, input, times, events).
 template <DoublePlant P, class InputFn>
+  requires ContinuousPlant<P>
 Trajectory simulate(const P& plant, const typename P::State& x0, const InputFn& input,
                     const std::vector<double>& times, const SimulationOptions& options = {},
                     const std::vector<Event<P>>& events = {}) {

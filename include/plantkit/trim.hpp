@@ -89,6 +89,7 @@ struct TrimResult {
 ///         near the guess (a least-squares minimum with f != 0), did not converge, or f or its
 ///         Jacobian is not finite at the guess. Nothing else: a returned equilibrium is finite.
 template <DoublePlant P>
+  requires ContinuousPlant<P>
 TrimResult<P> trim(const P& plant, const TrimSpec<P>& spec, const TrimOptions& opt = {}) {
   using Eigen::Index;
   constexpr int nx = P::nx;

@@ -17,7 +17,7 @@
 
 #include "plantkit/analysis.hpp"
 #include "plantkit/matrix_equations.hpp"
-#include "plantkit/integrator.hpp"
+#include "plantkit/simulation.hpp"
 #include "plantkit/trim.hpp"
 
 namespace fuzz {

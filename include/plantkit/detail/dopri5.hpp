@@ -15,7 +15,7 @@
 
 #include "plantkit/detail/checks.hpp"
 #include "plantkit/format.hpp"
-#include "plantkit/integrator.hpp"
+#include "plantkit/detail/integrator.hpp"
 
 namespace plantkit::detail {
 
@@ -28,60 +28,40 @@ namespace plantkit::detail {
 
 /// Integrates x' = f(x, input(t, x)) through `times` with breakpoints (f: (const State&, const
 /// Input&) -> State; input: (double, const State&) -> Input), recording x and u at each output time.
-/// The checks and limits are those of the CVODE path: whole-run budgets, finite inputs and states.
+/// The checks, limits, segments and recording are those of the CVODE path (detail/integrator.hpp).
 template <class State, class Input, class Rhs, class InputFn>
 Trajectory run_dopri5(const Rhs& f, const InputFn& input, const State& x0, const std::vector<double>& times,
-                      const SimulationOptions& opt) {
+                      const SimulationOptions& opt, std::size_t n_events) {
   namespace odeint = boost::numeric::odeint;
   using Stepper = odeint::runge_kutta_dopri5<State, double, State, double, odeint::vector_space_algebra>;
   const int nx = static_cast<int>(x0.size());
   const int nu = static_cast<int>(Input::RowsAtCompileTime);
-  validate_simulation(nx, x0.data(), times, opt);
-  if (!opt.atol_per_state.empty()) {
-    throw std::invalid_argument("simulate: per-state absolute tolerances need a CVODE method (bdf or adams)");
-  }
+  validate_simulation(nx, x0.data(), times, opt, n_events);
 
   const double t0 = times.front(), t_last = times.back();
-  // Segment ends: the breakpoints inside (t0, t_last), as CVODE takes them, then t_last.
-  std::vector<double> ends = segment_breaks(opt.breakpoints, times);
-  if (ends.empty() || ends.back() < t_last) ends.push_back(t_last);
-
-  Trajectory tr;
-  const auto n_out = static_cast<Eigen::Index>(times.size());
-  tr.x.resize(nx, n_out);
-  tr.u.resize(nu, n_out);
-  tr.t.reserve(times.size());
-  double t_reached = t0;
+  // The segments of the CVODE path; the last ends at the last output time (an explicit method
+  // never steps past it).
+  Segments segments(opt.breakpoints, times, t_last);
+  Recorder rec(nx, nu, times.size());
+  rec.start_at(t0);
+  SimulationStats& stats = rec.stats();
   const auto fail = [&](const std::string& flag, const std::string& why) {
-    throw_simulation_error(flag.rfind("DOPRI5_", 0) == 0 ? "Dormand-Prince failed" : "stopped", flag, why, t_reached, tr);
+    rec.fail(flag.rfind("DOPRI5_", 0) == 0 ? "Dormand-Prince failed" : "stopped", flag, why);
   };
   const auto record = [&](double t, const State& x) {
-    const Input u = input(t, x);
-    if (detail::finite_probe(x) != 0.0) [[unlikely]] {
-      throw_not_finite("stopped", "STATE_NOT_FINITE", "state", t, x.data(), nx, nullptr, 0, t_reached, tr);
-    }
-    if (detail::finite_probe(u) != 0.0) [[unlikely]] {
-      throw_not_finite("stopped", "INPUT_NOT_FINITE", "input", t, u.data(), nu, nullptr, 0, t_reached, tr);
-    }
-    const auto k = static_cast<Eigen::Index>(tr.t.size());
-    tr.t.push_back(t);
-    tr.x.col(k) = x;
-    tr.u.col(k) = u;
-    t_reached = t;
+    rec.reach(t, x.data());
+    Eigen::Map<Input>(rec.next_input()) = input(t, x);
+    rec.record(t, x.data());
   };
 
   RunBudget budget(opt, t0, t_last);
-  double segment_end = ends.front();
-  double before_end = std::nextafter(segment_end, -HUGE_VAL);
-  // The step that ends on a breakpoint still sees the input from before it (as with CVODE).
   const auto system = [&](const State& x, State& dxdt, double t) {
-    ++tr.stats.rhs_evals;
-    if (!budget.tick(t)) [[unlikely]] {
-      throw_simulation_error("stopped", budget.reason().flag, budget.reason().message, t_reached, tr);
-    }
-    const Input u = input(t < segment_end ? t : before_end, x);
-    if (detail::finite_probe(u) != 0.0 && detail::finite_probe(x) == 0.0) [[unlikely]] {
-      throw_not_finite("stopped", "INPUT_NOT_FINITE", "input", t, u.data(), nu, x.data(), nx, t_reached, tr);
+    ++stats.rhs_evals;
+    if (!budget.tick(t)) [[unlikely]] fail(budget.reason().flag, budget.reason().message);
+    const Input u = input(segments.input_time(t), x);
+    if (first_non_finite(u.data(), nu) >= 0 && first_non_finite(x.data(), nx) < 0) [[unlikely]] {
+      Trajectory& tr = rec.trajectory();
+      throw_not_finite("stopped", "INPUT_NOT_FINITE", "input", t, u.data(), nu, x.data(), nx, rec.t_reached(), tr);
     }
     dxdt = f(x, u);
   };
@@ -119,12 +99,12 @@ Trajectory run_dopri5(const Rhs& f, const InputFn& input, const State& x0, const
   std::size_t next = 0;
   if (times[0] == t0) record(t0, x), ++next;
   long attempts_since_output = 0, attempts = 0;
-  for (std::size_t seg = 0; seg < ends.size(); ++seg) {
-    segment_end = ends[seg];
-    before_end = std::nextafter(segment_end, -HUGE_VAL);
+  for (std::size_t seg = 0; seg < segments.count() && t < t_last; ++seg) {
+    segments.enter(seg);
+    const double segment_end = segments.end();
     if (seg > 0) {  // restart after a breakpoint: the derivative changes with the input
       system(x, dxdt, t);
-      ++tr.stats.restarts;
+      ++stats.restarts;
     }
     while (t < segment_end) {
       // Every attempt, accepted or rejected, counts towards the limits.
@@ -139,7 +119,7 @@ Trajectory run_dopri5(const Rhs& f, const InputFn& input, const State& x0, const
       const double t_old = t, h_tried = h;
       const auto result = controlled.try_step(system, x, dxdt, t, x_new, dxdt_new, h);
       if (result == odeint::fail) {
-        ++tr.stats.error_test_failures;
+        ++stats.error_test_failures;
         dt = h;
         if (too_small(h)) fail("DOPRI5_STEP_TOO_SMALL", "the step size " + format_double(h) + " fell below rounding");
         continue;
@@ -147,11 +127,11 @@ Trajectory run_dopri5(const Rhs& f, const InputFn& input, const State& x0, const
       if (!x_new.allFinite() || !dxdt_new.allFinite()) {  // a NaN error estimate passes the test: reject by hand
         t = t_old;
         dt = 0.25 * h_tried;
-        ++tr.stats.error_test_failures;
+        ++stats.error_test_failures;
         if (too_small(dt)) fail("DOPRI5_RHS_NOT_FINITE", "f is not finite and the step cannot be reduced further");
         continue;
       }
-      ++tr.stats.steps;
+      ++stats.steps;
       if (last) t = segment_end;  // land exactly
       if (!last || h > dt) dt = h;  // keep the controller's proposal unless the step was truncated
       if (too_small(dt)) fail("DOPRI5_STEP_TOO_SMALL", "the proposed step size " + format_double(dt) + " fell below rounding");
@@ -168,12 +148,10 @@ Trajectory run_dopri5(const Rhs& f, const InputFn& input, const State& x0, const
       }
       x.swap(x_new);
       dxdt.swap(dxdt_new);
-      t_reached = t;
+      rec.reach(t, x.data());
     }
   }
-  tr.x.conservativeResize(Eigen::NoChange, static_cast<Eigen::Index>(tr.t.size()));
-  tr.u.conservativeResize(Eigen::NoChange, static_cast<Eigen::Index>(tr.t.size()));
-  return tr;
+  return rec.take();
 }
 
 #if defined(__GNUC__) && !defined(__clang__)
