@@ -575,6 +575,8 @@ void SampleIntegrator::step(const SampleSystem& sys, const double* x0, const dou
     }
     im.check(CVodeSetSensParams(mem, nullptr, pbar.data(), nullptr), "CVodeSetSensParams");
     im.check(CVodeSensEEtolerances(mem), "CVodeSensEEtolerances");
+    // The sensitivities in the error test: without it, at an equilibrium (a state that does not
+    // move) the steps grow unchecked and the Jacobians are off by 1e-3 or more.
     im.check(CVodeSetSensErrCon(mem, SUNTRUE), "CVodeSetSensErrCon");
   } else if (im.sens_initialised) {
     im.check(CVodeSensToggleOff(mem), "CVodeSensToggleOff");
