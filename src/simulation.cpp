@@ -9,6 +9,7 @@
 #include <limits>
 #include <stdexcept>
 #include <string>
+#include <utility>
 
 #include "plantkit/detail/integrator.hpp"
 #include "plantkit/format.hpp"
@@ -57,6 +58,14 @@ void validate_simulation(int nx, const double* x0, const std::vector<double>& ti
   if (!(opt.max_step >= 0.0) || std::isnan(opt.max_step)) bad("max_step = " + format_double(opt.max_step) + " must be >= 0");
   if (!(opt.initial_step >= 0.0) || !std::isfinite(opt.initial_step)) {
     bad("initial_step = " + format_double(opt.initial_step) + " must be finite and >= 0");
+  }
+  // CVODE works with 1 / max_step: a step bound whose inverse overflows (a subnormal) became a
+  // step of 0, which CVODE took as having reached the output time (a silent wrong answer).
+  for (const auto& [v, name] : {std::pair{opt.max_step, "max_step"}, std::pair{opt.initial_step, "initial_step"}}) {
+    if (v > 0.0 && !std::isfinite(1.0 / v)) {
+      bad(std::string(name) + " = " + format_double(v) + " is too small: it must be 0 (none) or at least " +
+          format_double(std::numeric_limits<double>::min()));
+    }
   }
   const int top = opt.method == Method::bdf ? 5 : opt.method == Method::adams ? 12 : 0;
   if (opt.max_order < 0 || opt.max_order > top) {

@@ -123,6 +123,14 @@ TEST_CASE("integrator: invalid arguments are refused, naming the argument", "[in
                     Catch::Contains("max_order = 7"));
   CHECK_THROWS_WITH(simulate(cart, x0, zero_input, {0.0, 1.0}, with([](auto& o) { o.stop_time = 0.5; })),
                     Catch::Contains("stop_time = 0.5"));
+  // A subnormal step bound: CVODE's 1 / max_step overflowed, the step became 0 and CVODE reported
+  // the output time reached from the initial state (found by fuzz_simulate through discretize).
+  for (const auto method : {Method::bdf, Method::adams}) {
+    CHECK_THROWS_WITH(simulate(cart, x0, zero_input, {0.0, 1.0}, with([&](auto& o) { o.method = method, o.max_step = 1.4e-309; })),
+                      Catch::Contains("max_step = 1.4e-309 is too small"));
+    CHECK_THROWS_WITH(simulate(cart, x0, zero_input, {0.0, 1.0}, with([&](auto& o) { o.method = method, o.initial_step = 1e-310; })),
+                      Catch::Contains("initial_step = 1e-310 is too small"));
+  }
   CHECK_THROWS_WITH(output_times(0.0, 1.0, 0.0), Catch::Contains("dt = 0"));
   CHECK_THROWS_AS(PiecewiseConstantInput<Cart>({1.0, 0.5}, {Cart::Input(0), Cart::Input(1), Cart::Input(2)}),
                   std::invalid_argument);

@@ -1,5 +1,5 @@
 // Short simulations of every plant with every method, under constant, switched, state-feedback
-// and poisoned inputs, with events. The runs are bounded by the options' whole-run limits.
+// and poisoned inputs, with events; and each plant discretised over one sample, with sensitivities. The runs are bounded by the options' whole-run limits.
 // Oracle: a finite trajectory, or a SimulationError with a finite partial one; documented
 // exceptions only; every run returns (libFuzzer's -timeout catches a hang).
 
@@ -8,6 +8,7 @@
 #include <limits>
 
 #include "fuzz_common.hpp"
+#include "plantkit/discretized_plant.hpp"
 #include "plantkit/plants/cart_pendulum.hpp"
 #include "plantkit/plants/dc_motor.hpp"
 #include "plantkit/plants/manipulator.hpp"
@@ -75,6 +76,15 @@ void run(fuzz::Reader& in) {
         break;
     }
     fuzz::check(tr);
+  });
+  // The same plant discretised with t_end as the sample time: the map and its sensitivities.
+  fuzz::documented_errors_only([&] {
+    plantkit::SimulationOptions d = o;
+    d.method = plantkit::Method::bdf;
+    const auto s = plantkit::discretize(P(params), t_end, d).step(x0, u);
+    fuzz::require_finite(s.f, "discretized f");
+    fuzz::require_finite(s.dfdx, "discretized dfdx");
+    fuzz::require_finite(s.dfdu, "discretized dfdu");
   });
 }
 
