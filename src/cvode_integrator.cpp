@@ -55,6 +55,21 @@ struct CvodeDeleter {
 template <class Handle, class Deleter>
 using Owner = std::unique_ptr<std::remove_pointer_t<Handle>, Deleter>;
 
+// CVODE reports an output time reached when (tn - tout) h >= 0, so a step size that underflowed
+// to 0 (h^2 terms of its step selection below the double range) "reaches" every output time from
+// where it is. True if CVODE really got to `target`: its internal time is at or beyond it, within
+// the rounding of a stop time.
+bool reached(void* mem, double target) {
+  double tn = 0.0, hu = 0.0;
+  CVodeGetCurrentTime(mem, &tn);
+  CVodeGetLastStep(mem, &hu);
+  constexpr double eps = std::numeric_limits<double>::epsilon();
+  return tn >= target - 1000 * eps * (std::abs(target) + std::abs(hu));
+}
+
+constexpr const char* kStepUnderflow =
+    "the step size underflowed to 0 before the output time (max_step or the time scale too small for CVODE)";
+
 std::string flag_name(long flag) {
   char* name = CVodeGetReturnFlagName(flag);  // malloc'd by SUNDIALS
   std::string s = name ? name : "CV_UNKNOWN";
@@ -339,6 +354,7 @@ Trajectory Integrator::run(const OdeSystem& sys, const double* x0, const std::ve
         out_of_steps();
       }
       if (flag < 0) fail(flag, t);
+      if (flag != CV_ROOT_RETURN && !reached(mem, target)) rec.fail("CVODE failed", "STEP_UNDERFLOW", kStepUnderflow);
       if (flag == CV_ROOT_RETURN) {
         rec.reach(t, y);
         im.check(CVodeGetRootInfo(mem, found.data()), "CVodeGetRootInfo");
@@ -594,6 +610,7 @@ void SampleIntegrator::step(const SampleSystem& sys, const double* x0, const dou
   double t = 0.0;
   const int flag = CVode(mem, Ts, im.y.get(), &t, CV_NORMAL);
   if (flag < 0) fail(flag_name(flag), im.message, t);
+  if (!reached(mem, Ts)) fail("STEP_UNDERFLOW", kStepUnderflow, 0.0);
   const double* y = N_VGetArrayPointer(im.y.get());
   if (first_non_finite(y, nx) >= 0) fail("STATE_NOT_FINITE", not_finite_message("state", Ts, y, nx), Ts);
   std::copy(y, y + nx, x1);

@@ -59,12 +59,17 @@ void validate_simulation(int nx, const double* x0, const std::vector<double>& ti
   if (!(opt.initial_step >= 0.0) || !std::isfinite(opt.initial_step)) {
     bad("initial_step = " + format_double(opt.initial_step) + " must be finite and >= 0");
   }
-  // CVODE works with 1 / max_step: a step bound whose inverse overflows (a subnormal) became a
-  // step of 0, which CVODE took as having reached the output time (a silent wrong answer).
-  for (const auto& [v, name] : {std::pair{opt.max_step, "max_step"}, std::pair{opt.initial_step, "initial_step"}}) {
-    if (v > 0.0 && !std::isfinite(1.0 / v)) {
-      bad(std::string(name) + " = " + format_double(v) + " is too small: it must be 0 (none) or at least " +
-          format_double(std::numeric_limits<double>::min()));
+  // A step bound below the spacing of doubles at the run's times cannot move time; CVODE works
+  // with 1 / max_step, and a bound whose inverse overflows (a subnormal) became a step of 0 that
+  // CVODE took as having reached the output time (a silent wrong answer before this check).
+  if (!times.empty()) {
+    const double t_scale = std::max(std::abs(times.front()), std::abs(times.back()));
+    const double smallest = std::max(std::numeric_limits<double>::min(), 16 * std::numeric_limits<double>::epsilon() * t_scale);
+    for (const auto& [v, name] : {std::pair{opt.max_step, "max_step"}, std::pair{opt.initial_step, "initial_step"}}) {
+      if (v > 0.0 && v < smallest) {
+        bad(std::string(name) + " = " + format_double(v) + " is too small: it must be 0 (none) or at least " +
+            format_double(smallest) + " at these times");
+      }
     }
   }
   const int top = opt.method == Method::bdf ? 5 : opt.method == Method::adams ? 12 : 0;

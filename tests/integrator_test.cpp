@@ -128,6 +128,8 @@ TEST_CASE("integrator: invalid arguments are refused, naming the argument", "[in
   for (const auto method : {Method::bdf, Method::adams}) {
     CHECK_THROWS_WITH(simulate(cart, x0, zero_input, {0.0, 1.0}, with([&](auto& o) { o.method = method, o.max_step = 1.4e-309; })),
                       Catch::Contains("max_step = 1.4e-309 is too small"));
+    CHECK_THROWS_WITH(simulate(cart, x0, zero_input, {0.0, 0.0027}, with([&](auto& o) { o.method = method, o.max_step = 8e-227; })),
+                      Catch::Contains("max_step = 8e-227 is too small"));
     CHECK_THROWS_WITH(simulate(cart, x0, zero_input, {0.0, 1.0}, with([&](auto& o) { o.method = method, o.initial_step = 1e-310; })),
                       Catch::Contains("initial_step = 1e-310 is too small"));
   }

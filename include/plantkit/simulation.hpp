@@ -113,13 +113,13 @@ struct Trajectory {
 /// A simulation that could not go on. what() names the flag and the time reached; trajectory()
 /// holds what was computed up to then (every entry finite). The flags:
 /// - CVODE's own (CV_TOO_MUCH_WORK: max_steps spent between two output times, CV_TOO_MUCH_ACC,
-///   CV_CONV_FAILURE, ...) and Dormand-Prince's (DOPRI5_TOO_MUCH_WORK, DOPRI5_STEP_TOO_SMALL,
-///   DOPRI5_RHS_NOT_FINITE);
+///   CV_CONV_FAILURE, ...), STEP_UNDERFLOW (CVODE's step size underflowed to 0), and
+///   Dormand-Prince's (DOPRI5_TOO_MUCH_WORK, DOPRI5_STEP_TOO_SMALL, DOPRI5_RHS_NOT_FINITE);
 /// - the whole-run limits: MAX_TOTAL_STEPS, MAX_RHS_EVALS, TIME_LIMIT, CANCELLED (progress
 ///   returned false);
 /// - results that are not finite: STATE_NOT_FINITE (the state overflowed), INPUT_NOT_FINITE (the
 ///   input gave Inf or NaN at a finite state), TIME_NOT_FINITE (the step size overflowed),
-///   EVENT_NOT_FINITE (an event function gave Inf or NaN).
+///   EVENT_NOT_FINITE (an event function gave Inf or NaN), SENSITIVITY_NOT_FINITE (discretize).
 class SimulationError : public std::runtime_error {
  public:
   SimulationError(const std::string& what, std::string flag, double t, Trajectory partial)
