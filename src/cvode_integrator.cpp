@@ -587,7 +587,10 @@ void SampleIntegrator::step(const SampleSystem& sys, const double* x0, const dou
     for (int j = 0; j < im.ns; ++j) {
       const double atol_j = j < nx ? (opt.atol_per_state.empty() ? opt.atol : opt.atol_per_state[static_cast<std::size_t>(j)]) : 0.0;
       const double p = j < nx ? std::abs(x0[j]) : std::abs(u[j - nx]);
-      pbar[static_cast<std::size_t>(j)] = p > 0.0 ? p : j < nx ? atol_j / opt.rtol : 1.0;
+      const double scale = p > 0.0 ? p : j < nx ? atol_j / opt.rtol : 1.0;
+      // CVODES needs a non-zero scale, and divides the tolerances by it: keep it in a range
+      // where neither underflows nor overflows.
+      pbar[static_cast<std::size_t>(j)] = std::isfinite(scale) ? std::clamp(scale, 1e-100, 1e100) : 1.0;
     }
     im.check(CVodeSetSensParams(mem, nullptr, pbar.data(), nullptr), "CVodeSetSensParams");
     im.check(CVodeSensEEtolerances(mem), "CVodeSensEEtolerances");

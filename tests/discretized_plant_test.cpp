@@ -176,6 +176,16 @@ TEST_CASE("discretize: refusals name what is wrong", "[discretize][errors]") {
   const auto d = discretize(cart, 0.1);
   CHECK_THROWS_WITH(d.f(Cart::State(0.0, NAN, 0.0, 0.0), Cart::Input::Zero()), Catch::Contains("x[1]"));
   CHECK_THROWS_WITH(d.step(Cart::State::Zero(), Cart::Input(HUGE_VAL)), Catch::Contains("u[0]"));
+  // Tolerances so far apart that a sensitivity's scale (atol / rtol at a zero state) underflows:
+  // an answer or a SimulationError, never a CVODES setup failure (found by fuzz_simulate).
+  SimulationOptions apart;
+  apart.rtol = 1e20;
+  apart.atol = 1e-310;
+  try {
+    const auto s = discretize(cart, 0.1, apart).step(Cart::State::Zero(), Cart::Input::Zero());
+    CHECK(s.dfdx.allFinite());
+  } catch (const SimulationError&) {
+  }
   // A sample too long for the step limit: a SimulationError with CVODE's flag, not a hang.
   SimulationOptions few;
   few.max_steps = 3;
