@@ -77,6 +77,37 @@ std::string flag_name(long flag) {
   return s;
 }
 
+// Whether a callback that evaluates f may go on: not when an exception or a stop is pending (no
+// user function is called again, and CVODE returns), and each evaluation counts towards the
+// run's budget.
+template <class Impl>
+bool may_evaluate(Impl& self, double t) {
+  if (self.error || self.stop) return false;
+  if (!self.budget->tick(t)) {
+    self.stop = self.budget->reason();
+    return false;
+  }
+  return true;
+}
+
+// The tolerances and step bounds of the options (they persist in the CVODE memory, so every run
+// sets all of them). `who` names the caller in the message of a failed call.
+void set_step_options(void* mem, SUNContext ctx, int nx, const SimulationOptions& opt, const char* who) {
+  const auto check = [who](int flag, const char* call) {
+    if (flag < 0) throw std::runtime_error(std::string(who) + ": " + call + " failed: " + flag_name(flag));
+  };
+  if (opt.atol_per_state.empty()) {
+    check(CVodeSStolerances(mem, opt.rtol, opt.atol), "CVodeSStolerances");
+  } else {
+    Owner<N_Vector, VectorDeleter> atol(N_VNew_Serial(nx, ctx));
+    if (!atol) throw std::runtime_error(std::string(who) + ": N_VNew_Serial failed");
+    std::copy(opt.atol_per_state.begin(), opt.atol_per_state.end(), N_VGetArrayPointer(atol.get()));
+    check(CVodeSVtolerances(mem, opt.rtol, atol.get()), "CVodeSVtolerances");  // CVODE keeps a copy
+  }
+  check(CVodeSetMaxStep(mem, opt.max_step), "CVodeSetMaxStep");
+  check(CVodeSetInitStep(mem, opt.initial_step), "CVodeSetInitStep");
+}
+
 }  // namespace
 
 struct Integrator::Impl {
@@ -125,11 +156,7 @@ struct Integrator::Impl {
   // user function is called again, and CVODE returns.
   static int rhs(sunrealtype t, N_Vector y, N_Vector ydot, void* user) {
     auto* self = static_cast<Impl*>(user);
-    if (self->error || self->stop) return -1;
-    if (!self->budget->tick(t)) {
-      self->stop = self->budget->reason();
-      return -1;
-    }
+    if (!may_evaluate(*self, t)) return -1;
     const double* x = NV_DATA_S(y);  // serial vectors: direct access, no call through the ops table
     double* out = NV_DATA_S(ydot);
     try {
@@ -163,11 +190,7 @@ struct Integrator::Impl {
 
   static int roots(sunrealtype t, N_Vector y, sunrealtype* g, void* user) {
     auto* self = static_cast<Impl*>(user);
-    if (self->error || self->stop) return -1;
-    if (!self->budget->tick(t)) {  // root finding calls g without f: it counts towards the budget too
-      self->stop = self->budget->reason();
-      return -1;
-    }
+    if (!may_evaluate(*self, t)) return -1;  // root finding calls g without f: it counts towards the budget too
     const int n = static_cast<int>(self->sys->event_directions.size());
     try {
       self->sys->events(self->sys->context, t, NV_DATA_S(y), g);
@@ -287,18 +310,8 @@ Trajectory Integrator::run(const OdeSystem& sys, const double* x0, const std::ve
     ~Detach() { im.sys = nullptr, im.budget = nullptr, im.segments = nullptr; }
   } detach{im};
 
-  // Options (they persist in the CVODE memory, so every run sets all of them).
   void* mem = im.mem.get();
-  if (opt.atol_per_state.empty()) {
-    im.check(CVodeSStolerances(mem, opt.rtol, opt.atol), "CVodeSStolerances");
-  } else {
-    Owner<N_Vector, VectorDeleter> atol(N_VNew_Serial(sys.nx, im.ctx.get()));
-    if (!atol) throw std::runtime_error("simulate: N_VNew_Serial failed");
-    std::copy(opt.atol_per_state.begin(), opt.atol_per_state.end(), N_VGetArrayPointer(atol.get()));
-    im.check(CVodeSVtolerances(mem, opt.rtol, atol.get()), "CVodeSVtolerances");  // CVODE keeps a copy
-  }
-  im.check(CVodeSetMaxStep(mem, opt.max_step), "CVodeSetMaxStep");
-  im.check(CVodeSetInitStep(mem, opt.initial_step), "CVodeSetInitStep");
+  set_step_options(mem, im.ctx.get(), sys.nx, opt, "simulate");
   std::vector<int> directions;
   for (Direction d : sys.event_directions) directions.push_back(static_cast<int>(d));
   if (!directions.empty()) im.check(CVodeSetRootDirection(mem, directions.data()), "CVodeSetRootDirection");
@@ -428,11 +441,7 @@ struct SampleIntegrator::Impl {
 
   static int rhs(sunrealtype t, N_Vector y, N_Vector ydot, void* user) {
     auto* self = static_cast<Impl*>(user);
-    if (self->error || self->stop) return -1;
-    if (!self->budget->tick(t)) {
-      self->stop = self->budget->reason();
-      return -1;
-    }
+    if (!may_evaluate(*self, t)) return -1;
     try {
       self->sys->rhs(self->sys->context, NV_DATA_S(y), self->u, NV_DATA_S(ydot));
     } catch (...) {
@@ -555,16 +564,7 @@ void SampleIntegrator::step(const SampleSystem& sys, const double* x0, const dou
   } detach{im};
 
   const int nx = sys.nx;
-  if (opt.atol_per_state.empty()) {
-    im.check(CVodeSStolerances(mem, opt.rtol, opt.atol), "CVodeSStolerances");
-  } else {
-    Owner<N_Vector, VectorDeleter> atol(N_VNew_Serial(nx, im.ctx.get()));
-    if (!atol) throw std::runtime_error("discretize: N_VNew_Serial failed");
-    std::copy(opt.atol_per_state.begin(), opt.atol_per_state.end(), N_VGetArrayPointer(atol.get()));
-    im.check(CVodeSVtolerances(mem, opt.rtol, atol.get()), "CVodeSVtolerances");
-  }
-  im.check(CVodeSetMaxStep(mem, opt.max_step), "CVodeSetMaxStep");
-  im.check(CVodeSetInitStep(mem, opt.initial_step), "CVodeSetInitStep");
+  set_step_options(mem, im.ctx.get(), nx, opt, "discretize");
   im.check(CVodeSetMaxOrd(mem, opt.max_order > 0 ? opt.max_order : 5), "CVodeSetMaxOrd");
   const long total = opt.max_total_steps > 0 ? std::min(opt.max_total_steps, opt.max_steps) : opt.max_steps;
   im.check(CVodeSetMaxNumSteps(mem, total), "CVodeSetMaxNumSteps");
