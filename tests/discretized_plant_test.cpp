@@ -75,7 +75,55 @@ MatrixXd central_differences(const D& d, const typename D::State& x, const typen
   return J;
 }
 
+// The cart in other units: z = T x (theta in mrad, theta_dot in mrad/s, x in mm, x_dot in km/s),
+// u in kN: z' = T f(T^-1 z, s u), with the Jacobians transformed alike.
+struct CartInOtherUnits {
+  using Scalar = double;
+  static constexpr int nx = 4, nu = 1, ny = 2;
+  using State = Cart::State;
+  using Input = Cart::Input;
+  using Output = Cart::Output;
+  static constexpr auto states = Cart::states;
+  static constexpr auto inputs = Cart::inputs;
+  static constexpr auto outputs = Cart::outputs;
+  static inline const Eigen::Vector4d t{1e3, 1e3, 1e3, 1e-3};  // z = diag(t) x
+  static constexpr double s = 1e3;                              // u [N] = s * v [kN]
+  Cart cart = Cart();
+  State x_of(const State& z) const { return z.cwiseQuotient(t); }
+  State f(const State& z, const Input& v) const { return t.cwiseProduct(cart.f(x_of(z), s * v)); }
+  Output h(const State& z, const Input& v) const { return cart.h(x_of(z), s * v); }
+  Eigen::Matrix4d dfdx(const State& z, const Input& v) const {
+    return t.asDiagonal() * cart.dfdx(x_of(z), s * v) * t.cwiseInverse().asDiagonal();
+  }
+  Eigen::Matrix<double, 4, 1> dfdu(const State& z, const Input& v) const { return s * t.cwiseProduct(cart.dfdu(x_of(z), s * v)); }
+  Eigen::Matrix<double, 2, 4> dhdx(const State& z, const Input& v) const { return cart.dhdx(x_of(z), s * v) * t.cwiseInverse().asDiagonal(); }
+  Eigen::Matrix<double, 2, 1> dhdu(const State& z, const Input& v) const { return s * cart.dhdu(x_of(z), s * v); }
+};
+static_assert(ContinuousPlant<CartInOtherUnits>);
+
 }  // namespace
+
+TEST_CASE("discretize: units do not change the map or its Jacobians", "[discretize][units]") {
+  const Cart::State x(0.4, -0.8, 0.2, 0.5);
+  const Cart::Input u(1.5);
+  const auto& t = CartInOtherUnits::t;
+  const double s = CartInOtherUnits::s;
+  for (const bool at_rest : {false, true}) {
+    const Cart::State x0 = at_rest ? Cart::State::Zero() : x;
+    const Cart::Input u0 = at_rest ? Cart::Input::Zero() : u;
+    SimulationOptions o = tolerance(1e-10), os = o;
+    o.atol_per_state = {1e-12, 1e-12, 1e-12, 1e-12};
+    for (int i = 0; i < 4; ++i) os.atol_per_state.push_back(1e-12 * t(i));  // the same tolerance in the new units
+    const auto a = discretize(Cart{}, 0.05, o).step(x0, u0);
+    const auto b = discretize(CartInOtherUnits(), 0.05, os).step(t.cwiseProduct(x0), u0 / s);
+    INFO("at rest: " << at_rest);
+    CHECK(rel(b.f.cwiseQuotient(t), a.f) <= 1e-9);
+    const MatrixXd A = t.cwiseInverse().asDiagonal() * b.dfdx * t.asDiagonal();
+    const MatrixXd B = t.cwiseInverse().asDiagonal() * b.dfdu / s;
+    CHECK(rel(A, a.dfdx) <= 1e-8);
+    CHECK(rel(B, a.dfdu) <= 1e-8);
+  }
+}
 
 TEST_CASE("discretize: at equilibria its Jacobians are c2d(linearize, zoh) for all three plants", "[discretize]") {
   for (const double Ts : {0.001, 0.02, 0.1}) {
