@@ -165,9 +165,9 @@ class Recorder {
     }
     t_reached_ = t;
   }
-  /// Records the state x at the output time t with the input written to next_input().
+  /// Records the state x at the output time t, already checked by reach(t, x) (before the input
+  /// is evaluated there), with the input written to next_input().
   void record(double t, const double* x) {
-    reach(t, x);
     const auto k = static_cast<Eigen::Index>(tr_.t.size());
     const double* u = tr_.u.col(k).data();
     if (first_non_finite(u, nu_) >= 0) [[unlikely]] {
