@@ -96,7 +96,9 @@ void plantkit_discretized_cart_map(benchmark::State& st) {
   // The map's own accuracy, for comparison with its sensitivities'.
   const Cart::State ref = plantkit::discretize(Cart{}, 0.01, tolerance(1e-13)).f(kSwing, kPush);
   st.counters["error"] = (d.f(kSwing, kPush) - ref).norm() / ref.norm();
-  st.counters["steps"] = static_cast<double>(d.step(kSwing, kPush).stats.steps);
+  // The map integrates without sensitivities, as simulate() over one sample does.
+  const auto push = [](double, const Cart::State&) { return kPush; };
+  st.counters["steps"] = static_cast<double>(plantkit::simulate(Cart{}, kSwing, push, std::vector<double>{0.0, 0.01}, d.options()).stats.steps);
 }
 BENCHMARK(plantkit_discretized_cart_map);
 

@@ -67,6 +67,9 @@ bool reached(void* mem, double target) {
   return tn >= target - 1000 * eps * (std::abs(target) + std::abs(hu));
 }
 
+// How much looser the sensitivities' relative tolerance is than the state's (see discretize).
+constexpr double kSensitivityRtolFactor = 10.0;
+
 constexpr const char* kStepUnderflow =
     "the step size underflowed to 0 before the output time (max_step or the time scale too small for CVODE)";
 
@@ -416,7 +419,8 @@ struct SampleIntegrator::Impl {
   Owner<SUNMatrix, MatrixDeleter> J;
   Owner<SUNLinearSolver, LinearSolverDeleter> ls;
   Owner<void*, CvodeDeleter> mem;
-  N_Vector* yS = nullptr;  // nx + nu sensitivity vectors (N_VCloneVectorArray)
+  N_Vector* yS = nullptr;     // nx + nu sensitivity vectors (N_VCloneVectorArray)
+  N_Vector* atolS = nullptr;  // their absolute tolerances
   int ns = 0;
   int nx = -1, nu = -1;
   bool sens_initialised = false;
@@ -433,6 +437,7 @@ struct SampleIntegrator::Impl {
   ~Impl() {
     mem.reset();  // CVODES first: it refers to the vectors
     if (yS) N_VDestroyVectorArray(yS, ns);
+    if (atolS) N_VDestroyVectorArray(atolS, ns);
   }
 
   void check(int flag, const char* call) const {
@@ -495,7 +500,8 @@ struct SampleIntegrator::Impl {
   void build(const SampleSystem& s) {
     mem.reset();
     if (yS) N_VDestroyVectorArray(yS, ns);
-    yS = nullptr;
+    if (atolS) N_VDestroyVectorArray(atolS, ns);
+    yS = atolS = nullptr;
     ls.reset();
     J.reset();
     y.reset();
@@ -515,7 +521,8 @@ struct SampleIntegrator::Impl {
     check(CVodeSetJacFn(mem.get(), &Impl::jac), "CVodeSetJacFn");
     ns = s.nx + s.nu;
     yS = N_VCloneVectorArray(ns, y.get());
-    if (!yS) throw std::runtime_error("discretize: N_VCloneVectorArray failed");
+    atolS = N_VCloneVectorArray(ns, y.get());
+    if (!yS || !atolS) throw std::runtime_error("discretize: N_VCloneVectorArray failed");
     sens_initialised = false;
     nx = s.nx;
     nu = s.nu;
@@ -571,8 +578,7 @@ void SampleIntegrator::step(const SampleSystem& sys, const double* x0, const dou
   im.check(CVodeSetStopTime(mem, Ts), "CVodeSetStopTime");  // never evaluate f beyond the sample
 
   if (S) {
-    // S(0) = [I, 0]; the error test weighs column j by the scale of its parameter (x0_j or u_j),
-    // so that the sensitivities' tolerances follow the units as the state's do.
+    // S(0) = [I, 0].
     for (int j = 0; j < im.ns; ++j) {
       N_VConst(0.0, im.yS[j]);
       if (j < nx) NV_Ith_S(im.yS[j], j) = 1.0;
@@ -583,19 +589,22 @@ void SampleIntegrator::step(const SampleSystem& sys, const double* x0, const dou
     } else {
       im.check(CVodeSensReInit(mem, CV_STAGGERED, im.yS), "CVodeSensReInit");
     }
-    std::vector<double> pbar(static_cast<std::size_t>(im.ns));
+    // Column j's error weights are those of the state divided by the scale of its parameter
+    // (|x0_j| or |u_j|), so that the sensitivities' tolerances follow the units as the state's do.
+    const auto atol = [&](int i) { return opt.atol_per_state.empty() ? opt.atol : opt.atol_per_state[static_cast<std::size_t>(i)]; };
     for (int j = 0; j < im.ns; ++j) {
-      const double atol_j = j < nx ? (opt.atol_per_state.empty() ? opt.atol : opt.atol_per_state[static_cast<std::size_t>(j)]) : 0.0;
       const double p = j < nx ? std::abs(x0[j]) : std::abs(u[j - nx]);
-      const double scale = p > 0.0 ? p : j < nx ? atol_j / opt.rtol : 1.0;
-      // CVODES needs a non-zero scale, and divides the tolerances by it: keep it in a range
-      // where neither underflows nor overflows.
-      pbar[static_cast<std::size_t>(j)] = std::isfinite(scale) ? std::clamp(scale, 1e-100, 1e100) : 1.0;
+      const double scale = p > 0.0 ? p : j < nx ? atol(j) / opt.rtol : 1.0;
+      // Keep the scale where dividing by it neither underflows nor overflows.
+      const double pbar = std::isfinite(scale) ? std::clamp(scale, 1e-100, 1e100) : 1.0;
+      double* a = NV_DATA_S(im.atolS[j]);
+      for (int i = 0; i < nx; ++i) a[i] = std::min(atol(i) / pbar, std::numeric_limits<double>::max());
     }
-    im.check(CVodeSetSensParams(mem, nullptr, pbar.data(), nullptr), "CVodeSetSensParams");
-    im.check(CVodeSensEEtolerances(mem), "CVodeSensEEtolerances");
-    // The sensitivities in the error test: without it, at an equilibrium (a state that does not
-    // move) the steps grow unchecked and the Jacobians are off by 1e-3 or more.
+    // The sensitivities' relative tolerance is kSensitivityRtolFactor times the state's (at most
+    // 1e-3 unless rtol itself is looser): at rtol 1e-10 the Jacobians' error (7e-11 on the
+    // swinging cart) stays below the map's own (1e-9), for 5 % fewer instructions than at rtol.
+    const double rtol_s = std::max(opt.rtol, std::min(kSensitivityRtolFactor * opt.rtol, 1e-3));
+    im.check(CVodeSensSVtolerances(mem, rtol_s, im.atolS), "CVodeSensSVtolerances");
     im.check(CVodeSetSensErrCon(mem, SUNTRUE), "CVodeSetSensErrCon");
   } else if (im.sens_initialised) {
     im.check(CVodeSensToggleOff(mem), "CVodeSensToggleOff");
