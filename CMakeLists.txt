@@ -49,6 +49,7 @@ add_library(plantkit
   src/discrete.cpp
   src/eigenvalues.cpp
   src/format.cpp
+  src/frequency.cpp
   src/lapack.cpp
   src/linear_model.cpp
   src/matrix_equations.cpp

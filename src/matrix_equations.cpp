@@ -44,6 +44,7 @@ const char* to_string(ControlFailure f) {
     case ControlFailure::placement_failed: return "placement_failed";
     case ControlFailure::not_stable: return "not_stable";
     case ControlFailure::wrong_time_domain: return "wrong_time_domain";
+    case ControlFailure::infinite_norm: return "infinite_norm";
   }
   return "unknown";
 }

@@ -10,6 +10,7 @@ set(PLANTKIT_TESTS
   dc_motor_test
   discrete_test
   discretized_plant_test
+  frequency_test
   eigenvalues_test
   integrator_test
   jacobian_check_test

@@ -32,6 +32,7 @@ enum class ControlFailure {
   placement_failed,         ///< the placed poles are not the requested ones to working accuracy
   not_stable,               ///< A is not asymptotically stable (lyap_cholesky needs it)
   wrong_time_domain,        ///< a discrete model given to a continuous-time design, or the other way
+  infinite_norm,            ///< the norm asked for is infinite (the H2 norm of a continuous model with D != 0)
 };
 
 /// "not_stabilizable", ... (the JSON spelling).

@@ -6,6 +6,7 @@
 #include "plantkit/balance.hpp"
 #include "plantkit/eigenvalues.hpp"
 #include "plantkit/format.hpp"
+#include "plantkit/frequency.hpp"
 #include "plantkit/simulation.hpp"
 #include "plantkit/jacobian_check.hpp"
 #include "plantkit/linear_model.hpp"

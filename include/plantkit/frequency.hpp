@@ -1,0 +1,165 @@
+#pragma once
+/// @file
+/// Frequency response, margins and norms of linear models, continuous or discrete, computed from
+/// the state space (never from transfer-function polynomials):
+///
+/// - the response G(jw), or G(exp(jw Ts)) for a discrete model, of every channel: the model is
+///   balanced and reduced to Hessenberg form once, then each frequency costs one Hessenberg solve;
+/// - automatic frequency grids that resolve every resonance and the decades around every pole
+///   and zero;
+/// - the H-infinity norm by the level-set method on the Hamiltonian (Boyd-Balakrishnan,
+///   Bruinsma-Steinbuch), to a stated relative accuracy, and the H2 norm through the Lyapunov
+///   solver;
+/// - for a single loop: every gain crossover (from the Hamiltonian's imaginary eigenvalues, exact)
+///   and every phase crossover, the gain, phase and delay margins, the bandwidth, and the
+///   sensitivity peak Ms.
+///
+/// A discrete model's norms and crossings are those of its bilinear (Tustin) image, which maps
+/// the unit circle onto the imaginary axis exactly (w_c = (2/Ts) tan(w Ts / 2)); the frequencies
+/// are reported back in rad/s of the discrete model, from 0 to the Nyquist frequency pi/Ts.
+/// Every function returns finite numbers or throws: an infinite quantity (a gain margin without a
+/// phase crossover, a peak at infinite frequency) is an empty std::optional. Compiled
+/// (src/frequency.cpp); docs/frequency.md has the methods and conventions.
+
+#include <complex>
+#include <optional>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "plantkit/linear_model.hpp"
+
+namespace plantkit {
+
+/// Evaluates G at many frequencies after one reduction: the model balanced (powers of 2, so
+/// exactly), A = Q H Q' with H upper Hessenberg, then for each point one solve with sI - H
+/// (Gaussian elimination with partial pivoting on the Hessenberg form, O(n^2) per input column).
+class FrequencyEvaluator {
+ public:
+  explicit FrequencyEvaluator(const StateSpace& sys);
+
+  /// G(jw) of a continuous model, G(exp(jw Ts)) of a discrete one, ny x nu, at w [rad/s].
+  /// @throws std::invalid_argument if w is not finite; std::domain_error if the point is a pole
+  ///         of the model (to working precision) or the response overflows.
+  Eigen::MatrixXcd operator()(double w) const;
+
+  /// G at a complex point s (z for a discrete model). @throws as operator().
+  Eigen::MatrixXcd at(std::complex<double> s) const;
+
+  /// G(jw) written into `out` (ny x nu), with `work` as scratch: no allocation once both have
+  /// their size. @throws as operator().
+  void evaluate(double w, Eigen::MatrixXcd& out, Eigen::MatrixXcd& work) const;
+
+  const StateSpace& system() const { return sys_; }
+
+ private:
+  void evaluate_at(std::complex<double> s, Eigen::MatrixXcd& out, Eigen::MatrixXcd& work) const;
+
+  StateSpace sys_;
+  Eigen::MatrixXd H_;           // Hessenberg form of the balanced A
+  Eigen::MatrixXcd B_, C_, D_;  // Q' B_b, C_b Q and D_b, with the input and output scales folded in
+  double frequency_scale_ = 1.0;  // 2^e: s_b = s / 2^e (1 for a discrete model)
+  double norm_ = 0.0;             // of H, for the singularity test
+};
+
+/// The response of every channel at a set of frequencies.
+struct FrequencyResponse {
+  std::vector<double> frequencies;  ///< w [rad/s], as given (ascending for a grid)
+  /// Column k holds G at frequencies[k], column-major: entry (output + ny * input).
+  Eigen::MatrixXcd values;
+  Eigen::Index ny = 0, nu = 0;
+  double sample_time = 0.0;
+
+  /// G_{output,input} at every frequency.
+  Eigen::VectorXcd channel(Eigen::Index output, Eigen::Index input) const;
+  /// 20 log10 |G_{output,input}| [dB] at every frequency (-inf where G is exactly 0 is refused:
+  /// such a point is reported as the lowest finite double).
+  Eigen::VectorXd magnitude_db(Eigen::Index output, Eigen::Index input) const;
+  /// The phase [deg], unwrapped continuously along the frequencies, starting in (-180, 180].
+  Eigen::VectorXd phase_deg(Eigen::Index output, Eigen::Index input) const;
+};
+
+/// The response of every channel at the frequencies w [rad/s] (each finite and >= 0; for a
+/// discrete model at most the Nyquist frequency pi/Ts).
+/// @throws std::invalid_argument naming a bad frequency; std::domain_error as FrequencyEvaluator.
+FrequencyResponse frequency_response(const StateSpace& sys, const std::vector<double>& w);
+
+/// An ascending grid for Bode and Nyquist diagrams: `points` frequencies spaced logarithmically
+/// from a decade below the smallest non-zero pole or zero magnitude to a decade above the largest
+/// (to the Nyquist frequency for a discrete model), plus, around each lightly damped pole or zero
+/// (damping < 0.5), nine frequencies within a few half-power bandwidths of its natural frequency,
+/// so that no resonance falls between two points. A model without poles or zeros gets 0.1 to
+/// 10 rad/s (times the time unit of its balancing). @throws std::invalid_argument if points < 2.
+std::vector<double> frequency_grid(const StateSpace& sys, int points = 200);
+
+/// The peak gain over frequency: the H-infinity norm of a stable model.
+struct PeakGain {
+  double gain = 0.0;  ///< sup_w sigma_max(G(jw)), to `relative_accuracy`
+  /// where it is reached [rad/s]; empty if only approached as w -> infinity (the gain is
+  /// sigma_max(D) there).
+  std::optional<double> frequency;
+  double relative_accuracy = 0.0;  ///< the gain is within this relative distance of the norm
+  int iterations = 0;              ///< level-set iterations (Hamiltonian eigenproblems)
+};
+
+/// The H-infinity norm: Bruinsma-Steinbuch's level-set iteration on the Hamiltonian of the
+/// balanced model, from a lower bound at 0, infinity and the poles' frequencies, until the
+/// Hamiltonian at (1 + 2 rtol) times the bound has no imaginary eigenvalue.
+/// @throws ControlError: not_stable (a pole on or beyond the imaginary axis or unit circle: the
+///         norm is infinite or not the peak of a stable system); std::invalid_argument if rtol is
+///         not in [1e-14, 0.1].
+PeakGain hinf_norm(const StateSpace& sys, double rtol = 1e-9);
+
+/// The H2 norm: sqrt(trace(C P C')) with A P + P A' + B B' = 0 (continuous; D must be 0) or
+/// sqrt(trace(C P C' + D D')) with A P A' - P + B B' = 0 (discrete).
+/// @throws ControlError: not_stable; infinite_norm for a continuous model with D != 0.
+double h2_norm(const StateSpace& sys);
+
+/// Where |G| of a single channel equals `level`: the frequencies w >= 0 [rad/s], ascending, from
+/// the imaginary eigenvalues of the Hamiltonian at that level, each refined on G itself.
+/// @throws std::invalid_argument if the model is not single-input single-output or level is not
+///         finite and > 0.
+std::vector<double> gain_crossings(const StateSpace& sys, double level = 1.0);
+
+/// A frequency where the loop's gain is 1.
+struct GainCrossover {
+  double frequency = 0.0;         ///< w_c [rad/s]
+  double phase_margin_deg = 0.0;  ///< 180 + arg L(jw_c), in (-180, 180]
+  double delay_margin = 0.0;      ///< [s]: the delay that brings the phase to -180 at w_c, >= 0
+};
+
+/// A frequency where the loop is real and negative.
+struct PhaseCrossover {
+  double frequency = 0.0;       ///< w_180 [rad/s] (may be 0, or pi/Ts for a discrete loop)
+  double gain_margin = 0.0;     ///< 1 / |L(jw_180)|
+  double gain_margin_db = 0.0;  ///< 20 log10 of it
+};
+
+/// The margins of the negative-feedback loop u = -y around an open loop L (single channel).
+struct LoopMargins {
+  std::vector<GainCrossover> gain_crossovers;    ///< every one, ascending
+  std::vector<PhaseCrossover> phase_crossovers;  ///< every one, ascending
+  std::optional<PhaseCrossover> gain_margin;     ///< the one closest to 0 dB (empty: none)
+  std::optional<GainCrossover> phase_margin;     ///< the smallest |phase margin| (empty: none)
+  std::optional<GainCrossover> delay_margin;     ///< the smallest delay margin (empty: none)
+  bool closed_loop_stable = false;  ///< eigenvalues of A - B (1 + D)^-1 C
+};
+
+/// Every crossover of a single loop and its margins. Gain crossovers come from the Hamiltonian at
+/// level 1 (every one, exact); phase crossovers from a sign change of Im L on a dense grid
+/// (frequency_grid with 60 points a decade, and the resonances), refined by bisection on L itself.
+/// @throws std::invalid_argument if L is not single-input single-output; std::domain_error if
+///         1 + D = 0 (the loop is not well posed).
+LoopMargins margins(const StateSpace& loop);
+
+/// The -3 dB bandwidth of a single channel: the first frequency where |G| falls to |G(0)|/sqrt 2.
+/// Empty if it never does. @throws std::invalid_argument if not single-input single-output;
+/// std::domain_error if G(0) is zero or infinite (a zero or a pole at s = 0, z = 1).
+std::optional<double> bandwidth(const StateSpace& sys);
+
+/// The sensitivity peak Ms = max_w |1 / (1 + L(jw))| of the loop u = -y around L: the inverse of
+/// the smallest distance of the Nyquist curve to -1. @throws ControlError not_stable if the
+/// closed loop is not stable; otherwise as margins().
+PeakGain sensitivity_peak(const StateSpace& loop, double rtol = 1e-9);
+
+}  // namespace plantkit

@@ -1,0 +1,607 @@
+#include "plantkit/frequency.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <numbers>
+#include <stdexcept>
+#include <string>
+
+#include <Eigen/Eigenvalues>
+#include <Eigen/LU>
+#include <Eigen/SVD>
+
+#include "plantkit/balance.hpp"
+#include "plantkit/discrete.hpp"
+#include "plantkit/eigenvalues.hpp"
+#include "plantkit/format.hpp"
+#include "plantkit/matrix_equations.hpp"
+#include "plantkit/zeros.hpp"
+#include "lapack.hpp"
+
+namespace plantkit {
+namespace {
+
+using cd = std::complex<double>;
+constexpr double kEps = std::numeric_limits<double>::epsilon();
+constexpr double kPi = std::numbers::pi;
+
+std::string format_complex(cd z) {
+  return format_double(z.real()) + (std::signbit(z.imag()) ? " - " : " + ") + format_double(std::abs(z.imag())) + "j";
+}
+
+void require_siso(const StateSpace& sys, const char* who) {
+  if (sys.nu() != 1 || sys.ny() != 1) {
+    throw std::invalid_argument(std::string(who) + ": the model must have one input and one output, it has " +
+                                std::to_string(sys.nu()) + " and " + std::to_string(sys.ny()));
+  }
+}
+
+double nyquist(const StateSpace& sys) { return kPi / sys.sample_time(); }
+
+/// The point of the frequency w: jw, or exp(jw Ts).
+cd point_of(const StateSpace& sys, double w) {
+  return sys.is_discrete() ? std::polar(1.0, w * sys.sample_time()) : cd(0.0, w);
+}
+
+bool is_stable(const StateSpace& sys, const Eigen::VectorXcd& poles) {
+  for (const cd& p : poles) {
+    if (sys.is_discrete() ? !(std::abs(p) < 1.0) : !(p.real() < 0.0)) return false;
+  }
+  return true;
+}
+
+void require_stable(const StateSpace& sys, const char* who) {
+  if (sys.nx() == 0) return;
+  const Eigen::VectorXcd poles = eigenvalues(sys.A());
+  if (is_stable(sys, poles)) return;
+  const cd* worst = &poles[0];
+  for (const cd& p : poles) {
+    if (sys.is_discrete() ? std::abs(p) > std::abs(*worst) : p.real() > worst->real()) worst = &p;
+  }
+  throw ControlError(ControlFailure::not_stable,
+                     std::string(who) + ": the model is not stable (pole " + format_complex(*worst) +
+                         (sys.is_discrete() ? ", |z| >= 1)" : ", Re >= 0)"));
+}
+
+/// A continuous model whose response at w_b is the given model's at frequency(w_b): the model
+/// itself, or for a discrete model its Tustin image (s = (2/Ts)(z - 1)/(z + 1), which maps the
+/// unit circle onto the imaginary axis exactly), then balanced in the state and time units, and
+/// B and C each divided by one power of 2 near its largest entry (so that the Hamiltonian's blocks
+/// are comparable whatever the input and output units): G(jw) = gain * G_b(jw_b) with the same
+/// singular-value ratios, because one factor scales all inputs and one all outputs.
+struct ContinuousImage {
+  Eigen::MatrixXd A, B, C, D;
+  double scale = 1.0;  // 2^e of the balancing: w_c = scale * w_b
+  double gain = 1.0;   // G = gain * G_b
+  double Ts = 0.0;
+
+  explicit ContinuousImage(const StateSpace& sys) : Ts(sys.sample_time()) {
+    const StateSpace c = sys.is_discrete() ? d2c(sys, Discretization::tustin) : sys;
+    const BalancedSystem b = balance(c);
+    const Eigen::VectorXd& tu = b.scaling.input;
+    const Eigen::VectorXd& ty = b.scaling.output;
+    A = b.system.A();
+    B = b.system.B() * tu.cwiseInverse().asDiagonal();
+    C = ty.asDiagonal() * b.system.C();
+    D = c.D();
+    scale = std::ldexp(1.0, b.scaling.frequency_exponent);
+    const auto power_of_2 = [](const Eigen::MatrixXd& X) {
+      const double m = X.size() > 0 ? X.cwiseAbs().maxCoeff() : 0.0;
+      return m > 0.0 && std::isfinite(m) ? std::exp2(std::round(std::log2(m))) : 1.0;
+    };
+    const double beta = power_of_2(B), zeta = power_of_2(C);
+    B /= beta;
+    C /= zeta;
+    gain = beta * zeta;
+    D /= gain;
+  }
+
+  /// The frequency [rad/s] of the original model at w_b (w_b = inf is the Nyquist frequency).
+  double frequency(double wb) const {
+    const double wc = scale * wb;
+    if (Ts > 0.0) return std::isinf(wc) ? kPi / Ts : 2.0 / Ts * std::atan(wc * Ts / 2.0);
+    return wc;
+  }
+  StateSpace system() const { return StateSpace(A, B, C, D); }
+};
+
+/// The w_b >= 0 where gamma is a singular value of the image's G(jw_b): the imaginary eigenvalues
+/// of its Hamiltonian (Boyd, Balakrishnan and Kabamba 1989), with R = D'D - g^2 I, S = DD' - g^2 I,
+///     [ A - B R^-1 D'C       -g B R^-1 B'      ]
+///     [ g C' S^-1 C          -A' + C'D R^-1 B' ].
+/// An eigenvalue counts as imaginary when its real part is within 1e-7 of its modulus (a tangent
+/// crossing splits into a pair about sqrt(eps) apart) or at the rounding floor of H.
+std::vector<double> hamiltonian_crossings(const ContinuousImage& im, double gamma) {
+  const Eigen::Index n = im.A.rows(), m = im.B.cols(), p = im.C.rows();
+  if (n == 0) return {};
+  const Eigen::MatrixXd R = im.D.transpose() * im.D - gamma * gamma * Eigen::MatrixXd::Identity(m, m);
+  const Eigen::MatrixXd S = im.D * im.D.transpose() - gamma * gamma * Eigen::MatrixXd::Identity(p, p);
+  const Eigen::PartialPivLU<Eigen::MatrixXd> Rlu(R), Slu(S);
+  const Eigen::MatrixXd RiDtC = Rlu.solve(im.D.transpose() * im.C);
+  const Eigen::MatrixXd RiBt = Rlu.solve(im.B.transpose());
+  Eigen::MatrixXd H(2 * n, 2 * n);
+  H.topLeftCorner(n, n) = im.A - im.B * RiDtC;
+  H.topRightCorner(n, n) = -gamma * im.B * RiBt;
+  H.bottomLeftCorner(n, n) = gamma * im.C.transpose() * Slu.solve(im.C);
+  H.bottomRightCorner(n, n) = -H.topLeftCorner(n, n).transpose();
+  if (!H.allFinite()) return {};
+  detail::lapack_balance(H);  // a similarity by powers of 2: the same eigenvalues
+  const double floor = 1e3 * kEps * H.cwiseAbs().rowwise().sum().maxCoeff();
+  Eigen::EigenSolver<Eigen::MatrixXd> es(H, false);
+  if (es.info() != Eigen::Success) throw std::runtime_error("the Hamiltonian eigenvalue problem did not converge");
+  std::vector<double> w;
+  for (const cd& l : es.eigenvalues()) {
+    if (l.imag() >= 0.0 && std::abs(l.real()) <= 1e-7 * std::abs(l) + floor) w.push_back(l.imag());
+  }
+  std::sort(w.begin(), w.end());
+  return w;
+}
+
+double sigma_max(const Eigen::MatrixXcd& G) {
+  if (G.size() == 1) return std::abs(G(0, 0));
+  if (G.size() == 0) return 0.0;
+  return Eigen::JacobiSVD<Eigen::MatrixXcd>(G).singularValues()(0);
+}
+
+/// Bisection on a sign change of g over [a, b] (g(a) g(b) < 0) to the resolution of doubles.
+template <class G>
+double bisect(G&& g, double a, double b, double ga) {
+  for (int i = 0; i < 200 && b - a > 4 * kEps * std::max(std::abs(a), std::abs(b)); ++i) {
+    const double c = 0.5 * (a + b);
+    const double gc = g(c);
+    if (gc == 0.0) return c;
+    if ((gc < 0.0) == (ga < 0.0)) a = c, ga = gc;
+    else b = c;
+  }
+  return 0.5 * (a + b);
+}
+
+/// Natural frequencies [rad/s] and dampings of the poles and of every channel's transmission
+/// zeros (a discrete model's mapped by s = log(z) / Ts), the zeros at the origin left out.
+struct Feature {
+  double wn, zeta;
+};
+std::vector<Feature> features(const StateSpace& sys) {
+  std::vector<cd> roots;
+  if (sys.nx() > 0) {
+    const Eigen::VectorXcd p = eigenvalues(sys.A());
+    roots.insert(roots.end(), p.data(), p.data() + p.size());
+    for (Eigen::Index i = 0; i < sys.ny(); ++i) {
+      for (Eigen::Index j = 0; j < sys.nu(); ++j) {
+        try {
+          const Eigen::VectorXcd z = zeros(sys.channel(i, j)).transmission;
+          roots.insert(roots.end(), z.data(), z.data() + z.size());
+        } catch (const std::exception&) {
+          // a channel whose zeros cannot be decided in double precision: its poles still count
+        }
+      }
+    }
+  }
+  std::vector<Feature> out;
+  for (cd r : roots) {
+    if (sys.is_discrete()) {
+      if (std::abs(r) == 0.0) continue;
+      r = std::log(r) / sys.sample_time();
+    }
+    const double wn = std::abs(r);
+    if (!(wn > 0.0) || !std::isfinite(wn)) continue;
+    out.push_back({wn, -r.real() / wn});
+  }
+  return out;
+}
+
+/// The grid of frequency_grid, with `per_decade` points a decade and `extra` decades beyond the
+/// features on each side.
+std::vector<double> make_grid(const StateSpace& sys, int points, double per_decade, double extra) {
+  const std::vector<Feature> fs = features(sys);
+  double lo = 0.0, hi = 0.0;
+  for (const Feature& f : fs) {
+    lo = lo == 0.0 ? f.wn : std::min(lo, f.wn);
+    hi = std::max(hi, f.wn);
+  }
+  if (lo == 0.0) {  // no poles or zeros away from the origin
+    const double scale = sys.is_discrete() ? 1.0 : std::ldexp(1.0, balance(sys).scaling.frequency_exponent);
+    lo = scale, hi = scale;
+  }
+  double a = std::log10(lo) - extra, b = std::log10(hi) + extra;
+  if (sys.is_discrete()) {
+    b = std::min(b, std::log10(nyquist(sys)));
+    a = std::min(a, b - 2.0);
+  }
+  const int n = per_decade > 0.0 ? std::max(points, static_cast<int>(std::ceil((b - a) * per_decade)) + 1) : points;
+  std::vector<double> w;
+  w.reserve(static_cast<std::size_t>(n) + 9 * fs.size() + 1);
+  for (int k = 0; k < n; ++k) w.push_back(std::pow(10.0, a + (b - a) * k / (n - 1)));
+  if (sys.is_discrete()) w.back() = nyquist(sys);
+  const double first = w.front(), last = w.back();
+  for (const Feature& f : fs) {
+    if (!(f.zeta < 0.5) || f.zeta < -0.5) continue;
+    const double z = std::max(std::abs(f.zeta), 1e-4);
+    for (const double k : {-4.0, -2.0, -1.0, -0.5, 0.0, 0.5, 1.0, 2.0, 4.0}) {
+      if (k == 0.0 && f.zeta == 0.0) continue;  // exactly on the pole
+      const double wk = f.wn * (1.0 + k * z);
+      if (wk > 0.0 && wk >= first && wk <= last) w.push_back(wk);
+    }
+  }
+  std::sort(w.begin(), w.end());
+  w.erase(std::unique(w.begin(), w.end()), w.end());
+  return w;
+}
+
+}  // namespace
+
+// ---------------------------------------------------------------------------------------------
+// FrequencyEvaluator
+
+FrequencyEvaluator::FrequencyEvaluator(const StateSpace& sys) : sys_(sys) {
+  const BalancedSystem b = balance(sys);
+  const StateSpace& s = b.system;
+  frequency_scale_ = sys.is_discrete() ? 1.0 : std::ldexp(1.0, b.scaling.frequency_exponent);
+  const Eigen::VectorXd& tu = b.scaling.input;
+  const Eigen::VectorXd& ty = b.scaling.output;
+  const Eigen::MatrixXd Bb = s.B() * tu.cwiseInverse().asDiagonal();
+  const Eigen::MatrixXd Cb = ty.asDiagonal() * s.C();
+  D_ = sys.D().cast<cd>();
+  const Eigen::Index n = s.nx();
+  if (n == 0) {
+    B_.resize(0, sys.nu());
+    C_.resize(sys.ny(), 0);
+    return;
+  }
+  Eigen::HessenbergDecomposition<Eigen::MatrixXd> hd(s.A());
+  H_ = hd.matrixH();
+  const Eigen::MatrixXd Q = hd.matrixQ();
+  B_ = (Q.transpose() * Bb).cast<cd>();
+  C_ = (Cb * Q).cast<cd>();
+  norm_ = H_.cwiseAbs().rowwise().sum().maxCoeff();
+}
+
+void FrequencyEvaluator::evaluate_at(cd s, Eigen::MatrixXcd& out, Eigen::MatrixXcd& work) const {
+  const Eigen::Index n = H_.rows(), m = D_.cols();
+  out = D_;
+  if (n == 0) return;
+  const cd sb = s / frequency_scale_;
+  // [sI - H | B] reduced to [U | X'] by elimination with partial pivoting between neighbouring
+  // rows (H is upper Hessenberg, so each column has one entry below the diagonal).
+  work.resize(n, n + m);
+  work.leftCols(n) = -H_.cast<cd>();
+  work.leftCols(n).diagonal().array() += sb;
+  work.rightCols(m) = B_;
+  const double tiny = 4.0 * kEps * (norm_ + std::abs(sb));
+  for (Eigen::Index k = 0; k + 1 < n; ++k) {
+    if (std::abs(work(k + 1, k)) > std::abs(work(k, k))) work.row(k).swap(work.row(k + 1));
+    if (!(std::abs(work(k, k)) > tiny)) {
+      throw std::domain_error("frequency response: s = " + format_complex(s) + " is a pole of the model");
+    }
+    const cd l = work(k + 1, k) / work(k, k);
+    work.row(k + 1).tail(n + m - k - 1) -= l * work.row(k).tail(n + m - k - 1);
+  }
+  if (!(std::abs(work(n - 1, n - 1)) > tiny)) {
+    throw std::domain_error("frequency response: s = " + format_complex(s) + " is a pole of the model");
+  }
+  work.leftCols(n).triangularView<Eigen::Upper>().solveInPlace(work.rightCols(m));
+  out.noalias() += C_ * work.rightCols(m);
+  if (!out.allFinite()) {
+    throw std::domain_error("frequency response: G(" + format_complex(s) + ") overflows");
+  }
+}
+
+void FrequencyEvaluator::evaluate(double w, Eigen::MatrixXcd& out, Eigen::MatrixXcd& work) const {
+  if (!std::isfinite(w)) throw std::invalid_argument("frequency response: the frequency " + format_double(w) + " is not finite");
+  evaluate_at(point_of(sys_, w), out, work);
+}
+
+Eigen::MatrixXcd FrequencyEvaluator::operator()(double w) const {
+  Eigen::MatrixXcd out, work;
+  evaluate(w, out, work);
+  return out;
+}
+
+Eigen::MatrixXcd FrequencyEvaluator::at(cd s) const {
+  if (!std::isfinite(s.real()) || !std::isfinite(s.imag())) {
+    throw std::invalid_argument("frequency response: the point " + format_complex(s) + " is not finite");
+  }
+  Eigen::MatrixXcd out, work;
+  evaluate_at(s, out, work);
+  return out;
+}
+
+// ---------------------------------------------------------------------------------------------
+// FrequencyResponse
+
+Eigen::VectorXcd FrequencyResponse::channel(Eigen::Index output, Eigen::Index input) const {
+  if (output < 0 || output >= ny || input < 0 || input >= nu) {
+    throw std::out_of_range("FrequencyResponse::channel: (" + std::to_string(output) + ", " + std::to_string(input) +
+                            ") is outside " + std::to_string(ny) + " x " + std::to_string(nu));
+  }
+  return values.row(output + ny * input).transpose();
+}
+
+Eigen::VectorXd FrequencyResponse::magnitude_db(Eigen::Index output, Eigen::Index input) const {
+  const Eigen::VectorXcd g = channel(output, input);
+  Eigen::VectorXd db(g.size());
+  for (Eigen::Index k = 0; k < g.size(); ++k) {
+    db[k] = 20.0 * std::log10(std::max(std::abs(g[k]), std::numeric_limits<double>::min()));
+  }
+  return db;
+}
+
+Eigen::VectorXd FrequencyResponse::phase_deg(Eigen::Index output, Eigen::Index input) const {
+  const Eigen::VectorXcd g = channel(output, input);
+  Eigen::VectorXd ph(g.size());
+  double offset = 0.0, last = 0.0;
+  for (Eigen::Index k = 0; k < g.size(); ++k) {
+    const double a = std::arg(g[k]);
+    if (k > 0) {
+      const double d = a + offset - last;
+      offset -= 2.0 * kPi * std::round(d / (2.0 * kPi));
+    }
+    last = a + offset;
+    ph[k] = last * 180.0 / kPi;
+  }
+  return ph;
+}
+
+FrequencyResponse frequency_response(const StateSpace& sys, const std::vector<double>& w) {
+  for (std::size_t k = 0; k < w.size(); ++k) {
+    if (!std::isfinite(w[k]) || w[k] < 0.0 || (sys.is_discrete() && w[k] > nyquist(sys) * (1 + 4 * kEps))) {
+      throw std::invalid_argument("frequency_response: frequency " + std::to_string(k) + " = " + format_double(w[k]) +
+                                  " must be finite and in [0, " +
+                                  (sys.is_discrete() ? format_double(nyquist(sys)) + "] (the Nyquist frequency)" : std::string("inf)")));
+    }
+  }
+  const FrequencyEvaluator ev(sys);
+  FrequencyResponse r;
+  r.frequencies = w;
+  r.ny = sys.ny();
+  r.nu = sys.nu();
+  r.sample_time = sys.sample_time();
+  r.values.resize(r.ny * r.nu, static_cast<Eigen::Index>(w.size()));
+  Eigen::MatrixXcd G, work;
+  for (std::size_t k = 0; k < w.size(); ++k) {
+    ev.evaluate(w[k], G, work);
+    r.values.col(static_cast<Eigen::Index>(k)) = G.reshaped();
+  }
+  return r;
+}
+
+std::vector<double> frequency_grid(const StateSpace& sys, int points) {
+  if (points < 2) throw std::invalid_argument("frequency_grid: points = " + std::to_string(points) + " must be >= 2");
+  return make_grid(sys, points, 0.0, 1.0);
+}
+
+// ---------------------------------------------------------------------------------------------
+// Norms
+
+PeakGain hinf_norm(const StateSpace& sys, double rtol) {
+  if (!(rtol >= 1e-14 && rtol <= 0.1)) {
+    throw std::invalid_argument("hinf_norm: rtol = " + format_double(rtol) + " must be in [1e-14, 0.1]");
+  }
+  require_stable(sys, "hinf_norm");
+  PeakGain peak;
+  peak.relative_accuracy = 2.0 * rtol;
+  if (sys.nx() == 0) {
+    peak.gain = sigma_max(sys.D().cast<cd>());
+    peak.frequency = 0.0;
+    return peak;
+  }
+  const ContinuousImage im(sys);
+  const FrequencyEvaluator ev(im.system());
+  Eigen::MatrixXcd G, work;
+  const auto sigma = [&](double wb) {
+    ev.evaluate(wb, G, work);
+    return sigma_max(G);
+  };
+  double best_wb = std::numeric_limits<double>::infinity();  // D's gain is reached at infinity
+  peak.gain = sigma_max(im.D.cast<cd>());
+  const auto consider = [&](double wb) {
+    const double s = sigma(wb);
+    if (s > peak.gain) peak.gain = s, best_wb = wb;
+  };
+  consider(0.0);
+  for (const cd& p : eigenvalues(im.A)) {
+    consider(std::abs(p));
+    if (p.imag() != 0.0) consider(std::abs(p.imag()));
+  }
+  if (peak.gain == 0.0) {
+    peak.frequency = 0.0;  // G is 0 at every point tried, and the Hamiltonian at level 0 is not defined
+    return peak;
+  }
+  for (peak.iterations = 1; peak.iterations <= 50; ++peak.iterations) {
+    const std::vector<double> w = hamiltonian_crossings(im, (1.0 + 2.0 * rtol) * peak.gain);
+    if (w.empty()) break;
+    const double before = peak.gain;
+    if (w.size() == 1) consider(w[0]);
+    for (std::size_t i = 0; i + 1 < w.size(); ++i) consider(0.5 * (w[i] + w[i + 1]));
+    if (!(peak.gain > before)) break;  // the crossings are rounding noise at the peak
+  }
+  if (std::isfinite(best_wb) || sys.is_discrete()) peak.frequency = im.frequency(best_wb);
+  peak.gain *= im.gain;
+  return peak;
+}
+
+double h2_norm(const StateSpace& sys) {
+  require_stable(sys, "h2_norm");
+  if (!sys.is_discrete() && sys.D().size() > 0 && sys.D().cwiseAbs().maxCoeff() > 0.0) {
+    throw ControlError(ControlFailure::infinite_norm,
+                       "h2_norm: D is not zero, so the H2 norm of the continuous model is infinite");
+  }
+  if (sys.nx() == 0) return sys.D().norm();
+  // The balanced model, with its input and output units undone: G(2^e s_b) = C_b (s_b - A_b)^-1 B_b.
+  const BalancedSystem b = balance(sys);
+  const Eigen::MatrixXd Bb = b.system.B() * b.scaling.input.cwiseInverse().asDiagonal();
+  const Eigen::MatrixXd Cb = b.scaling.output.asDiagonal() * b.system.C();
+  const Eigen::MatrixXd Q = Bb * Bb.transpose();
+  if (sys.is_discrete()) {
+    const Eigen::MatrixXd P = dlyap(b.system.A(), Q).X;
+    return std::sqrt(std::max(0.0, (Cb * P * Cb.transpose()).trace() + sys.D().squaredNorm()));
+  }
+  const Eigen::MatrixXd P = lyap(b.system.A(), Q).X;
+  // ||G||^2 = (1/2pi) int |G(jw)|^2 dw = 2^e ||G_b||^2 (w = 2^e w_b).
+  const double scale = std::ldexp(1.0, b.scaling.frequency_exponent);
+  return std::sqrt(std::max(0.0, scale * (Cb * P * Cb.transpose()).trace()));
+}
+
+// ---------------------------------------------------------------------------------------------
+// Single loops
+
+std::vector<double> gain_crossings(const StateSpace& sys, double level) {
+  require_siso(sys, "gain_crossings");
+  if (!(level > 0.0) || !std::isfinite(level)) {
+    throw std::invalid_argument("gain_crossings: the level " + format_double(level) + " must be finite and > 0");
+  }
+  if (sys.nx() == 0) return {};
+  const ContinuousImage im(sys);
+  const double lb = level / im.gain;  // the level in the image's units
+  if (std::abs(std::abs(im.D(0, 0)) - lb) <= 8 * kEps * lb) {
+    // |D| = level: the Hamiltonian is not defined; take the level a hair lower and higher.
+    std::vector<double> lo = gain_crossings(sys, level * (1 - 1e-12)), hi = gain_crossings(sys, level * (1 + 1e-12));
+    lo.insert(lo.end(), hi.begin(), hi.end());
+    std::sort(lo.begin(), lo.end());
+    return lo;
+  }
+  const FrequencyEvaluator ev(im.system());
+  Eigen::MatrixXcd G, work;
+  const auto g = [&](double wb) {
+    ev.evaluate(wb, G, work);
+    return std::abs(G(0, 0)) - lb;
+  };
+  std::vector<double> out;
+  for (const double wb : hamiltonian_crossings(im, lb)) {
+    double w = wb;
+    try {
+      // Refine on G itself where |G| - level changes sign around the candidate.
+      const double d = std::max(1e-6 * wb, 1e-300);
+      const double a = std::max(0.0, wb - d), b = wb + d;
+      const double ga = g(a), gb = g(b);
+      if ((ga < 0.0) != (gb < 0.0)) w = bisect(g, a, b, ga);
+      if (std::abs(g(w)) > 1e-6 * lb) continue;  // not a crossing of G: a hidden or cancelled mode
+    } catch (const std::domain_error&) {
+      continue;  // on a pole
+    }
+    const double wo = im.frequency(w);
+    if (out.empty() || wo - out.back() > 1e-9 * wo) out.push_back(wo);
+  }
+  return out;
+}
+
+namespace {
+
+/// The closed loop u = -y around L = (A, B, C, D), 1 + D != 0.
+StateSpace closed_loop_sensitivity(const StateSpace& L) {
+  const double d = 1.0 + L.D()(0, 0);
+  if (!(std::abs(d) > 4 * kEps * (1.0 + std::abs(L.D()(0, 0))))) {
+    throw std::domain_error("margins: 1 + D = 0, the feedback loop is not well posed");
+  }
+  // S = 1 / (1 + L): x' = (A - B C / d) x + B / d r, e = -C / d x + r / d.
+  return StateSpace(L.A() - L.B() * L.C() / d, L.B() / d, -L.C() / d, Eigen::MatrixXd::Constant(1, 1, 1.0 / d),
+                    L.sample_time());
+}
+
+}  // namespace
+
+LoopMargins margins(const StateSpace& loop) {
+  require_siso(loop, "margins");
+  const StateSpace S = closed_loop_sensitivity(loop);
+  LoopMargins r;
+  r.closed_loop_stable = S.nx() == 0 || is_stable(S, eigenvalues(S.A()));
+  const FrequencyEvaluator ev(loop);
+  Eigen::MatrixXcd G, work;
+  const auto L = [&](double w) {
+    ev.evaluate(w, G, work);
+    return G(0, 0);
+  };
+
+  for (const double w : gain_crossings(loop, 1.0)) {
+    if (!(w > 0.0)) continue;  // |L(0)| = 1: no phase to speak of at a single point
+    const double arg = std::arg(L(w)) * 180.0 / kPi;
+    double pm = 180.0 + arg;  // in (0, 360]
+    if (pm > 180.0) pm -= 360.0;
+    const double delay = (pm >= 0.0 ? pm : pm + 360.0) * kPi / 180.0 / w;
+    r.gain_crossovers.push_back({w, pm, delay});
+  }
+
+  const auto add_phase = [&](double w, cd l) {
+    const double gm = 1.0 / std::abs(l);
+    if (!std::isfinite(gm)) return;
+    if (!r.phase_crossovers.empty() && w - r.phase_crossovers.back().frequency <= 1e-9 * w) return;
+    r.phase_crossovers.push_back({w, gm, 20.0 * std::log10(gm)});
+  };
+  const std::vector<double> grid = make_grid(loop, 2, 60.0, 2.0);
+  std::vector<double> wk;
+  std::vector<cd> lk;
+  try {
+    const cd l0 = L(0.0);
+    if (l0.real() < 0.0) add_phase(0.0, l0);
+  } catch (const std::domain_error&) {
+    // a pole at s = 0 (z = 1)
+  }
+  for (const double w : grid) {
+    try {
+      lk.push_back(L(w));
+      wk.push_back(w);
+    } catch (const std::domain_error&) {
+    }
+  }
+  const auto im_of = [&](double w) {
+    try {
+      return L(w).imag();
+    } catch (const std::domain_error&) {
+      return std::numeric_limits<double>::quiet_NaN();
+    }
+  };
+  for (std::size_t k = 0; k + 1 < wk.size(); ++k) {
+    const double a = lk[k].imag(), b = lk[k + 1].imag();
+    double w = std::numeric_limits<double>::quiet_NaN();
+    if (a == 0.0) w = wk[k];
+    else if ((a < 0.0) != (b < 0.0) && b != 0.0) w = bisect(im_of, wk[k], wk[k + 1], a);
+    if (std::isnan(w)) continue;
+    try {
+      const cd l = L(w);
+      if (l.real() < 0.0 && std::abs(l.imag()) <= 1e-6 * std::abs(l)) add_phase(w, l);
+    } catch (const std::domain_error&) {
+    }
+  }
+  if (loop.is_discrete() && !wk.empty() && wk.back() == nyquist(loop) && lk.back().real() < 0.0) {
+    add_phase(wk.back(), lk.back());
+  }
+
+  for (const PhaseCrossover& p : r.phase_crossovers) {
+    if (!r.gain_margin || std::abs(p.gain_margin_db) < std::abs(r.gain_margin->gain_margin_db)) r.gain_margin = p;
+  }
+  for (const GainCrossover& g : r.gain_crossovers) {
+    if (!r.phase_margin || std::abs(g.phase_margin_deg) < std::abs(r.phase_margin->phase_margin_deg)) r.phase_margin = g;
+    if (!r.delay_margin || g.delay_margin < r.delay_margin->delay_margin) r.delay_margin = g;
+  }
+  return r;
+}
+
+std::optional<double> bandwidth(const StateSpace& sys) {
+  require_siso(sys, "bandwidth");
+  const FrequencyEvaluator ev(sys);
+  double g0 = 0.0;
+  try {
+    g0 = std::abs(ev(0.0)(0, 0));
+  } catch (const std::domain_error&) {
+    throw std::domain_error("bandwidth: the model has a pole at " + std::string(sys.is_discrete() ? "z = 1" : "s = 0") +
+                            ", its DC gain is infinite");
+  }
+  if (!(g0 > 0.0)) throw std::domain_error("bandwidth: the DC gain is 0");
+  const std::vector<double> w = gain_crossings(sys, g0 / std::sqrt(2.0));
+  for (const double x : w) {
+    if (x > 0.0) return x;
+  }
+  return std::nullopt;
+}
+
+PeakGain sensitivity_peak(const StateSpace& loop, double rtol) {
+  require_siso(loop, "sensitivity_peak");
+  const StateSpace S = closed_loop_sensitivity(loop);
+  if (S.nx() > 0 && !is_stable(S, eigenvalues(S.A()))) {
+    throw ControlError(ControlFailure::not_stable, "sensitivity_peak: the closed loop is not stable, Ms is infinite");
+  }
+  return hinf_norm(S, rtol);
+}
+
+}  // namespace plantkit

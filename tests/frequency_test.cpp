@@ -1,0 +1,330 @@
+// Frequency response, norms and margins (include/plantkit/frequency.hpp): against closed forms,
+// against direct complex solves on badly scaled systems, invariance under changes of state basis
+// and of units, and the loop properties an LQR design guarantees.
+#include "plantkit/frequency.hpp"
+
+#include <cmath>
+#include <complex>
+#include <numbers>
+#include <random>
+#include <stdexcept>
+#include <vector>
+
+#include <Eigen/LU>
+#include <catch2/catch.hpp>
+
+#include "plantkit/control_design.hpp"
+#include "plantkit/discrete.hpp"
+#include "plantkit/linearize.hpp"
+#include "plantkit/matrix_equations.hpp"
+#include "plantkit/plants/cart_pendulum.hpp"
+#include "plantkit/plants/dc_motor.hpp"
+
+using namespace plantkit;
+using cd = std::complex<double>;
+using Catch::Matchers::Contains;
+
+namespace {
+
+constexpr double kPi = std::numbers::pi;
+
+Eigen::MatrixXd M(std::initializer_list<std::initializer_list<double>> rows) {
+  Eigen::MatrixXd m(static_cast<Eigen::Index>(rows.size()), static_cast<Eigen::Index>(rows.begin()->size()));
+  Eigen::Index i = 0;
+  for (const auto& r : rows) {
+    Eigen::Index j = 0;
+    for (const double v : r) m(i, j++) = v;
+    ++i;
+  }
+  return m;
+}
+
+/// omega^2 / (s^2 + 2 zeta omega s + omega^2) in companion form.
+StateSpace second_order(double wn, double zeta, double Ts = 0.0) {
+  return StateSpace(M({{0, 1}, {-wn * wn, -2 * zeta * wn}}), M({{0}, {wn * wn}}), M({{1, 0}}), M({{0}}), Ts);
+}
+
+/// A stable random model (eigenvalues of A shifted left of -0.1).
+StateSpace random_stable(std::mt19937& rng, int n, int m, int p) {
+  std::normal_distribution<double> N(0.0, 1.0);
+  Eigen::MatrixXd A = Eigen::MatrixXd::NullaryExpr(n, n, [&] { return N(rng); });
+  const double shift = A.eigenvalues().real().maxCoeff() + 0.1 + std::abs(N(rng));
+  A -= shift * Eigen::MatrixXd::Identity(n, n);
+  return StateSpace(A, Eigen::MatrixXd::NullaryExpr(n, m, [&] { return N(rng); }),
+                    Eigen::MatrixXd::NullaryExpr(p, n, [&] { return N(rng); }), Eigen::MatrixXd::Zero(p, m));
+}
+
+/// The model in another state basis and other units: x = T x', u = Su u', y = Sy y'.
+StateSpace transform(const StateSpace& s, const Eigen::MatrixXd& T, const Eigen::VectorXd& su, const Eigen::VectorXd& sy) {
+  const Eigen::MatrixXd Ti = T.inverse();
+  return StateSpace(Ti * s.A() * T, Ti * s.B() * su.asDiagonal(), sy.cwiseInverse().asDiagonal() * s.C() * T,
+                    sy.cwiseInverse().asDiagonal() * s.D() * su.asDiagonal(), s.sample_time());
+}
+
+double dense_peak(const StateSpace& s, double lo, double hi, int n) {
+  const FrequencyEvaluator ev(s);
+  double best = 0.0;
+  for (int k = 0; k < n; ++k) {
+    const double w = std::pow(10.0, std::log10(lo) + (std::log10(hi) - std::log10(lo)) * k / (n - 1));
+    best = std::max(best, ev(w).jacobiSvd().singularValues()(0));
+  }
+  return best;
+}
+
+}  // namespace
+
+TEST_CASE("frequency response: closed forms, direct solves and badly scaled systems", "[frequency]") {
+  SECTION("second order against its closed form") {
+    const double wn = 3.0, z = 0.2;
+    const StateSpace s = second_order(wn, z);
+    std::vector<double> w{0.0, 0.1, 1.0, 2.9, 3.0, 10.0, 1e4};
+    const FrequencyResponse r = frequency_response(s, w);
+    for (std::size_t k = 0; k < w.size(); ++k) {
+      const cd jw(0.0, w[k]);
+      const cd exact = wn * wn / (jw * jw + 2 * z * wn * jw + wn * wn);
+      CHECK(std::abs(r.channel(0, 0)[static_cast<Eigen::Index>(k)] - exact) <= 1e-13 * std::abs(exact));
+    }
+    const Eigen::VectorXd ph = r.phase_deg(0, 0);
+    CHECK(ph[0] == Approx(0.0).margin(1e-12));
+    CHECK(ph[4] == Approx(-90.0).epsilon(1e-12));
+    CHECK(ph[6] == Approx(-180.0).margin(0.05));
+    CHECK(r.magnitude_db(0, 0)[0] == Approx(0.0).margin(1e-12));
+  }
+
+  SECTION("random MIMO models, in other bases and units spanning 1e-8 to 1e8, agree with a direct solve") {
+    std::mt19937 rng(7);
+    std::uniform_real_distribution<double> e(-8.0, 8.0);
+    for (int trial = 0; trial < 20; ++trial) {
+      const StateSpace s = random_stable(rng, 5, 2, 3);
+      Eigen::VectorXd tx(5), su(2), sy(3);
+      for (auto* v : {&tx, &su, &sy}) {
+        for (Eigen::Index i = 0; i < v->size(); ++i) (*v)[i] = std::pow(10.0, e(rng));
+      }
+      const StateSpace t = transform(s, tx.asDiagonal(), su, sy);
+      const FrequencyEvaluator ev(s), et(t);
+      for (const double w : {0.0, 0.01, 0.7, 3.0, 100.0}) {
+        const Eigen::MatrixXcd G = ev(w);
+        CHECK((G - s.frequency_response(cd(0, w))).norm() <= 1e-12 * G.norm());
+        // G_t = Sy^-1 G Su
+        const Eigen::MatrixXcd Gt = sy.cwiseInverse().cast<cd>().asDiagonal() * G * su.cast<cd>().asDiagonal();
+        const Eigen::MatrixXcd Et = et(w);
+        for (Eigen::Index i = 0; i < 3; ++i) {
+          for (Eigen::Index j = 0; j < 2; ++j) CHECK(std::abs(Et(i, j) - Gt(i, j)) <= 1e-10 * std::abs(Gt(i, j)) + 1e-300);
+        }
+      }
+    }
+  }
+
+  SECTION("a time unit of 1e6: poles at 1e6 rad/s") {
+    const StateSpace s = second_order(1e6, 0.05);
+    const FrequencyEvaluator ev(s);
+    const cd jw(0.0, 1e6);
+    CHECK(std::abs(ev(1e6)(0, 0) - 1e12 / (jw * jw + 1e5 * jw + 1e12)) <= 1e-12 * 10.0);
+  }
+
+  SECTION("discrete models: G(exp(jw Ts))") {
+    const double Ts = 0.1;
+    const StateSpace d = c2d(second_order(2.0, 0.3), Ts);
+    const FrequencyEvaluator ev(d);
+    for (const double w : {0.0, 1.0, 5.0, kPi / Ts}) {
+      const cd z = std::polar(1.0, w * Ts);
+      CHECK((ev(w) - d.frequency_response(z)).norm() <= 1e-12 * d.frequency_response(z).norm());
+    }
+    CHECK_THROWS_WITH(frequency_response(d, {kPi / Ts * 1.01}), Contains("Nyquist"));
+  }
+
+  SECTION("refusals") {
+    const StateSpace integrator(M({{0}}), M({{1}}), M({{1}}), M({{0}}));
+    CHECK_THROWS_AS(FrequencyEvaluator(integrator)(0.0), std::domain_error);
+    CHECK_THROWS_WITH(frequency_response(integrator, {1.0, -1.0}), Contains("frequency 1 = -1"));
+    CHECK_THROWS_AS(frequency_response(integrator, {std::nan("")}), std::invalid_argument);
+    CHECK_THROWS_AS(frequency_grid(integrator, 1), std::invalid_argument);
+    CHECK_THROWS_AS(FrequencyResponse(frequency_response(integrator, {1.0})).channel(1, 0), std::out_of_range);
+  }
+}
+
+TEST_CASE("frequency grid: the decades around every pole and zero, and every resonance", "[frequency]") {
+  const StateSpace s = second_order(50.0, 0.001);
+  const std::vector<double> w = frequency_grid(s, 100);
+  CHECK(std::is_sorted(w.begin(), w.end()));
+  CHECK(w.front() == Approx(5.0));
+  CHECK(w.back() == Approx(500.0));
+  // The resonance peak, 1 / (2 zeta) = 500, is within 1 % on the grid.
+  const FrequencyResponse r = frequency_response(s, w);
+  CHECK(r.channel(0, 0).cwiseAbs().maxCoeff() >= 0.99 * 500.0);
+  // A discrete model's grid ends at the Nyquist frequency.
+  const std::vector<double> wd = frequency_grid(c2d(second_order(1.0, 0.5), 0.5), 50);
+  CHECK(wd.back() == kPi / 0.5);
+}
+
+TEST_CASE("H-infinity norm: closed forms, bases, units and a dense grid", "[frequency]") {
+  SECTION("second order: 1 / (2 zeta sqrt(1 - zeta^2)) at wn sqrt(1 - 2 zeta^2)") {
+    for (const double z : {0.005, 0.05, 0.3, 0.6}) {
+      const PeakGain p = hinf_norm(second_order(7.0, z), 1e-12);
+      CHECK(p.gain == Approx(1.0 / (2 * z * std::sqrt(1 - z * z))).epsilon(1e-10));
+      REQUIRE(p.frequency);
+      CHECK(*p.frequency == Approx(7.0 * std::sqrt(1 - 2 * z * z)).epsilon(1e-5));
+    }
+    const PeakGain p = hinf_norm(second_order(7.0, 0.9));  // no resonance: the peak is the DC gain
+    CHECK(p.gain == Approx(1.0).epsilon(1e-8));
+    CHECK(*p.frequency == Approx(0.0).margin(1e-6));
+  }
+  SECTION("a peak at infinite frequency (D dominates) and a static gain") {
+    const StateSpace lead(M({{-2}}), M({{1}}), M({{-1}}), M({{1}}));  // (s + 1) / (s + 2)
+    const PeakGain p = hinf_norm(lead);
+    CHECK(p.gain == Approx(1.0).epsilon(1e-8));
+    CHECK_FALSE(p.frequency);
+    CHECK(hinf_norm(StateSpace(Eigen::MatrixXd(0, 0), Eigen::MatrixXd(0, 2), Eigen::MatrixXd(1, 0), M({{3, 4}}))).gain == Approx(5.0));
+  }
+  SECTION("discrete first order b / (z - a): |b| / (1 - |a|)") {
+    const PeakGain p = hinf_norm(StateSpace(M({{-0.8}}), M({{1}}), M({{0.5}}), M({{0}}), 0.01));
+    CHECK(p.gain == Approx(0.5 / 0.2).epsilon(1e-8));
+    CHECK(*p.frequency == Approx(kPi / 0.01));
+  }
+  SECTION("random MIMO models: at least the grid's peak, invariant under bases and units") {
+    std::mt19937 rng(11);
+    std::uniform_real_distribution<double> e(-6.0, 6.0);
+    for (int trial = 0; trial < 15; ++trial) {
+      const StateSpace s = random_stable(rng, 4, 2, 2);
+      const PeakGain p = hinf_norm(s);
+      const double grid = dense_peak(s, 1e-3, 1e3, 2000);
+      CHECK(p.gain >= grid * (1 - 1e-9));
+      CHECK(p.gain <= grid * 1.01);
+      if (p.frequency) CHECK(FrequencyEvaluator(s)(*p.frequency).jacobiSvd().singularValues()(0) == Approx(p.gain).epsilon(1e-8));
+      // A well-conditioned change of basis, then state units spanning 1e-6 to 1e6.
+      const Eigen::MatrixXd R = Eigen::MatrixXd::Identity(4, 4) + 0.3 * Eigen::MatrixXd::Random(4, 4);
+      Eigen::VectorXd tx(4);
+      for (Eigen::Index i = 0; i < 4; ++i) tx[i] = std::pow(10.0, e(rng));
+      const double a = std::pow(10.0, e(rng));
+      // The same units on both inputs and both outputs keep singular values (up to a / b).
+      const double b = std::pow(10.0, e(rng));
+      const StateSpace t = transform(transform(s, R, Eigen::VectorXd::Ones(2), Eigen::VectorXd::Ones(2)), tx.asDiagonal(),
+                                     Eigen::VectorXd::Constant(2, a), Eigen::VectorXd::Constant(2, b));
+      CHECK(hinf_norm(t).gain == Approx(p.gain * a / b).epsilon(1e-7));
+    }
+  }
+  SECTION("refusals") {
+    CHECK_THROWS_MATCHES(hinf_norm(second_order(1.0, -0.1)), ControlError,
+                         Catch::Predicate<ControlError>([](const ControlError& e) { return e.reason() == ControlFailure::not_stable; }));
+    CHECK_THROWS_AS(hinf_norm(second_order(1.0, 0.0)), ControlError);  // poles on the axis
+    CHECK_THROWS_AS(hinf_norm(second_order(1.0, 0.5), 0.0), std::invalid_argument);
+  }
+}
+
+TEST_CASE("H2 norm: closed forms, the impulse response's energy and refusals", "[frequency]") {
+  // 1 / (s + a): 1 / (2a); the second order: wn / (4 zeta).
+  CHECK(h2_norm(StateSpace(M({{-3}}), M({{1}}), M({{1}}), M({{0}}))) == Approx(std::sqrt(1.0 / 6.0)).epsilon(1e-12));
+  CHECK(h2_norm(second_order(5.0, 0.1)) == Approx(std::sqrt(5.0 / 0.4)).epsilon(1e-11));
+  CHECK(h2_norm(second_order(5e6, 0.1)) == Approx(std::sqrt(5e6 / 0.4)).epsilon(1e-11));
+  // b / (z - a) + d: b^2 / (1 - a^2) + d^2.
+  CHECK(h2_norm(StateSpace(M({{0.6}}), M({{2}}), M({{1}}), M({{0.5}}), 1.0)) ==
+        Approx(std::sqrt(4.0 / 0.64 + 0.25)).epsilon(1e-12));
+  // c2d(zoh) of a continuous model, sampled finely: ||G_d||^2 / Ts -> ||G||^2.
+  const StateSpace c = second_order(2.0, 0.4);
+  CHECK(h2_norm(c2d(c, 1e-4)) / std::sqrt(1e-4) == Approx(h2_norm(c)).epsilon(1e-3));
+  CHECK_THROWS_MATCHES(h2_norm(StateSpace(M({{-1}}), M({{1}}), M({{1}}), M({{1}}))), ControlError,
+                       Catch::Predicate<ControlError>([](const ControlError& e) { return e.reason() == ControlFailure::infinite_norm; }));
+  CHECK_THROWS_AS(h2_norm(second_order(1.0, -0.2)), ControlError);
+}
+
+TEST_CASE("margins: closed forms, every crossing, and the LQR loop's guarantees", "[frequency]") {
+  SECTION("k / (s (s + 1) (s + 2)): the phase crossover at sqrt 2, GM = 6 / k") {
+    // (s^3 + 3 s^2 + 2 s) in companion form, numerator k = 2.
+    const StateSpace L(M({{0, 1, 0}, {0, 0, 1}, {0, -2, -3}}), M({{0}, {0}, {2}}), M({{1, 0, 0}}), M({{0}}));
+    const LoopMargins m = margins(L);
+    REQUIRE(m.gain_margin);
+    CHECK(m.gain_margin->frequency == Approx(std::sqrt(2.0)).epsilon(1e-10));
+    CHECK(m.gain_margin->gain_margin == Approx(3.0).epsilon(1e-10));
+    REQUIRE(m.gain_crossovers.size() == 1);
+    const double wc = m.gain_crossovers[0].frequency;
+    CHECK(2.0 / (wc * std::sqrt((wc * wc + 1) * (wc * wc + 4))) == Approx(1.0).epsilon(1e-12));
+    const double pm = 180.0 - 90.0 - std::atan(wc) * 180 / kPi - std::atan(wc / 2) * 180 / kPi;
+    CHECK(m.phase_margin->phase_margin_deg == Approx(pm).epsilon(1e-10));
+    CHECK(m.delay_margin->delay_margin == Approx(pm * kPi / 180 / wc).epsilon(1e-10));
+    CHECK(m.closed_loop_stable);
+  }
+  SECTION("an integrator K / s: PM 90 at w = K, delay margin pi / (2K), no phase crossover") {
+    const LoopMargins m = margins(StateSpace(M({{0}}), M({{1}}), M({{4}}), M({{0}})));
+    REQUIRE(m.gain_crossovers.size() == 1);
+    CHECK(m.gain_crossovers[0].frequency == Approx(4.0).epsilon(1e-12));
+    CHECK(m.phase_margin->phase_margin_deg == Approx(90.0).epsilon(1e-12));
+    CHECK(m.delay_margin->delay_margin == Approx(kPi / 8.0).epsilon(1e-12));
+    CHECK_FALSE(m.gain_margin);
+  }
+  SECTION("a resonant loop with three gain crossovers, each found") {
+    // 2 * 100 / ((s + 1)(s^2 + 0.4 s + 100)).
+    // x1 = u / (s + 1), then y'' + 0.4 y' + 100 y = 200 x1.
+    const StateSpace L(M({{-1, 0, 0}, {0, 0, 1}, {2 * 100, -100, -0.4}}), M({{1}, {0}, {0}}), M({{0, 1, 0}}), M({{0}}));
+    const LoopMargins m = margins(L);
+    REQUIRE(m.gain_crossovers.size() == 3);
+    const FrequencyEvaluator ev(L);
+    for (const GainCrossover& g : m.gain_crossovers) CHECK(std::abs(ev(g.frequency)(0, 0)) == Approx(1.0).epsilon(1e-12));
+    // Count the crossings on a fine grid: the same three.
+    int count = 0;
+    double last = std::abs(ev(1e-3)(0, 0)) - 1;
+    for (int k = 1; k <= 200000; ++k) {
+      const double v = std::abs(ev(1e-3 * std::pow(1e6, k / 200000.0))(0, 0)) - 1;
+      count += (v < 0) != (last < 0);
+      last = v;
+    }
+    CHECK(count == 3);
+    for (const PhaseCrossover& p : m.phase_crossovers) {
+      const cd l = ev(p.frequency)(0, 0);
+      CHECK(std::abs(l.imag()) <= 1e-9 * std::abs(l));
+      CHECK(l.real() < 0);
+    }
+  }
+  SECTION("the LQR loop of the cart: phase margin >= 60, Ms <= 1 (Kalman's return difference)") {
+    using Cart = CartPendulum<>;
+    const StateSpace sys = linearize(Cart{}, Cart::State::Zero(), Cart::Input::Zero());
+    const LqrResult k = lqr(sys, Eigen::MatrixXd(Eigen::Vector4d(10, 1, 1, 1).asDiagonal()), M({{0.1}}));
+    const StateSpace L(sys.A(), sys.B(), k.K, M({{0}}));  // broken at the plant input
+    const LoopMargins m = margins(L);
+    CHECK(m.closed_loop_stable);
+    REQUIRE(m.phase_margin);
+    CHECK(m.phase_margin->phase_margin_deg >= 60.0 - 1e-9);
+    for (const PhaseCrossover& p : m.phase_crossovers) CHECK(p.gain_margin <= 0.5 + 1e-9);  // gain reduction margin
+    const PeakGain ms = sensitivity_peak(L);
+    CHECK(ms.gain <= 1.0 + 1e-8);
+    // The same loop in other units (state in mrad / mm, input in kN): the same margins.
+    const Eigen::Vector4d tx(1e-3, 1e-3, 1e-3, 1e-3);
+    const StateSpace Lt = transform(L, Eigen::MatrixXd(tx.asDiagonal()), Eigen::VectorXd::Constant(1, 1e3), Eigen::VectorXd::Constant(1, 1e3));
+    const LoopMargins mt = margins(Lt);
+    CHECK(mt.phase_margin->phase_margin_deg == Approx(m.phase_margin->phase_margin_deg).epsilon(1e-9));
+    CHECK(mt.phase_margin->frequency == Approx(m.phase_margin->frequency).epsilon(1e-9));
+    CHECK(mt.phase_crossovers.size() == m.phase_crossovers.size());
+  }
+  SECTION("a discrete loop: the margins of K / (z - 1) at Ts") {
+    const double Ts = 0.1, K = 0.5;
+    const LoopMargins m = margins(StateSpace(M({{1}}), M({{1}}), M({{K}}), M({{0}}), Ts));
+    // |K / (e^{jwTs} - 1)| = 1 at 2 sin(w Ts / 2) = K; the phase crossover at Nyquist, |L| = K / 2.
+    REQUIRE(m.gain_crossovers.size() == 1);
+    CHECK(m.gain_crossovers[0].frequency == Approx(2.0 / Ts * std::asin(K / 2)).epsilon(1e-10));
+    REQUIRE(m.gain_margin);
+    CHECK(m.gain_margin->frequency == Approx(kPi / Ts));
+    CHECK(m.gain_margin->gain_margin == Approx(2.0 / K).epsilon(1e-10));
+  }
+  SECTION("refusals") {
+    CHECK_THROWS_WITH(margins(StateSpace(M({{-1}}), M({{1, 1}}), M({{1}}), M({{0, 0}}))), Contains("one input and one output"));
+    CHECK_THROWS_WITH(margins(StateSpace(M({{-1}}), M({{1}}), M({{1}}), M({{-1}}))), Contains("not well posed"));
+    CHECK_THROWS_AS(sensitivity_peak(StateSpace(M({{1}}), M({{1}}), M({{0.5}}), M({{0}}))), ControlError);
+  }
+}
+
+TEST_CASE("bandwidth and gain crossings at a level", "[frequency]") {
+  CHECK(*bandwidth(StateSpace(M({{-3}}), M({{3}}), M({{1}}), M({{0}}))) == Approx(3.0).epsilon(1e-12));
+  const double z = 0.3, wn = 2.0;
+  const double exact = wn * std::sqrt(1 - 2 * z * z + std::sqrt(4 * std::pow(z, 4) - 4 * z * z + 2));
+  CHECK(*bandwidth(second_order(wn, z)) == Approx(exact).epsilon(1e-12));
+  CHECK_FALSE(bandwidth(StateSpace(M({{-1}}), M({{1}}), M({{0.2}}), M({{1}}))));  // 1 + 0.2/(s+1): never -3 dB
+  CHECK_THROWS_AS(bandwidth(StateSpace(M({{0}}), M({{1}}), M({{1}}), M({{0}}))), std::domain_error);
+  // DC motor speed channel: the level crossings are where |G| equals the level.
+  using Motor = DcMotor<>;
+  const StateSpace motor = StateSpace(linearize(Motor{}, Motor::State::Zero(), Motor::Input::Zero())).channel(1, 0);
+  const FrequencyEvaluator ev(motor);
+  for (const double level : {0.3, 0.1, 0.01}) {
+    const std::vector<double> w = gain_crossings(motor, level);
+    REQUIRE(w.size() == 1);
+    CHECK(std::abs(ev(w[0])(0, 0)) == Approx(level).epsilon(1e-12));
+  }
+}
