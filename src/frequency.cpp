@@ -257,33 +257,77 @@ FrequencyEvaluator::FrequencyEvaluator(const StateSpace& sys) : sys_(sys) {
   norm_ = H_.cwiseAbs().rowwise().sum().maxCoeff();
 }
 
+namespace {
+
+// Complex products and reciprocals written out: std::complex's operators guard against NaN and
+// infinities through library calls (__muldc3, __divdc3) that cost more than the arithmetic here,
+// where every operand is finite. The reciprocal is Smith's, which neither overflows nor
+// underflows where the result is representable.
+inline cd mul(cd a, cd b) {
+  return {a.real() * b.real() - a.imag() * b.imag(), a.real() * b.imag() + a.imag() * b.real()};
+}
+inline cd recip(cd a) {
+  const double ar = a.real(), ai = a.imag();
+  if (std::abs(ar) >= std::abs(ai)) {
+    const double r = ai / ar, d = ar + ai * r;
+    return {1.0 / d, -r / d};
+  }
+  const double r = ar / ai, d = ai + ar * r;
+  return {r / d, -1.0 / d};
+}
+inline double abs1(cd a) { return std::abs(a.real()) + std::abs(a.imag()); }
+
+}  // namespace
+
 void FrequencyEvaluator::evaluate_at(cd s, Eigen::MatrixXcd& out, Eigen::MatrixXcd& work) const {
-  const Eigen::Index n = H_.rows(), m = D_.cols();
+  const Eigen::Index n = H_.rows(), m = D_.cols(), p = D_.rows();
   out = D_;
   if (n == 0) return;
   const cd sb = s / frequency_scale_;
-  // [sI - H | B] reduced to [U | X'] by elimination with partial pivoting between neighbouring
-  // rows (H is upper Hessenberg, so each column has one entry below the diagonal).
+  // [sI - H | B] reduced to [U | X] by elimination with partial pivoting between neighbouring
+  // rows (H is upper Hessenberg: one entry below the diagonal in each column), then U X = B.
   work.resize(n, n + m);
-  work.leftCols(n) = -H_.cast<cd>();
-  work.leftCols(n).diagonal().array() += sb;
-  work.rightCols(m) = B_;
+  cd* W = work.data();
+  const double* h = H_.data();
+  for (Eigen::Index j = 0; j < n; ++j) {
+    for (Eigen::Index i = 0; i < n; ++i) W[i + j * n] = cd(-h[i + j * n], 0.0);
+    W[j + j * n] += sb;
+  }
+  std::copy(B_.data(), B_.data() + n * m, W + n * n);
   const double tiny = 4.0 * kEps * (norm_ + std::abs(sb));
+  const auto pole = [&] {
+    return std::domain_error("frequency response: s = " + format_complex(s) + " is a pole of the model");
+  };
+  const Eigen::Index cols = n + m;
   for (Eigen::Index k = 0; k + 1 < n; ++k) {
-    if (std::abs(work(k + 1, k)) > std::abs(work(k, k))) work.row(k).swap(work.row(k + 1));
-    if (!(std::abs(work(k, k)) > tiny)) {
-      throw std::domain_error("frequency response: s = " + format_complex(s) + " is a pole of the model");
+    if (abs1(W[k + 1 + k * n]) > abs1(W[k + k * n])) {
+      for (Eigen::Index j = k; j < cols; ++j) std::swap(W[k + j * n], W[k + 1 + j * n]);
     }
-    const cd l = work(k + 1, k) / work(k, k);
-    work.row(k + 1).tail(n + m - k - 1) -= l * work.row(k).tail(n + m - k - 1);
+    if (!(std::abs(W[k + k * n]) > tiny)) throw pole();
+    const cd l = mul(W[k + 1 + k * n], recip(W[k + k * n]));
+    for (Eigen::Index j = k + 1; j < cols; ++j) W[k + 1 + j * n] -= mul(l, W[k + j * n]);
   }
-  if (!(std::abs(work(n - 1, n - 1)) > tiny)) {
-    throw std::domain_error("frequency response: s = " + format_complex(s) + " is a pole of the model");
+  if (!(std::abs(W[n - 1 + (n - 1) * n]) > tiny)) throw pole();
+  for (Eigen::Index c = n; c < cols; ++c) {
+    cd* x = W + c * n;
+    for (Eigen::Index i = n - 1; i >= 0; --i) {
+      cd acc = x[i];
+      for (Eigen::Index j = i + 1; j < n; ++j) acc -= mul(W[i + j * n], x[j]);
+      x[i] = mul(acc, recip(W[i + i * n]));
+    }
   }
-  work.leftCols(n).triangularView<Eigen::Upper>().solveInPlace(work.rightCols(m));
-  out.noalias() += C_ * work.rightCols(m);
-  if (!out.allFinite()) {
-    throw std::domain_error("frequency response: G(" + format_complex(s) + ") overflows");
+  const cd* c = C_.data();
+  cd* o = out.data();
+  for (Eigen::Index q = 0; q < m; ++q) {
+    const cd* x = W + (n + q) * n;
+    for (Eigen::Index j = 0; j < n; ++j) {
+      for (Eigen::Index i = 0; i < p; ++i) o[i + q * p] += mul(c[i + j * p], x[j]);
+    }
+  }
+  for (Eigen::Index i = 0; i < p * m; ++i) {
+    if (!std::isfinite(o[i].real()) || !std::isfinite(o[i].imag())) {
+      throw std::domain_error("frequency response: G(" + format_complex(s) + ") overflows");
+    }
   }
 }
 
@@ -551,17 +595,38 @@ LoopMargins margins(const StateSpace& loop) {
       return std::numeric_limits<double>::quiet_NaN();
     }
   };
-  for (std::size_t k = 0; k + 1 < wk.size(); ++k) {
-    const double a = lk[k].imag(), b = lk[k + 1].imag();
-    double w = std::numeric_limits<double>::quiet_NaN();
-    if (a == 0.0) w = wk[k];
-    else if ((a < 0.0) != (b < 0.0) && b != 0.0) w = bisect(im_of, wk[k], wk[k + 1], a);
-    if (std::isnan(w)) continue;
-    try {
-      const cd l = L(w);
-      if (l.real() < 0.0 && std::abs(l.imag()) <= 1e-6 * std::abs(l)) add_phase(w, l);
-    } catch (const std::domain_error&) {
+  // A point is on the real axis when Im L is rounding noise beside |L|. Between two points off
+  // the axis, a sign change of Im L is a crossing, refined by bisection on L itself. A run of
+  // points on the negative real axis (a loop whose phase stays at -180 over a band) is one
+  // crossover: at a gain crossover inside the band if there is one, else where |L| is nearest 1.
+  const auto on_axis = [](cd l) { return std::abs(l.imag()) <= 1e-9 * std::abs(l); };
+  for (std::size_t k = 0; k < wk.size();) {
+    if (on_axis(lk[k])) {
+      std::size_t e = k;
+      while (e + 1 < wk.size() && on_axis(lk[e + 1]) && (lk[e + 1].real() < 0.0) == (lk[k].real() < 0.0)) ++e;
+      if (lk[k].real() < 0.0) {
+        std::size_t best = k;
+        for (std::size_t i = k; i <= e; ++i) {
+          if (std::abs(std::log(std::abs(lk[i]))) < std::abs(std::log(std::abs(lk[best])))) best = i;
+        }
+        double w = wk[best];
+        for (const GainCrossover& g : r.gain_crossovers) {
+          if (g.frequency >= wk[k] && g.frequency <= wk[e]) w = g.frequency;
+        }
+        add_phase(w, L(w));
+      }
+      k = e + 1;
+      continue;
     }
+    if (k + 1 < wk.size() && !on_axis(lk[k + 1]) && (lk[k].imag() < 0.0) != (lk[k + 1].imag() < 0.0)) {
+      const double w = bisect(im_of, wk[k], wk[k + 1], lk[k].imag());
+      try {
+        const cd l = L(w);
+        if (l.real() < 0.0 && std::abs(l.imag()) <= 1e-6 * std::abs(l)) add_phase(w, l);
+      } catch (const std::domain_error&) {
+      }
+    }
+    ++k;
   }
   if (loop.is_discrete() && !wk.empty() && wk.back() == nyquist(loop) && lk.back().real() < 0.0) {
     add_phase(wk.back(), lk.back());

@@ -10,6 +10,7 @@
 
 #include "common/cli.hpp"
 #include "common/control_options.hpp"
+#include "common/frequency_report.hpp"
 #include "common/input_file.hpp"
 #include "common/operating_points.hpp"
 #include "common/report.hpp"
@@ -401,6 +402,19 @@ int plant_main(int argc, char** argv, const PlantAppSpec& spec) {
   CLI::Option* prewarp_opt = disc_cmd->add_option("--prewarp", disc_prewarp, "tustin only: the frequency [rad/s] matched exactly, below pi / Ts");
   add_format_option(*disc_cmd, disc_format, {"text", "json"});
 
+  // bode and margin: the linearisation (or its zoh discretisation) in the frequency domain.
+  OperatingPointArgs bode_args, margin_args;
+  std::string bode_ts, bode_points = "200", bode_format = "text", margin_ts, margin_format = "text";
+  CLI::App* bode_cmd = app.add_subcommand("bode", "frequency response of every channel of the linearisation: magnitude [dB], phase [deg]");
+  add_operating_point_options<P>(*bode_cmd, bode_args, spec);
+  bode_cmd->add_option("--sample-time", bode_ts, "the zoh discretisation at Ts [s] instead (frequencies up to pi / Ts)");
+  bode_cmd->add_option("--points", bode_points, "frequencies on the automatic grid, >= 2 (resonances add points)");
+  add_format_option(*bode_cmd, bode_format, {"text", "json", "csv"});
+  CLI::App* margin_cmd = app.add_subcommand("margin", "gain, phase and delay margins of each channel as a loop u = -y, and Ms");
+  add_operating_point_options<P>(*margin_cmd, margin_args, spec);
+  margin_cmd->add_option("--sample-time", margin_ts, "the zoh discretisation at Ts [s] instead");
+  add_format_option(*margin_cmd, margin_format, {"text", "json"});
+
   OperatingPointArgs roa_op;
   DesignArgs roa_design;
   RoaArgs roa_args;
@@ -489,6 +503,30 @@ int plant_main(int argc, char** argv, const PlantAppSpec& spec) {
       return disc_format == "json" ? discretization_json(ms.plant, ms.model, d, disc_method, plant_states, analysis).dump(2) + "\n"
                                    : std::string(P::name) + ": discretisation of the linearisation " + ms.op.how + "\n" +
                                          discretization_text(ms.plant, ms.model, d, disc_method, plant_states, analysis);
+    }
+    if (bode_cmd->parsed() || margin_cmd->parsed()) {
+      const bool bode = bode_cmd->parsed();
+      const std::string& ts_text = bode ? bode_ts : margin_ts;
+      double ts = 0.0;
+      if (!ts_text.empty()) {
+        ts = parse_number(ts_text, "--sample-time");
+        if (!(ts > 0.0)) throw UsageError("--sample-time must be > 0, not " + ts_text);
+      }
+      int points = 200;
+      if (bode) {
+        const double p = parse_number(bode_points, "--points");
+        if (!(p >= 2.0 && p <= 1e6) || p != std::floor(p)) throw UsageError("--points must be a whole number from 2 to 1000000, not " + bode_points);
+        points = static_cast<int>(p);
+      }
+      const ModelSetup<P> ms = model_setup<P>(bode ? bode_args.params : margin_args.params, bode ? bode_args : margin_args, spec.program);
+      const StateSpace sys = ts > 0.0 ? c2d(StateSpace(ms.model), ts) : StateSpace(ms.model);
+      Json head{{"plant", std::string(P::name)}, {"parameters", parameters_json<P>(ms.parameters)},
+                {"x0", json_vector(ms.model.x0)}, {"u0", json_vector(ms.model.u0)}};
+      const std::string title = std::string(P::name) + ": " + (bode ? "frequency response" : "loop margins") + " of the " +
+                                (ts > 0.0 ? "zoh discretisation (Ts = " + format_short(ts) + " s) of the " : std::string()) +
+                                "linearisation " + ms.op.how;
+      if (bode) return bode_report(sys, channel_names<P>(), frequency_grid(sys, points), bode_format, head, title);
+      return margin_report(sys, channel_names<P>(), margin_format, head, title);
     }
     if (roa_cmd->parsed()) {
       const ModelSetup<P> ms = model_setup<P>(roa_op.params, roa_op, spec.program);

@@ -1,0 +1,140 @@
+#include "common/frequency_report.hpp"
+
+#include <algorithm>
+#include <cstdio>
+#include <stdexcept>
+
+#include "plantkit/matrix_equations.hpp"
+
+namespace plantkit::apps {
+namespace {
+
+std::string label(const ChannelNames& c) { return c.output + "/" + c.input; }
+
+std::string fixed(double v, int width) {
+  std::string s = format_short(v);
+  if (static_cast<int>(s.size()) < width) s.insert(0, static_cast<std::size_t>(width) - s.size(), ' ');
+  return s;
+}
+
+Json optional_number(const std::optional<double>& v) { return v ? Json(*v) : Json(nullptr); }
+
+}  // namespace
+
+std::string bode_report(const StateSpace& sys, const std::vector<ChannelNames>& channels, const std::vector<double>& w,
+                        const std::string& format, Json head, const std::string& title) {
+  const FrequencyResponse r = frequency_response(sys, w);
+  const Eigen::Index nu = sys.nu();
+  std::vector<Eigen::VectorXd> db, deg;
+  for (Eigen::Index i = 0; i < sys.ny(); ++i) {
+    for (Eigen::Index j = 0; j < nu; ++j) {
+      db.push_back(r.magnitude_db(i, j));
+      deg.push_back(r.phase_deg(i, j));
+    }
+  }
+  if (format == "csv") {
+    std::string out = "w";
+    for (const ChannelNames& c : channels) out += "," + label(c) + "_db," + label(c) + "_deg";
+    out += "\n";
+    for (std::size_t k = 0; k < w.size(); ++k) {
+      out += format_double(w[k]);
+      for (std::size_t c = 0; c < channels.size(); ++c) {
+        out += "," + format_double(db[c][static_cast<Eigen::Index>(k)]) + "," + format_double(deg[c][static_cast<Eigen::Index>(k)]);
+      }
+      out += "\n";
+    }
+    return out;
+  }
+  if (format == "json") {
+    head["sample_time"] = sys.sample_time();
+    head["frequencies"] = w;
+    Json chans = Json::array();
+    for (std::size_t c = 0; c < channels.size(); ++c) {
+      chans.push_back(Json{{"output", channels[c].output},
+                           {"input", channels[c].input},
+                           {"magnitude_db", json_vector(db[c])},
+                           {"phase_deg", json_vector(deg[c])}});
+    }
+    head["channels"] = chans;
+    require_finite(head);
+    return head.dump(2) + "\n";
+  }
+  std::string out = title + "\n";
+  out += "  w [rad/s]   ";
+  for (const ChannelNames& c : channels) {
+    std::string h = label(c) + " [dB, deg]";
+    h.resize(std::max<std::size_t>(h.size() + 2, 26), ' ');
+    out += h;
+  }
+  out += "\n";
+  const std::size_t rows = 20, step = std::max<std::size_t>(1, (w.size() + rows - 1) / rows);
+  for (std::size_t k = 0; k < w.size(); k += step) {
+    out += fixed(w[k], 11) + "  ";
+    for (std::size_t c = 0; c < channels.size(); ++c) {
+      out += fixed(db[c][static_cast<Eigen::Index>(k)], 11) + " " + fixed(deg[c][static_cast<Eigen::Index>(k)], 11) + "   ";
+    }
+    out += "\n";
+  }
+  out += "(" + std::to_string(w.size()) + " frequencies; every one with --format csv or json)\n";
+  return out;
+}
+
+std::string margin_report(const StateSpace& sys, const std::vector<ChannelNames>& channels, const std::string& format,
+                          Json head, const std::string& title) {
+  Json chans = Json::array();
+  std::string text = title + "\n";
+  std::size_t c = 0;
+  for (Eigen::Index i = 0; i < sys.ny(); ++i) {
+    for (Eigen::Index j = 0; j < sys.nu(); ++j, ++c) {
+      const StateSpace L = sys.channel(i, j);
+      const LoopMargins m = margins(L);
+      std::optional<double> ms;
+      if (m.closed_loop_stable) ms = sensitivity_peak(L).gain;
+      Json gc = Json::array(), pc = Json::array();
+      for (const GainCrossover& g : m.gain_crossovers) {
+        gc.push_back(Json{{"frequency", g.frequency}, {"phase_margin_deg", g.phase_margin_deg}, {"delay_margin", g.delay_margin}});
+      }
+      for (const PhaseCrossover& p : m.phase_crossovers) {
+        pc.push_back(Json{{"frequency", p.frequency}, {"gain_margin", p.gain_margin}, {"gain_margin_db", p.gain_margin_db}});
+      }
+      chans.push_back(Json{
+          {"output", channels[c].output},
+          {"input", channels[c].input},
+          {"closed_loop_stable", m.closed_loop_stable},
+          {"gain_margin_db", m.gain_margin ? Json(m.gain_margin->gain_margin_db) : Json(nullptr)},
+          {"gain_margin_frequency", m.gain_margin ? Json(m.gain_margin->frequency) : Json(nullptr)},
+          {"phase_margin_deg", m.phase_margin ? Json(m.phase_margin->phase_margin_deg) : Json(nullptr)},
+          {"phase_margin_frequency", m.phase_margin ? Json(m.phase_margin->frequency) : Json(nullptr)},
+          {"delay_margin", m.delay_margin ? Json(m.delay_margin->delay_margin) : Json(nullptr)},
+          {"sensitivity_peak", optional_number(ms)},
+          {"gain_crossovers", gc},
+          {"phase_crossovers", pc}});
+      text += "loop " + label(channels[c]) + " (u = -y): closed loop " + (m.closed_loop_stable ? "stable" : "NOT stable") + "\n";
+      text += "  gain margin:  " +
+              (m.gain_margin ? format_short(m.gain_margin->gain_margin_db) + " dB at " + format_short(m.gain_margin->frequency) + " rad/s"
+                             : std::string("none (no phase crossover)")) +
+              "\n";
+      text += "  phase margin: " +
+              (m.phase_margin ? format_short(m.phase_margin->phase_margin_deg) + " deg at " + format_short(m.phase_margin->frequency) + " rad/s"
+                              : std::string("none (no gain crossover)")) +
+              "\n";
+      if (m.delay_margin) text += "  delay margin: " + format_short(m.delay_margin->delay_margin) + " s\n";
+      if (ms) text += "  Ms = " + format_short(*ms) + " (max |1 / (1 + L)|)\n";
+      for (const GainCrossover& g : m.gain_crossovers) {
+        text += "    |L| = 1 at " + format_short(g.frequency) + " rad/s, phase margin " + format_short(g.phase_margin_deg) + " deg\n";
+      }
+      for (const PhaseCrossover& p : m.phase_crossovers) {
+        text += "    L real < 0 at " + format_short(p.frequency) + " rad/s, gain margin " + format_short(p.gain_margin_db) + " dB\n";
+      }
+    }
+  }
+  if (format == "json") {
+    head["sample_time"] = sys.sample_time();
+    head["loops"] = chans;
+    require_finite(head);
+    return head.dump(2) + "\n";
+  }
+  return text;
+}
+
+}  // namespace plantkit::apps

@@ -1,0 +1,24 @@
+#pragma once
+// The `bode` and `margin` subcommands' reports (text, JSON, CSV), for any linear model.
+
+#include <string>
+#include <vector>
+
+#include "common/report.hpp"
+#include "plantkit/frequency.hpp"
+#include "plantkit/linear_model.hpp"
+
+namespace plantkit::apps {
+
+/// The Bode data of every channel on `w`: CSV (w, then <out>/<in>_db and <out>/<in>_deg per
+/// channel), JSON ("frequencies" and one object per channel, added to `head`) or text (a table
+/// of at most `rows` of the frequencies, then each channel's DC and peak gain).
+std::string bode_report(const StateSpace& sys, const std::vector<ChannelNames>& channels, const std::vector<double>& w,
+                        const std::string& format, Json head, const std::string& title);
+
+/// The margins of each channel taken as a loop (u = -y): every crossover, the smallest margins,
+/// closed-loop stability and, if stable, Ms. JSON (added to `head`) or text.
+std::string margin_report(const StateSpace& sys, const std::vector<ChannelNames>& channels, const std::string& format,
+                          Json head, const std::string& title);
+
+}  // namespace plantkit::apps
