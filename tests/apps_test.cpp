@@ -4,6 +4,7 @@
 #include <sys/wait.h>
 
 #include <cmath>
+#include <complex>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
@@ -263,6 +264,10 @@ TEST_CASE("apps: every kind of bad input exits 2 with one line on stderr and not
       {"plantkit-dc-motor", {"linearize", "--u0", "1e308"}, "caused by the operating point"},
       {"plantkit-dc-motor", {"linearize", "--u0", "1e308", "--format", "json"}, "overflows"},
       {"plantkit-cart-pendulum", {"linearize", "--param", "M=1e-200"}, "caused by parameter M = 1e-200"},
+      {"plantkit-dc-motor", {"bode", "--points", "1"}, "--points must be a whole number"},
+      {"plantkit-dc-motor", {"bode", "--points", "2.5"}, "--points must be a whole number"},
+      {"plantkit-dc-motor", {"margin", "--sample-time", "0"}, "--sample-time must be > 0"},
+      {"plantkit-dc-motor", {"bode", "--sample-time", "nan"}, "not a finite number"},
   };
   for (const auto& c : cases) {
     std::string argv;
@@ -750,4 +755,38 @@ TEST_CASE("apps: simulate --input FILE.csv replays a signal; a malformed file is
   std::vector<std::string> both = base;
   both.insert(both.end(), {"--input", good, "--u", "1"});
   CHECK(run("plantkit-dc-motor", both).rc == 2);
+}
+
+TEST_CASE("apps: bode and margin of the DC motor are the closed forms of its loop", "[apps][frequency]") {
+  // theta/V = K / (s ((J s + b)(L s + R) + K^2)) with the default parameters.
+  const double J = 0.02, b = 0.05, K = 0.02, R = 1.0, L = 0.03;
+  const auto G = [&](double w) {
+    const std::complex<double> s(0.0, w);
+    return K / (s * ((J * s + b) * (L * s + R) + K * K));
+  };
+  const json bode = run_json("plantkit-dc-motor", {"bode", "--points", "50", "--format", "json"});
+  const auto& w = bode["frequencies"];
+  REQUIRE(w.size() >= 50);
+  const auto& ch = bode["channels"][0];
+  CHECK(ch["output"] == "theta");
+  for (std::size_t k = 0; k < w.size(); ++k) {
+    const double wk = w[k].get<double>();
+    CHECK(ch["magnitude_db"][k].get<double>() == Approx(20 * std::log10(std::abs(G(wk)))).epsilon(1e-10));
+    // An integrator and two lags: the phase falls from -90 to -270, unwrapped.
+    CHECK(ch["phase_deg"][k].get<double>() == Approx(std::arg(G(wk)) * 180 / std::numbers::pi - (std::arg(G(wk)) > 0 ? 360 : 0)).epsilon(1e-10));
+  }
+  const json m = run_json("plantkit-dc-motor", {"margin", "--format", "json"});
+  const auto& loop = m["loops"][0];
+  CHECK(loop["closed_loop_stable"] == true);
+  // Phase crossover where the imaginary part of the denominator vanishes: w^2 = (b R + K^2) / (J L).
+  const double w180 = std::sqrt((b * R + K * K) / (J * L));
+  CHECK(loop["gain_margin_frequency"].get<double>() == Approx(w180).epsilon(1e-9));
+  CHECK(loop["gain_margin_db"].get<double>() == Approx(-20 * std::log10(std::abs(G(w180)))).epsilon(1e-9));
+  const double wc = loop["phase_margin_frequency"].get<double>();
+  CHECK(std::abs(G(wc)) == Approx(1.0).epsilon(1e-10));
+  CHECK(loop["phase_margin_deg"].get<double>() == Approx(180 + std::arg(G(wc)) * 180 / std::numbers::pi).epsilon(1e-10));
+  const Run csv = run("plantkit-dc-motor", {"bode", "--points", "50", "--format", "csv"});
+  REQUIRE(csv.rc == 0);
+  CHECK_THAT(csv.out, Catch::StartsWith("w,theta/V_db,theta/V_deg,omega/V_db,omega/V_deg\n"));
+  CHECK(std::count(csv.out.begin(), csv.out.end(), '\n') == static_cast<long>(w.size()) + 1);
 }
