@@ -57,6 +57,7 @@ add_library(plantkit
   src/simulation.cpp
   src/stability.cpp
   src/structure.cpp
+  src/time_response.cpp
   src/tolerances.cpp
   src/transfer_function.cpp
   src/version.cpp

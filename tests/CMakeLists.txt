@@ -22,6 +22,7 @@ set(PLANTKIT_TESTS
   simulate_test
   stability_test
   structure_test
+  time_response_test
   thread_test
   transfer_function_test
   trim_test

@@ -27,6 +27,7 @@
 #include "plantkit/simulate.hpp"
 #include "plantkit/stability.hpp"
 #include "plantkit/structure.hpp"
+#include "plantkit/time_response.hpp"
 #include "plantkit/tolerances.hpp"
 #include "plantkit/transfer_function.hpp"
 #include "plantkit/trim.hpp"

@@ -1,0 +1,271 @@
+#include "plantkit/time_response.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <numbers>
+#include <stdexcept>
+#include <string>
+
+#include <unsupported/Eigen/MatrixFunctions>
+
+#include "plantkit/eigenvalues.hpp"
+#include "plantkit/format.hpp"
+#include "plantkit/frequency.hpp"
+#include "plantkit/matrix_equations.hpp"
+
+namespace plantkit {
+namespace {
+
+/// The sample index of each time of a discrete model (whole multiples of Ts, to 1e-9).
+std::vector<long> sample_indices(const StateSpace& sys, const std::vector<double>& t, const char* who) {
+  std::vector<long> k(t.size());
+  for (std::size_t i = 0; i < t.size(); ++i) {
+    const double q = t[i] / sys.sample_time();
+    const double r = std::round(q);
+    if (!(std::abs(q - r) <= 1e-9 * std::max(1.0, r)) || r > 1e9) {
+      throw std::invalid_argument(std::string(who) + ": time " + std::to_string(i) + " = " + format_double(t[i]) +
+                                  " is not a whole number of samples of Ts = " + format_double(sys.sample_time()) +
+                                  " (at most 1e9)");
+    }
+    k[i] = static_cast<long>(r);
+  }
+  return k;
+}
+
+void check_times(const std::vector<double>& t, const char* who) {
+  for (std::size_t i = 0; i < t.size(); ++i) {
+    if (!std::isfinite(t[i]) || t[i] < 0.0 || (i > 0 && t[i] < t[i - 1])) {
+      throw std::invalid_argument(std::string(who) + ": time " + std::to_string(i) + " = " + format_double(t[i]) +
+                                  " must be finite, >= 0 and not before the one before it");
+    }
+  }
+}
+
+/// x(t_i) for x' = A x + B u with u constant per column (columns of X0 and U side by side), by
+/// exp([A B; 0 0] h) over each interval (cached while h repeats); x(0) = X0.
+std::vector<Eigen::MatrixXd> propagate(const StateSpace& sys, const std::vector<double>& t, const Eigen::MatrixXd& X0,
+                                       const Eigen::MatrixXd& U) {
+  const Eigen::Index n = sys.nx(), m = sys.nu();
+  std::vector<Eigen::MatrixXd> out;
+  out.reserve(t.size());
+  Eigen::MatrixXd X = X0;
+  double now = 0.0, h_cached = -1.0;
+  Eigen::MatrixXd Phi, Gamma;
+  for (const double ti : t) {
+    const double h = ti - now;
+    if (h > 0.0 && n > 0) {
+      if (h != h_cached) {
+        Eigen::MatrixXd M = Eigen::MatrixXd::Zero(n + m, n + m);
+        M.topLeftCorner(n, n) = sys.A() * h;
+        M.topRightCorner(n, m) = sys.B() * h;
+        const Eigen::MatrixXd E = M.exp();
+        Phi = E.topLeftCorner(n, n);
+        Gamma = E.topRightCorner(n, m);
+        h_cached = h;
+      }
+      X = Phi * X + Gamma * U;
+    }
+    now = ti;
+    if (!X.allFinite()) {
+      throw std::domain_error("time response: the state overflows by t = " + format_double(ti));
+    }
+    out.push_back(X);
+  }
+  return out;
+}
+
+/// x[k_i] of x[k+1] = A x[k] + B u[k] from x[0] = X0, with u[k] = U for every k or, with
+/// `pulse`, at k = 0 only.
+std::vector<Eigen::MatrixXd> recurse(const StateSpace& sys, const std::vector<long>& k, const Eigen::MatrixXd& X0,
+                                     const Eigen::MatrixXd& U, bool pulse) {
+  std::vector<Eigen::MatrixXd> out;
+  out.reserve(k.size());
+  Eigen::MatrixXd X = X0;
+  long now = 0;
+  for (const long ki : k) {
+    for (; now < ki; ++now) {
+      const bool input_on = !pulse || now == 0;
+      X = sys.A() * X;
+      if (input_on) X += sys.B() * U;
+      if (!X.allFinite()) throw std::domain_error("time response: the state overflows by sample " + std::to_string(now + 1));
+    }
+    out.push_back(X);
+  }
+  return out;
+}
+
+TimeResponse assemble(const StateSpace& sys, const std::vector<double>& t, const std::vector<Eigen::MatrixXd>& X,
+                      const Eigen::MatrixXd& Dterm, const std::vector<bool>& with_d) {
+  // X[i] is nx x c: column j is input j's state at t[i].
+  const Eigen::Index c = X.empty() ? Dterm.cols() : X.front().cols();
+  TimeResponse r;
+  r.t = t;
+  for (Eigen::Index j = 0; j < c; ++j) {
+    Eigen::MatrixXd x(sys.nx(), static_cast<Eigen::Index>(t.size())), y(sys.ny(), static_cast<Eigen::Index>(t.size()));
+    for (std::size_t i = 0; i < t.size(); ++i) {
+      x.col(static_cast<Eigen::Index>(i)) = X[i].col(j);
+      y.col(static_cast<Eigen::Index>(i)) = sys.C() * X[i].col(j);
+      if (with_d[i]) y.col(static_cast<Eigen::Index>(i)) += Dterm.col(j);
+    }
+    r.x.push_back(std::move(x));
+    r.y.push_back(std::move(y));
+  }
+  return r;
+}
+
+}  // namespace
+
+TimeResponse step_response(const StateSpace& sys, const std::vector<double>& t) {
+  check_times(t, "step_response");
+  const Eigen::Index n = sys.nx(), m = sys.nu();
+  const Eigen::MatrixXd I = Eigen::MatrixXd::Identity(m, m);
+  const std::vector<Eigen::MatrixXd> X =
+      sys.is_discrete() ? recurse(sys, sample_indices(sys, t, "step_response"), Eigen::MatrixXd::Zero(n, m), I, false)
+                        : propagate(sys, t, Eigen::MatrixXd::Zero(n, m), I);
+  return assemble(sys, t, X, sys.D(), std::vector<bool>(t.size(), true));
+}
+
+TimeResponse impulse_response(const StateSpace& sys, const std::vector<double>& t) {
+  check_times(t, "impulse_response");
+  const Eigen::Index n = sys.nx(), m = sys.nu();
+  if (sys.is_discrete()) {
+    const std::vector<long> k = sample_indices(sys, t, "impulse_response");
+    const std::vector<Eigen::MatrixXd> X = recurse(sys, k, Eigen::MatrixXd::Zero(n, m), Eigen::MatrixXd::Identity(m, m), true);
+    std::vector<bool> with_d(t.size());
+    for (std::size_t i = 0; i < t.size(); ++i) with_d[i] = k[i] == 0;
+    return assemble(sys, t, X, sys.D(), with_d);
+  }
+  const std::vector<Eigen::MatrixXd> X = propagate(sys, t, sys.B(), Eigen::MatrixXd::Zero(m, m));
+  return assemble(sys, t, X, sys.D(), std::vector<bool>(t.size(), false));
+}
+
+TimeResponse initial_response(const StateSpace& sys, const Eigen::VectorXd& x0, const std::vector<double>& t) {
+  check_times(t, "initial_response");
+  if (x0.size() != sys.nx()) {
+    throw std::invalid_argument("initial_response: x0 has " + std::to_string(x0.size()) + " entries, the model " +
+                                std::to_string(sys.nx()) + " states");
+  }
+  if (!x0.allFinite()) throw std::invalid_argument("initial_response: x0 is not finite");
+  const Eigen::MatrixXd U = Eigen::MatrixXd::Zero(sys.nu(), 1);
+  const std::vector<Eigen::MatrixXd> X = sys.is_discrete() ? recurse(sys, sample_indices(sys, t, "initial_response"), x0, U, false)
+                                                           : propagate(sys, t, x0, U);
+  return assemble(sys, t, X, Eigen::MatrixXd::Zero(sys.ny(), 1), std::vector<bool>(t.size(), false));
+}
+
+std::vector<double> response_times(const StateSpace& sys, int points) {
+  if (points < 2) throw std::invalid_argument("response_times: points = " + std::to_string(points) + " must be >= 2");
+  double T = 0.0;
+  if (sys.nx() > 0) {
+    for (std::complex<double> p : eigenvalues(sys.A())) {
+      if (sys.is_discrete()) {
+        if (std::abs(p) == 0.0) continue;
+        p = std::log(p) / sys.sample_time();
+      }
+      const double rate = std::abs(p.real()), freq = std::abs(p.imag());
+      if (rate > 0.0) T = std::max(T, 7.0 / rate);
+      if (freq > 0.0) T = std::max(T, 5.0 * 2.0 * std::numbers::pi / freq);
+    }
+  }
+  if (!(T > 0.0) || !std::isfinite(T)) T = 10.0;
+  std::vector<double> t;
+  if (sys.is_discrete()) {
+    const double Ts = sys.sample_time();
+    const long N = std::max(1L, static_cast<long>(std::min(std::ceil(T / Ts), 1e9)));
+    const long step = std::max(1L, (N + points - 2) / (points - 1));
+    for (long k = 0; k <= N; k += step) t.push_back(static_cast<double>(k) * Ts);
+    return t;
+  }
+  for (int k = 0; k < points; ++k) t.push_back(T * k / (points - 1));
+  return t;
+}
+
+StepInfo step_info(const StateSpace& sys, double settling, double rise_low, double rise_high) {
+  if (sys.nu() != 1 || sys.ny() != 1) {
+    throw std::invalid_argument("step_info: the model must have one input and one output");
+  }
+  if (!(settling > 0.0 && settling < 1.0) || !(rise_low >= 0.0 && rise_low < rise_high && rise_high <= 1.0)) {
+    throw std::invalid_argument("step_info: need 0 < settling < 1 and 0 <= rise_low < rise_high <= 1");
+  }
+  if (sys.nx() > 0) {
+    for (const std::complex<double>& p : eigenvalues(sys.A())) {
+      if (sys.is_discrete() ? !(std::abs(p) < 1.0) : !(p.real() < 0.0)) {
+        throw ControlError(ControlFailure::not_stable, "step_info: the model is not stable (a pole at " +
+                                                           format_double(p.real()) + (p.imag() < 0 ? " - " : " + ") +
+                                                           format_double(std::abs(p.imag())) + "j): no steady state");
+      }
+    }
+  }
+  StepInfo info;
+  info.steady_state = FrequencyEvaluator(sys)(0.0)(0, 0).real();
+  const double yss = info.steady_state;
+  if (!(yss != 0.0)) throw std::domain_error("step_info: the steady state is 0 (a zero at DC): no rise or settling to measure");
+  const double sgn = yss > 0.0 ? 1.0 : -1.0, band = settling * std::abs(yss);
+
+  // The response on a grid long enough to have settled well inside the band.
+  std::vector<double> t = response_times(sys, 2000);
+  Eigen::RowVectorXd y;
+  for (int tries = 0;; ++tries) {
+    y = step_response(sys, t).y[0].row(0);
+    if (std::abs(y[y.size() - 1] - yss) <= 0.25 * band || tries == 6) break;
+    for (double& ti : t) ti *= 2.0;  // whole samples stay whole samples
+  }
+  const Eigen::Index N = y.size();
+  // The exact response at any time (continuous): one exponential per evaluation.
+  const auto exact = [&](double ti) {
+    if (sys.is_discrete()) return std::numeric_limits<double>::quiet_NaN();
+    return step_response(sys, {ti}).y[0](0, 0);
+  };
+  const auto refine = [&](Eigen::Index k, auto&& f) {  // a root of f in [t[k-1], t[k]], f(t[k-1]) < 0 <= f(t[k])
+    if (sys.is_discrete() || k == 0) return t[static_cast<std::size_t>(k)];
+    double a = t[static_cast<std::size_t>(k - 1)], b = t[static_cast<std::size_t>(k)];
+    for (int i = 0; i < 60; ++i) {
+      const double c = 0.5 * (a + b);
+      (f(exact(c)) < 0.0 ? a : b) = c;
+    }
+    return 0.5 * (a + b);
+  };
+  const auto first_reaching = [&](double level) -> std::optional<double> {
+    for (Eigen::Index k = 0; k < N; ++k) {
+      if (sgn * y[k] >= level * std::abs(yss)) return refine(k, [&](double v) { return sgn * v - level * std::abs(yss); });
+    }
+    return std::nullopt;
+  };
+  const std::optional<double> t_low = first_reaching(rise_low), t_high = first_reaching(rise_high);
+  if (t_low && t_high) info.rise_time = *t_high - *t_low;
+
+  Eigen::Index last_out = -1;
+  for (Eigen::Index k = 0; k < N; ++k) {
+    if (std::abs(y[k] - yss) > band) last_out = k;
+  }
+  if (last_out < 0) {
+    info.settling_time = 0.0;
+  } else if (last_out + 1 < N) {
+    info.settling_time = refine(last_out + 1, [&](double v) { return band - std::abs(v - yss); });
+  }
+
+  Eigen::Index kmax = 0, kmin = 0;
+  for (Eigen::Index k = 0; k < N; ++k) {
+    if (sgn * y[k] > sgn * y[kmax]) kmax = k;
+    if (sgn * y[k] < sgn * y[kmin]) kmin = k;
+  }
+  info.peak = y[kmax];
+  info.peak_time = t[static_cast<std::size_t>(kmax)];
+  if (!sys.is_discrete() && kmax > 0 && kmax + 1 < N) {
+    // Golden-section search for the maximum of sgn * y on [t[k-1], t[k+1]].
+    double a = t[static_cast<std::size_t>(kmax - 1)], b = t[static_cast<std::size_t>(kmax + 1)];
+    const double g = (std::sqrt(5.0) - 1.0) / 2.0;
+    double c = b - g * (b - a), d = a + g * (b - a), fc = sgn * exact(c), fd = sgn * exact(d);
+    for (int i = 0; i < 80; ++i) {
+      if (fc > fd) b = d, d = c, fd = fc, c = b - g * (b - a), fc = sgn * exact(c);
+      else a = c, c = d, fc = fd, d = a + g * (b - a), fd = sgn * exact(d);
+    }
+    const double tp = 0.5 * (a + b), yp = exact(tp);
+    if (sgn * yp >= sgn * info.peak) info.peak = yp, info.peak_time = tp;
+  }
+  info.overshoot_percent = std::max(0.0, (sgn * info.peak - std::abs(yss)) / std::abs(yss) * 100.0);
+  info.undershoot_percent = std::max(0.0, -sgn * y[kmin] / std::abs(yss) * 100.0);
+  return info;
+}
+
+}  // namespace plantkit

@@ -1,0 +1,147 @@
+// Exact linear time responses (include/plantkit/time_response.hpp): closed forms, CVODE on the
+// (linear) DC motor, the zoh identity between a continuous and a discrete step, and the step
+// characteristics of first- and second-order systems.
+#include "plantkit/time_response.hpp"
+
+#include <cmath>
+#include <numbers>
+#include <random>
+#include <stdexcept>
+#include <vector>
+
+#include <catch2/catch.hpp>
+#include <unsupported/Eigen/MatrixFunctions>
+
+#include "plantkit/discrete.hpp"
+#include "plantkit/linearize.hpp"
+#include "plantkit/matrix_equations.hpp"
+#include "plantkit/plants/dc_motor.hpp"
+#include "plantkit/simulate.hpp"
+
+using namespace plantkit;
+using Catch::Matchers::Contains;
+
+namespace {
+
+Eigen::MatrixXd M(std::initializer_list<std::initializer_list<double>> rows) {
+  Eigen::MatrixXd m(static_cast<Eigen::Index>(rows.size()), static_cast<Eigen::Index>(rows.begin()->size()));
+  Eigen::Index i = 0;
+  for (const auto& r : rows) {
+    Eigen::Index j = 0;
+    for (const double v : r) m(i, j++) = v;
+    ++i;
+  }
+  return m;
+}
+
+StateSpace second_order(double wn, double zeta, double Ts = 0.0) {
+  return StateSpace(M({{0, 1}, {-wn * wn, -2 * zeta * wn}}), M({{0}, {wn * wn}}), M({{1, 0}}), M({{0}}), Ts);
+}
+
+std::vector<double> linspace(double a, double b, int n) {
+  std::vector<double> t;
+  for (int k = 0; k < n; ++k) t.push_back(a + (b - a) * k / (n - 1));
+  return t;
+}
+
+}  // namespace
+
+TEST_CASE("step, impulse and initial responses: closed forms", "[time_response]") {
+  const double a = 3.0;
+  const StateSpace lag(M({{-a}}), M({{a}}), M({{1}}), M({{0}}));
+  const std::vector<double> t = linspace(0.0, 2.0, 41);
+  const TimeResponse s = step_response(lag, t), i = impulse_response(lag, t);
+  for (std::size_t k = 0; k < t.size(); ++k) {
+    const auto c = static_cast<Eigen::Index>(k);
+    CHECK(s.y[0](0, c) == Approx(1 - std::exp(-a * t[k])).margin(1e-14));
+    CHECK(i.y[0](0, c) == Approx(a * std::exp(-a * t[k])).epsilon(1e-13));
+  }
+  const double wn = 4.0, z = 0.3, wd = wn * std::sqrt(1 - z * z);
+  const TimeResponse s2 = step_response(second_order(wn, z), t);
+  for (std::size_t k = 0; k < t.size(); ++k) {
+    const double e = 1 - std::exp(-z * wn * t[k]) * (std::cos(wd * t[k]) + z / std::sqrt(1 - z * z) * std::sin(wd * t[k]));
+    CHECK(s2.y[0](0, static_cast<Eigen::Index>(k)) == Approx(e).margin(1e-13));
+  }
+  // Initial response: e^{A t} x0, at unequal steps.
+  const StateSpace so = second_order(wn, z);
+  const Eigen::Vector2d x0(1.0, -2.0);
+  const std::vector<double> tu{0.0, 0.01, 0.5, 0.51, 3.0};
+  const TimeResponse r = initial_response(so, x0, tu);
+  for (std::size_t k = 0; k < tu.size(); ++k) {
+    const Eigen::MatrixXd At = so.A() * tu[k];
+    const Eigen::Vector2d x = At.exp() * x0;
+    CHECK((r.x[0].col(static_cast<Eigen::Index>(k)) - x).norm() <= 1e-13 * x.norm() + 1e-15);
+  }
+}
+
+TEST_CASE("the exact step of the DC motor equals CVODE on the (linear) plant", "[time_response]") {
+  using Motor = DcMotor<>;
+  const StateSpace sys = linearize(Motor{}, Motor::State::Zero(), Motor::Input::Zero());
+  const std::vector<double> t = linspace(0.0, 3.0, 61);
+  const TimeResponse s = step_response(sys, t);
+  SimulationOptions o;
+  o.rtol = 1e-11;
+  o.atol = 1e-13;
+  const Trajectory tr = simulate(Motor{}, Motor::State::Zero(), [](double, const Motor::State&) { return Motor::Input(1.0); }, t, o);
+  CHECK((s.x[0] - tr.x).norm() <= 1e-8 * tr.x.norm());
+}
+
+TEST_CASE("zoh is exact for a step: the discrete step equals the continuous one at the samples", "[time_response]") {
+  const StateSpace c = second_order(2.0, 0.2);
+  const double Ts = 0.05;
+  const StateSpace d = c2d(c, Ts);
+  std::vector<double> t;
+  for (int k = 0; k <= 100; ++k) t.push_back(k * Ts);
+  const TimeResponse sc = step_response(c, t), sd = step_response(d, t);
+  CHECK((sc.y[0] - sd.y[0]).norm() <= 1e-12 * sc.y[0].norm());
+  // The discrete impulse: y[0] = D, y[k] = C A^(k-1) B.
+  const TimeResponse id = impulse_response(d, {0.0, Ts, 2 * Ts, 5 * Ts});
+  CHECK(id.y[0](0, 0) == d.D()(0, 0));
+  CHECK(id.y[0](0, 1) == Approx((d.C() * d.B())(0, 0)));
+  CHECK(id.y[0](0, 3) == Approx((d.C() * Eigen::MatrixXd(d.A()).pow(4) * d.B())(0, 0)));
+  CHECK_THROWS_WITH(step_response(d, {0.0, 0.07}), Contains("not a whole number of samples"));
+}
+
+TEST_CASE("step_info: closed forms of first and second order, invariant under a change of basis", "[time_response]") {
+  const double a = 2.0;
+  const StepInfo f = step_info(StateSpace(M({{-a}}), M({{3 * a}}), M({{1}}), M({{0}})));
+  CHECK(f.steady_state == Approx(3.0));
+  CHECK(*f.rise_time == Approx(std::log(9.0) / a).epsilon(1e-9));
+  CHECK(*f.settling_time == Approx(std::log(50.0) / a).epsilon(1e-9));
+  CHECK(f.overshoot_percent == 0.0);
+  for (const double z : {0.1, 0.4, 0.7}) {
+    const double wn = 5.0, wd = wn * std::sqrt(1 - z * z);
+    const StepInfo s = step_info(second_order(wn, z));
+    CHECK(s.overshoot_percent == Approx(100 * std::exp(-std::numbers::pi * z / std::sqrt(1 - z * z))).epsilon(1e-8));
+    CHECK(s.peak_time == Approx(std::numbers::pi / wd).epsilon(1e-6));
+    // The settling time: the last time the envelope-bounded response leaves the 2 % band.
+    const StateSpace so = second_order(wn, z);
+    const TimeResponse after = step_response(so, linspace(*s.settling_time, *s.settling_time + 20.0, 4001));
+    CHECK((after.y[0].array() - 1.0).abs().maxCoeff() <= 0.02 + 1e-9);
+    const TimeResponse just_before = step_response(so, linspace(0.0, *s.settling_time - 1e-6, 20001));
+    CHECK((just_before.y[0].array() - 1.0).abs().maxCoeff() > 0.02);
+    // Another state basis: the same numbers.
+    const Eigen::Matrix2d T = (Eigen::Matrix2d() << 2.0, 1.0, -0.5, 3.0).finished();
+    const StateSpace t(T.inverse() * so.A() * T, T.inverse() * so.B(), so.C() * T, so.D());
+    const StepInfo st = step_info(t);
+    CHECK(st.overshoot_percent == Approx(s.overshoot_percent).epsilon(1e-8));
+    CHECK(*st.settling_time == Approx(*s.settling_time).epsilon(1e-8));
+    CHECK(*st.rise_time == Approx(*s.rise_time).epsilon(1e-8));
+  }
+  // A non-minimum-phase system undershoots: (1 - s) / (s + 1)^2.
+  const StateSpace nmp(M({{0, 1}, {-1, -2}}), M({{0}, {1}}), M({{1, -1}}), M({{0}}));
+  CHECK(step_info(nmp).undershoot_percent > 10.0);
+}
+
+TEST_CASE("time responses: refusals", "[time_response]") {
+  const StateSpace lag(M({{-1}}), M({{1}}), M({{1}}), M({{0}}));
+  CHECK_THROWS_WITH(step_response(lag, {0.0, 1.0, 0.5}), Contains("time 2 = 0.5"));
+  CHECK_THROWS_AS(step_response(lag, {-1.0}), std::invalid_argument);
+  CHECK_THROWS_AS(impulse_response(lag, {std::nan("")}), std::invalid_argument);
+  CHECK_THROWS_AS(initial_response(lag, Eigen::VectorXd::Zero(2), {0.0}), std::invalid_argument);
+  CHECK_THROWS_AS(step_info(StateSpace(M({{1}}), M({{1}}), M({{1}}), M({{0}}))), ControlError);
+  CHECK_THROWS_AS(step_info(StateSpace(M({{-1}}), M({{1, 1}}), M({{1}}), M({{0, 0}}))), std::invalid_argument);
+  CHECK_THROWS_AS(step_info(StateSpace(M({{-1, 0}, {0, -2}}), M({{1}, {1}}), M({{1, -2}}), M({{0}}))), std::domain_error);
+  CHECK_THROWS_AS(response_times(lag, 1), std::invalid_argument);
+  CHECK_THROWS_WITH(step_response(StateSpace(M({{800}}), M({{1}}), M({{1}}), M({{0}})), {0.0, 10.0}), Contains("overflows"));
+}
