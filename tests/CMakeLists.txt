@@ -6,6 +6,7 @@ set(PLANTKIT_TESTS
   analysis_test
   cart_pendulum_test
   closed_loop_test
+  compare_test
   control_test
   dc_motor_test
   discrete_test

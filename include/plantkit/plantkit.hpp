@@ -3,6 +3,7 @@
 /// Umbrella header: every public plantkit header.
 
 #include "plantkit/analysis.hpp"
+#include "plantkit/compare.hpp"
 #include "plantkit/balance.hpp"
 #include "plantkit/eigenvalues.hpp"
 #include "plantkit/format.hpp"
