@@ -11,8 +11,8 @@
 
 #include "plantkit/eigenvalues.hpp"
 #include "plantkit/format.hpp"
-#include "plantkit/frequency.hpp"
 #include "plantkit/matrix_equations.hpp"
+#include "plantkit/transfer_function.hpp"
 
 namespace plantkit {
 namespace {
@@ -187,17 +187,24 @@ StepInfo step_info(const StateSpace& sys, double settling, double rise_low, doub
   if (!(settling > 0.0 && settling < 1.0) || !(rise_low >= 0.0 && rise_low < rise_high && rise_high <= 1.0)) {
     throw std::invalid_argument("step_info: need 0 < settling < 1 and 0 <= rise_low < rise_high <= 1");
   }
-  if (sys.nx() > 0) {
-    for (const std::complex<double>& p : eigenvalues(sys.A())) {
-      if (sys.is_discrete() ? !(std::abs(p) < 1.0) : !(p.real() < 0.0)) {
-        throw ControlError(ControlFailure::not_stable, "step_info: the model is not stable (a pole at " +
-                                                           format_double(p.real()) + (p.imag() < 0 ? " - " : " + ") +
-                                                           format_double(std::abs(p.imag())) + "j): no steady state");
-      }
+  // The channel's own poles and DC gain: those of its minimal realisation, so that a mode the
+  // output cannot see or the input cannot move (the DC motor's angle, for its speed) is no bar.
+  const TransferFunction tf = transfer_function(sys, 0, 0);
+  for (const std::complex<double>& p : tf.poles) {
+    if (sys.is_discrete() ? !(std::abs(p) < 1.0) : !(p.real() < 0.0)) {
+      throw ControlError(ControlFailure::not_stable, "step_info: the channel is not stable (a pole at " +
+                                                         format_double(p.real()) + (p.imag() < 0 ? " - " : " + ") +
+                                                         format_double(std::abs(p.imag())) + "j): no steady state");
     }
   }
+  // A zero at DC to rounding (within 1000 eps of the largest pole or zero) makes the steady state 0.
+  double scale = 0.0;
+  for (const auto& p : tf.poles) scale = std::max(scale, std::abs(p));
+  for (const auto& z : tf.zeros) scale = std::max(scale, std::abs(z));
+  bool dc_zero = false;
+  for (const auto& z : tf.zeros) dc_zero = dc_zero || std::abs(sys.is_discrete() ? z - 1.0 : z) <= 1e3 * std::numeric_limits<double>::epsilon() * scale;
   StepInfo info;
-  info.steady_state = FrequencyEvaluator(sys)(0.0)(0, 0).real();
+  info.steady_state = dc_zero ? 0.0 : tf.dc_gain.value_or(0.0);
   const double yss = info.steady_state;
   if (!(yss != 0.0)) throw std::domain_error("step_info: the steady state is 0 (a zero at DC): no rise or settling to measure");
   const double sgn = yss > 0.0 ? 1.0 : -1.0, band = settling * std::abs(yss);

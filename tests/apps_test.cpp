@@ -268,6 +268,10 @@ TEST_CASE("apps: every kind of bad input exits 2 with one line on stderr and not
       {"plantkit-dc-motor", {"bode", "--points", "2.5"}, "--points must be a whole number"},
       {"plantkit-dc-motor", {"margin", "--sample-time", "0"}, "--sample-time must be > 0"},
       {"plantkit-dc-motor", {"bode", "--sample-time", "nan"}, "not a finite number"},
+      {"plantkit-dc-motor", {"step", "--t-end", "-1"}, "--t-end must be > 0"},
+      {"plantkit-dc-motor", {"impulse", "--points", "0"}, "--points must be a whole number"},
+      {"plantkit-cart-pendulum", {"compare", "--dx0", "0.1,0"}, "--dx0: expected 4"},
+      {"plantkit-cart-pendulum", {"compare", "--amplitudes", "1,x"}, "--amplitudes entry 2"},
   };
   for (const auto& c : cases) {
     std::string argv;
@@ -789,4 +793,20 @@ TEST_CASE("apps: bode and margin of the DC motor are the closed forms of its loo
   REQUIRE(csv.rc == 0);
   CHECK_THAT(csv.out, Catch::StartsWith("w,theta/V_db,theta/V_deg,omega/V_db,omega/V_deg\n"));
   CHECK(std::count(csv.out.begin(), csv.out.end(), '\n') == static_cast<long>(w.size()) + 1);
+}
+
+TEST_CASE("apps: step gives the DC motor's speed its first-order-like characteristics; compare is exact on it", "[apps][time_response]") {
+  const json s = run_json("plantkit-dc-motor", {"step", "--format", "json", "--points", "200"});
+  const auto& omega = s["channels"][1];
+  CHECK(omega["output"] == "omega");
+  // omega/V = K / ((J s + b)(L s + R) + K^2): DC gain K / (b R + K^2).
+  CHECK(omega["info"]["steady_state"].get<double>() == Approx(0.02 / (0.05 + 0.0004)).epsilon(1e-10));
+  CHECK(omega["info"]["overshoot_percent"].get<double>() == 0.0);
+  CHECK(s["channels"][0]["info"].is_null());  // theta integrates: no steady state
+  const json c = run_json("plantkit-dc-motor", {"compare", "--dx0", "0.1,1,0", "--du", "3", "--format", "json", "--amplitudes", "1,10"});
+  for (const auto& d : c["max_output_deviation"]) CHECK(d.get<double>() <= 1e-6);
+  REQUIRE(c["sweep"].size() == 2);
+  const json cart = run_json("plantkit-cart-pendulum", {"compare", "--dx0", "0.01,0,0,0", "--t-end", "0.5", "--format", "json", "--amplitudes", "1,2"});
+  const double e1 = cart["sweep"][0]["max_output_deviation"].get<double>(), e2 = cart["sweep"][1]["max_output_deviation"].get<double>();
+  CHECK(e2 / e1 == Approx(8.0).epsilon(0.1));  // the upright cart's nonlinearity is odd: cubic growth
 }

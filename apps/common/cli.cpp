@@ -121,13 +121,13 @@ Eigen::VectorXd parse_vector(std::string_view text, std::string_view option, int
     if (comma == std::string_view::npos) break;
     start = comma + 1;
   }
-  if (static_cast<int>(values.size()) != expected) {
+  if (expected >= 0 && static_cast<int>(values.size()) != expected) {
     const std::string list = join(names);
     throw UsageError(std::string(option) + ": expected " + std::to_string(expected) +
                      (expected == 1 ? " value" : " comma-separated values") + " (" + list +
                      "), got " + std::to_string(values.size()));
   }
-  return Eigen::Map<const Eigen::VectorXd>(values.data(), expected);
+  return Eigen::Map<const Eigen::VectorXd>(values.data(), static_cast<Eigen::Index>(values.size()));
 }
 
 CLI::Option* add_format_option(CLI::App& app, std::string& format, std::vector<std::string> allowed) {

@@ -34,7 +34,8 @@ std::string quote_text(std::string_view text);
 double parse_number(std::string_view text, std::string_view what);
 
 /// Parses "v1,v2,...". @throws UsageError if a value is not a finite number or the count is not
-/// `expected`; the message names the option and lists the expected entries.
+/// `expected` (any count when expected < 0); the message names the option and lists the
+/// expected entries.
 Eigen::VectorXd parse_vector(std::string_view text, std::string_view option, int expected,
                              const std::vector<std::string_view>& names);
 

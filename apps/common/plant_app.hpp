@@ -6,11 +6,13 @@
 #include <limits>
 #include <optional>
 #include <string>
+#include <tuple>
 #include <vector>
 
 #include "common/cli.hpp"
 #include "common/control_options.hpp"
 #include "common/frequency_report.hpp"
+#include "common/time_report.hpp"
 #include "common/input_file.hpp"
 #include "common/operating_points.hpp"
 #include "common/report.hpp"
@@ -415,6 +417,30 @@ int plant_main(int argc, char** argv, const PlantAppSpec& spec) {
   margin_cmd->add_option("--sample-time", margin_ts, "the zoh discretisation at Ts [s] instead");
   add_format_option(*margin_cmd, margin_format, {"text", "json"});
 
+  // step and impulse: exact responses of the linearisation; compare: beside the nonlinear plant.
+  OperatingPointArgs step_args, impulse_args, compare_args;
+  struct TimeArgs {
+    std::string ts, t_end, points = "500", format = "text";
+    CLI::Option* t_end_opt = nullptr;
+  } step_t, impulse_t, compare_t;
+  compare_t.points = "101";
+  CLI::App* step_cmd = app.add_subcommand("step", "exact unit-step response of every channel of the linearisation, and its characteristics");
+  CLI::App* impulse_cmd = app.add_subcommand("impulse", "exact unit-impulse response of every channel of the linearisation");
+  CLI::App* compare_cmd = app.add_subcommand("compare", "the nonlinear plant beside its linear model, from a perturbation of the operating point");
+  for (auto [cmd, op, ta] : {std::tuple{step_cmd, &step_args, &step_t}, std::tuple{impulse_cmd, &impulse_args, &impulse_t},
+                             std::tuple{compare_cmd, &compare_args, &compare_t}}) {
+    add_operating_point_options<P>(*cmd, *op, spec);
+    if (cmd != compare_cmd) cmd->add_option("--sample-time", ta->ts, "the zoh discretisation at Ts [s] instead (times in whole samples)");
+    ta->t_end_opt = cmd->add_option("--t-end", ta->t_end, cmd == compare_cmd ? "final time [s] (default 2)" : "final time [s] (default: long enough to settle)");
+    cmd->add_option("--points", ta->points, "output times from 0 to --t-end, >= 2");
+    add_format_option(*cmd, ta->format, {"text", "json", "csv"});
+  }
+  std::string compare_dx0, compare_du, compare_amplitudes;
+  compare_cmd->add_option("--dx0", compare_dx0, "state perturbation at t = 0, comma-separated: " + state_names + " (default 0)");
+  compare_cmd->add_option("--du", compare_du, "input perturbation held from t = 0, comma-separated: " + input_names + " (default 0)");
+  compare_cmd->add_option("--amplitudes", compare_amplitudes,
+                          "also sweep the perturbation times each of these factors, comma-separated (the largest deviation of each)");
+
   OperatingPointArgs roa_op;
   DesignArgs roa_design;
   RoaArgs roa_args;
@@ -527,6 +553,68 @@ int plant_main(int argc, char** argv, const PlantAppSpec& spec) {
                                 "linearisation " + ms.op.how;
       if (bode) return bode_report(sys, channel_names<P>(), frequency_grid(sys, points), bode_format, head, title);
       return margin_report(sys, channel_names<P>(), margin_format, head, title);
+    }
+    if (step_cmd->parsed() || impulse_cmd->parsed() || compare_cmd->parsed()) {
+      const bool is_compare = compare_cmd->parsed(), is_impulse = impulse_cmd->parsed();
+      const OperatingPointArgs& op = is_compare ? compare_args : is_impulse ? impulse_args : step_args;
+      const TimeArgs& ta = is_compare ? compare_t : is_impulse ? impulse_t : step_t;
+      const double pts = parse_number(ta.points, "--points");
+      if (!(pts >= 2.0 && pts <= 1e6) || pts != std::floor(pts)) throw UsageError("--points must be a whole number from 2 to 1000000, not " + ta.points);
+      const int points = static_cast<int>(pts);
+      double ts = 0.0, t_end = 0.0;
+      if (!ta.ts.empty()) {
+        ts = parse_number(ta.ts, "--sample-time");
+        if (!(ts > 0.0)) throw UsageError("--sample-time must be > 0, not " + ta.ts);
+      }
+      if (ta.t_end_opt->count() > 0) {
+        t_end = parse_number(ta.t_end, "--t-end");
+        if (!(t_end > 0.0)) throw UsageError("--t-end must be > 0, not " + ta.t_end);
+      }
+      typename P::State dx0 = P::State::Zero();
+      typename P::Input du = P::Input::Zero();
+      std::vector<double> amplitudes;
+      if (is_compare) {
+        if (!compare_dx0.empty()) dx0 = parse_vector(compare_dx0, "--dx0", P::nx, names(P::states));
+        if (!compare_du.empty()) du = parse_vector(compare_du, "--du", P::nu, names(P::inputs));
+        if (!compare_amplitudes.empty()) {
+          const Eigen::VectorXd a = parse_vector(compare_amplitudes, "--amplitudes", -1, {});
+          amplitudes.assign(a.data(), a.data() + a.size());
+        }
+      }
+      const ModelSetup<P> ms = model_setup<P>(op.params, op, spec.program);
+      Json head{{"plant", std::string(P::name)}, {"parameters", parameters_json<P>(ms.parameters)},
+                {"x0", json_vector(ms.model.x0)}, {"u0", json_vector(ms.model.u0)}};
+      if (is_compare) {
+        if (t_end == 0.0) t_end = 2.0;
+        std::vector<double> t;
+        for (int k = 0; k < points; ++k) t.push_back(t_end * k / (points - 1));
+        SimulationOptions o;
+        o.rtol = 1e-10;
+        o.atol = 1e-12;
+        const LinearComparison c = compare_linear(ms.plant, ms.model, dx0, du, t, o);
+        const std::vector<double> sweep = amplitudes.empty() ? std::vector<double>{} : compare_sweep(ms.plant, ms.model, dx0, du, amplitudes, t, o);
+        head["dx0"] = json_vector(dx0);
+        head["du"] = json_vector(du);
+        return compare_report(c, names(P::states), names(P::outputs), amplitudes, sweep, ta.format, head,
+                              std::string(P::name) + ": the nonlinear plant beside its linearisation " + ms.op.how);
+      }
+      const StateSpace sys = ts > 0.0 ? c2d(StateSpace(ms.model), ts) : StateSpace(ms.model);
+      std::vector<double> t;
+      if (t_end > 0.0) {
+        if (ts > 0.0) {
+          const long n = static_cast<long>(std::floor(t_end / ts + 1e-9));
+          const long stride = std::max(1L, (n + points - 2) / (points - 1));
+          for (long k = 0; k <= n; k += stride) t.push_back(static_cast<double>(k) * ts);
+        } else {
+          for (int k = 0; k < points; ++k) t.push_back(t_end * k / (points - 1));
+        }
+      } else {
+        t = response_times(sys, points);
+      }
+      const std::string title = std::string(P::name) + ": " + (is_impulse ? "impulse" : "step") + " response of the " +
+                                (ts > 0.0 ? "zoh discretisation (Ts = " + format_short(ts) + " s) of the " : std::string()) +
+                                "linearisation " + ms.op.how;
+      return time_response_report(sys, channel_names<P>(), t, is_impulse, ta.format, head, title);
     }
     if (roa_cmd->parsed()) {
       const ModelSetup<P> ms = model_setup<P>(roa_op.params, roa_op, spec.program);

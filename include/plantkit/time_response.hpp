@@ -54,11 +54,12 @@ struct StepInfo {
   double peak_time = 0.0;                    ///< [s]
 };
 
-/// step_info of a stable single-input single-output model, with the settling band `settling`
+/// step_info of a single-input single-output model whose transfer function is stable (the poles
+/// of its minimal realisation: a hidden mode does not count), with the settling band `settling`
 /// (default 2 %) and the rise between `rise_low` and `rise_high` of the steady state. Crossing
 /// times are refined on the exact response, not read off a grid.
 /// @throws std::invalid_argument if not single-input single-output or an option is out of
-///         range; ControlError not_stable if the model is not asymptotically stable;
+///         range; ControlError not_stable if the transfer function is not stable;
 ///         std::domain_error if the steady state is 0 (no rise or settling to measure).
 StepInfo step_info(const StateSpace& sys, double settling = 0.02, double rise_low = 0.1, double rise_high = 0.9);
 
