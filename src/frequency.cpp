@@ -498,36 +498,46 @@ std::vector<double> gain_crossings(const StateSpace& sys, double level) {
   if (sys.nx() == 0) return {};
   const ContinuousImage im(sys);
   const double lb = level / im.gain;  // the level in the image's units
-  if (std::abs(std::abs(im.D(0, 0)) - lb) <= 8 * kEps * lb) {
-    // |D| = level: the Hamiltonian is not defined; take the level a hair lower and higher.
-    std::vector<double> lo = gain_crossings(sys, level * (1 - 1e-12)), hi = gain_crossings(sys, level * (1 + 1e-12));
-    lo.insert(lo.end(), hi.begin(), hi.end());
-    std::sort(lo.begin(), lo.end());
-    return lo;
+  if (!(lb >= std::numeric_limits<double>::min()) || !std::isfinite(lb)) {
+    throw std::domain_error("gain_crossings: the level " + format_double(level) +
+                            " is outside the range of doubles beside the model's gains (scale " + format_double(im.gain) + ")");
   }
   const FrequencyEvaluator ev(im.system());
   Eigen::MatrixXcd G, work;
-  const auto g = [&](double wb) {
-    ev.evaluate(wb, G, work);
-    return std::abs(G(0, 0)) - lb;
-  };
   std::vector<double> out;
-  for (const double wb : hamiltonian_crossings(im, lb)) {
-    double w = wb;
-    try {
-      // Refine on G itself where |G| - level changes sign around the candidate.
-      const double d = std::max(1e-6 * wb, 1e-300);
-      const double a = std::max(0.0, wb - d), b = wb + d;
-      const double ga = g(a), gb = g(b);
-      if ((ga < 0.0) != (gb < 0.0)) w = bisect(g, a, b, ga);
-      if (std::abs(g(w)) > 1e-6 * lb) continue;  // not a crossing of G: a hidden or cancelled mode
-    } catch (const std::domain_error&) {
-      continue;  // on a pole
+  const auto crossings_at = [&](double level_b) {
+    const auto g = [&](double wb) {
+      ev.evaluate(wb, G, work);
+      return std::abs(G(0, 0)) - level_b;
+    };
+    for (const double wb : hamiltonian_crossings(im, level_b)) {
+      double w = wb;
+      try {
+        // Refine on G itself where |G| - level changes sign around the candidate.
+        const double d = std::max(1e-6 * wb, 1e-300);
+        const double a = std::max(0.0, wb - d), b = wb + d;
+        const double ga = g(a), gb = g(b);
+        if ((ga < 0.0) != (gb < 0.0)) w = bisect(g, a, b, ga);
+        if (std::abs(g(w)) > 1e-6 * level_b) continue;  // not a crossing of G: a hidden or cancelled mode
+      } catch (const std::domain_error&) {
+        continue;  // on a pole
+      }
+      out.push_back(im.frequency(w));
     }
-    const double wo = im.frequency(w);
-    if (out.empty() || wo - out.back() > 1e-9 * wo) out.push_back(wo);
+  };
+  if (std::abs(std::abs(im.D(0, 0)) - lb) <= 8 * kEps * lb) {
+    // |D| = level: the Hamiltonian is not defined; take the level a hair lower and higher.
+    crossings_at(lb * (1 - 1e-12));
+    crossings_at(lb * (1 + 1e-12));
+  } else {
+    crossings_at(lb);
   }
-  return out;
+  std::sort(out.begin(), out.end());
+  std::vector<double> unique;
+  for (const double w : out) {
+    if (unique.empty() || w - unique.back() > 1e-9 * w) unique.push_back(w);
+  }
+  return unique;
 }
 
 namespace {

@@ -43,7 +43,8 @@ void check_times(const std::vector<double>& t, const char* who) {
 }
 
 /// x(t_i) for x' = A x + B u with u constant per column (columns of X0 and U side by side), by
-/// exp([A B; 0 0] h) over each interval (cached while h repeats); x(0) = X0.
+/// exp([A B; 0 0] h) over each interval (cached while h repeats, to the rounding of the times);
+/// x(0) = X0.
 std::vector<Eigen::MatrixXd> propagate(const StateSpace& sys, const std::vector<double>& t, const Eigen::MatrixXd& X0,
                                        const Eigen::MatrixXd& U) {
   const Eigen::Index n = sys.nx(), m = sys.nu();
@@ -55,7 +56,9 @@ std::vector<Eigen::MatrixXd> propagate(const StateSpace& sys, const std::vector<
   for (const double ti : t) {
     const double h = ti - now;
     if (h > 0.0 && n > 0) {
-      if (h != h_cached) {
+      // Steps equal to the rounding of the times themselves (a grid t_k = k T / N) are the same
+      // step: one exponential for the whole grid.
+      if (!(std::abs(h - h_cached) <= 4.0 * std::numeric_limits<double>::epsilon() * ti)) {
         Eigen::MatrixXd M = Eigen::MatrixXd::Zero(n + m, n + m);
         M.topLeftCorner(n, n) = sys.A() * h;
         M.topRightCorner(n, m) = sys.B() * h;

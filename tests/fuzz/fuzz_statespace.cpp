@@ -1,7 +1,9 @@
 // The analysis of arbitrary state-space systems: any shape up to 8 states, 3 inputs and 3
 // outputs, any entries (zeros, extreme magnitudes, Inf, NaN), and the control design on them (lqr,
 // dlqr, place, lyap, dlyap), its discretisation (c2d by every method, the analysis of the discrete
-// model, d2c back). Oracle: finite results, documented exceptions only.
+// model, d2c back), the frequency domain (response on the automatic grid, the H-infinity and H2
+// norms, the margins of the first channel) and the exact step response with its characteristics.
+// Oracle: finite results, documented exceptions only.
 
 #include <cstddef>
 #include <complex>
@@ -11,6 +13,8 @@
 #include "fuzz_common.hpp"
 #include "plantkit/control_design.hpp"
 #include "plantkit/discrete.hpp"
+#include "plantkit/frequency.hpp"
+#include "plantkit/time_response.hpp"
 #include "plantkit/zeros.hpp"
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
@@ -65,6 +69,26 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
       fuzz::require_finite(c.A(), "d2c A");
       fuzz::require_finite(c.B(), "d2c B");
     }
+  });
+  fuzz::documented_errors_only([&] {
+    const plantkit::StateSpace sys(A, B, C, D);
+    const plantkit::FrequencyResponse r = plantkit::frequency_response(sys, plantkit::frequency_grid(sys, 20));
+    fuzz::require_finite(r.values, "frequency response");
+    fuzz::require_finite(r.phase_deg(0, 0), "phase");
+  });
+  fuzz::documented_errors_only([&] { fuzz::require_finite(plantkit::hinf_norm(plantkit::StateSpace(A, B, C, D)).gain, "hinf"); });
+  fuzz::documented_errors_only([&] { fuzz::require_finite(plantkit::h2_norm(plantkit::StateSpace(A, B, C, D)), "h2"); });
+  fuzz::documented_errors_only([&] {
+    const plantkit::LoopMargins mg = plantkit::margins(plantkit::StateSpace(A, B, C, D).channel(0, 0));
+    for (const auto& g : mg.gain_crossovers) fuzz::require_finite(g.delay_margin + g.phase_margin_deg + g.frequency, "gain crossover");
+    for (const auto& q : mg.phase_crossovers) fuzz::require_finite(q.gain_margin_db + q.frequency, "phase crossover");
+  });
+  fuzz::documented_errors_only([&] {
+    const plantkit::StateSpace sys(A, B, C, D);
+    const plantkit::TimeResponse s = plantkit::step_response(sys, plantkit::response_times(sys, 20));
+    fuzz::require_finite(s.y[0], "step response");
+    const plantkit::StepInfo i = plantkit::step_info(sys.channel(0, 0));
+    fuzz::require_finite(i.peak + i.overshoot_percent + i.undershoot_percent + i.steady_state, "step info");
   });
   return 0;
 }
