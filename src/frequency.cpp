@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <functional>
 #include <limits>
 #include <numbers>
 #include <stdexcept>
@@ -16,7 +17,6 @@
 #include "plantkit/eigenvalues.hpp"
 #include "plantkit/format.hpp"
 #include "plantkit/matrix_equations.hpp"
-#include "plantkit/zeros.hpp"
 #include "lapack.hpp"
 
 namespace plantkit {
@@ -144,48 +144,85 @@ double sigma_max(const Eigen::MatrixXcd& G) {
   return Eigen::JacobiSVD<Eigen::MatrixXcd>(G).singularValues()(0);
 }
 
-/// Bisection on a sign change of g over [a, b] (g(a) g(b) < 0) to the resolution of doubles.
+/// A root of g in [a, b] where g changes sign (g(a) = ga): the Illinois variant of regula
+/// falsi (superlinear, and never leaves the bracket), to the resolution of doubles. A NaN of g
+/// (a pole met inside) ends the search at the bracket's midpoint.
 template <class G>
 double bisect(G&& g, double a, double b, double ga) {
-  for (int i = 0; i < 200 && b - a > 4 * kEps * std::max(std::abs(a), std::abs(b)); ++i) {
-    const double c = 0.5 * (a + b);
+  double gb = g(b);
+  if (ga == 0.0) return a;
+  if (gb == 0.0) return b;
+  for (int i = 0; i < 100 && std::abs(b - a) > 4 * kEps * std::max(std::abs(a), std::abs(b)); ++i) {
+    double c = (a * gb - b * ga) / (gb - ga);
+    if (!(c > std::min(a, b) && c < std::max(a, b))) c = 0.5 * (a + b);
     const double gc = g(c);
+    if (std::isnan(gc)) return 0.5 * (a + b);
     if (gc == 0.0) return c;
-    if ((gc < 0.0) == (ga < 0.0)) a = c, ga = gc;
-    else b = c;
+    if ((gc < 0.0) != (gb < 0.0)) {
+      a = b, ga = gb;
+    } else {
+      ga *= 0.5;
+    }
+    b = c, gb = gc;
   }
-  return 0.5 * (a + b);
+  return b;
 }
 
-/// Natural frequencies [rad/s] and dampings of the poles and of every channel's transmission
-/// zeros (a discrete model's mapped by s = log(z) / Ts), the zeros at the origin left out.
+/// Natural frequencies [rad/s] and dampings of the poles and of every channel's zeros (a discrete
+/// model's mapped by s = log(z) / Ts), those at the origin left out: where a frequency grid needs
+/// its points. They place points only, so the cheap way is enough: the eigenvalues of the balanced
+/// A, and each channel's zeros as the eigenvalues of its zero dynamics
+/// A - b (c A^(r-1) b)^-1 c A^r (r the relative degree; A - b c / d when d != 0), whose r extra
+/// eigenvalues at the origin drop out with the others there.
 struct Feature {
   double wn, zeta;
 };
 std::vector<Feature> features(const StateSpace& sys) {
   std::vector<cd> roots;
-  if (sys.nx() > 0) {
-    const Eigen::VectorXcd p = eigenvalues(sys.A());
-    roots.insert(roots.end(), p.data(), p.data() + p.size());
+  const Eigen::Index n = sys.nx();
+  if (n > 0) {
+    const BalancedSystem bs = balance(sys);
+    const Eigen::MatrixXd& A = bs.system.A();
+    const double scale = sys.is_discrete() ? 1.0 : std::ldexp(1.0, bs.scaling.frequency_exponent);
+    const auto add = [&](const Eigen::MatrixXd& M) {
+      if (!M.allFinite()) return;
+      Eigen::EigenSolver<Eigen::MatrixXd> es(M, false);
+      if (es.info() != Eigen::Success) return;
+      for (const cd& l : es.eigenvalues()) roots.push_back(sys.is_discrete() ? l : l * scale);
+    };
+    add(A);
+    const double normA = A.cwiseAbs().rowwise().sum().maxCoeff();
     for (Eigen::Index i = 0; i < sys.ny(); ++i) {
       for (Eigen::Index j = 0; j < sys.nu(); ++j) {
-        try {
-          const Eigen::VectorXcd z = zeros(sys.channel(i, j)).transmission;
-          roots.insert(roots.end(), z.data(), z.data() + z.size());
-        } catch (const std::exception&) {
-          // a channel whose zeros cannot be decided in double precision: its poles still count
+        const Eigen::RowVectorXd c = bs.system.C().row(i);
+        const Eigen::VectorXd b = bs.system.B().col(j);
+        const double d = bs.system.D()(i, j), cb = c.norm() * b.norm();
+        if (!(cb > 0.0)) continue;
+        if (std::abs(d) > 1e-10 * cb / std::max(normA, 1e-300)) {
+          add(A - b * c / d);
+          continue;
+        }
+        Eigen::RowVectorXd cAk = c;  // c A^(k-1)
+        for (Eigen::Index k = 1; k <= n; ++k) {
+          const double v = cAk.dot(b);
+          if (std::abs(v) > 1e-10 * cAk.norm() * b.norm()) {
+            add(A - b * (cAk * A) / v);
+            break;
+          }
+          cAk = cAk * A;
         }
       }
     }
   }
   std::vector<Feature> out;
-  for (cd r : roots) {
-    if (sys.is_discrete()) {
-      if (std::abs(r) == 0.0) continue;
-      r = std::log(r) / sys.sample_time();
-    }
+  double largest = 0.0;
+  for (cd& r : roots) {
+    if (sys.is_discrete()) r = std::abs(r) == 0.0 ? cd(0.0) : std::log(r) / sys.sample_time();
+    if (std::isfinite(std::abs(r))) largest = std::max(largest, std::abs(r));
+  }
+  for (const cd& r : roots) {
     const double wn = std::abs(r);
-    if (!(wn > 0.0) || !std::isfinite(wn)) continue;
+    if (!(wn > 1e-8 * largest) || !std::isfinite(wn)) continue;
     out.push_back({wn, -r.real() / wn});
   }
   return out;
@@ -204,6 +241,9 @@ std::vector<double> make_grid(const StateSpace& sys, int points, double per_deca
     const double scale = sys.is_discrete() ? 1.0 : std::ldexp(1.0, balance(sys).scaling.frequency_exponent);
     lo = scale, hi = scale;
   }
+  // Keep the grid inside the doubles (a time unit of 2^±1000 would put it outside).
+  lo = std::clamp(lo, 1e-300, 1e300);
+  hi = std::clamp(hi, lo, 1e300);
   double a = std::log10(lo) - extra, b = std::log10(hi) + extra;
   if (sys.is_discrete()) {
     b = std::min(b, std::log10(nyquist(sys)));
@@ -582,7 +622,10 @@ LoopMargins margins(const StateSpace& loop) {
     if (!r.phase_crossovers.empty() && w - r.phase_crossovers.back().frequency <= 1e-9 * w) return;
     r.phase_crossovers.push_back({w, gm, 20.0 * std::log10(gm)});
   };
-  const std::vector<double> grid = make_grid(loop, 2, 60.0, 2.0);
+  // The loop on a grid of 10 points a decade (and the resonances), refined wherever the phase
+  // turns by more than 20 degrees between neighbours, so that no pair of crossings hides between
+  // two points.
+  const std::vector<double> grid = make_grid(loop, 2, 10.0, 2.0);
   std::vector<double> wk;
   std::vector<cd> lk;
   try {
@@ -591,9 +634,27 @@ LoopMargins margins(const StateSpace& loop) {
   } catch (const std::domain_error&) {
     // a pole at s = 0 (z = 1)
   }
+  const auto turn = [](cd a, cd b) { return std::abs(std::arg(b * std::conj(a))); };
+  const double max_turn = 20.0 * kPi / 180.0;
+  const std::function<void(double, cd, double, cd, int)> fill = [&](double wa, cd la, double wb, cd lb, int depth) {
+    if (depth < 12 && turn(la, lb) > max_turn && wb > wa * (1 + 1e-9)) {
+      const double wm = std::sqrt(wa * wb);
+      try {
+        const cd lm = L(wm);
+        fill(wa, la, wm, lm, depth + 1);
+        wk.push_back(wm);
+        lk.push_back(lm);
+        fill(wm, lm, wb, lb, depth + 1);
+        return;
+      } catch (const std::domain_error&) {
+      }
+    }
+  };
   for (const double w : grid) {
     try {
-      lk.push_back(L(w));
+      const cd l = L(w);
+      if (!wk.empty()) fill(wk.back(), lk.back(), w, l, 0);
+      lk.push_back(l);
       wk.push_back(w);
     } catch (const std::domain_error&) {
     }

@@ -110,6 +110,9 @@ TimeResponse assemble(const StateSpace& sys, const std::vector<double>& t, const
       x.col(static_cast<Eigen::Index>(i)) = X[i].col(j);
       y.col(static_cast<Eigen::Index>(i)) = sys.C() * X[i].col(j);
       if (with_d[i]) y.col(static_cast<Eigen::Index>(i)) += Dterm.col(j);
+      if (!y.col(static_cast<Eigen::Index>(i)).allFinite()) {
+        throw std::domain_error("time response: the output overflows at t = " + format_double(t[i]));
+      }
     }
     r.x.push_back(std::move(x));
     r.y.push_back(std::move(y));

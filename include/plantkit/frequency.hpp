@@ -147,7 +147,8 @@ struct LoopMargins {
 
 /// Every crossover of a single loop and its margins. Gain crossovers come from the Hamiltonian at
 /// level 1 (every one, exact); phase crossovers from a sign change of Im L on a dense grid
-/// (frequency_grid with 60 points a decade, and the resonances), refined by bisection on L itself.
+/// (10 points a decade, refined wherever the phase turns by more than 20 degrees between
+/// neighbours, and the resonances), each refined on L itself.
 /// @throws std::invalid_argument if L is not single-input single-output; std::domain_error if
 ///         1 + D = 0 (the loop is not well posed).
 LoopMargins margins(const StateSpace& loop);
