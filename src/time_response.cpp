@@ -278,6 +278,13 @@ StepInfo step_info(const StateSpace& sys, double settling, double rise_low, doub
   }
   info.overshoot_percent = std::max(0.0, (sgn * info.peak - std::abs(yss)) / std::abs(yss) * 100.0);
   info.undershoot_percent = std::max(0.0, -sgn * y[kmin] / std::abs(yss) * 100.0);
+  for (const double v : {info.peak, info.peak_time, info.overshoot_percent, info.undershoot_percent,
+                         info.rise_time.value_or(0.0), info.settling_time.value_or(0.0)}) {
+    if (!std::isfinite(v)) {
+      throw std::domain_error("step_info: the characteristics overflow (steady state " + format_double(yss) + ", peak " +
+                              format_double(info.peak) + ")");
+    }
+  }
   return info;
 }
 

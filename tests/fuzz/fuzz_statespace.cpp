@@ -80,15 +80,19 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   fuzz::documented_errors_only([&] { fuzz::require_finite(plantkit::h2_norm(plantkit::StateSpace(A, B, C, D)), "h2"); });
   fuzz::documented_errors_only([&] {
     const plantkit::LoopMargins mg = plantkit::margins(plantkit::StateSpace(A, B, C, D).channel(0, 0));
-    for (const auto& g : mg.gain_crossovers) fuzz::require_finite(g.delay_margin + g.phase_margin_deg + g.frequency, "gain crossover");
-    for (const auto& q : mg.phase_crossovers) fuzz::require_finite(q.gain_margin_db + q.frequency, "phase crossover");
+    for (const auto& g : mg.gain_crossovers) {
+      for (const double v : {g.delay_margin, g.phase_margin_deg, g.frequency}) fuzz::require_finite(v, "gain crossover");
+    }
+    for (const auto& q : mg.phase_crossovers) {
+      for (const double v : {q.gain_margin, q.gain_margin_db, q.frequency}) fuzz::require_finite(v, "phase crossover");
+    }
   });
   fuzz::documented_errors_only([&] {
     const plantkit::StateSpace sys(A, B, C, D);
     const plantkit::TimeResponse s = plantkit::step_response(sys, plantkit::response_times(sys, 20));
     fuzz::require_finite(s.y[0], "step response");
     const plantkit::StepInfo i = plantkit::step_info(sys.channel(0, 0));
-    fuzz::require_finite(i.peak + i.overshoot_percent + i.undershoot_percent + i.steady_state, "step info");
+    for (const double v : {i.peak, i.peak_time, i.overshoot_percent, i.undershoot_percent, i.steady_state}) fuzz::require_finite(v, "step info");
   });
   return 0;
 }
