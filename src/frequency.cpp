@@ -502,8 +502,16 @@ PeakGain hinf_norm(const StateSpace& sys, double rtol) {
   }
   if (std::isfinite(best_wb) || sys.is_discrete()) peak.frequency = im.frequency(best_wb);
   peak.gain *= im.gain;
+  if (!std::isfinite(peak.gain)) throw std::overflow_error("hinf_norm: the norm is outside the range of doubles");
   return peak;
 }
+
+namespace {
+double finite_norm(double v) {
+  if (!std::isfinite(v)) throw std::overflow_error("h2_norm: the norm is outside the range of doubles");
+  return v;
+}
+}  // namespace
 
 double h2_norm(const StateSpace& sys) {
   require_stable(sys, "h2_norm");
@@ -519,12 +527,12 @@ double h2_norm(const StateSpace& sys) {
   const Eigen::MatrixXd Q = Bb * Bb.transpose();
   if (sys.is_discrete()) {
     const Eigen::MatrixXd P = dlyap(b.system.A(), Q).X;
-    return std::sqrt(std::max(0.0, (Cb * P * Cb.transpose()).trace() + sys.D().squaredNorm()));
+    return finite_norm(std::sqrt(std::max(0.0, (Cb * P * Cb.transpose()).trace() + sys.D().squaredNorm())));
   }
   const Eigen::MatrixXd P = lyap(b.system.A(), Q).X;
   // ||G||^2 = (1/2pi) int |G(jw)|^2 dw = 2^e ||G_b||^2 (w = 2^e w_b).
   const double scale = std::ldexp(1.0, b.scaling.frequency_exponent);
-  return std::sqrt(std::max(0.0, scale * (Cb * P * Cb.transpose()).trace()));
+  return finite_norm(std::sqrt(std::max(0.0, scale * (Cb * P * Cb.transpose()).trace())));
 }
 
 // ---------------------------------------------------------------------------------------------

@@ -107,12 +107,13 @@ struct PeakGain {
 /// Hamiltonian at (1 + 2 rtol) times the bound has no imaginary eigenvalue.
 /// @throws ControlError: not_stable (a pole on or beyond the imaginary axis or unit circle: the
 ///         norm is infinite or not the peak of a stable system); std::invalid_argument if rtol is
-///         not in [1e-14, 0.1].
+///         not in [1e-14, 0.1]; std::overflow_error if the norm is outside the range of doubles.
 PeakGain hinf_norm(const StateSpace& sys, double rtol = 1e-9);
 
 /// The H2 norm: sqrt(trace(C P C')) with A P + P A' + B B' = 0 (continuous; D must be 0) or
 /// sqrt(trace(C P C' + D D')) with A P A' - P + B B' = 0 (discrete).
-/// @throws ControlError: not_stable; infinite_norm for a continuous model with D != 0.
+/// @throws ControlError: not_stable; infinite_norm for a continuous model with D != 0;
+///         std::overflow_error if the norm is outside the range of doubles.
 double h2_norm(const StateSpace& sys);
 
 /// Where |G| of a single channel equals `level`: the frequencies w >= 0 [rad/s], ascending, from
