@@ -621,7 +621,7 @@ LoopMargins margins(const StateSpace& loop) {
     double pm = 180.0 + arg;  // in (0, 360]
     if (pm > 180.0) pm -= 360.0;
     const double delay = (pm >= 0.0 ? pm : pm + 360.0) * kPi / 180.0 / w;
-    r.gain_crossovers.push_back({w, pm, delay});
+    r.gain_crossovers.push_back({w, pm, std::isfinite(delay) ? std::optional<double>(delay) : std::nullopt});
   }
 
   const auto add_phase = [&](double w, cd l) {
@@ -716,7 +716,7 @@ LoopMargins margins(const StateSpace& loop) {
   }
   for (const GainCrossover& g : r.gain_crossovers) {
     if (!r.phase_margin || std::abs(g.phase_margin_deg) < std::abs(r.phase_margin->phase_margin_deg)) r.phase_margin = g;
-    if (!r.delay_margin || g.delay_margin < r.delay_margin->delay_margin) r.delay_margin = g;
+    if (g.delay_margin && (!r.delay_margin || *g.delay_margin < *r.delay_margin->delay_margin)) r.delay_margin = g;
   }
   return r;
 }

@@ -240,7 +240,7 @@ TEST_CASE("margins: closed forms, every crossing, and the LQR loop's guarantees"
     CHECK(2.0 / (wc * std::sqrt((wc * wc + 1) * (wc * wc + 4))) == Approx(1.0).epsilon(1e-12));
     const double pm = 180.0 - 90.0 - std::atan(wc) * 180 / kPi - std::atan(wc / 2) * 180 / kPi;
     CHECK(m.phase_margin->phase_margin_deg == Approx(pm).epsilon(1e-10));
-    CHECK(m.delay_margin->delay_margin == Approx(pm * kPi / 180 / wc).epsilon(1e-10));
+    CHECK(*m.delay_margin->delay_margin == Approx(pm * kPi / 180 / wc).epsilon(1e-10));
     CHECK(m.closed_loop_stable);
   }
   SECTION("an integrator K / s: PM 90 at w = K, delay margin pi / (2K), no phase crossover") {
@@ -248,7 +248,7 @@ TEST_CASE("margins: closed forms, every crossing, and the LQR loop's guarantees"
     REQUIRE(m.gain_crossovers.size() == 1);
     CHECK(m.gain_crossovers[0].frequency == Approx(4.0).epsilon(1e-12));
     CHECK(m.phase_margin->phase_margin_deg == Approx(90.0).epsilon(1e-12));
-    CHECK(m.delay_margin->delay_margin == Approx(kPi / 8.0).epsilon(1e-12));
+    CHECK(*m.delay_margin->delay_margin == Approx(kPi / 8.0).epsilon(1e-12));
     CHECK_FALSE(m.gain_margin);
   }
   SECTION("a resonant loop with three gain crossovers, each found") {

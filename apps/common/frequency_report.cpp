@@ -92,7 +92,7 @@ std::string margin_report(const StateSpace& sys, const std::vector<ChannelNames>
       if (m.closed_loop_stable) ms = sensitivity_peak(L).gain;
       Json gc = Json::array(), pc = Json::array();
       for (const GainCrossover& g : m.gain_crossovers) {
-        gc.push_back(Json{{"frequency", g.frequency}, {"phase_margin_deg", g.phase_margin_deg}, {"delay_margin", g.delay_margin}});
+        gc.push_back(Json{{"frequency", g.frequency}, {"phase_margin_deg", g.phase_margin_deg}, {"delay_margin", optional_number(g.delay_margin)}});
       }
       for (const PhaseCrossover& p : m.phase_crossovers) {
         pc.push_back(Json{{"frequency", p.frequency}, {"gain_margin", p.gain_margin}, {"gain_margin_db", p.gain_margin_db}});
@@ -105,7 +105,7 @@ std::string margin_report(const StateSpace& sys, const std::vector<ChannelNames>
           {"gain_margin_frequency", m.gain_margin ? Json(m.gain_margin->frequency) : Json(nullptr)},
           {"phase_margin_deg", m.phase_margin ? Json(m.phase_margin->phase_margin_deg) : Json(nullptr)},
           {"phase_margin_frequency", m.phase_margin ? Json(m.phase_margin->frequency) : Json(nullptr)},
-          {"delay_margin", m.delay_margin ? Json(m.delay_margin->delay_margin) : Json(nullptr)},
+          {"delay_margin", m.delay_margin ? optional_number(m.delay_margin->delay_margin) : Json(nullptr)},
           {"sensitivity_peak", optional_number(ms)},
           {"gain_crossovers", gc},
           {"phase_crossovers", pc}});
@@ -118,7 +118,7 @@ std::string margin_report(const StateSpace& sys, const std::vector<ChannelNames>
               (m.phase_margin ? format_short(m.phase_margin->phase_margin_deg) + " deg at " + format_short(m.phase_margin->frequency) + " rad/s"
                               : std::string("none (no gain crossover)")) +
               "\n";
-      if (m.delay_margin) text += "  delay margin: " + format_short(m.delay_margin->delay_margin) + " s\n";
+      if (m.delay_margin) text += "  delay margin: " + format_short(*m.delay_margin->delay_margin) + " s\n";
       if (ms) text += "  Ms = " + format_short(*ms) + " (max |1 / (1 + L)|)\n";
       for (const GainCrossover& g : m.gain_crossovers) {
         text += "    |L| = 1 at " + format_short(g.frequency) + " rad/s, phase margin " + format_short(g.phase_margin_deg) + " deg\n";

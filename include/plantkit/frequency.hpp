@@ -126,7 +126,9 @@ std::vector<double> gain_crossings(const StateSpace& sys, double level = 1.0);
 struct GainCrossover {
   double frequency = 0.0;         ///< w_c [rad/s]
   double phase_margin_deg = 0.0;  ///< 180 + arg L(jw_c), in (-180, 180]
-  double delay_margin = 0.0;      ///< [s]: the delay that brings the phase to -180 at w_c, >= 0
+  /// [s]: the delay that brings the phase to -180 at w_c, >= 0; empty if it is beyond the range
+  /// of doubles (w_c near 0)
+  std::optional<double> delay_margin;
 };
 
 /// A frequency where the loop is real and negative.

@@ -81,7 +81,7 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   fuzz::documented_errors_only([&] {
     const plantkit::LoopMargins mg = plantkit::margins(plantkit::StateSpace(A, B, C, D).channel(0, 0));
     for (const auto& g : mg.gain_crossovers) {
-      for (const double v : {g.delay_margin, g.phase_margin_deg, g.frequency}) fuzz::require_finite(v, "gain crossover");
+      for (const double v : {g.delay_margin.value_or(0.0), g.phase_margin_deg, g.frequency}) fuzz::require_finite(v, "gain crossover");
     }
     for (const auto& q : mg.phase_crossovers) {
       for (const double v : {q.gain_margin, q.gain_margin_db, q.frequency}) fuzz::require_finite(v, "phase crossover");
