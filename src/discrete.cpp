@@ -263,6 +263,17 @@ StateSpace d2c(const StateSpace& sys, Discretization method, double prewarp) {
       throw std::domain_error("d2c: the model's entries (1-norm " + format_short(norm) +
                               " after balancing) are too large for the matrix logarithm");
     }
+    // Eigen's logarithm takes square roots until M is near I; a spectrum spread over more than
+    // 1e30 (an eigenvalue near 0 beside a large one) would need more roots than doubles carry
+    // and the iteration may not end: refuse it.
+    if (n > 0) {
+      const Eigen::VectorXcd ev = spectrum(Ad).values;
+      const double big = ev.cwiseAbs().maxCoeff(), small = ev.cwiseAbs().minCoeff();
+      if (!(small * 1e30 >= std::max(big, 1.0)) || !(big <= 1e30)) {
+        throw std::domain_error("d2c: the eigenvalues of A range over " + format_short(small) + " to " + format_short(big) +
+                                ", too far apart for the matrix logarithm");
+      }
+    }
     const MatrixXd L = M.log() / Ts;
     r = {L.topLeftCorner(n, n), L.topRightCorner(n, m), b.system.C(), b.system.D()};
   } else {
