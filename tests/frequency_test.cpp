@@ -15,34 +15,21 @@
 
 #include "plantkit/control_design.hpp"
 #include "plantkit/discrete.hpp"
+#include "linear_models.hpp"
 #include "plantkit/linearize.hpp"
 #include "plantkit/matrix_equations.hpp"
 #include "plantkit/plants/cart_pendulum.hpp"
 #include "plantkit/plants/dc_motor.hpp"
 
 using namespace plantkit;
+using plantkit::test::M;
+using plantkit::test::second_order;
 using cd = std::complex<double>;
 using Catch::Matchers::Contains;
 
 namespace {
 
 constexpr double kPi = std::numbers::pi;
-
-Eigen::MatrixXd M(std::initializer_list<std::initializer_list<double>> rows) {
-  Eigen::MatrixXd m(static_cast<Eigen::Index>(rows.size()), static_cast<Eigen::Index>(rows.begin()->size()));
-  Eigen::Index i = 0;
-  for (const auto& r : rows) {
-    Eigen::Index j = 0;
-    for (const double v : r) m(i, j++) = v;
-    ++i;
-  }
-  return m;
-}
-
-/// omega^2 / (s^2 + 2 zeta omega s + omega^2) in companion form.
-StateSpace second_order(double wn, double zeta, double Ts = 0.0) {
-  return StateSpace(M({{0, 1}, {-wn * wn, -2 * zeta * wn}}), M({{0}, {wn * wn}}), M({{1, 0}}), M({{0}}), Ts);
-}
 
 /// A stable random model (eigenvalues of A shifted left of -0.1).
 StateSpace random_stable(std::mt19937& rng, int n, int m, int p) {

@@ -13,30 +13,19 @@
 #include <unsupported/Eigen/MatrixFunctions>
 
 #include "plantkit/discrete.hpp"
+#include "linear_models.hpp"
 #include "plantkit/linearize.hpp"
 #include "plantkit/matrix_equations.hpp"
 #include "plantkit/plants/dc_motor.hpp"
 #include "plantkit/simulate.hpp"
 
 using namespace plantkit;
+using plantkit::test::M;
+using plantkit::test::second_order;
 using Catch::Matchers::Contains;
 
 namespace {
 
-Eigen::MatrixXd M(std::initializer_list<std::initializer_list<double>> rows) {
-  Eigen::MatrixXd m(static_cast<Eigen::Index>(rows.size()), static_cast<Eigen::Index>(rows.begin()->size()));
-  Eigen::Index i = 0;
-  for (const auto& r : rows) {
-    Eigen::Index j = 0;
-    for (const double v : r) m(i, j++) = v;
-    ++i;
-  }
-  return m;
-}
-
-StateSpace second_order(double wn, double zeta, double Ts = 0.0) {
-  return StateSpace(M({{0, 1}, {-wn * wn, -2 * zeta * wn}}), M({{0}, {wn * wn}}), M({{1, 0}}), M({{0}}), Ts);
-}
 
 std::vector<double> linspace(double a, double b, int n) {
   std::vector<double> t;
