@@ -20,6 +20,16 @@ const plantkit::StateSpace& cart() {
   return s;
 }
 
+// The LQR gain of the cart with Q = diag(10, 1, 1, 1), R = 0.1, as in tests/frequency_test.cpp.
+const Eigen::MatrixXd& cart_lqr_gain() {
+  static const Eigen::MatrixXd K = [] {
+    Eigen::MatrixXd Q = Eigen::MatrixXd::Identity(4, 4);
+    Q(0, 0) = 10.0;
+    return plantkit::lqr(cart(), Q, Eigen::MatrixXd::Constant(1, 1, 0.1)).K;
+  }();
+  return K;
+}
+
 // The whole Bode: the grid, the response of every channel, magnitude and unwrapped phase, and
 // the margins of each channel as a loop.
 void plantkit_bode_cart_200(benchmark::State& st) {
@@ -69,20 +79,16 @@ BENCHMARK(baseline_dense_lu_cart_200);
 
 void plantkit_margins_cart_lqr_loop(benchmark::State& st) {
   const plantkit::StateSpace& s = cart();
-  Eigen::MatrixXd Q = Eigen::MatrixXd::Identity(4, 4);
-  Q(0, 0) = 10.0;
-  const auto k = plantkit::lqr(s, Q, Eigen::MatrixXd::Constant(1, 1, 0.1));
-  const plantkit::StateSpace L(s.A(), s.B(), k.K, Eigen::MatrixXd::Zero(1, 1));
+  const Eigen::MatrixXd& K = cart_lqr_gain();
+  const plantkit::StateSpace L(s.A(), s.B(), K, Eigen::MatrixXd::Zero(1, 1));
   for (auto _ : st) benchmark::DoNotOptimize(plantkit::margins(L));
 }
 BENCHMARK(plantkit_margins_cart_lqr_loop);
 
 void plantkit_hinf_norm_cart_closed_loop(benchmark::State& st) {
   const plantkit::StateSpace& s = cart();
-  Eigen::MatrixXd Q = Eigen::MatrixXd::Identity(4, 4);
-  Q(0, 0) = 10.0;
-  const auto k = plantkit::lqr(s, Q, Eigen::MatrixXd::Constant(1, 1, 0.1));
-  const plantkit::StateSpace cl(s.A() - s.B() * k.K, s.B(), s.C(), s.D());
+  const Eigen::MatrixXd& K = cart_lqr_gain();
+  const plantkit::StateSpace cl(s.A() - s.B() * K, s.B(), s.C(), s.D());
   for (auto _ : st) benchmark::DoNotOptimize(plantkit::hinf_norm(cl));
 }
 BENCHMARK(plantkit_hinf_norm_cart_closed_loop);
