@@ -119,7 +119,8 @@ double h2_norm(const StateSpace& sys);
 /// Where |G| of a single channel equals `level`: the frequencies w >= 0 [rad/s], ascending, from
 /// the imaginary eigenvalues of the Hamiltonian at that level, each refined on G itself.
 /// @throws std::invalid_argument if the model is not single-input single-output or level is not
-///         finite and > 0.
+///         finite and > 0; std::domain_error if the level, beside the model's gains, is outside
+///         the range of doubles.
 std::vector<double> gain_crossings(const StateSpace& sys, double level = 1.0);
 
 /// A frequency where the loop's gain is 1.
@@ -153,7 +154,7 @@ struct LoopMargins {
 /// (10 points a decade, refined wherever the phase turns by more than 20 degrees between
 /// neighbours, and the resonances), each refined on L itself.
 /// @throws std::invalid_argument if L is not single-input single-output; std::domain_error if
-///         1 + D = 0 (the loop is not well posed).
+///         1 + D = 0 (the loop is not well posed) or as gain_crossings.
 LoopMargins margins(const StateSpace& loop);
 
 /// The -3 dB bandwidth of a single channel: the first frequency where |G| falls to |G(0)|/sqrt 2.
