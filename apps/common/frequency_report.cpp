@@ -1,5 +1,7 @@
 #include "common/frequency_report.hpp"
 
+#include "common/figures.hpp"
+
 #include <algorithm>
 #include <cstdio>
 #include <stdexcept>
@@ -22,15 +24,29 @@ Json optional_number(const std::optional<double>& v) { return v ? Json(*v) : Jso
 }  // namespace
 
 std::string bode_report(const StateSpace& sys, const std::vector<ChannelNames>& channels, const std::vector<double>& w,
-                        const std::string& format, Json head, const std::string& title) {
+                        const std::string& format, Json head, const std::string& title, const std::string& plot) {
   const FrequencyResponse r = frequency_response(sys, w);
   const Eigen::Index nu = sys.nu();
-  std::vector<Eigen::VectorXd> db, deg;
+  std::vector<Eigen::VectorXd> db, deg, mag;
   for (Eigen::Index i = 0; i < sys.ny(); ++i) {
     for (Eigen::Index j = 0; j < nu; ++j) {
       db.push_back(r.magnitude_db(i, j));
       deg.push_back(r.phase_deg(i, j));
+      mag.push_back(r.channel(i, j).cwiseAbs());
     }
+  }
+  if (!plot.empty()) {
+    std::vector<std::optional<LoopMargins>> m;
+    for (Eigen::Index i = 0; i < sys.ny(); ++i) {
+      for (Eigen::Index j = 0; j < nu; ++j) {
+        try {
+          m.push_back(margins(sys.channel(i, j)));
+        } catch (const std::exception&) {
+          m.push_back(std::nullopt);  // the diagram without marks: margin reports why
+        }
+      }
+    }
+    write_plot(bode_figure(title, w, channels, db, deg, m, sys.sample_time()), plot);
   }
   if (format == "csv") {
     std::string out = "w";
@@ -52,6 +68,7 @@ std::string bode_report(const StateSpace& sys, const std::vector<ChannelNames>& 
     for (std::size_t c = 0; c < channels.size(); ++c) {
       chans.push_back(Json{{"output", channels[c].output},
                            {"input", channels[c].input},
+                           {"magnitude", json_vector(mag[c])},
                            {"magnitude_db", json_vector(db[c])},
                            {"phase_deg", json_vector(deg[c])}});
     }
@@ -79,15 +96,66 @@ std::string bode_report(const StateSpace& sys, const std::vector<ChannelNames>& 
   return out;
 }
 
+std::string nyquist_report(const StateSpace& sys, const std::vector<ChannelNames>& channels, const std::vector<double>& w,
+                           const std::string& format, Json head, const std::string& title, const std::string& plot) {
+  const FrequencyResponse r = frequency_response(sys, w);
+  std::vector<Eigen::VectorXcd> g;
+  for (Eigen::Index i = 0; i < sys.ny(); ++i)
+    for (Eigen::Index j = 0; j < sys.nu(); ++j) g.push_back(r.channel(i, j));
+  if (!plot.empty()) write_plot(nyquist_figure(title, channels, g), plot);
+  if (format == "csv") {
+    std::string out = "w";
+    for (const ChannelNames& c : channels) out += "," + label(c) + "_re," + label(c) + "_im";
+    out += "\n";
+    for (std::size_t k = 0; k < w.size(); ++k) {
+      out += format_double(w[k]);
+      for (const auto& v : g) out += "," + format_double(v[static_cast<Eigen::Index>(k)].real()) + "," + format_double(v[static_cast<Eigen::Index>(k)].imag());
+      out += "\n";
+    }
+    return out;
+  }
+  if (format == "json") {
+    head["sample_time"] = sys.sample_time();
+    head["frequencies"] = w;
+    Json chans = Json::array();
+    for (std::size_t c = 0; c < channels.size(); ++c) {
+      chans.push_back(Json{{"output", channels[c].output},
+                           {"input", channels[c].input},
+                           {"re", json_vector(g[c].real())},
+                           {"im", json_vector(g[c].imag())}});
+    }
+    head["channels"] = chans;
+    require_finite(head);
+    return head.dump(2) + "\n";
+  }
+  std::string out = title + "\n  w [rad/s]   ";
+  for (const ChannelNames& c : channels) {
+    std::string h = label(c) + " [Re, Im]";
+    h.resize(std::max<std::size_t>(h.size() + 2, 26), ' ');
+    out += h;
+  }
+  out += "\n";
+  const std::size_t step = std::max<std::size_t>(1, (w.size() + 19) / 20);
+  for (std::size_t k = 0; k < w.size(); k += step) {
+    out += fixed(w[k], 11) + "  ";
+    for (const auto& v : g) out += fixed(v[static_cast<Eigen::Index>(k)].real(), 11) + " " + fixed(v[static_cast<Eigen::Index>(k)].imag(), 11) + "   ";
+    out += "\n";
+  }
+  out += "(" + std::to_string(w.size()) + " frequencies; every one with --format csv or json)\n";
+  return out;
+}
+
 std::string margin_report(const StateSpace& sys, const std::vector<ChannelNames>& channels, const std::string& format,
-                          Json head, const std::string& title) {
+                          Json head, const std::string& title, const std::string& plot) {
   Json chans = Json::array();
+  std::vector<std::optional<LoopMargins>> all;
   std::string text = title + "\n";
   std::size_t c = 0;
   for (Eigen::Index i = 0; i < sys.ny(); ++i) {
     for (Eigen::Index j = 0; j < sys.nu(); ++j, ++c) {
       const StateSpace L = sys.channel(i, j);
       const LoopMargins m = margins(L);
+      all.push_back(m);
       std::optional<double> ms;
       if (m.closed_loop_stable) ms = sensitivity_peak(L).gain;
       Json gc = Json::array(), pc = Json::array();
@@ -97,16 +165,21 @@ std::string margin_report(const StateSpace& sys, const std::vector<ChannelNames>
       for (const PhaseCrossover& p : m.phase_crossovers) {
         pc.push_back(Json{{"frequency", p.frequency}, {"gain_margin", p.gain_margin}, {"gain_margin_db", p.gain_margin_db}});
       }
+      Json crossings = Json::array();
+      for (const GainCrossover& g : m.gain_crossovers) crossings.push_back(Json{{"kind", "gain"}, {"frequency", g.frequency}});
+      for (const PhaseCrossover& p : m.phase_crossovers) crossings.push_back(Json{{"kind", "phase"}, {"frequency", p.frequency}});
       chans.push_back(Json{
           {"output", channels[c].output},
           {"input", channels[c].input},
           {"closed_loop_stable", m.closed_loop_stable},
+          {"gain_margin", m.gain_margin ? Json(m.gain_margin->gain_margin) : Json(nullptr)},
           {"gain_margin_db", m.gain_margin ? Json(m.gain_margin->gain_margin_db) : Json(nullptr)},
           {"gain_margin_frequency", m.gain_margin ? Json(m.gain_margin->frequency) : Json(nullptr)},
           {"phase_margin_deg", m.phase_margin ? Json(m.phase_margin->phase_margin_deg) : Json(nullptr)},
           {"phase_margin_frequency", m.phase_margin ? Json(m.phase_margin->frequency) : Json(nullptr)},
           {"delay_margin", m.delay_margin ? optional_number(m.delay_margin->delay_margin) : Json(nullptr)},
           {"sensitivity_peak", optional_number(ms)},
+          {"crossings", crossings},
           {"gain_crossovers", gc},
           {"phase_crossovers", pc}});
       text += "loop " + label(channels[c]) + " (u = -y): closed loop " + (m.closed_loop_stable ? "stable" : "NOT stable") + "\n";
@@ -127,6 +200,18 @@ std::string margin_report(const StateSpace& sys, const std::vector<ChannelNames>
         text += "    L real < 0 at " + format_short(p.frequency) + " rad/s, gain margin " + format_short(p.gain_margin_db) + " dB\n";
       }
     }
+  }
+  if (!plot.empty()) {
+    const std::vector<double> w = frequency_grid(sys, 400);
+    const FrequencyResponse r = frequency_response(sys, w);
+    std::vector<Eigen::VectorXd> db, deg;
+    for (Eigen::Index i = 0; i < sys.ny(); ++i) {
+      for (Eigen::Index j = 0; j < sys.nu(); ++j) {
+        db.push_back(r.magnitude_db(i, j));
+        deg.push_back(r.phase_deg(i, j));
+      }
+    }
+    write_plot(bode_figure(title, w, channels, db, deg, all, sys.sample_time()), plot);
   }
   if (format == "json") {
     head["sample_time"] = sys.sample_time();

@@ -42,6 +42,7 @@ std::string text_stability(const StabilityReport& s, std::string_view matrix = "
 /// Names of one channel for reports: "theta/u", and an optional exercise name ("F1").
 struct ChannelNames {
   std::string output, input, name;
+  std::string output_unit = "", input_unit = "";  ///< SI units, for axis labels: "rad", "N"
 };
 
 /// "theta/u = -3.33333 / (s^2 - 42.51)" with its zeros, poles (natural frequency, damping),
@@ -79,7 +80,8 @@ std::vector<ChannelNames> channel_names(const std::vector<std::string>& exercise
   for (const auto& y : P::outputs)
     for (const auto& u : P::inputs) {
       const std::size_t k = out.size();
-      out.push_back({std::string(y.name), std::string(u.name), k < exercise_names.size() ? exercise_names[k] : ""});
+      out.push_back({std::string(y.name), std::string(u.name), k < exercise_names.size() ? exercise_names[k] : "",
+                     std::string(y.unit), std::string(u.unit)});
     }
   return out;
 }

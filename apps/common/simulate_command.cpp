@@ -1,6 +1,6 @@
 #include <cmath>
 
-#include "common/plant_app.hpp"
+#include "common/commands/simulate.hpp"
 #include "plantkit/format.hpp"
 
 namespace plantkit::apps {

@@ -1,5 +1,7 @@
 #include "common/time_report.hpp"
 
+#include "common/figures.hpp"
+
 #include <algorithm>
 
 #include "plantkit/matrix_equations.hpp"
@@ -15,17 +17,6 @@ std::string pad(const std::string& s, std::size_t width) {
 
 Json optional_number(const std::optional<double>& v) { return v ? Json(*v) : Json(nullptr); }
 
-/// The step characteristics of one channel, or empty where it has none (unstable, zero DC gain).
-std::optional<StepInfo> info_of(const StateSpace& channel) {
-  try {
-    return step_info(channel);
-  } catch (const ControlError&) {
-    return std::nullopt;
-  } catch (const std::domain_error&) {
-    return std::nullopt;
-  }
-}
-
 std::string info_text(const std::optional<StepInfo>& i) {
   if (!i) return "no steady state (not stable, or a zero at DC)";
   const auto opt = [](const std::optional<double>& v) { return v ? format_short(*v) + " s" : std::string("none"); };
@@ -36,14 +27,32 @@ std::string info_text(const std::optional<StepInfo>& i) {
 
 }  // namespace
 
+std::optional<StepInfo> step_info_if_any(const StateSpace& channel) {
+  try {
+    return step_info(channel);
+  } catch (const ControlError&) {
+    return std::nullopt;
+  } catch (const std::domain_error&) {
+    return std::nullopt;
+  }
+}
+
 std::string time_response_report(const StateSpace& sys, const std::vector<ChannelNames>& channels, const std::vector<double>& t,
-                                 bool impulse, const std::string& format, Json head, const std::string& title) {
+                                 bool impulse, const std::string& format, Json head, const std::string& title,
+                                 const std::string& plot) {
   const TimeResponse r = impulse ? impulse_response(sys, t) : step_response(sys, t);
   // rows[c]: channel c (output-major, as `channels`).
   std::vector<Eigen::RowVectorXd> rows;
   for (Eigen::Index i = 0; i < sys.ny(); ++i) {
     for (Eigen::Index j = 0; j < sys.nu(); ++j) rows.push_back(r.y[static_cast<std::size_t>(j)].row(i));
   }
+  // The step characteristics, where they are shown (not in CSV).
+  std::vector<std::optional<StepInfo>> infos;
+  const bool with_info = !impulse && (format != "csv" || !plot.empty());
+  for (Eigen::Index i = 0; i < sys.ny(); ++i) {
+    for (Eigen::Index j = 0; j < sys.nu(); ++j) infos.push_back(with_info ? step_info_if_any(sys.channel(i, j)) : std::nullopt);
+  }
+  if (!plot.empty()) write_plot(time_figure(title, t, channels, rows, infos, impulse), plot);
   if (format == "csv") {
     std::string out = "t";
     for (const ChannelNames& c : channels) out += "," + label(c);
@@ -54,11 +63,6 @@ std::string time_response_report(const StateSpace& sys, const std::vector<Channe
       out += "\n";
     }
     return out;
-  }
-  std::vector<std::optional<StepInfo>> infos;
-  std::size_t c = 0;
-  for (Eigen::Index i = 0; i < sys.ny(); ++i) {
-    for (Eigen::Index j = 0; j < sys.nu(); ++j, ++c) infos.push_back(impulse ? std::nullopt : info_of(sys.channel(i, j)));
   }
   if (format == "json") {
     head["sample_time"] = sys.sample_time();
@@ -101,12 +105,14 @@ std::string time_response_report(const StateSpace& sys, const std::vector<Channe
 }
 
 std::string compare_report(const LinearComparison& c, const std::vector<std::string_view>& states,
-                           const std::vector<std::string_view>& outputs, const std::vector<double>& amplitudes,
-                           const std::vector<double>& sweep, const std::string& format, Json head, const std::string& title) {
+                           const std::vector<SignalInfo>& outputs, const std::vector<double>& amplitudes,
+                           const std::vector<double>& sweep, const std::string& format, Json head, const std::string& title,
+                           const std::string& plot) {
+  if (!plot.empty()) write_plot(compare_figure(title, c, outputs), plot);
   if (format == "csv") {
     std::string out = "t";
     for (const auto& n : states) out += "," + std::string(n) + "_nonlinear," + std::string(n) + "_linear";
-    for (const auto& n : outputs) out += ",y_" + std::string(n) + "_nonlinear,y_" + std::string(n) + "_linear";
+    for (const auto& o : outputs) out += ",y_" + std::string(o.name) + "_nonlinear,y_" + std::string(o.name) + "_linear";
     out += "\n";
     for (std::size_t k = 0; k < c.t.size(); ++k) {
       const auto col = static_cast<Eigen::Index>(k);
@@ -142,7 +148,7 @@ std::string compare_report(const LinearComparison& c, const std::vector<std::str
     out += "\n";
   }
   out += pad("t [s]", 11);
-  for (const auto& n : outputs) out += pad(std::string(n) + " nonlin", 16) + pad(std::string(n) + " linear", 16);
+  for (const auto& o : outputs) out += pad(std::string(o.name) + " nonlin", 16) + pad(std::string(o.name) + " linear", 16);
   out += "\n";
   const std::size_t step = std::max<std::size_t>(1, (c.t.size() + 19) / 20);
   for (std::size_t k = 0; k < c.t.size(); k += step) {

@@ -1,28 +1,20 @@
-// plantkit-exercises: every exercise of the seed notes (shared/seed), in order, answered from the
-// models. Every number printed is computed here from the plant classes.
+// The exercises of the seed notes (shared/seed), in order, answered from the models: every
+// number is computed here from the plant classes.
 
 #include <cmath>
 #include <numbers>
 #include <string>
 #include <vector>
 
+#include "exercises/exercises.hpp"
+#include "exercises/figures.hpp"
+
 #include "common/cli.hpp"
-#include "common/operating_points.hpp"
+#include "exercises/operating_points.hpp"
 #include "common/report.hpp"
 #include "plantkit/plantkit.hpp"
 
-namespace {
-
-using namespace plantkit;
-using namespace plantkit::apps;
-
-/// One answered exercise, in both renderings.
-struct Exercise {
-  std::string id, title, question;
-  std::vector<std::string> equations;  // as the model implements them
-  std::string text;                    // the answer for people (after the equations)
-  Json json = Json::object();          // the answer for programs (extra keys)
-};
+namespace plantkit::apps {
 
 std::string section(const Exercise& e) {
   std::string out = "== Exercise " + e.id + ": " + e.title + " ==\n" + e.question + "\n";
@@ -42,6 +34,8 @@ Json exercise_json(const Exercise& e) {
   for (const auto& [k, v] : e.json.items()) j[k] = v;
   return j;
 }
+
+namespace {
 
 /// An equilibrium found by trim, with its verdict.
 template <DoublePlant P>
@@ -107,6 +101,9 @@ Exercise dc_motor_1_1() {
             format_polynomial(q) + ")\n";
   e.json["linearization"] = linearization_json(plant, model, a, names);
   e.json["characteristic_polynomial"] = json_vector(cp);
+  DcMotor<>::Input du;
+  du << 1.0;
+  e.figures = model_figures(e.id, plant, model, "at rest", DcMotor<>::State::Zero(), du, 2.0);
   return e;
 }
 
@@ -137,6 +134,14 @@ Exercise cart_pendulum_1_2() {
                                      find_equilibrium(plant, "hanging (guess theta = 2.8)", at(2.8))});
   e.text += "  (any cart position x is an equilibrium too: the model does not depend on x; the double\n"
             "   eigenvalue 0 of the cart's position and velocity makes even the hanging rest unstable)\n";
+  CartPendulum<>::State hanging, dx0, fall;
+  hanging << std::numbers::pi, 0.0, 0.0, 0.0;
+  dx0 << 0.3, 0.0, 0.0, 0.0;
+  fall << 0.1, 0.0, 0.0, 0.0;
+  e.figures = both(simulation_figure(e.id, plant, fall, CartPendulum<>::Input::Zero(), 3.0,
+                                     "The pendulum released at rest 0.1 rad from upright (u = 0): it falls and swings about the hanging rest."),
+                   model_figures(e.id, plant, linearize(plant, hanging, CartPendulum<>::Input::Zero()), "hanging at rest", dx0,
+                                 CartPendulum<>::Input::Zero(), 5.0));
   return e;
 }
 
@@ -165,6 +170,14 @@ Exercise manipulator_1_3() {
   add_equilibria<Manipulator<>>(e, {find_equilibrium(plant, "up (u = 0, guess theta = 1)", at(1.0)),
                                     find_equilibrium(plant, "down (u = 0, guess theta = -1)", at(-1.0))});
   e.text += "  with a torque u the link rests where u = (M lc + m l) g cos(theta); see exercise 1.5\n";
+  Manipulator<>::State down, dx0, horizontal;
+  down << -std::numbers::pi / 2, 0.0;
+  dx0 << 0.3, 0.0;
+  horizontal << 0.0, 0.0;
+  e.figures = both(simulation_figure(e.id, plant, horizontal, Manipulator<>::Input::Zero(), 10.0,
+                                     "The link released at rest from the horizontal (u = 0): it swings down and settles by friction."),
+                   model_figures(e.id, plant, linearize(plant, down, Manipulator<>::Input::Zero()), "hanging down at rest", dx0,
+                                 Manipulator<>::Input::Zero(), 10.0));
   return e;
 }
 
@@ -192,6 +205,9 @@ Exercise cart_pendulum_1_4() {
             ")): two real zeros +-sqrt(g/l) = +-" +
             format_short(std::sqrt(p.g / p.l)) + "\n";
   e.json["linearization"] = linearization_json(plant, model, a, names);
+  CartPendulum<>::State dx0;
+  dx0 << 0.1, 0.0, 0.0, 0.0;
+  e.figures = model_figures(e.id, plant, model, "upright", dx0, CartPendulum<>::Input::Zero(), 1.0);
   return e;
 }
 
@@ -227,30 +243,16 @@ Exercise manipulator_1_5() {
             format_polynomial(gp_notes.den) + ")\n";
   e.json["linearization"] = linearization_json(plant, model, a, names);
   e.json["characteristic_polynomial"] = json_vector(cp);
+  Manipulator<>::State dx0;
+  dx0 << 0.1, 0.0;
+  e.figures = model_figures(e.id, plant, model, "at rest at theta_bar = pi/4", dx0, Manipulator<>::Input::Zero(), 10.0);
   return e;
 }
 
 }  // namespace
 
-int main(int argc, char** argv) {
-  CLI::App app{"plantkit-exercises: every exercise of the seed notes, answered from the models",
-               "plantkit-exercises"};
-  app.set_version_flag("--version", version_line());
-  std::string format = "text";
-  add_format_option(app, format, {"text", "json"});
-  return run_program(app, argc, argv, [&]() -> std::string {
-    const std::vector<Exercise> all{dc_motor_1_1(), cart_pendulum_1_2(), manipulator_1_3(),
-                                    cart_pendulum_1_4(), manipulator_1_5()};
-    if (format == "json") {
-      Json list = Json::array();
-      for (const auto& e : all) list.push_back(exercise_json(e));
-      Json out;
-      out["exercises"] = list;
-      require_finite(out);
-      return out.dump(2) + "\n";
-    }
-    std::string out;
-    for (const auto& e : all) out += section(e);
-    return out;
-  });
+std::vector<Exercise> all_exercises() {
+  return {dc_motor_1_1(), cart_pendulum_1_2(), manipulator_1_3(), cart_pendulum_1_4(), manipulator_1_5()};
 }
+
+}  // namespace plantkit::apps
