@@ -17,50 +17,12 @@
 #include <nlohmann/json.hpp>
 
 #include "plantkit/plantkit.hpp"
+#include "app_runner.hpp"
 
 using nlohmann::json;
+using namespace apps_test;
 
 namespace {
-
-struct Run {
-  int rc;
-  std::string out, err;
-};
-
-std::string slurp(const std::filesystem::path& p) {
-  std::ifstream in(p);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
-
-std::string quote(const std::string& arg) {
-  std::string q = "'";
-  for (char c : arg) q += c == '\'' ? std::string("'\\''") : std::string(1, c);
-  return q + "'";
-}
-
-Run run(const std::string& program, const std::vector<std::string>& args) {
-  static const std::filesystem::path dir = [] {
-    char tmpl[] = "/tmp/plantkit_apps_test_XXXXXX";
-    const char* d = mkdtemp(tmpl);
-    REQUIRE(d != nullptr);
-    return std::filesystem::path(d);
-  }();
-  std::string cmd = quote(std::string(PLANTKIT_BIN_DIR) + "/" + program);
-  for (const auto& a : args) cmd += " " + quote(a);
-  cmd += " >" + quote((dir / "out").string()) + " 2>" + quote((dir / "err").string()) + " </dev/null";
-  const int status = std::system(cmd.c_str());
-  REQUIRE(WIFEXITED(status));
-  return {WEXITSTATUS(status), slurp(dir / "out"), slurp(dir / "err")};
-}
-
-json run_json(const std::string& program, const std::vector<std::string>& args) {
-  const Run r = run(program, args);
-  INFO(program << " stderr: " << r.err);
-  REQUIRE(r.rc == 0);
-  return json::parse(r.out);
-}
 
 Eigen::MatrixXd matrix(const json& j) {
   const auto rows = static_cast<Eigen::Index>(j.size());
@@ -809,4 +771,74 @@ TEST_CASE("apps: step gives the DC motor's speed its first-order-like characteri
   const json cart = run_json("plantkit-cart-pendulum", {"compare", "--dx0", "0.01,0,0,0", "--t-end", "0.5", "--format", "json", "--amplitudes", "1,2"});
   const double e1 = cart["sweep"][0]["max_output_deviation"].get<double>(), e2 = cart["sweep"][1]["max_output_deviation"].get<double>();
   CHECK(e2 / e1 == Approx(8.0).epsilon(0.1));  // the upright cart's nonlinearity is odd: cubic growth
+}
+
+TEST_CASE("apps: nyquist is bode's G in Cartesian form; bode --w and --w-min/--w-max set the frequencies", "[apps][frequency]") {
+  const std::vector<std::string> w{"--w", "0.1,1,3.5,10,100"};
+  std::vector<std::string> bode_args{"bode", "--format", "json"}, nyq_args{"nyquist", "--format", "json"};
+  bode_args.insert(bode_args.end(), w.begin(), w.end());
+  nyq_args.insert(nyq_args.end(), w.begin(), w.end());
+  for (const char* plant : {"plantkit-dc-motor", "plantkit-cart-pendulum", "plantkit-manipulator"}) {
+    const json b = run_json(plant, bode_args), n = run_json(plant, nyq_args);
+    REQUIRE(b["frequencies"] == json::parse("[0.1, 1, 3.5, 10, 100]"));
+    REQUIRE(n["frequencies"] == b["frequencies"]);
+    for (std::size_t c = 0; c < b["channels"].size(); ++c) {
+      for (std::size_t k = 0; k < 5; ++k) {
+        const std::complex<double> g(n["channels"][c]["re"][k].get<double>(), n["channels"][c]["im"][k].get<double>());
+        CHECK(std::abs(g) == Approx(b["channels"][c]["magnitude"][k].get<double>()).epsilon(1e-13));
+        CHECK(20 * std::log10(std::abs(g)) == Approx(b["channels"][c]["magnitude_db"][k].get<double>()).epsilon(1e-12).margin(1e-12));
+      }
+    }
+  }
+  const json g = run_json("plantkit-cart-pendulum", {"bode", "--format", "json", "--w-min", "0.5", "--w-max", "50", "--points", "3"});
+  CHECK(g["frequencies"][0].get<double>() == 0.5);
+  CHECK(g["frequencies"][1].get<double>() == Approx(5.0).epsilon(1e-14));
+  CHECK(g["frequencies"][2].get<double>() == 50.0);
+  for (const auto& [args, message] : std::vector<std::pair<std::vector<std::string>, std::string>>{
+           {{"bode", "--w", "1,0.5"}, "must be ascending"},
+           {{"nyquist", "--w", "-1,2"}, "is negative"},
+           {{"bode", "--w-min", "10", "--w-max", "1"}, "must exceed --w-min"},
+           {{"bode", "--w-min", "1"}, "requires --w-max"}}) {
+    const Run r = run("plantkit-cart-pendulum", args);
+    INFO(r.err);
+    CHECK(r.rc == 2);
+    CHECK(r.err.find(message) != std::string::npos);
+  }
+}
+
+TEST_CASE("apps: pzmap is the linearisation's transfer functions: poles, zeros, cancelled modes", "[apps][frequency]") {
+  for (const char* plant : {"plantkit-dc-motor", "plantkit-cart-pendulum", "plantkit-manipulator"}) {
+    const json p = run_json(plant, {"pzmap", "--format", "json"}), l = run_json(plant, {"linearize", "--format", "json"});
+    CHECK(p["eigenvalues"] == l["eigenvalues"]);
+    REQUIRE(p["channels"].size() == l["transfer_functions"].size());
+    for (std::size_t c = 0; c < p["channels"].size(); ++c) {
+      for (const char* key : {"poles", "zeros", "cancelled", "gain"}) CHECK(p["channels"][c][key] == l["transfer_functions"][c][key]);
+    }
+  }
+}
+
+TEST_CASE("apps: margin --gain K scales the gain margin by 1/K; --output keeps that output's loops", "[apps][frequency]") {
+  const json one = run_json("plantkit-dc-motor", {"margin", "--format", "json"});
+  const json two = run_json("plantkit-dc-motor", {"margin", "--format", "json", "--gain", "2", "--output", "theta"});
+  REQUIRE(two["loops"].size() == 1);
+  CHECK(two["loops"][0]["output"] == "theta");
+  CHECK(two["gain"].get<double>() == 2.0);
+  CHECK(two["loops"][0]["gain_margin"].get<double>() == Approx(one["loops"][0]["gain_margin"].get<double>() / 2).epsilon(1e-9));
+  // The phase crossover does not move with K; every crossing is listed.
+  CHECK(two["loops"][0]["gain_margin_frequency"].get<double>() == Approx(one["loops"][0]["gain_margin_frequency"].get<double>()).epsilon(1e-9));
+  CHECK(one["loops"][0]["crossings"].size() == one["loops"][0]["gain_crossovers"].size() + one["loops"][0]["phase_crossovers"].size());
+  const Run bad = run("plantkit-dc-motor", {"margin", "--output", "phi"});
+  CHECK(bad.rc == 2);
+  CHECK(bad.err.find("unknown output 'phi'") != std::string::npos);
+}
+
+TEST_CASE("apps: compare --perturb NAME=DELTA is --dx0 and --du by name", "[apps][time_response]") {
+  const json named = run_json("plantkit-cart-pendulum", {"compare", "--perturb", "theta=0.02,u=0.1", "--t-end", "0.5", "--format", "json"});
+  const json vectors = run_json("plantkit-cart-pendulum", {"compare", "--dx0", "0.02,0,0,0", "--du", "0.1", "--t-end", "0.5", "--format", "json"});
+  CHECK(named == vectors);
+  const Run bad = run("plantkit-cart-pendulum", {"compare", "--perturb", "phi=1"});
+  CHECK(bad.rc == 2);
+  CHECK(bad.err.find("unknown name 'phi'") != std::string::npos);
+  const json dt = run_json("plantkit-dc-motor", {"step", "--t-end", "1", "--dt", "0.25", "--format", "json"});
+  CHECK(dt["t"] == json::parse("[0, 0.25, 0.5, 0.75, 1]"));
 }

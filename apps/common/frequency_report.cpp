@@ -24,7 +24,7 @@ Json optional_number(const std::optional<double>& v) { return v ? Json(*v) : Jso
 }  // namespace
 
 std::string bode_report(const StateSpace& sys, const std::vector<ChannelNames>& channels, const std::vector<double>& w,
-                        const std::string& format, Json head, const std::string& title, const std::string& plot) {
+                        const std::string& format, Json head, const std::string& title, const PlotTarget& plot) {
   const FrequencyResponse r = frequency_response(sys, w);
   const Eigen::Index nu = sys.nu();
   std::vector<Eigen::VectorXd> db, deg, mag;
@@ -35,7 +35,7 @@ std::string bode_report(const StateSpace& sys, const std::vector<ChannelNames>& 
       mag.push_back(r.channel(i, j).cwiseAbs());
     }
   }
-  if (!plot.empty()) {
+  if (plot) {
     std::vector<std::optional<LoopMargins>> m;
     for (Eigen::Index i = 0; i < sys.ny(); ++i) {
       for (Eigen::Index j = 0; j < nu; ++j) {
@@ -97,12 +97,12 @@ std::string bode_report(const StateSpace& sys, const std::vector<ChannelNames>& 
 }
 
 std::string nyquist_report(const StateSpace& sys, const std::vector<ChannelNames>& channels, const std::vector<double>& w,
-                           const std::string& format, Json head, const std::string& title, const std::string& plot) {
+                           const std::string& format, Json head, const std::string& title, const PlotTarget& plot) {
   const FrequencyResponse r = frequency_response(sys, w);
   std::vector<Eigen::VectorXcd> g;
   for (Eigen::Index i = 0; i < sys.ny(); ++i)
     for (Eigen::Index j = 0; j < sys.nu(); ++j) g.push_back(r.channel(i, j));
-  if (!plot.empty()) write_plot(nyquist_figure(title, channels, g), plot);
+  if (plot) write_plot(nyquist_figure(title, channels, g), plot);
   if (format == "csv") {
     std::string out = "w";
     for (const ChannelNames& c : channels) out += "," + label(c) + "_re," + label(c) + "_im";
@@ -146,7 +146,7 @@ std::string nyquist_report(const StateSpace& sys, const std::vector<ChannelNames
 }
 
 std::string margin_report(const StateSpace& sys, const std::vector<ChannelNames>& channels, const std::string& format,
-                          Json head, const std::string& title, const std::string& plot) {
+                          Json head, const std::string& title, const PlotTarget& plot) {
   Json chans = Json::array();
   std::vector<std::optional<LoopMargins>> all;
   std::string text = title + "\n";
@@ -201,7 +201,7 @@ std::string margin_report(const StateSpace& sys, const std::vector<ChannelNames>
       }
     }
   }
-  if (!plot.empty()) {
+  if (plot) {
     const std::vector<double> w = frequency_grid(sys, 400);
     const FrequencyResponse r = frequency_response(sys, w);
     std::vector<Eigen::VectorXd> db, deg;

@@ -61,8 +61,5 @@ std::vector<double> frequency_grid(const StateSpace& sys, const FrequencyGridArg
   return plantkit::frequency_grid(sys, points);
 }
 
-CLI::Option* add_plot_option(CLI::App& cmd, std::string& plot, const std::string& what) {
-  return cmd.add_option("--plot", plot, "also draw the " + what + " into FILE.png or FILE.svg (needs gnuplot)");
-}
 
 }  // namespace plantkit::apps

@@ -221,8 +221,6 @@ void check_frequency_grid(const FrequencyGridArgs& a);
 /// The frequencies for `sys` (for a discrete model, --w-max at most pi / Ts).
 std::vector<double> frequency_grid(const StateSpace& sys, const FrequencyGridArgs& a);
 
-/// Adds --plot FILE.png|FILE.svg to a subcommand.
-CLI::Option* add_plot_option(CLI::App& cmd, std::string& plot, const std::string& what);
 
 /// One subcommand of a program: its options, bound to the object's members (so the object must
 /// not move: programs hold commands by unique_ptr), and what it prints when it was chosen.
@@ -246,7 +244,7 @@ class ModelCommand : public Command {
  public:
   std::string run() final {
     check();
-    if (!plot_.empty()) require_plotting(plot_);
+    check_plot(plot_);
     const ModelSetup<P> ms = model_setup<P>(op_.params, op_, spec_.program);
     return report(ms);
   }
@@ -265,7 +263,7 @@ class ModelCommand : public Command {
     if (f.sample_time) ts_opt_ = cmd_->add_option("--sample-time", ts_text_, "the zoh discretisation at Ts [s] instead");
     format_ = f.formats.front();
     add_format_option(*cmd_, format_, f.formats);
-    if (f.plot) add_plot_option(*cmd_, plot_, name);
+    if (f.plot) add_plot_options(*cmd_, plot_, name == "margin" ? "loops' Bode diagram with their margins" : name + " figure");
   }
 
   /// Parses and checks the subcommand's own options, before anything is computed.
@@ -291,7 +289,8 @@ class ModelCommand : public Command {
 
   const PlantAppSpec& spec_;
   OperatingPointArgs op_;
-  std::string format_, plot_, ts_text_;
+  std::string format_, ts_text_;
+  PlotTarget plot_;
   CLI::Option* ts_opt_ = nullptr;
 };
 

@@ -94,7 +94,48 @@ struct TempDir {
 
 }  // namespace
 
-int Figure::height() const { return panel_height * static_cast<int>(std::max<std::size_t>(1, panels.size())) + 60; }
+int Figure::height() const {
+  if (fixed_height > 0) return fixed_height;
+  return panel_height * static_cast<int>(std::max<std::size_t>(1, panels.size())) + 60;
+}
+
+void add_plot_options(CLI::App& cmd, PlotTarget& target, const std::string& what) {
+  CLI::Option* file = cmd.add_option("--plot", target.file, "also draw the " + what + " into FILE.png or FILE.svg (needs gnuplot)");
+  cmd.add_option("--plot-size", target.size_text, "the image's WIDTHxHEIGHT in pixels (default: 900 wide, 320 high per panel + 60)")
+      ->needs(file);
+}
+
+void check_plot(PlotTarget& target) {
+  if (!target) return;
+  if (!target.size_text.empty()) {
+    const std::string& s = target.size_text;
+    const std::size_t x = s.find_first_of("xX");
+    const auto side = [&](const std::string& part, const char* which) {
+      if (part.empty() || part.size() > 5 || part.find_first_not_of("0123456789") != std::string::npos) {
+        throw UsageError("--plot-size " + quote_text(s) + ": expected WIDTHxHEIGHT in pixels, like 900x600");
+      }
+      const int v = std::stoi(part);
+      if (v < 100 || v > 10000) throw UsageError("--plot-size " + quote_text(s) + ": the " + which + " must be 100 to 10000 pixels");
+      return v;
+    };
+    if (x == std::string::npos) throw UsageError("--plot-size " + quote_text(s) + ": expected WIDTHxHEIGHT in pixels, like 900x600");
+    target.width = side(s.substr(0, x), "width");
+    target.height = side(s.substr(x + 1), "height");
+  }
+  require_plotting(target.file);
+}
+
+void write_plot(const Figure& fig, const PlotTarget& target) {
+  if (!target) return;
+  if (target.width > 0) {
+    Figure sized = fig;
+    sized.width = target.width;
+    sized.fixed_height = target.height;
+    write_plot(sized, target.file);
+    return;
+  }
+  write_plot(fig, target.file);
+}
 
 PlotFormat plot_format(const std::string& path, const std::string& option) {
   std::string ext = fs::path(path).extension().string();

@@ -8,6 +8,8 @@
 #include <utility>
 #include <vector>
 
+#include <CLI/CLI.hpp>
+
 namespace plantkit::apps {
 
 /// One data series of a panel.
@@ -43,8 +45,25 @@ struct Figure {
   std::vector<Panel> panels;
   int width = 900;
   int panel_height = 320;  ///< the image is panel_height * panels + 60 pixels high
+  int fixed_height = 0;    ///< > 0: the image's height instead
   int height() const;
 };
+
+/// Where a program draws its figure: --plot FILE.png|FILE.svg and --plot-size WIDTHxHEIGHT.
+struct PlotTarget {
+  std::string file;       ///< empty: no plot
+  std::string size_text;  ///< as typed; empty: the figure's own size
+  int width = 0, height = 0;
+  explicit operator bool() const { return !file.empty(); }
+};
+
+/// Adds --plot and --plot-size to a subcommand; `what` names the figure in --help.
+void add_plot_options(CLI::App& cmd, PlotTarget& target, const std::string& what);
+
+/// Checks a typed target before any work: the extension, the folder, the size (each side 100 to
+/// 10000 pixels) and gnuplot present (require_plotting). Nothing to do without --plot.
+/// @throws UsageError naming the option.
+void check_plot(PlotTarget& target);
 
 enum class PlotFormat { png, svg };
 
@@ -66,5 +85,7 @@ std::string gnuplot_script(const Figure& fig, const std::string& output, PlotFor
 /// same folder, renamed to `path` only when gnuplot succeeded, so no half-written file is left.
 /// @throws UsageError if gnuplot is absent; std::runtime_error with gnuplot's message if it fails.
 void write_plot(const Figure& fig, const std::string& path);
+/// The same at the target's size (when it has one); nothing without a file.
+void write_plot(const Figure& fig, const PlotTarget& target);
 
 }  // namespace plantkit::apps

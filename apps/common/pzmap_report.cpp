@@ -17,10 +17,10 @@ std::string points_text(const Eigen::VectorXcd& z) {
 }  // namespace
 
 std::string pzmap_report(const StateSpace& sys, const std::vector<ChannelNames>& channels, const std::string& format, Json head,
-                         const std::string& title, const std::string& plot) {
+                         const std::string& title, const PlotTarget& plot) {
   const std::vector<TransferFunction> tfs = transfer_functions(sys);
   const Eigen::VectorXcd eig = eigenvalues(sys.A());
-  if (!plot.empty()) write_plot(pzmap_figure(title, channels, tfs, sys.sample_time()), plot);
+  if (plot) write_plot(pzmap_figure(title, channels, tfs, sys.sample_time()), plot);
   if (format == "csv") {
     std::string out = "channel,kind,re,im\n";
     const auto rows = [&out](const std::string& ch, const char* kind, const Eigen::VectorXcd& z) {

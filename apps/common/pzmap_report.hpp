@@ -4,6 +4,7 @@
 #include <string>
 #include <vector>
 
+#include "common/plot.hpp"
 #include "common/report.hpp"
 #include "plantkit/linear_model.hpp"
 
@@ -14,6 +15,6 @@ namespace plantkit::apps {
 /// pole, zero or cancelled), JSON (added to `head`) or text. With a `plot` file name, also the
 /// pole-zero map, one plane per channel.
 std::string pzmap_report(const StateSpace& sys, const std::vector<ChannelNames>& channels, const std::string& format, Json head,
-                         const std::string& title, const std::string& plot = "");
+                         const std::string& title, const PlotTarget& plot = {});
 
 }  // namespace plantkit::apps

@@ -39,7 +39,7 @@ std::optional<StepInfo> step_info_if_any(const StateSpace& channel) {
 
 std::string time_response_report(const StateSpace& sys, const std::vector<ChannelNames>& channels, const std::vector<double>& t,
                                  bool impulse, const std::string& format, Json head, const std::string& title,
-                                 const std::string& plot) {
+                                 const PlotTarget& plot) {
   const TimeResponse r = impulse ? impulse_response(sys, t) : step_response(sys, t);
   // rows[c]: channel c (output-major, as `channels`).
   std::vector<Eigen::RowVectorXd> rows;
@@ -48,11 +48,11 @@ std::string time_response_report(const StateSpace& sys, const std::vector<Channe
   }
   // The step characteristics, where they are shown (not in CSV).
   std::vector<std::optional<StepInfo>> infos;
-  const bool with_info = !impulse && (format != "csv" || !plot.empty());
+  const bool with_info = !impulse && (format != "csv" || static_cast<bool>(plot));
   for (Eigen::Index i = 0; i < sys.ny(); ++i) {
     for (Eigen::Index j = 0; j < sys.nu(); ++j) infos.push_back(with_info ? step_info_if_any(sys.channel(i, j)) : std::nullopt);
   }
-  if (!plot.empty()) write_plot(time_figure(title, t, channels, rows, infos, impulse), plot);
+  if (plot) write_plot(time_figure(title, t, channels, rows, infos, impulse), plot);
   if (format == "csv") {
     std::string out = "t";
     for (const ChannelNames& c : channels) out += "," + label(c);
@@ -107,8 +107,8 @@ std::string time_response_report(const StateSpace& sys, const std::vector<Channe
 std::string compare_report(const LinearComparison& c, const std::vector<std::string_view>& states,
                            const std::vector<SignalInfo>& outputs, const std::vector<double>& amplitudes,
                            const std::vector<double>& sweep, const std::string& format, Json head, const std::string& title,
-                           const std::string& plot) {
-  if (!plot.empty()) write_plot(compare_figure(title, c, outputs), plot);
+                           const PlotTarget& plot) {
+  if (plot) write_plot(compare_figure(title, c, outputs), plot);
   if (format == "csv") {
     std::string out = "t";
     for (const auto& n : states) out += "," + std::string(n) + "_nonlinear," + std::string(n) + "_linear";

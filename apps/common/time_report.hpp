@@ -6,6 +6,7 @@
 #include <string_view>
 #include <vector>
 
+#include "common/plot.hpp"
 #include "common/report.hpp"
 #include "plantkit/compare.hpp"
 #include "plantkit/time_response.hpp"
@@ -22,7 +23,7 @@ std::optional<StepInfo> step_info_if_any(const StateSpace& channel);
 /// With a `plot` file name, also draws the responses there.
 std::string time_response_report(const StateSpace& sys, const std::vector<ChannelNames>& channels, const std::vector<double>& t,
                                  bool impulse, const std::string& format, Json head, const std::string& title,
-                                 const std::string& plot = "");
+                                 const PlotTarget& plot = {});
 
 /// The nonlinear and linear responses side by side: CSV (t, then <name>_nonlinear and
 /// <name>_linear for each state, then each output), JSON (added to `head`) or text (the largest
@@ -31,6 +32,6 @@ std::string time_response_report(const StateSpace& sys, const std::vector<Channe
 std::string compare_report(const LinearComparison& c, const std::vector<std::string_view>& states,
                            const std::vector<SignalInfo>& outputs, const std::vector<double>& amplitudes,
                            const std::vector<double>& sweep, const std::string& format, Json head, const std::string& title,
-                           const std::string& plot = "");
+                           const PlotTarget& plot = {});
 
 }  // namespace plantkit::apps

@@ -71,7 +71,7 @@ class RoaCommand final : public ModelCommand<P> {
         throw UsageError(e.what());
       }
     }();
-    if (!this->plot_.empty()) {
+    if (this->plot_) {
       std::vector<Eigen::VectorXd> x0;
       std::vector<std::string> outcome;
       std::vector<double> time;

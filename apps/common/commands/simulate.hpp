@@ -67,7 +67,7 @@ class SimulateCommand final : public Command {
                              "exp(p TS), on the zoh model)")
                   ->needs(design_.controller_opt);
     sim.add_flag("--delay", delay_, "with --sample-time: apply each input one sample after it is computed")->needs(ts_opt_);
-    add_plot_option(sim, plot_, "states and inputs against time");
+    add_plot_options(sim, plot_, "states and inputs against time");
   }
 
   std::string run() override {
@@ -76,10 +76,10 @@ class SimulateCommand final : public Command {
     const P plant(parameters);
     const typename P::State x0 = parse_vector(args_.x0, "--x0", P::nx, names(P::states));
     SimulationSetup setup = simulation_setup(args_);
-    if (!plot_.empty()) require_plotting(plot_);
+    check_plot(plot_);
     setup.options.progress = terminal_progress(spec_.program + " simulate");
     const auto draw = [&](const Trajectory& tr) {
-      if (plot_.empty()) return;
+      if (!plot_) return;
       write_plot(trajectory_figure(std::string(P::name) + ": simulation from x0 = [" + text_values(x0, infos(P::states)) + "]", tr,
                                    infos(P::states), infos(P::inputs)),
                  plot_);
@@ -133,7 +133,8 @@ class SimulateCommand final : public Command {
   SimulateArgs args_;
   OperatingPointArgs op_;
   DesignArgs design_;
-  std::string u_min_, u_max_, input_, hold_ = "zoh", ts_, plot_;
+  std::string u_min_, u_max_, input_, hold_ = "zoh", ts_;
+  PlotTarget plot_;
   bool delay_ = false;
   CLI::Option *u_min_opt_ = nullptr, *u_max_opt_ = nullptr, *input_opt_ = nullptr, *ts_opt_ = nullptr;
 };
