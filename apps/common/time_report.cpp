@@ -72,6 +72,11 @@ std::string time_response_report(const StateSpace& sys, const std::vector<Channe
       Json ch{{"output", channels[k].output}, {"input", channels[k].input}, {"y", json_vector(rows[k].transpose())}};
       if (!impulse) {
         const auto& i = infos[k];
+        // DESIGN.md's flat fields (null where undefined), then the whole of step_info.
+        ch["steady_state"] = i ? Json(i->steady_state) : Json(nullptr);
+        ch["rise_time"] = i ? optional_number(i->rise_time) : Json(nullptr);
+        ch["settling_time"] = i ? optional_number(i->settling_time) : Json(nullptr);
+        ch["overshoot"] = i ? Json(i->overshoot_percent) : Json(nullptr);
         ch["info"] = i ? Json{{"steady_state", i->steady_state},
                               {"rise_time", optional_number(i->rise_time)},
                               {"settling_time", optional_number(i->settling_time)},

@@ -7,6 +7,8 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <cctype>
+#include <cstdlib>
 #include <cstddef>
 #include <cstdint>
 #include <iostream>
@@ -27,6 +29,9 @@ extern "C" int LLVMFuzzerInitialize(int*, char***) {
   if (null >= 0) ::dup2(null, STDOUT_FILENO);
   static std::ostringstream sink;
   std::cerr.rdbuf(sink.rdbuf());
+  // --plot builds its figure and script, then runs a "gnuplot" that draws nothing: the programs
+  // report that as a failed plot (exit 1), and no file is ever written.
+  ::setenv("PLANTKIT_GNUPLOT", "/bin/true", 1);
   return 0;
 }
 
@@ -53,6 +58,13 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
     }
     simulate = simulate || args[i] == "simulate" || args[i] == "roa";
     argv_strings.push_back(args[i]);
+    if (args[i] == "--plot" && i + 1 < args.size()) {
+      // A file name that would be drawn goes to one fixed place; others are refused as typed.
+      std::string ext = args[i + 1].size() >= 4 ? args[i + 1].substr(args[i + 1].size() - 4) : "";
+      std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
+      argv_strings.push_back(ext == ".png" || ext == ".svg" ? "/tmp/plantkit_fuzz_plot" + ext : args[i + 1]);
+      ++i;
+    }
   }
   if (simulate) {
     const bool roa = std::find(argv_strings.begin(), argv_strings.end(), "roa") != argv_strings.end();

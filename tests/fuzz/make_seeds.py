@@ -55,6 +55,13 @@ cli = {
     "cart_json": "cart-pendulum\nlinearize\n--format\njson",
     "help": "cart-pendulum\n--help",
     "simulate_json": "cart-pendulum\nsimulate\n--x0\n0.1,0,0,0\n--t-end\n1\n--dt\n0.1\n--format\njson",
+    "bode_plot": "cart-pendulum\nbode\n--plot\nx.png\n--plot-size\n640x480",
+    "nyquist_w": "dc-motor\nnyquist\n--w\n0,1,10\n--format\ncsv",
+    "pzmap_discrete": "manipulator\npzmap\n--sample-time\n0.01\n--format\njson\n--plot\np.svg",
+    "margin_gain": "dc-motor\nmargin\n--gain\n2\n--output\ntheta\n--plot\nm.png",
+    "compare_perturb": "cart-pendulum\ncompare\n--perturb\ntheta=0.1,u=1\n--t-end\n0.5\n--plot\nc.svg",
+    "step_dt": "manipulator\nstep\n--t-end\n2\n--dt\n0.1\n--plot\ns.png",
+    "simulate_plot": "cart-pendulum\nsimulate\n--x0\n0.1,0,0,0\n--t-end\n1\n--plot\nsim.png",
 }
 for name, text in cli.items():
     write("fuzz_cli", name, text.encode())
