@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <numbers>
 
 namespace plantkit::apps {
@@ -108,13 +109,31 @@ Figure nyquist_figure(const std::string& title, const std::vector<ChannelNames>&
     p.curves.push_back(std::move(neg));
   }
   fig.title = title;
+  // A square window (equal axes) around the curves, the origin and -1; a curve that runs off
+  // (an integrator) is cut at a few times its median size, and the title says so.
+  double limit = std::numeric_limits<double>::infinity();
   if (!mags.empty()) {
     std::nth_element(mags.begin(), mags.begin() + static_cast<std::ptrdiff_t>(mags.size() / 2), mags.end());
     const double window = std::max(2.0, 4.0 * mags[mags.size() / 2]);
     if (biggest > 1.5 * window) {
-      p.x_range = p.y_range = std::pair{-window, window};
+      limit = window;
       fig.title += " (shown within |Re|, |Im| <= " + format_short(window, 3) + "; |G| reaches " + format_short(biggest, 3) + ")";
     }
+  }
+  double x_lo = -1.0, x_hi = 0.0, y_lo = 0.0, y_hi = 0.0;
+  for (const Curve& c : p.curves) {
+    for (std::size_t k = 0; k < c.x.size(); ++k) {
+      if (!(std::abs(c.x[k]) <= limit && std::abs(c.y[k]) <= limit)) continue;
+      x_lo = std::min(x_lo, c.x[k]);
+      x_hi = std::max(x_hi, c.x[k]);
+      y_lo = std::min(y_lo, c.y[k]);
+      y_hi = std::max(y_hi, c.y[k]);
+    }
+  }
+  const double half = 0.55 * std::max(x_hi - x_lo, y_hi - y_lo), xc = 0.5 * (x_lo + x_hi), yc = 0.5 * (y_lo + y_hi);
+  if (std::isfinite(half) && half > 0.0) {
+    p.x_range = std::pair{xc - half, xc + half};
+    p.y_range = std::pair{yc - half, yc + half};
   }
   fig.panels = {p};
   fig.panel_height = 640;
