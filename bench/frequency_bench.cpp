@@ -49,6 +49,24 @@ void plantkit_bode_cart_200(benchmark::State& st) {
 }
 BENCHMARK(plantkit_bode_cart_200);
 
+// The same through bode(): one balancing and one Hessenberg reduction for the response of both
+// channels, whose values are also the margins' phase-crossover grid.
+void plantkit_bode_diagram_cart_200(benchmark::State& st) {
+  const plantkit::StateSpace& s = cart();
+  std::size_t points = 0;
+  bench::with_allocation_counter(st, [&] {
+    const plantkit::BodeDiagram d = plantkit::bode(s, 200);
+    for (Eigen::Index i = 0; i < s.ny(); ++i) {
+      benchmark::DoNotOptimize(d.response.magnitude_db(i, 0));
+      benchmark::DoNotOptimize(d.response.phase_deg(i, 0));
+    }
+    benchmark::DoNotOptimize(d.margins);
+    points = d.response.frequencies.size();
+  });
+  st.counters["points"] = static_cast<double>(points);
+}
+BENCHMARK(plantkit_bode_diagram_cart_200);
+
 // The response alone at 200 given frequencies: one Hessenberg reduction, then 200 solves.
 void plantkit_frequency_response_cart_200(benchmark::State& st) {
   const plantkit::StateSpace& s = cart();

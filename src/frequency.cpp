@@ -319,10 +319,10 @@ inline double abs1(cd a) { return std::abs(a.real()) + std::abs(a.imag()); }
 
 }  // namespace
 
-void FrequencyEvaluator::evaluate_at(cd s, Eigen::MatrixXcd& out, Eigen::MatrixXcd& work) const {
+FrequencyEvaluator::Outcome FrequencyEvaluator::solve_at(cd s, Eigen::MatrixXcd& out, Eigen::MatrixXcd& work) const {
   const Eigen::Index n = H_.rows(), m = D_.cols(), p = D_.rows();
   out = D_;
-  if (n == 0) return;
+  if (n == 0) return Outcome::ok;
   const cd sb = s / frequency_scale_;
   // [sI - H | B] reduced to [U | X] by elimination with partial pivoting between neighbouring
   // rows (H is upper Hessenberg: one entry below the diagonal in each column), then U X = B.
@@ -334,20 +334,18 @@ void FrequencyEvaluator::evaluate_at(cd s, Eigen::MatrixXcd& out, Eigen::MatrixX
     W[j + j * n] += sb;
   }
   std::copy(B_.data(), B_.data() + n * m, W + n * n);
-  const double tiny = 4.0 * kEps * (norm_ + std::abs(sb));
-  const auto pole = [&] {
-    return std::domain_error("frequency response: s = " + format_complex(s) + " is a pole of the model");
-  };
+  // A pivot below this (in the 1-norm of its parts, within sqrt 2 of its modulus) is a pole.
+  const double tiny = 4.0 * kEps * (norm_ + abs1(sb));
   const Eigen::Index cols = n + m;
   for (Eigen::Index k = 0; k + 1 < n; ++k) {
     if (abs1(W[k + 1 + k * n]) > abs1(W[k + k * n])) {
       for (Eigen::Index j = k; j < cols; ++j) std::swap(W[k + j * n], W[k + 1 + j * n]);
     }
-    if (!(std::abs(W[k + k * n]) > tiny)) throw pole();
+    if (!(abs1(W[k + k * n]) > tiny)) return Outcome::pole;
     const cd l = mul(W[k + 1 + k * n], recip(W[k + k * n]));
     for (Eigen::Index j = k + 1; j < cols; ++j) W[k + 1 + j * n] -= mul(l, W[k + j * n]);
   }
-  if (!(std::abs(W[n - 1 + (n - 1) * n]) > tiny)) throw pole();
+  if (!(abs1(W[n - 1 + (n - 1) * n]) > tiny)) return Outcome::pole;
   for (Eigen::Index c = n; c < cols; ++c) {
     cd* x = W + c * n;
     for (Eigen::Index i = n - 1; i >= 0; --i) {
@@ -365,10 +363,22 @@ void FrequencyEvaluator::evaluate_at(cd s, Eigen::MatrixXcd& out, Eigen::MatrixX
     }
   }
   for (Eigen::Index i = 0; i < p * m; ++i) {
-    if (!std::isfinite(o[i].real()) || !std::isfinite(o[i].imag())) {
-      throw std::domain_error("frequency response: G(" + format_complex(s) + ") overflows");
-    }
+    if (!std::isfinite(o[i].real()) || !std::isfinite(o[i].imag())) return Outcome::overflow;
   }
+  return Outcome::ok;
+}
+
+void FrequencyEvaluator::evaluate_at(cd s, Eigen::MatrixXcd& out, Eigen::MatrixXcd& work) const {
+  switch (solve_at(s, out, work)) {
+    case Outcome::ok: return;
+    case Outcome::pole: throw std::domain_error("frequency response: s = " + format_complex(s) + " is a pole of the model");
+    case Outcome::overflow: throw std::domain_error("frequency response: G(" + format_complex(s) + ") overflows");
+  }
+}
+
+bool FrequencyEvaluator::try_evaluate(double w, Eigen::MatrixXcd& out, Eigen::MatrixXcd& work) const {
+  if (!std::isfinite(w)) throw std::invalid_argument("frequency response: the frequency " + format_double(w) + " is not finite");
+  return solve_at(point_of(sys_, w), out, work) == Outcome::ok;
 }
 
 void FrequencyEvaluator::evaluate(double w, Eigen::MatrixXcd& out, Eigen::MatrixXcd& work) const {
@@ -406,7 +416,11 @@ Eigen::VectorXd FrequencyResponse::magnitude_db(Eigen::Index output, Eigen::Inde
   const Eigen::VectorXcd g = channel(output, input);
   Eigen::VectorXd db(g.size());
   for (Eigen::Index k = 0; k < g.size(); ++k) {
-    db[k] = 20.0 * std::log10(std::max(std::abs(g[k]), std::numeric_limits<double>::min()));
+    // 10 log10 |G|^2 where |G|^2 is a normal double (no hypot), else 20 log10 |G|.
+    const double n2 = std::norm(g[k]);
+    db[k] = n2 >= std::numeric_limits<double>::min() && n2 <= std::numeric_limits<double>::max()
+                ? 10.0 * std::log10(n2)
+                : 20.0 * std::log10(std::max(std::abs(g[k]), std::numeric_limits<double>::min()));
   }
   return db;
 }
@@ -427,7 +441,10 @@ Eigen::VectorXd FrequencyResponse::phase_deg(Eigen::Index output, Eigen::Index i
   return ph;
 }
 
-FrequencyResponse frequency_response(const StateSpace& sys, const std::vector<double>& w) {
+namespace {
+
+/// The response of `sys` through `ev` at the frequencies w (checked).
+FrequencyResponse response_on(const FrequencyEvaluator& ev, const StateSpace& sys, const std::vector<double>& w) {
   for (std::size_t k = 0; k < w.size(); ++k) {
     if (!std::isfinite(w[k]) || w[k] < 0.0 || (sys.is_discrete() && w[k] > nyquist(sys) * (1 + 4 * kEps))) {
       throw std::invalid_argument("frequency_response: frequency " + std::to_string(k) + " = " + format_double(w[k]) +
@@ -435,7 +452,6 @@ FrequencyResponse frequency_response(const StateSpace& sys, const std::vector<do
                                   (sys.is_discrete() ? format_double(nyquist(sys)) + "] (the Nyquist frequency)" : std::string("inf)")));
     }
   }
-  const FrequencyEvaluator ev(sys);
   FrequencyResponse r;
   r.frequencies = w;
   r.ny = sys.ny();
@@ -448,6 +464,12 @@ FrequencyResponse frequency_response(const StateSpace& sys, const std::vector<do
     r.values.col(static_cast<Eigen::Index>(k)) = G.reshaped();
   }
   return r;
+}
+
+}  // namespace
+
+FrequencyResponse frequency_response(const StateSpace& sys, const std::vector<double>& w) {
+  return response_on(FrequencyEvaluator(sys), sys, w);
 }
 
 std::vector<double> frequency_grid(const StateSpace& sys, int points) {
@@ -554,22 +576,23 @@ std::vector<double> gain_crossings(const StateSpace& sys, double level) {
   Eigen::MatrixXcd G, work;
   std::vector<double> out;
   const auto crossings_at = [&](double level_b) {
+    bool on_pole = false;  // an evaluation met a pole (or overflowed)
     const auto g = [&](double wb) {
-      ev.evaluate(wb, G, work);
-      return std::abs(G(0, 0)) - level_b;
+      if (ev.try_evaluate(wb, G, work)) return std::abs(G(0, 0)) - level_b;
+      on_pole = true;
+      return std::numeric_limits<double>::quiet_NaN();
     };
     for (const double wb : hamiltonian_crossings(im, level_b)) {
       double w = wb;
-      try {
-        // Refine on G itself where |G| - level changes sign around the candidate.
-        const double d = std::max(1e-6 * wb, 1e-300);
-        const double a = std::max(0.0, wb - d), b = wb + d;
-        const double ga = g(a), gb = g(b);
-        if ((ga < 0.0) != (gb < 0.0)) w = bisect(g, a, b, ga);
-        if (std::abs(g(w)) > 1e-6 * level_b) continue;  // not a crossing of G: a hidden or cancelled mode
-      } catch (const std::domain_error&) {
-        continue;  // on a pole
-      }
+      on_pole = false;
+      // Refine on G itself where |G| - level changes sign around the candidate.
+      const double d = std::max(1e-6 * wb, 1e-300);
+      const double a = std::max(0.0, wb - d), b = wb + d;
+      const double ga = g(a), gb = g(b);
+      if (!on_pole && (ga < 0.0) != (gb < 0.0)) w = bisect(g, a, b, ga);
+      const double gw = on_pole ? 0.0 : g(w);
+      if (on_pole) continue;                         // on a pole
+      if (std::abs(gw) > 1e-6 * level_b) continue;  // not a crossing of G: a hidden or cancelled mode
       out.push_back(im.frequency(w));
     }
   };
@@ -603,21 +626,45 @@ StateSpace closed_loop_sensitivity(const StateSpace& L) {
 
 }  // namespace
 
-LoopMargins margins(const StateSpace& loop) {
-  require_siso(loop, "margins");
-  const StateSpace S = closed_loop_sensitivity(loop);
-  LoopMargins r;
-  r.closed_loop_stable = S.nx() == 0 || is_stable(S, eigenvalues(S.A()));
-  const FrequencyEvaluator ev(loop);
-  Eigen::MatrixXcd G, work;
-  const auto L = [&](double w) {
-    ev.evaluate(w, G, work);
-    return G(0, 0);
-  };
+namespace {
 
+/// L at a frequency, empty at a pole (or where it overflows).
+using LoopResponse = std::function<std::optional<cd>(double)>;
+
+/// Whether every eigenvalue of the closed loop S is in the stability region. Eigen's eigenvalues
+/// (no uncertainty) decide when each is inside by more than 1e-6 |A| (1e-6 of the unit circle),
+/// or one outside by as much: far beyond their rounding errors. Otherwise the careful spectrum.
+bool closed_loop_stable(const StateSpace& S) {
+  if (S.nx() == 0) return true;
+  const Eigen::MatrixXd& A = S.A();
+  const Eigen::EigenSolver<Eigen::MatrixXd> es(A, false);
+  if (es.info() == Eigen::Success) {
+    const double tol = S.is_discrete() ? 1e-6 : 1e-6 * A.cwiseAbs().rowwise().sum().maxCoeff();
+    bool inside = true, outside = false;
+    for (const cd& p : es.eigenvalues()) {
+      const double d = S.is_discrete() ? std::abs(p) - 1.0 : p.real();
+      inside = inside && d < -tol;
+      outside = outside || d > tol;
+    }
+    if (inside) return true;
+    if (outside) return false;
+  }
+  return is_stable(S, eigenvalues(A));
+}
+
+/// The margins of a single loop from its response L and L on an ascending grid (grid_l[k] NaN
+/// where grid_w[k] is a pole): gain crossovers from the Hamiltonian; phase crossovers from the
+/// grid, refined wherever the phase turns by more than 20 degrees between neighbours (so that no
+/// pair of crossings hides between two points), each then refined on L itself.
+LoopMargins margins_from(const StateSpace& loop, bool stable, const LoopResponse& L, const std::vector<double>& grid_w,
+                         const std::vector<cd>& grid_l) {
+  LoopMargins r;
+  r.closed_loop_stable = stable;
   for (const double w : gain_crossings(loop, 1.0)) {
     if (!(w > 0.0)) continue;  // |L(0)| = 1: no phase to speak of at a single point
-    const double arg = std::arg(L(w)) * 180.0 / kPi;
+    const std::optional<cd> l = L(w);
+    if (!l) continue;
+    const double arg = std::arg(*l) * 180.0 / kPi;
     double pm = 180.0 + arg;  // in (0, 360]
     if (pm > 180.0) pm -= 360.0;
     const double delay = (pm >= 0.0 ? pm : pm + 360.0) * kPi / 180.0 / w;
@@ -630,49 +677,42 @@ LoopMargins margins(const StateSpace& loop) {
     if (!r.phase_crossovers.empty() && w - r.phase_crossovers.back().frequency <= 1e-9 * w) return;
     r.phase_crossovers.push_back({w, gm, 20.0 * std::log10(gm)});
   };
-  // The loop on a grid of 10 points a decade (and the resonances), refined wherever the phase
-  // turns by more than 20 degrees between neighbours, so that no pair of crossings hides between
-  // two points.
-  const std::vector<double> grid = make_grid(loop, 2, 10.0, 2.0);
   std::vector<double> wk;
   std::vector<cd> lk;
-  try {
-    const cd l0 = L(0.0);
-    if (l0.real() < 0.0) add_phase(0.0, l0);
-  } catch (const std::domain_error&) {
-    // a pole at s = 0 (z = 1)
-  }
-  const auto turn = [](cd a, cd b) { return std::abs(std::arg(b * std::conj(a))); };
-  const double max_turn = 20.0 * kPi / 180.0;
+  wk.reserve(grid_w.size() + 16);
+  lk.reserve(grid_w.size() + 16);
+  if (const std::optional<cd> l0 = L(0.0); l0 && l0->real() < 0.0) add_phase(0.0, *l0);  // empty: a pole at s = 0 (z = 1)
+  // Whether the phase turns by more than 20 degrees from a to b: cos(angle) < cos(20 deg), on
+  // b conj(a) scaled by the sum of its parts' moduli (no overflow, no atan2).
+  const double cos_max_turn = std::cos(20.0 * kPi / 180.0);
+  const auto turns = [&](cd a, cd b) {
+    cd x = mul(b, std::conj(a));
+    const double s1 = abs1(x);
+    if (!(s1 > 0.0) || !std::isfinite(s1)) return std::abs(std::arg(b * std::conj(a))) > 20.0 * kPi / 180.0;
+    x /= s1;
+    return x.real() < 0.0 || x.real() * x.real() < cos_max_turn * cos_max_turn * std::norm(x);
+  };
   const std::function<void(double, cd, double, cd, int)> fill = [&](double wa, cd la, double wb, cd lb, int depth) {
-    if (depth < 12 && turn(la, lb) > max_turn && wb > wa * (1 + 1e-9)) {
+    if (depth < 12 && turns(la, lb) && wb > wa * (1 + 1e-9)) {
       const double wm = std::sqrt(wa * wb);
-      try {
-        const cd lm = L(wm);
-        fill(wa, la, wm, lm, depth + 1);
+      if (const std::optional<cd> lm = L(wm)) {
+        fill(wa, la, wm, *lm, depth + 1);
         wk.push_back(wm);
-        lk.push_back(lm);
-        fill(wm, lm, wb, lb, depth + 1);
-        return;
-      } catch (const std::domain_error&) {
+        lk.push_back(*lm);
+        fill(wm, *lm, wb, lb, depth + 1);
       }
     }
   };
-  for (const double w : grid) {
-    try {
-      const cd l = L(w);
-      if (!wk.empty()) fill(wk.back(), lk.back(), w, l, 0);
-      lk.push_back(l);
-      wk.push_back(w);
-    } catch (const std::domain_error&) {
-    }
+  for (std::size_t k = 0; k < grid_w.size(); ++k) {
+    const cd l = grid_l[k];
+    if (std::isnan(l.real())) continue;
+    if (!wk.empty()) fill(wk.back(), lk.back(), grid_w[k], l, 0);
+    lk.push_back(l);
+    wk.push_back(grid_w[k]);
   }
   const auto im_of = [&](double w) {
-    try {
-      return L(w).imag();
-    } catch (const std::domain_error&) {
-      return std::numeric_limits<double>::quiet_NaN();
-    }
+    const std::optional<cd> l = L(w);
+    return l ? l->imag() : std::numeric_limits<double>::quiet_NaN();
   };
   // A point is on the real axis when Im L is rounding noise beside |L|. Between two points off
   // the axis, a sign change of Im L is a crossing, refined by bisection on L itself. A run of
@@ -689,21 +729,23 @@ LoopMargins margins(const StateSpace& loop) {
           if (std::abs(std::log(std::abs(lk[i]))) < std::abs(std::log(std::abs(lk[best])))) best = i;
         }
         double w = wk[best];
+        cd l = lk[best];
         for (const GainCrossover& g : r.gain_crossovers) {
           if (g.frequency >= wk[k] && g.frequency <= wk[e]) w = g.frequency;
         }
-        add_phase(w, L(w));
+        if (w != wk[best]) {
+          const std::optional<cd> lw = L(w);
+          if (lw) l = *lw;
+        }
+        add_phase(w, l);
       }
       k = e + 1;
       continue;
     }
     if (k + 1 < wk.size() && !on_axis(lk[k + 1]) && (lk[k].imag() < 0.0) != (lk[k + 1].imag() < 0.0)) {
       const double w = bisect(im_of, wk[k], wk[k + 1], lk[k].imag());
-      try {
-        const cd l = L(w);
-        if (l.real() < 0.0 && std::abs(l.imag()) <= 1e-6 * std::abs(l)) add_phase(w, l);
-      } catch (const std::domain_error&) {
-      }
+      const std::optional<cd> l = L(w);
+      if (l && l->real() < 0.0 && std::abs(l->imag()) <= 1e-6 * std::abs(*l)) add_phase(w, *l);
     }
     ++k;
   }
@@ -719,6 +761,76 @@ LoopMargins margins(const StateSpace& loop) {
     if (g.delay_margin && (!r.delay_margin || *g.delay_margin < *r.delay_margin->delay_margin)) r.delay_margin = g;
   }
   return r;
+}
+
+}  // namespace
+
+LoopMargins margins(const StateSpace& loop) {
+  require_siso(loop, "margins");
+  const StateSpace S = closed_loop_sensitivity(loop);
+  const FrequencyEvaluator ev(loop);
+  Eigen::MatrixXcd G, work;
+  const LoopResponse L = [&](double w) -> std::optional<cd> {
+    if (ev.try_evaluate(w, G, work)) return G(0, 0);
+    return std::nullopt;
+  };
+  // 10 points a decade over two decades beyond the poles and zeros, and the resonances.
+  const std::vector<double> grid = make_grid(loop, 2, 10.0, 2.0);
+  std::vector<cd> values;
+  values.reserve(grid.size());
+  for (const double w : grid) values.push_back(L(w).value_or(cd(std::numeric_limits<double>::quiet_NaN(), 0.0)));
+  return margins_from(loop, closed_loop_stable(S), L, grid, values);
+}
+
+BodeDiagram bode(const StateSpace& sys, int points) {
+  BodeDiagram d;
+  const std::vector<double> w = frequency_grid(sys, points);
+  const FrequencyEvaluator ev(sys);
+  d.response = response_on(ev, sys, w);
+  // margins' grid: the Bode grid (at least as dense, over the same poles and zeros) and one more
+  // decade on each side at 10 points a decade, so that it covers margins()'s two decades.
+  std::vector<double> grid;
+  const double a = std::log10(w.front()), b = std::log10(w.back());
+  for (int k = 10; k >= 1; --k) grid.push_back(std::pow(10.0, a - 0.1 * k));
+  const std::size_t first = grid.size();
+  grid.insert(grid.end(), w.begin(), w.end());
+  const bool to_nyquist = sys.is_discrete() && w.back() >= nyquist(sys);
+  if (!to_nyquist) {
+    for (int k = 1; k <= 10; ++k) grid.push_back(std::pow(10.0, b + 0.1 * k));
+  }
+  Eigen::MatrixXcd G, work;
+  const cd nan(std::numeric_limits<double>::quiet_NaN(), 0.0);
+  std::vector<Eigen::MatrixXcd> outside;  // G at the extension points, in grid order
+  for (std::size_t k = 0; k < grid.size(); ++k) {
+    if (k >= first && k < first + w.size()) continue;
+    outside.push_back(ev.try_evaluate(grid[k], G, work) ? G : Eigen::MatrixXcd::Constant(sys.ny(), sys.nu(), nan));
+  }
+  // Channels output-major, as transfer_functions.
+  for (Eigen::Index i = 0; i < sys.ny(); ++i) {
+    for (Eigen::Index j = 0; j < sys.nu(); ++j) {
+      const StateSpace loop = sys.channel(i, j);
+      std::optional<StateSpace> S;
+      try {
+        S.emplace(closed_loop_sensitivity(loop));
+      } catch (const std::domain_error&) {
+        d.margins.emplace_back();  // 1 + D = 0: not a well-posed loop
+        continue;
+      }
+      const LoopResponse L = [&](double x) -> std::optional<cd> {
+        if (ev.try_evaluate(x, G, work)) return G(i, j);
+        return std::nullopt;
+      };
+      std::vector<cd> values;
+      values.reserve(grid.size());
+      std::size_t o = 0;
+      for (std::size_t k = 0; k < grid.size(); ++k) {
+        const bool inside = k >= first && k < first + w.size();
+        values.push_back(inside ? d.response.values(i + sys.ny() * j, static_cast<Eigen::Index>(k - first)) : outside[o++](i, j));
+      }
+      d.margins.emplace_back(margins_from(loop, closed_loop_stable(*S), L, grid, values));
+    }
+  }
+  return d;
 }
 
 std::optional<double> bandwidth(const StateSpace& sys) {
@@ -742,7 +854,7 @@ std::optional<double> bandwidth(const StateSpace& sys) {
 PeakGain sensitivity_peak(const StateSpace& loop, double rtol) {
   require_siso(loop, "sensitivity_peak");
   const StateSpace S = closed_loop_sensitivity(loop);
-  if (S.nx() > 0 && !is_stable(S, eigenvalues(S.A()))) {
+  if (!closed_loop_stable(S)) {
     throw ControlError(ControlFailure::not_stable, "sensitivity_peak: the closed loop is not stable, Ms is infinite");
   }
   return hinf_norm(S, rtol);

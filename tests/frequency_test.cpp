@@ -315,3 +315,68 @@ TEST_CASE("bandwidth and gain crossings at a level", "[frequency]") {
     CHECK(std::abs(ev(w[0])(0, 0)) == Approx(level).epsilon(1e-12));
   }
 }
+
+namespace {
+
+void check_same_margins(const LoopMargins& a, const LoopMargins& b) {
+  CHECK(a.closed_loop_stable == b.closed_loop_stable);
+  REQUIRE(a.gain_crossovers.size() == b.gain_crossovers.size());
+  REQUIRE(a.phase_crossovers.size() == b.phase_crossovers.size());
+  for (std::size_t k = 0; k < a.gain_crossovers.size(); ++k) {
+    CHECK(a.gain_crossovers[k].frequency == Approx(b.gain_crossovers[k].frequency).epsilon(1e-8));
+    CHECK(a.gain_crossovers[k].phase_margin_deg == Approx(b.gain_crossovers[k].phase_margin_deg).epsilon(1e-8).margin(1e-8));
+  }
+  for (std::size_t k = 0; k < a.phase_crossovers.size(); ++k) {
+    CHECK(a.phase_crossovers[k].frequency == Approx(b.phase_crossovers[k].frequency).epsilon(1e-8).margin(1e-12));
+    CHECK(a.phase_crossovers[k].gain_margin_db == Approx(b.phase_crossovers[k].gain_margin_db).epsilon(1e-8).margin(1e-8));
+  }
+}
+
+}  // namespace
+
+TEST_CASE("bode: the response of frequency_response on frequency_grid, and every channel's margins as margins()", "[frequency]") {
+  std::mt19937 rng(2026);
+  std::vector<StateSpace> models{
+      StateSpace(linearize(CartPendulum<>{}, CartPendulum<>::State::Zero(), CartPendulum<>::Input::Zero())),
+      StateSpace(linearize(DcMotor<>{}, DcMotor<>::State::Zero(), DcMotor<>::Input::Zero())),
+      // k / (s (s + 1) (s + 2)) with k = 10: unstable in closed loop, one phase crossover.
+      StateSpace(M({{0, 1, 0}, {0, 0, 1}, {0, -2, -3}}), M({{0}, {0}, {10}}), M({{1, 0, 0}}), M({{0}})),
+      // A resonant loop with several crossings of both kinds, and its zoh model.
+      StateSpace(M({{0, 1, 0, 0}, {-100, -0.2, 0, 0}, {0, 0, 0, 1}, {0, 0, -4, -0.4}}), M({{0}, {150}, {0}, {8}}),
+                 M({{1, 0, -1, 0}}), M({{0.05}})),
+      c2d(second_order(3.0, 0.05), 0.1)};
+  for (int k = 0; k < 6; ++k) {
+    StateSpace r = random_stable(rng, 5, 2, 2);
+    // Some unstable, some with feedthrough: the loop's verdict and crossings differ.
+    models.emplace_back(r.A() + (k % 2) * 0.5 * Eigen::MatrixXd::Identity(5, 5), 3.0 * r.B(), r.C(),
+                        (k % 3) * 0.3 * Eigen::MatrixXd::Ones(2, 2));
+  }
+  for (const StateSpace& s : models) {
+    const BodeDiagram d = bode(s, 200);
+    const std::vector<double> w = frequency_grid(s, 200);
+    const FrequencyResponse r = frequency_response(s, w);
+    REQUIRE(d.response.frequencies == w);
+    CHECK(d.response.values == r.values);
+    REQUIRE(d.margins.size() == static_cast<std::size_t>(s.ny() * s.nu()));
+    std::size_t c = 0;
+    for (Eigen::Index i = 0; i < s.ny(); ++i) {
+      for (Eigen::Index j = 0; j < s.nu(); ++j, ++c) {
+        INFO("model with " << s.nx() << " states, channel " << i << "," << j);
+        REQUIRE(d.margins[c]);
+        check_same_margins(*d.margins[c], margins(s.channel(i, j)));
+        // The verdict is the careful one: the eigenvalues of the closed loop with their uncertainty.
+        const StateSpace L = s.channel(i, j);
+        const double dd = 1.0 + L.D()(0, 0);
+        const StateSpace S(L.A() - L.B() * L.C() / dd, L.B() / dd, -L.C() / dd, Eigen::MatrixXd::Constant(1, 1, 1.0 / dd), L.sample_time());
+        CHECK(d.margins[c]->closed_loop_stable == (stability(S).verdict == Stability::asymptotically_stable));
+      }
+    }
+  }
+  // 1 + D = 0: that loop is not well posed; its margins are empty, the response is there.
+  const StateSpace bad(M({{-1}}), M({{1}}), M({{1}}), M({{-1}}));
+  const BodeDiagram d = bode(bad, 20);
+  REQUIRE(d.margins.size() == 1);
+  CHECK(!d.margins[0]);
+  CHECK(d.response.values.cols() == static_cast<Eigen::Index>(d.response.frequencies.size()));
+  CHECK_THROWS_AS(bode(bad, 1), std::invalid_argument);
+}

@@ -50,9 +50,16 @@ class FrequencyEvaluator {
   /// their size. @throws as operator().
   void evaluate(double w, Eigen::MatrixXcd& out, Eigen::MatrixXcd& work) const;
 
+  /// As evaluate, but false (instead of an exception) at a pole or where G overflows; `out` is
+  /// then unspecified. For searches that step over poles. @throws std::invalid_argument if w is
+  /// not finite.
+  bool try_evaluate(double w, Eigen::MatrixXcd& out, Eigen::MatrixXcd& work) const;
+
   const StateSpace& system() const { return sys_; }
 
  private:
+  enum class Outcome { ok, pole, overflow };
+  Outcome solve_at(std::complex<double> s, Eigen::MatrixXcd& out, Eigen::MatrixXcd& work) const;
   void evaluate_at(std::complex<double> s, Eigen::MatrixXcd& out, Eigen::MatrixXcd& work) const;
 
   StateSpace sys_;
@@ -156,6 +163,20 @@ struct LoopMargins {
 /// @throws std::invalid_argument if L is not single-input single-output; std::domain_error if
 ///         1 + D = 0 (the loop is not well posed) or as gain_crossings.
 LoopMargins margins(const StateSpace& loop);
+
+/// A Bode diagram with the margins of every channel taken as a loop (u = -y): what a Bode plot
+/// with its margins marked needs, computed with one balancing and one Hessenberg reduction for
+/// the response of every channel, which also serves as the margins' phase-crossover grid.
+struct BodeDiagram {
+  FrequencyResponse response;  ///< on frequency_grid(sys, points)
+  /// Per channel, output-major (as transfer_functions): as margins(sys.channel(i, j)), to the
+  /// margins' tolerances; empty where 1 + D = 0 (the loop is not well posed).
+  std::vector<std::optional<LoopMargins>> margins;
+};
+
+/// @throws std::invalid_argument if points < 2; std::domain_error as frequency_response (a grid
+///         point on a pole) or as gain_crossings.
+BodeDiagram bode(const StateSpace& sys, int points = 200);
 
 /// The -3 dB bandwidth of a single channel: the first frequency where |G| falls to |G(0)|/sqrt 2.
 /// Empty if it never does. @throws std::invalid_argument if not single-input single-output;

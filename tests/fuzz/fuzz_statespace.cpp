@@ -2,7 +2,7 @@
 // outputs, any entries (zeros, extreme magnitudes, Inf, NaN), and the control design on them (lqr,
 // dlqr, place, lyap, dlyap), its discretisation (c2d by every method, the analysis of the discrete
 // model, d2c back), the frequency domain (response on the automatic grid, the H-infinity and H2
-// norms, the margins of the first channel) and the exact step response with its characteristics.
+// norms, the margins of the first channel, bode with every channel's margins) and the exact step response with its characteristics.
 // Oracle: finite results, documented exceptions only.
 
 #include <cstddef>
@@ -78,14 +78,20 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   });
   fuzz::documented_errors_only([&] { fuzz::require_finite(plantkit::hinf_norm(plantkit::StateSpace(A, B, C, D)).gain, "hinf"); });
   fuzz::documented_errors_only([&] { fuzz::require_finite(plantkit::h2_norm(plantkit::StateSpace(A, B, C, D)), "h2"); });
-  fuzz::documented_errors_only([&] {
-    const plantkit::LoopMargins mg = plantkit::margins(plantkit::StateSpace(A, B, C, D).channel(0, 0));
+  const auto check_margins = [](const plantkit::LoopMargins& mg) {
     for (const auto& g : mg.gain_crossovers) {
       for (const double v : {g.delay_margin.value_or(0.0), g.phase_margin_deg, g.frequency}) fuzz::require_finite(v, "gain crossover");
     }
     for (const auto& q : mg.phase_crossovers) {
       for (const double v : {q.gain_margin, q.gain_margin_db, q.frequency}) fuzz::require_finite(v, "phase crossover");
     }
+  };
+  fuzz::documented_errors_only([&] { check_margins(plantkit::margins(plantkit::StateSpace(A, B, C, D).channel(0, 0))); });
+  fuzz::documented_errors_only([&] {
+    const plantkit::BodeDiagram d = plantkit::bode(plantkit::StateSpace(A, B, C, D), 20);
+    fuzz::require_finite(d.response.values, "bode response");
+    for (const auto& m : d.margins)
+      if (m) check_margins(*m);
   });
   fuzz::documented_errors_only([&] {
     const plantkit::StateSpace sys(A, B, C, D);
