@@ -842,3 +842,14 @@ TEST_CASE("apps: compare --perturb NAME=DELTA is --dx0 and --du by name", "[apps
   const json dt = run_json("plantkit-dc-motor", {"step", "--t-end", "1", "--dt", "0.25", "--format", "json"});
   CHECK(dt["t"] == json::parse("[0, 0.25, 0.5, 0.75, 1]"));
 }
+
+TEST_CASE("apps: the exercises print each plant's equations of motion as its class states them", "[apps][exercises]") {
+  const json j = run_json("plantkit-exercises", {"--format", "json"});
+  const auto starts_with = [](const json& printed, const auto& stated) {
+    REQUIRE(printed.size() >= stated.size());
+    for (std::size_t k = 0; k < stated.size(); ++k) CHECK(printed[k].get<std::string>() == std::string(stated[k]));
+  };
+  starts_with(j["exercises"][0]["equations"], plantkit::DcMotor<>::equations);
+  starts_with(j["exercises"][1]["equations"], plantkit::CartPendulum<>::equations);
+  starts_with(j["exercises"][2]["equations"], plantkit::Manipulator<>::equations);
+}

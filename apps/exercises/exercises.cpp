@@ -37,6 +37,14 @@ Json exercise_json(const Exercise& e) {
 
 namespace {
 
+/// The plant's equations of motion as implemented (stated once, in its class), then `more`.
+template <class P>
+std::vector<std::string> equation_lines(std::vector<std::string> more = {}) {
+  std::vector<std::string> out(P::equations.begin(), P::equations.end());
+  out.insert(out.end(), more.begin(), more.end());
+  return out;
+}
+
 /// An equilibrium found by trim, with its verdict.
 template <DoublePlant P>
 struct Equilibrium {
@@ -83,9 +91,7 @@ Exercise dc_motor_1_1() {
   Exercise e{"1.1", "DC motor",
              "Model the armature-driven DC motor (input V, outputs theta and omega) in state space "
              "and find its transfer functions theta/V and omega/V.",
-             {"J theta'' = K i - b theta'            (torque K i, viscous friction b)",
-              "L i'      = V - R i - K theta'        (back-emf e = K theta'; the notes' e = L theta' is a slip)",
-              "state x = [theta, omega, i], input u = [V], output y = [theta, omega]"},
+             equation_lines<DcMotor<>>(),
              "",
              Json::object()};
   e.text = linearization_text(plant, model, a, names);
@@ -112,13 +118,7 @@ Exercise cart_pendulum_1_2() {
   Exercise e{"1.2", "Inverted pendulum on a cart",
              "Derive the equations of motion of the pendulum on a cart (input force u, outputs theta "
              "and x) by Newton's and by Lagrange's method.",
-             {"(M + m) x'' + m l cos(theta) theta'' - m l sin(theta) theta'^2 = u",
-              "x'' cos(theta) + l theta'' = g sin(theta)",
-              "solved, with D = M + m sin(theta)^2:",
-              "theta'' = ((M + m) g sin(theta) - u cos(theta) - m l sin(theta) cos(theta) theta'^2) / (l D)",
-              "x''     = (u + m l sin(theta) theta'^2 - m g sin(theta) cos(theta)) / D",
-              "state x = [theta, theta_dot, x, x_dot] (theta = 0 upright), input u = [u], output y = [theta, x]",
-              "Newton (free bodies of cart and mass) and Lagrange (L = T - V) give the same f: tested"},
+             equation_lines<CartPendulum<>>({"Newton (free bodies of cart and mass) and Lagrange (L = T - V) give the same f: tested"}),
              parameters_text<CartPendulum<>>(plant.params()),
              Json::object()};
   e.json["parameters"] = parameters_json<CartPendulum<>>(plant.params());
@@ -151,9 +151,7 @@ Exercise manipulator_1_3() {
   Exercise e{"1.3", "Single-link manipulator with a load",
              "Derive the equation of motion of the link (input joint torque u, output theta) with "
              "Lagrange's method, friction through the dissipation function D = B theta'^2 / 2.",
-             {"(M lc^2 + m l^2) theta'' + (M lc + m l) g cos(theta) + B theta' = u",
-              "theta from the horizontal, > 0 upwards; the link is a point mass M at lc, the load m at l",
-              "state x = [theta, theta_dot], input u = [u], output y = [theta]"},
+             equation_lines<Manipulator<>>(),
              parameters_text<Manipulator<>>(p),
              Json::object()};
   e.text += "inertia M lc^2 + m l^2 = " + format_short(p.inertia()) + " kg m^2, gravity moment (M lc + m l) g = " +

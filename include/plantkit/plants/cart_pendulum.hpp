@@ -69,6 +69,16 @@ class CartPendulum {
       {"theta", "rad", "rod angle from upright"},
       {"x", "m", "cart position"},
   }};
+  /// The equations of motion as f implements them, one line each (printed by the exercises).
+  static constexpr std::array<std::string_view, 6> equations{{
+      "(M + m) x'' + m l cos(theta) theta'' - m l sin(theta) theta'^2 = u",
+      "x'' cos(theta) + l theta'' = g sin(theta)",
+      "solved, with D = M + m sin(theta)^2:",
+      "theta'' = ((M + m) g sin(theta) - u cos(theta) - m l sin(theta) cos(theta) theta'^2) / (l D)",
+      "x''     = (u + m l sin(theta) theta'^2 - m g sin(theta) cos(theta)) / D",
+      "state x = [theta, theta_dot, x, x_dot] (theta = 0 upright), input u = [u], output y = [theta, x]",
+  }};
+
 
   /// @throws std::invalid_argument naming the parameter, if one is non-finite, subnormal or out
   ///         of range, or if a product or quotient the model forms from them overflows.

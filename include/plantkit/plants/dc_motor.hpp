@@ -62,6 +62,13 @@ class DcMotor {
       {"theta", "rad", "shaft angle"},
       {"omega", "rad/s", "shaft angular velocity"},
   }};
+  /// The equations of motion as f implements them, one line each (printed by the exercises).
+  static constexpr std::array<std::string_view, 3> equations{{
+      "J theta'' = K i - b theta'            (torque K i, viscous friction b)",
+      "L i'      = V - R i - K theta'        (back-emf e = K theta'; the notes' e = L theta' is a slip)",
+      "state x = [theta, omega, i], input u = [V], output y = [theta, omega]",
+  }};
+
 
   /// @throws std::invalid_argument naming the parameter, if one is non-finite, subnormal or out
   ///         of range, or if a coefficient of the model (b/J, K/J, K/L, R/L, 1/L) overflows.

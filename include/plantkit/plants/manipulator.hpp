@@ -69,6 +69,13 @@ class Manipulator {
   }};
   static constexpr std::array<SignalInfo, nu> inputs{{{"u", "N m", "joint torque"}}};
   static constexpr std::array<SignalInfo, ny> outputs{{{"theta", "rad", "link angle"}}};
+  /// The equations of motion as f implements them, one line each (printed by the exercises).
+  static constexpr std::array<std::string_view, 3> equations{{
+      "(M lc^2 + m l^2) theta'' + (M lc + m l) g cos(theta) + B theta' = u",
+      "theta from the horizontal, > 0 upwards; the link is a point mass M at lc, the load m at l",
+      "state x = [theta, theta_dot], input u = [u], output y = [theta]",
+  }};
+
 
   /// @throws std::invalid_argument naming the parameter, if one is non-finite, subnormal or out
   ///         of range, if a coefficient of the model (the inertia, its inverse, friction and
