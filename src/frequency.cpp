@@ -39,6 +39,9 @@ void require_siso(const StateSpace& sys, const char* who) {
 
 double nyquist(const StateSpace& sys) { return kPi / sys.sample_time(); }
 
+/// A single channel's response at a frequency [rad/s], empty at a pole (or where it overflows).
+using LoopResponse = std::function<std::optional<cd>(double)>;
+
 /// The point of the frequency w: jw, or exp(jw Ts).
 cd point_of(const StateSpace& sys, double w) {
   return sys.is_discrete() ? std::polar(1.0, w * sys.sample_time()) : cd(0.0, w);
@@ -560,7 +563,12 @@ double h2_norm(const StateSpace& sys) {
 // ---------------------------------------------------------------------------------------------
 // Single loops
 
-std::vector<double> gain_crossings(const StateSpace& sys, double level) {
+namespace {
+
+/// gain_crossings, with each crossing refined on `response` (the channel's response in the
+/// original frequencies, from an evaluator the caller already has) or, when it is null, on an
+/// evaluator of the balanced image.
+std::vector<double> level_crossings(const StateSpace& sys, double level, const LoopResponse* response) {
   require_siso(sys, "gain_crossings");
   if (!(level > 0.0) || !std::isfinite(level)) {
     throw std::invalid_argument("gain_crossings: the level " + format_double(level) + " must be finite and > 0");
@@ -572,13 +580,19 @@ std::vector<double> gain_crossings(const StateSpace& sys, double level) {
     throw std::domain_error("gain_crossings: the level " + format_double(level) +
                             " is outside the range of doubles beside the model's gains (scale " + format_double(im.gain) + ")");
   }
-  const FrequencyEvaluator ev(im.system());
+  std::optional<FrequencyEvaluator> ev;
+  if (!response) ev.emplace(im.system());
   Eigen::MatrixXcd G, work;
   std::vector<double> out;
   const auto crossings_at = [&](double level_b) {
     bool on_pole = false;  // an evaluation met a pole (or overflowed)
     const auto g = [&](double wb) {
-      if (ev.try_evaluate(wb, G, work)) return std::abs(G(0, 0)) - level_b;
+      if (response) {
+        // G_b(j wb) = G(j w) / gain at the original frequency w (exact through Tustin too).
+        if (const std::optional<cd> l = (*response)(im.frequency(wb))) return std::abs(*l) / im.gain - level_b;
+      } else if (ev->try_evaluate(wb, G, work)) {
+        return std::abs(G(0, 0)) - level_b;
+      }
       on_pole = true;
       return std::numeric_limits<double>::quiet_NaN();
     };
@@ -611,6 +625,10 @@ std::vector<double> gain_crossings(const StateSpace& sys, double level) {
   return unique;
 }
 
+}  // namespace
+
+std::vector<double> gain_crossings(const StateSpace& sys, double level) { return level_crossings(sys, level, nullptr); }
+
 namespace {
 
 /// The closed loop u = -y around L = (A, B, C, D), 1 + D != 0.
@@ -627,9 +645,6 @@ StateSpace closed_loop_sensitivity(const StateSpace& L) {
 }  // namespace
 
 namespace {
-
-/// L at a frequency, empty at a pole (or where it overflows).
-using LoopResponse = std::function<std::optional<cd>(double)>;
 
 /// Whether every eigenvalue of the closed loop S is in the stability region. Eigen's eigenvalues
 /// (no uncertainty) decide when each is inside by more than 1e-6 |A| (1e-6 of the unit circle),
@@ -660,7 +675,7 @@ LoopMargins margins_from(const StateSpace& loop, bool stable, const LoopResponse
                          const std::vector<cd>& grid_l) {
   LoopMargins r;
   r.closed_loop_stable = stable;
-  for (const double w : gain_crossings(loop, 1.0)) {
+  for (const double w : level_crossings(loop, 1.0, &L)) {
     if (!(w > 0.0)) continue;  // |L(0)| = 1: no phase to speak of at a single point
     const std::optional<cd> l = L(w);
     if (!l) continue;
