@@ -3,6 +3,7 @@
 #include "common/figures.hpp"
 
 #include <algorithm>
+#include <array>
 #include <cstdio>
 #include <stdexcept>
 
@@ -21,42 +22,27 @@ std::string fixed(double v, int width) {
 
 Json optional_number(const std::optional<double>& v) { return v ? Json(*v) : Json(nullptr); }
 
-}  // namespace
 
-std::string bode_report(const StateSpace& sys, const std::vector<ChannelNames>& channels, const std::vector<double>& w,
-                        const std::string& format, Json head, const std::string& title, const PlotTarget& plot) {
-  const FrequencyResponse r = frequency_response(sys, w);
-  const Eigen::Index nu = sys.nu();
-  std::vector<Eigen::VectorXd> db, deg, mag;
-  for (Eigen::Index i = 0; i < sys.ny(); ++i) {
-    for (Eigen::Index j = 0; j < nu; ++j) {
-      db.push_back(r.magnitude_db(i, j));
-      deg.push_back(r.phase_deg(i, j));
-      mag.push_back(r.channel(i, j).cwiseAbs());
-    }
-  }
-  if (plot) {
-    std::vector<std::optional<LoopMargins>> m;
-    for (Eigen::Index i = 0; i < sys.ny(); ++i) {
-      for (Eigen::Index j = 0; j < nu; ++j) {
-        try {
-          m.push_back(margins(sys.channel(i, j)));
-        } catch (const std::exception&) {
-          m.push_back(std::nullopt);  // the diagram without marks: margin reports why
-        }
-      }
-    }
-    write_plot(bode_figure(title, w, channels, db, deg, m, sys.sample_time()), plot);
-  }
+/// Two real series per channel over w, the same layout for Bode (dB, deg) and Nyquist (Re, Im):
+/// CSV (w, then <out>/<in><suffix> per series and channel), JSON ("frequencies", then per channel
+/// its names, `extra` and the two series under `keys`) or text (at most 20 rows).
+struct SeriesPair {
+  std::array<const char*, 2> csv_suffix, keys;
+  const char* units;  ///< for the text header: "dB, deg"
+  std::vector<Eigen::VectorXd> a, b;
+  std::vector<Json> extra;  ///< per channel, keys before the two series (may be empty)
+};
+
+std::string series_report(const StateSpace& sys, const std::vector<ChannelNames>& channels, const std::vector<double>& w,
+                          const SeriesPair& d, const std::string& format, Json head, const std::string& title) {
+  const auto at = [](const Eigen::VectorXd& v, std::size_t k) { return v[static_cast<Eigen::Index>(k)]; };
   if (format == "csv") {
     std::string out = "w";
-    for (const ChannelNames& c : channels) out += "," + label(c) + "_db," + label(c) + "_deg";
+    for (const ChannelNames& c : channels) out += "," + label(c) + d.csv_suffix[0] + "," + label(c) + d.csv_suffix[1];
     out += "\n";
     for (std::size_t k = 0; k < w.size(); ++k) {
       out += format_double(w[k]);
-      for (std::size_t c = 0; c < channels.size(); ++c) {
-        out += "," + format_double(db[c][static_cast<Eigen::Index>(k)]) + "," + format_double(deg[c][static_cast<Eigen::Index>(k)]);
-      }
+      for (std::size_t c = 0; c < channels.size(); ++c) out += "," + format_double(at(d.a[c], k)) + "," + format_double(at(d.b[c], k));
       out += "\n";
     }
     return out;
@@ -66,63 +52,11 @@ std::string bode_report(const StateSpace& sys, const std::vector<ChannelNames>& 
     head["frequencies"] = w;
     Json chans = Json::array();
     for (std::size_t c = 0; c < channels.size(); ++c) {
-      chans.push_back(Json{{"output", channels[c].output},
-                           {"input", channels[c].input},
-                           {"magnitude", json_vector(mag[c])},
-                           {"magnitude_db", json_vector(db[c])},
-                           {"phase_deg", json_vector(deg[c])}});
-    }
-    head["channels"] = chans;
-    require_finite(head);
-    return head.dump(2) + "\n";
-  }
-  std::string out = title + "\n";
-  out += "  w [rad/s]   ";
-  for (const ChannelNames& c : channels) {
-    std::string h = label(c) + " [dB, deg]";
-    h.resize(std::max<std::size_t>(h.size() + 2, 26), ' ');
-    out += h;
-  }
-  out += "\n";
-  const std::size_t rows = 20, step = std::max<std::size_t>(1, (w.size() + rows - 1) / rows);
-  for (std::size_t k = 0; k < w.size(); k += step) {
-    out += fixed(w[k], 11) + "  ";
-    for (std::size_t c = 0; c < channels.size(); ++c) {
-      out += fixed(db[c][static_cast<Eigen::Index>(k)], 11) + " " + fixed(deg[c][static_cast<Eigen::Index>(k)], 11) + "   ";
-    }
-    out += "\n";
-  }
-  out += "(" + std::to_string(w.size()) + " frequencies; every one with --format csv or json)\n";
-  return out;
-}
-
-std::string nyquist_report(const StateSpace& sys, const std::vector<ChannelNames>& channels, const std::vector<double>& w,
-                           const std::string& format, Json head, const std::string& title, const PlotTarget& plot) {
-  const FrequencyResponse r = frequency_response(sys, w);
-  std::vector<Eigen::VectorXcd> g;
-  for (Eigen::Index i = 0; i < sys.ny(); ++i)
-    for (Eigen::Index j = 0; j < sys.nu(); ++j) g.push_back(r.channel(i, j));
-  if (plot) write_plot(nyquist_figure(title, channels, g), plot);
-  if (format == "csv") {
-    std::string out = "w";
-    for (const ChannelNames& c : channels) out += "," + label(c) + "_re," + label(c) + "_im";
-    out += "\n";
-    for (std::size_t k = 0; k < w.size(); ++k) {
-      out += format_double(w[k]);
-      for (const auto& v : g) out += "," + format_double(v[static_cast<Eigen::Index>(k)].real()) + "," + format_double(v[static_cast<Eigen::Index>(k)].imag());
-      out += "\n";
-    }
-    return out;
-  }
-  if (format == "json") {
-    head["sample_time"] = sys.sample_time();
-    head["frequencies"] = w;
-    Json chans = Json::array();
-    for (std::size_t c = 0; c < channels.size(); ++c) {
-      chans.push_back(Json{{"output", channels[c].output},
-                           {"input", channels[c].input},
-                           {"re", json_vector(g[c].real())},
-                           {"im", json_vector(g[c].imag())}});
+      Json ch{{"output", channels[c].output}, {"input", channels[c].input}};
+      if (c < d.extra.size()) ch.update(d.extra[c]);
+      ch[d.keys[0]] = json_vector(d.a[c]);
+      ch[d.keys[1]] = json_vector(d.b[c]);
+      chans.push_back(ch);
     }
     head["channels"] = chans;
     require_finite(head);
@@ -130,7 +64,7 @@ std::string nyquist_report(const StateSpace& sys, const std::vector<ChannelNames
   }
   std::string out = title + "\n  w [rad/s]   ";
   for (const ChannelNames& c : channels) {
-    std::string h = label(c) + " [Re, Im]";
+    std::string h = label(c) + " [" + d.units + "]";
     h.resize(std::max<std::size_t>(h.size() + 2, 26), ' ');
     out += h;
   }
@@ -138,11 +72,56 @@ std::string nyquist_report(const StateSpace& sys, const std::vector<ChannelNames
   const std::size_t step = std::max<std::size_t>(1, (w.size() + 19) / 20);
   for (std::size_t k = 0; k < w.size(); k += step) {
     out += fixed(w[k], 11) + "  ";
-    for (const auto& v : g) out += fixed(v[static_cast<Eigen::Index>(k)].real(), 11) + " " + fixed(v[static_cast<Eigen::Index>(k)].imag(), 11) + "   ";
+    for (std::size_t c = 0; c < channels.size(); ++c) out += fixed(at(d.a[c], k), 11) + " " + fixed(at(d.b[c], k), 11) + "   ";
     out += "\n";
   }
   out += "(" + std::to_string(w.size()) + " frequencies; every one with --format csv or json)\n";
   return out;
+}
+
+}  // namespace
+
+std::string bode_report(const StateSpace& sys, const std::vector<ChannelNames>& channels, const std::vector<double>& w,
+                        const std::string& format, Json head, const std::string& title, const PlotTarget& plot) {
+  const FrequencyResponse r = frequency_response(sys, w);
+  SeriesPair d{{"_db", "_deg"}, {"magnitude_db", "phase_deg"}, "dB, deg", {}, {}, {}};
+  for (Eigen::Index i = 0; i < sys.ny(); ++i) {
+    for (Eigen::Index j = 0; j < sys.nu(); ++j) {
+      d.a.push_back(r.magnitude_db(i, j));
+      d.b.push_back(r.phase_deg(i, j));
+      d.extra.push_back(Json{{"magnitude", json_vector(r.channel(i, j).cwiseAbs())}});
+    }
+  }
+  if (plot) {
+    std::vector<std::optional<LoopMargins>> m;
+    for (Eigen::Index i = 0; i < sys.ny(); ++i) {
+      for (Eigen::Index j = 0; j < sys.nu(); ++j) {
+        try {
+          m.push_back(margins(sys.channel(i, j)));
+        } catch (const std::exception&) {
+          m.push_back(std::nullopt);  // the diagram without marks: margin reports why
+        }
+      }
+    }
+    write_plot(bode_figure(title, w, channels, d.a, d.b, m, sys.sample_time()), plot);
+  }
+  return series_report(sys, channels, w, d, format, std::move(head), title);
+}
+
+std::string nyquist_report(const StateSpace& sys, const std::vector<ChannelNames>& channels, const std::vector<double>& w,
+                           const std::string& format, Json head, const std::string& title, const PlotTarget& plot) {
+  const FrequencyResponse r = frequency_response(sys, w);
+  SeriesPair d{{"_re", "_im"}, {"re", "im"}, "Re, Im", {}, {}, {}};
+  std::vector<Eigen::VectorXcd> g;
+  for (Eigen::Index i = 0; i < sys.ny(); ++i) {
+    for (Eigen::Index j = 0; j < sys.nu(); ++j) {
+      g.push_back(r.channel(i, j));
+      d.a.push_back(g.back().real());
+      d.b.push_back(g.back().imag());
+    }
+  }
+  if (plot) write_plot(nyquist_figure(title, channels, g), plot);
+  return series_report(sys, channels, w, d, format, std::move(head), title);
 }
 
 std::string margin_report(const StateSpace& sys, const std::vector<ChannelNames>& channels, const std::string& format,

@@ -1,6 +1,6 @@
 #pragma once
 // The per-plant program, `plantkit-<plant> <subcommand> ...`: the same subcommands for every
-// plant, one file each in common/commands/.
+// plant, one file each in common/commands/ (step and impulse share one, as do bode and nyquist).
 
 #include <memory>
 #include <string>
@@ -12,7 +12,6 @@
 #include "common/commands/linearize.hpp"
 #include "common/commands/lqr.hpp"
 #include "common/commands/margin.hpp"
-#include "common/commands/nyquist.hpp"
 #include "common/commands/place.hpp"
 #include "common/commands/pzmap.hpp"
 #include "common/commands/roa.hpp"
@@ -33,8 +32,8 @@ int plant_main(int argc, char** argv, const PlantAppSpec& spec) {
   commands.push_back(std::make_unique<PlaceCommand<P>>(app, spec));
   commands.push_back(std::make_unique<SimulateCommand<P>>(app, spec));
   commands.push_back(std::make_unique<DiscretizeCommand<P>>(app, spec));
-  commands.push_back(std::make_unique<BodeCommand<P>>(app, spec));
-  commands.push_back(std::make_unique<NyquistCommand<P>>(app, spec));
+  commands.push_back(std::make_unique<FrequencyCommand<P>>(app, spec, false));
+  commands.push_back(std::make_unique<FrequencyCommand<P>>(app, spec, true));
   commands.push_back(std::make_unique<MarginCommand<P>>(app, spec));
   commands.push_back(std::make_unique<TimeResponseCommand<P>>(app, spec, false));
   commands.push_back(std::make_unique<TimeResponseCommand<P>>(app, spec, true));

@@ -1,5 +1,6 @@
 #pragma once
-// `plantkit-<plant> bode`: the Bode diagram of every channel of the linearisation (or its zoh model).
+// `plantkit-<plant> bode` and `nyquist`: the Bode or Nyquist data of every channel of the
+// linearisation (or its zoh model), on the automatic grid or the frequencies given.
 
 #include "common/frequency_report.hpp"
 #include "common/model_setup.hpp"
@@ -7,10 +8,14 @@
 namespace plantkit::apps {
 
 template <ParametrizedPlant P>
-class BodeCommand final : public ModelCommand<P> {
+class FrequencyCommand final : public ModelCommand<P> {
  public:
-  BodeCommand(CLI::App& app, const PlantAppSpec& spec)
-      : ModelCommand<P>(app, spec, "bode", "frequency response of every channel of the linearisation: magnitude [dB], phase [deg]", {{"text", "json", "csv"}, true, true}) {
+  FrequencyCommand(CLI::App& app, const PlantAppSpec& spec, bool nyquist)
+      : ModelCommand<P>(app, spec, nyquist ? "nyquist" : "bode",
+                        nyquist ? "Nyquist data (Re, Im) of every channel of the linearisation"
+                                : "frequency response of every channel of the linearisation: magnitude [dB], phase [deg]",
+                        {{"text", "json", "csv"}, true, true}),
+        nyquist_(nyquist) {
     add_frequency_grid_options(*this->cmd_, grid_);
   }
 
@@ -21,11 +26,13 @@ class BodeCommand final : public ModelCommand<P> {
   }
   std::string report(const ModelSetup<P>& ms) override {
     const StateSpace sys = this->analysed(ms, ts_);
-    return bode_report(sys, channel_names<P>(), frequency_grid(sys, grid_), this->format_, this->head(ms),
-                       this->title(ms, "frequency response", ts_), this->plot_);
+    const auto render = nyquist_ ? nyquist_report : bode_report;
+    return render(sys, channel_names<P>(), frequency_grid(sys, grid_), this->format_, this->head(ms),
+                  this->title(ms, nyquist_ ? "Nyquist data" : "frequency response", ts_), this->plot_);
   }
 
  private:
+  bool nyquist_;
   FrequencyGridArgs grid_;
   double ts_ = 0.0;
 };
