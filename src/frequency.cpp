@@ -298,6 +298,9 @@ FrequencyEvaluator::FrequencyEvaluator(const StateSpace& sys) : sys_(sys) {
   B_ = (Q.transpose() * Bb).cast<cd>();
   C_ = (Cb * Q).cast<cd>();
   norm_ = H_.cwiseAbs().rowwise().sum().maxCoeff();
+  start_.resize(n, n + sys.nu());
+  start_.leftCols(n) = (-H_).cast<cd>();
+  start_.rightCols(sys.nu()) = B_;
 }
 
 namespace {
@@ -331,12 +334,8 @@ FrequencyEvaluator::Outcome FrequencyEvaluator::solve_at(cd s, Eigen::MatrixXcd&
   // rows (H is upper Hessenberg: one entry below the diagonal in each column), then U X = B.
   work.resize(n, n + m);
   cd* W = work.data();
-  const double* h = H_.data();
-  for (Eigen::Index j = 0; j < n; ++j) {
-    for (Eigen::Index i = 0; i < n; ++i) W[i + j * n] = cd(-h[i + j * n], 0.0);
-    W[j + j * n] += sb;
-  }
-  std::copy(B_.data(), B_.data() + n * m, W + n * n);
+  std::copy(start_.data(), start_.data() + n * (n + m), W);  // [-H | B]
+  for (Eigen::Index j = 0; j < n; ++j) W[j + j * n] += sb;
   // A pivot below this (in the 1-norm of its parts, within sqrt 2 of its modulus) is a pole.
   const double tiny = 4.0 * kEps * (norm_ + abs1(sb));
   const Eigen::Index cols = n + m;

@@ -65,6 +65,7 @@ class FrequencyEvaluator {
   StateSpace sys_;
   Eigen::MatrixXd H_;           // Hessenberg form of the balanced A
   Eigen::MatrixXcd B_, C_, D_;  // Q' B_b, C_b Q and D_b, with the input and output scales folded in
+  Eigen::MatrixXcd start_;      // [-H | B_]: each solve starts from a copy
   double frequency_scale_ = 1.0;  // 2^e: s_b = s / 2^e (1 for a discrete model)
   double norm_ = 0.0;             // of H, for the singularity test
 };
