@@ -651,6 +651,7 @@ namespace {
 bool closed_loop_stable(const StateSpace& S) {
   if (S.nx() == 0) return true;
   const Eigen::MatrixXd& A = S.A();
+  if (!A.allFinite()) return is_stable(S, eigenvalues(A));  // refused there, naming the entry
   const Eigen::EigenSolver<Eigen::MatrixXd> es(A, false);
   if (es.info() == Eigen::Success) {
     const double tol = S.is_discrete() ? 1e-6 : 1e-6 * A.cwiseAbs().rowwise().sum().maxCoeff();

@@ -380,3 +380,26 @@ TEST_CASE("bode: the response of frequency_response on frequency_grid, and every
   CHECK(d.response.values.cols() == static_cast<Eigen::Index>(d.response.frequencies.size()));
   CHECK_THROWS_AS(bode(bad, 1), std::invalid_argument);
 }
+
+TEST_CASE("bode: the margins do not change with the state basis, the units of u and y, or the time unit", "[frequency][units]") {
+  // The resonant loop with several crossings, in another state basis and with u = 1e4 u',
+  // y = 1e4 y' (the same loop G' = G), and then with time in milliseconds (A and B per ms are
+  // 1e-3 times those per s, and every frequency is 1000 times smaller).
+  const StateSpace s(M({{0, 1, 0, 0}, {-100, -0.2, 0, 0}, {0, 0, 0, 1}, {0, 0, -4, -0.4}}), M({{0}, {150}, {0}, {8}}),
+                     M({{1, 0, -1, 0}}), M({{0.05}}));
+  const Eigen::MatrixXd T = M({{1, 2, 0, 0}, {0, 1, 0, 3}, {1e-3, 0, 1, 0}, {0, 0, 0, 5}});
+  const StateSpace t = transform(s, T, Eigen::VectorXd::Constant(1, 1e4), Eigen::VectorXd::Constant(1, 1e4));
+  const double k = 1e-3;  // [s per ms]: A and B per ms are k times A and B per s
+  const StateSpace ms(k * t.A(), k * t.B(), t.C(), t.D());
+  const BodeDiagram a = bode(s, 200), b = bode(t, 200), c = bode(ms, 200);
+  REQUIRE(a.margins[0]);
+  REQUIRE(b.margins[0]);
+  REQUIRE(c.margins[0]);
+  check_same_margins(*a.margins[0], *b.margins[0]);
+  LoopMargins scaled = *c.margins[0];
+  for (auto& g : scaled.gain_crossovers) g.frequency /= k;
+  for (auto& p : scaled.phase_crossovers) p.frequency /= k;
+  check_same_margins(*a.margins[0], scaled);
+  CHECK(a.margins[0]->gain_crossovers.size() >= 2);
+  CHECK(a.margins[0]->phase_crossovers.size() >= 1);
+}

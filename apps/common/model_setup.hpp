@@ -218,9 +218,8 @@ struct FrequencyGridArgs {
 void add_frequency_grid_options(CLI::App& cmd, FrequencyGridArgs& a);
 /// Checks the typed frequencies (before the model exists). @throws UsageError naming a bad one.
 void check_frequency_grid(const FrequencyGridArgs& a);
-/// The frequencies for `sys` (for a discrete model, --w-max at most pi / Ts).
+/// The frequencies for `sys` (a discrete model's above pi / Ts are refused by frequency_response).
 std::vector<double> frequency_grid(const StateSpace& sys, const FrequencyGridArgs& a);
-
 
 /// One subcommand of a program: its options, bound to the object's members (so the object must
 /// not move: programs hold commands by unique_ptr), and what it prints when it was chosen.
