@@ -688,7 +688,8 @@ LoopMargins margins_from(const StateSpace& loop, bool stable, const LoopResponse
 
   const auto add_phase = [&](double w, cd l) {
     const double gm = 1.0 / std::abs(l);
-    if (!std::isfinite(gm)) return;
+    // |L| = 0 or beyond the doubles (hypot overflows): no margin to report.
+    if (!std::isfinite(gm) || !(gm > 0.0) || !std::isfinite(std::log10(gm))) return;
     if (!r.phase_crossovers.empty() && w - r.phase_crossovers.back().frequency <= 1e-9 * w) return;
     r.phase_crossovers.push_back({w, gm, 20.0 * std::log10(gm)});
   };
