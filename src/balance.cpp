@@ -20,8 +20,9 @@ bool balance_states(MatrixXd& A, MatrixXd& B, MatrixXd& C, Eigen::VectorXd& tx, 
   for (Index i = 0; i < n; ++i) {
     const double aii = A(i, i);
     A(i, i) = 0.0;
-    double c = with_c ? std::hypot(A.col(i).stableNorm(), C.col(i).stableNorm()) : A.col(i).stableNorm();
-    double r = with_b ? std::hypot(A.row(i).stableNorm(), B.row(i).stableNorm()) : A.row(i).stableNorm();
+    using detail::scaled_norm;
+    double c = with_c ? std::hypot(scaled_norm(A.col(i)), scaled_norm(C.col(i))) : scaled_norm(A.col(i));
+    double r = with_b ? std::hypot(scaled_norm(A.row(i)), scaled_norm(B.row(i))) : scaled_norm(A.row(i));
     A(i, i) = aii;
     if (!std::isfinite(c) || !std::isfinite(r) || (c == 0.0 && r == 0.0)) continue;
     int k = 0;  // the factor d_i = 2^k

@@ -4,6 +4,7 @@
 #include <cmath>
 #include <functional>
 #include <limits>
+#include <memory>
 #include <numbers>
 #include <stdexcept>
 #include <string>
@@ -65,6 +66,24 @@ void require_stable(const StateSpace& sys, const char* who) {
   throw ControlError(ControlFailure::not_stable,
                      std::string(who) + ": the model is not stable (pole " + format_complex(*worst) +
                          (sys.is_discrete() ? ", |z| >= 1)" : ", Re >= 0)"));
+}
+
+/// Calls f on each eigenvalue of M from Eigen's real Schur form (no eigenvectors and no
+/// uncertainty: for placing and screening only), with no heap allocation up to 16 x 16. False if
+/// the QR iteration did not converge.
+template <class F>
+bool for_each_eigenvalue(const Eigen::MatrixXd& M, F&& f) {
+  constexpr int kSmall = 16;
+  const auto run = [&](const auto& es) {
+    if (es.info() != Eigen::Success) return false;
+    for (const cd& l : es.eigenvalues()) f(l);
+    return true;
+  };
+  if (M.rows() <= kSmall) {
+    using Small = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, 0, kSmall, kSmall>;
+    return run(Eigen::EigenSolver<Small>(Small(M), false));
+  }
+  return run(Eigen::EigenSolver<Eigen::MatrixXd>(M, false));
 }
 
 /// A continuous model whose response at w_b is the given model's at frequency(w_b): the model
@@ -131,11 +150,11 @@ std::vector<double> hamiltonian_crossings(const ContinuousImage& im, double gamm
   if (!H.allFinite()) return {};
   detail::lapack_balance(H);  // a similarity by powers of 2: the same eigenvalues
   const double floor = 1e3 * kEps * H.cwiseAbs().rowwise().sum().maxCoeff();
-  Eigen::EigenSolver<Eigen::MatrixXd> es(H, false);
-  if (es.info() != Eigen::Success) throw std::runtime_error("the Hamiltonian eigenvalue problem did not converge");
   std::vector<double> w;
-  for (const cd& l : es.eigenvalues()) {
-    if (l.imag() >= 0.0 && std::abs(l.real()) <= 1e-7 * std::abs(l) + floor) w.push_back(l.imag());
+  if (!for_each_eigenvalue(H, [&](cd l) {
+        if (l.imag() >= 0.0 && std::abs(l.real()) <= 1e-7 * std::abs(l) + floor) w.push_back(l.imag());
+      })) {
+    throw std::runtime_error("the Hamiltonian eigenvalue problem did not converge");
   }
   std::sort(w.begin(), w.end());
   return w;
@@ -189,9 +208,7 @@ std::vector<Feature> features(const StateSpace& sys) {
     const double scale = sys.is_discrete() ? 1.0 : std::ldexp(1.0, bs.scaling.frequency_exponent);
     const auto add = [&](const Eigen::MatrixXd& M) {
       if (!M.allFinite()) return;
-      Eigen::EigenSolver<Eigen::MatrixXd> es(M, false);
-      if (es.info() != Eigen::Success) return;
-      for (const cd& l : es.eigenvalues()) roots.push_back(sys.is_discrete() ? l : l * scale);
+      for_each_eigenvalue(M, [&](cd l) { roots.push_back(sys.is_discrete() ? l : l * scale); });
     };
     add(A);
     const double normA = A.cwiseAbs().rowwise().sum().maxCoeff();
@@ -307,13 +324,19 @@ namespace {
 
 // Complex products and reciprocals written out: std::complex's operators guard against NaN and
 // infinities through library calls (__muldc3, __divdc3) that cost more than the arithmetic here,
-// where every operand is finite. The reciprocal is Smith's, which neither overflows nor
-// underflows where the result is representable.
+// where every operand is finite. The reciprocal is conj(a) / |a|^2 (one division) where |a|^2 is
+// a normal double, else Smith's, which neither overflows nor underflows where the result is
+// representable.
 inline cd mul(cd a, cd b) {
   return {a.real() * b.real() - a.imag() * b.imag(), a.real() * b.imag() + a.imag() * b.real()};
 }
 inline cd recip(cd a) {
   const double ar = a.real(), ai = a.imag();
+  const double n2 = ar * ar + ai * ai;
+  if (n2 >= 0x1p-1000 && n2 <= 0x1p+1000) {
+    const double inv = 1.0 / n2;
+    return {ar * inv, -ai * inv};
+  }
   if (std::abs(ar) >= std::abs(ai)) {
     const double r = ai / ar, d = ar + ai * r;
     return {1.0 / d, -r / d};
@@ -323,6 +346,49 @@ inline cd recip(cd a) {
 }
 inline double abs1(cd a) { return std::abs(a.real()) + std::abs(a.imag()); }
 
+enum class Solve { ok, pole, overflow };
+
+/// out += C X where (sb I - H) X = B, from W = [-H | B] (n x (n + m), column-major, overwritten)
+/// and `inv` (n entries of scratch): elimination with partial pivoting between neighbouring rows
+/// (H is upper Hessenberg: one entry below the diagonal in each column), the reciprocal of each
+/// pivot kept for the back substitution. N > 0 and M > 0 are n and m known at compile time (the
+/// loops unrolled for the small models this library is about), 0 any.
+template <int N, int M>
+Solve solve_hessenberg(Eigen::Index n_runtime, Eigen::Index m_runtime, Eigen::Index p, cd sb, double norm, const cd* C,
+                       cd* W, cd* inv, cd* o) {
+  const Eigen::Index n = N > 0 ? N : n_runtime, m = M > 0 ? M : m_runtime;
+  for (Eigen::Index j = 0; j < n; ++j) W[j + j * n] += sb;
+  // A pivot below this (in the 1-norm of its parts, within sqrt 2 of its modulus) is a pole.
+  const double tiny = 4.0 * kEps * (norm + abs1(sb));
+  const Eigen::Index cols = n + m;
+  for (Eigen::Index k = 0; k + 1 < n; ++k) {
+    if (abs1(W[k + 1 + k * n]) > abs1(W[k + k * n])) {
+      for (Eigen::Index j = k; j < cols; ++j) std::swap(W[k + j * n], W[k + 1 + j * n]);
+    }
+    if (!(abs1(W[k + k * n]) > tiny)) return Solve::pole;
+    inv[k] = recip(W[k + k * n]);
+    const cd l = mul(W[k + 1 + k * n], inv[k]);
+    for (Eigen::Index j = k + 1; j < cols; ++j) W[k + 1 + j * n] -= mul(l, W[k + j * n]);
+  }
+  if (!(abs1(W[n - 1 + (n - 1) * n]) > tiny)) return Solve::pole;
+  inv[n - 1] = recip(W[n - 1 + (n - 1) * n]);
+  for (Eigen::Index q = 0; q < m; ++q) {
+    cd* x = W + (n + q) * n;
+    for (Eigen::Index i = n - 1; i >= 0; --i) {
+      cd acc = x[i];
+      for (Eigen::Index j = i + 1; j < n; ++j) acc -= mul(W[i + j * n], x[j]);
+      x[i] = mul(acc, inv[i]);
+    }
+    for (Eigen::Index j = 0; j < n; ++j) {
+      for (Eigen::Index i = 0; i < p; ++i) o[i + q * p] += mul(C[i + j * p], x[j]);
+    }
+  }
+  for (Eigen::Index i = 0; i < p * m; ++i) {
+    if (!std::isfinite(o[i].real()) || !std::isfinite(o[i].imag())) return Solve::overflow;
+  }
+  return Solve::ok;
+}
+
 }  // namespace
 
 FrequencyEvaluator::Outcome FrequencyEvaluator::solve_at(cd s, Eigen::MatrixXcd& out, Eigen::MatrixXcd& work) const {
@@ -330,44 +396,170 @@ FrequencyEvaluator::Outcome FrequencyEvaluator::solve_at(cd s, Eigen::MatrixXcd&
   out = D_;
   if (n == 0) return Outcome::ok;
   const cd sb = s / frequency_scale_;
-  // [sI - H | B] reduced to [U | X] by elimination with partial pivoting between neighbouring
-  // rows (H is upper Hessenberg: one entry below the diagonal in each column), then U X = B.
-  work.resize(n, n + m);
+  // `work` is [sI - H | B] and, in its last column, the reciprocals of the pivots.
+  work.resize(n, n + m + 1);
   cd* W = work.data();
   std::copy(start_.data(), start_.data() + n * (n + m), W);  // [-H | B]
-  for (Eigen::Index j = 0; j < n; ++j) W[j + j * n] += sb;
-  // A pivot below this (in the 1-norm of its parts, within sqrt 2 of its modulus) is a pole.
-  const double tiny = 4.0 * kEps * (norm_ + abs1(sb));
-  const Eigen::Index cols = n + m;
-  for (Eigen::Index k = 0; k + 1 < n; ++k) {
-    if (abs1(W[k + 1 + k * n]) > abs1(W[k + k * n])) {
-      for (Eigen::Index j = k; j < cols; ++j) std::swap(W[k + j * n], W[k + 1 + j * n]);
-    }
-    if (!(abs1(W[k + k * n]) > tiny)) return Outcome::pole;
-    const cd l = mul(W[k + 1 + k * n], recip(W[k + k * n]));
-    for (Eigen::Index j = k + 1; j < cols; ++j) W[k + 1 + j * n] -= mul(l, W[k + j * n]);
-  }
-  if (!(abs1(W[n - 1 + (n - 1) * n]) > tiny)) return Outcome::pole;
-  for (Eigen::Index c = n; c < cols; ++c) {
-    cd* x = W + c * n;
-    for (Eigen::Index i = n - 1; i >= 0; --i) {
-      cd acc = x[i];
-      for (Eigen::Index j = i + 1; j < n; ++j) acc -= mul(W[i + j * n], x[j]);
-      x[i] = mul(acc, recip(W[i + i * n]));
-    }
-  }
-  const cd* c = C_.data();
+  cd* inv = W + (n + m) * n;
+  const cd* C = C_.data();
   cd* o = out.data();
-  for (Eigen::Index q = 0; q < m; ++q) {
-    const cd* x = W + (n + q) * n;
-    for (Eigen::Index j = 0; j < n; ++j) {
-      for (Eigen::Index i = 0; i < p; ++i) o[i + q * p] += mul(c[i + j * p], x[j]);
+  Solve r;
+  switch (m == 1 ? n : 0) {  // one input: the common case, unrolled
+    case 1: r = solve_hessenberg<1, 1>(n, m, p, sb, norm_, C, W, inv, o); break;
+    case 2: r = solve_hessenberg<2, 1>(n, m, p, sb, norm_, C, W, inv, o); break;
+    case 3: r = solve_hessenberg<3, 1>(n, m, p, sb, norm_, C, W, inv, o); break;
+    case 4: r = solve_hessenberg<4, 1>(n, m, p, sb, norm_, C, W, inv, o); break;
+    case 5: r = solve_hessenberg<5, 1>(n, m, p, sb, norm_, C, W, inv, o); break;
+    case 6: r = solve_hessenberg<6, 1>(n, m, p, sb, norm_, C, W, inv, o); break;
+    default: r = solve_hessenberg<0, 0>(n, m, p, sb, norm_, C, W, inv, o); break;
+  }
+  switch (r) {
+    case Solve::ok: return Outcome::ok;
+    case Solve::pole: return Outcome::pole;
+    case Solve::overflow: break;
+  }
+  return Outcome::overflow;
+}
+
+namespace {
+
+/// solve_hessenberg<N, 1> on L points at once, lane by lane the same operations in the same order
+/// (so the same numbers), written so that the compiler keeps the lanes side by side in vector
+/// registers. W0 = [-H | b] (N x (N + 1), real), C (p x N, real), sr/si the points s_b. A lane
+/// that meets a pole or a reciprocal outside the fast range, or whose G is not finite, is marked
+/// in `redo` for the caller to solve alone.
+template <int N, int L>
+void solve_lanes(const double* W0, const double* C, Eigen::Index p, const double* sr, const double* si, double norm,
+                 const cd* D, cd* out, bool* redo) {
+  using V = Eigen::Array<double, L, 1>;  // one value per lane, in SIMD registers
+  using Mask = Eigen::Array<bool, L, 1>;
+  constexpr int cols = N + 1;
+  V Wr[N * cols], Wi[N * cols], ir[N], ii[N];
+  for (int e = 0; e < N * cols; ++e) Wr[e].setConstant(W0[e]), Wi[e].setZero();
+  const V s_r = Eigen::Map<const V>(sr), s_i = Eigen::Map<const V>(si);
+  const V tiny = 4.0 * kEps * (norm + (s_r.abs() + s_i.abs()));
+  for (int j = 0; j < N; ++j) Wr[j + j * N] += s_r, Wi[j + j * N] += s_i;
+  Mask bad = Mask::Constant(false);
+  const auto pivot = [&](int k) {
+    const V& pr = Wr[k + k * N];
+    const V& pi = Wi[k + k * N];
+    const V n2 = pr * pr + pi * pi;
+    bad = bad || !(pr.abs() + pi.abs() > tiny) || !(n2 >= 0x1p-1000 && n2 <= 0x1p+1000);
+    const V inv = 1.0 / n2;
+    ir[k] = pr * inv, ii[k] = -pi * inv;
+  };
+  for (int k = 0; k + 1 < N; ++k) {
+    const int a = k + k * N;
+    const Mask swap = Wr[a + 1].abs() + Wi[a + 1].abs() > Wr[a].abs() + Wi[a].abs();
+    for (int j = k; j < cols; ++j) {
+      const int u = k + j * N;
+      const V ur = Wr[u], ui = Wi[u];
+      Wr[u] = swap.select(Wr[u + 1], ur), Wi[u] = swap.select(Wi[u + 1], ui);
+      Wr[u + 1] = swap.select(ur, Wr[u + 1]), Wi[u + 1] = swap.select(ui, Wi[u + 1]);
+    }
+    pivot(k);
+    const V mr = Wr[a + 1] * ir[k] - Wi[a + 1] * ii[k], mi = Wr[a + 1] * ii[k] + Wi[a + 1] * ir[k];
+    for (int j = k + 1; j < cols; ++j) {
+      const int u = k + j * N;
+      Wr[u + 1] -= mr * Wr[u] - mi * Wi[u];
+      Wi[u + 1] -= mr * Wi[u] + mi * Wr[u];
     }
   }
-  for (Eigen::Index i = 0; i < p * m; ++i) {
-    if (!std::isfinite(o[i].real()) || !std::isfinite(o[i].imag())) return Outcome::overflow;
+  pivot(N - 1);
+  V xr[N], xi[N];
+  for (int i = N - 1; i >= 0; --i) {
+    V ar = Wr[i + N * N], ai = Wi[i + N * N];
+    for (int j = i + 1; j < N; ++j) {
+      ar -= Wr[i + j * N] * xr[j] - Wi[i + j * N] * xi[j];
+      ai -= Wr[i + j * N] * xi[j] + Wi[i + j * N] * xr[j];
+    }
+    xr[i] = ar * ir[i] - ai * ii[i];
+    xi[i] = ar * ii[i] + ai * ir[i];
   }
-  return Outcome::ok;
+  for (Eigen::Index i = 0; i < p; ++i) {
+    V o_r = V::Constant(D[i].real()), o_i = V::Constant(D[i].imag());
+    for (int j = 0; j < N; ++j) {
+      // mul(c + 0j, x): the zero's products kept, as the scalar solve has them.
+      const double c = C[i + j * p];
+      o_r += c * xr[j] - 0.0 * xi[j];
+      o_i += c * xi[j] + 0.0 * xr[j];
+    }
+    bad = bad || !o_r.isFinite() || !o_i.isFinite();
+    for (int l = 0; l < L; ++l) out[i + l * p] = cd(o_r[l], o_i[l]);
+  }
+  for (int l = 0; l < L; ++l) redo[l] = bad[l];
+}
+
+/// solve_lanes over `count` points sb, L at a time (the last group padded with its last point),
+/// for a model with one input and at most 8 outputs.
+template <int N>
+void evaluate_lanes(const Eigen::MatrixXcd& start, const Eigen::MatrixXcd& C, const Eigen::MatrixXcd& D, double norm,
+                    const cd* sb, Eigen::Index count, cd* out, bool* redo) {
+  constexpr int L = 4;
+  const Eigen::Index p = D.rows();
+  const Eigen::MatrixXd W0 = start.real();
+  const Eigen::MatrixXd Cr = C.real();
+  for (Eigen::Index k = 0; k < count; k += L) {
+    double sr[L], si[L];
+    bool r[L] = {false, false, false, false};
+    for (int l = 0; l < L; ++l) {
+      const cd s = sb[std::min<Eigen::Index>(k + l, count - 1)];
+      sr[l] = s.real(), si[l] = s.imag();
+    }
+    cd o[8 * L];  // p <= 8
+    solve_lanes<N, L>(W0.data(), Cr.data(), p, sr, si, norm, D.data(), o, r);
+    for (int l = 0; l < L && k + l < count; ++l) {
+      std::copy(o + l * p, o + (l + 1) * p, out + (k + l) * p);
+      redo[k + l] = r[l];
+    }
+  }
+}
+
+}  // namespace
+
+bool FrequencyEvaluator::try_evaluate_many(const std::vector<double>& w, Eigen::MatrixXcd& values) const {
+  const Eigen::Index n = H_.rows(), m = D_.cols(), p = D_.rows(), count = static_cast<Eigen::Index>(w.size());
+  values.resize(p * m, count);
+  for (const double x : w) {
+    if (!std::isfinite(x)) throw std::invalid_argument("frequency response: the frequency " + format_double(x) + " is not finite");
+  }
+  // A point the lanes leave (or a model they do not take) is solved alone.
+  const std::unique_ptr<bool[]> redo(new bool[w.size()]);
+  std::fill(redo.get(), redo.get() + w.size(), true);
+  if (m == 1 && n >= 1 && n <= 8 && p <= 8) {
+    std::vector<cd> sb(w.size());
+    for (std::size_t k = 0; k < w.size(); ++k) sb[k] = point_of(sys_, w[k]) / frequency_scale_;
+    cd* out = values.data();
+    bool* r = redo.get();
+    switch (n) {
+      case 1: evaluate_lanes<1>(start_, C_, D_, norm_, sb.data(), count, out, r); break;
+      case 2: evaluate_lanes<2>(start_, C_, D_, norm_, sb.data(), count, out, r); break;
+      case 3: evaluate_lanes<3>(start_, C_, D_, norm_, sb.data(), count, out, r); break;
+      case 4: evaluate_lanes<4>(start_, C_, D_, norm_, sb.data(), count, out, r); break;
+      case 5: evaluate_lanes<5>(start_, C_, D_, norm_, sb.data(), count, out, r); break;
+      case 6: evaluate_lanes<6>(start_, C_, D_, norm_, sb.data(), count, out, r); break;
+      case 7: evaluate_lanes<7>(start_, C_, D_, norm_, sb.data(), count, out, r); break;
+      default: evaluate_lanes<8>(start_, C_, D_, norm_, sb.data(), count, out, r); break;
+    }
+  }
+  Eigen::MatrixXcd G, work;
+  bool all = true;
+  for (Eigen::Index k = 0; k < count; ++k) {
+    if (!redo[static_cast<std::size_t>(k)]) continue;
+    if (try_evaluate(w[static_cast<std::size_t>(k)], G, work)) {
+      values.col(k) = G.reshaped();
+    } else {
+      values.col(k).setConstant(cd(std::numeric_limits<double>::quiet_NaN(), 0.0));
+      all = false;
+    }
+  }
+  return all;
+}
+
+void FrequencyEvaluator::evaluate_many(const std::vector<double>& w, Eigen::MatrixXcd& values) const {
+  if (try_evaluate_many(w, values)) return;
+  Eigen::MatrixXcd G, work;
+  for (const double x : w) evaluate(x, G, work);  // throws at the first point that failed
 }
 
 void FrequencyEvaluator::evaluate_at(cd s, Eigen::MatrixXcd& out, Eigen::MatrixXcd& work) const {
@@ -459,12 +651,7 @@ FrequencyResponse response_on(const FrequencyEvaluator& ev, const StateSpace& sy
   r.ny = sys.ny();
   r.nu = sys.nu();
   r.sample_time = sys.sample_time();
-  r.values.resize(r.ny * r.nu, static_cast<Eigen::Index>(w.size()));
-  Eigen::MatrixXcd G, work;
-  for (std::size_t k = 0; k < w.size(); ++k) {
-    ev.evaluate(w[k], G, work);
-    r.values.col(static_cast<Eigen::Index>(k)) = G.reshaped();
-  }
+  ev.evaluate_many(w, r.values);
   return r;
 }
 
@@ -652,15 +839,13 @@ bool closed_loop_stable(const StateSpace& S) {
   if (S.nx() == 0) return true;
   const Eigen::MatrixXd& A = S.A();
   if (!A.allFinite()) return is_stable(S, eigenvalues(A));  // refused there, naming the entry
-  const Eigen::EigenSolver<Eigen::MatrixXd> es(A, false);
-  if (es.info() == Eigen::Success) {
-    const double tol = S.is_discrete() ? 1e-6 : 1e-6 * A.cwiseAbs().rowwise().sum().maxCoeff();
-    bool inside = true, outside = false;
-    for (const cd& p : es.eigenvalues()) {
-      const double d = S.is_discrete() ? std::abs(p) - 1.0 : p.real();
-      inside = inside && d < -tol;
-      outside = outside || d > tol;
-    }
+  const double tol = S.is_discrete() ? 1e-6 : 1e-6 * A.cwiseAbs().rowwise().sum().maxCoeff();
+  bool inside = true, outside = false;
+  if (for_each_eigenvalue(A, [&](cd p) {
+        const double d = S.is_discrete() ? std::abs(p) - 1.0 : p.real();
+        inside = inside && d < -tol;
+        outside = outside || d > tol;
+      })) {
     if (inside) return true;
     if (outside) return false;
   }
@@ -708,21 +893,21 @@ LoopMargins margins_from(const StateSpace& loop, bool stable, const LoopResponse
     x /= s1;
     return x.real() < 0.0 || x.real() * x.real() < cos_max_turn * cos_max_turn * std::norm(x);
   };
-  const std::function<void(double, cd, double, cd, int)> fill = [&](double wa, cd la, double wb, cd lb, int depth) {
+  const auto fill = [&](const auto& self, double wa, cd la, double wb, cd lb, int depth) -> void {
     if (depth < 12 && turns(la, lb) && wb > wa * (1 + 1e-9)) {
       const double wm = std::sqrt(wa * wb);
       if (const std::optional<cd> lm = L(wm)) {
-        fill(wa, la, wm, *lm, depth + 1);
+        self(self, wa, la, wm, *lm, depth + 1);
         wk.push_back(wm);
         lk.push_back(*lm);
-        fill(wm, *lm, wb, lb, depth + 1);
+        self(self, wm, *lm, wb, lb, depth + 1);
       }
     }
   };
   for (std::size_t k = 0; k < grid_w.size(); ++k) {
     const cd l = grid_l[k];
     if (std::isnan(l.real())) continue;
-    if (!wk.empty()) fill(wk.back(), lk.back(), grid_w[k], l, 0);
+    if (!wk.empty()) fill(fill, wk.back(), lk.back(), grid_w[k], l, 0);
     lk.push_back(l);
     wk.push_back(grid_w[k]);
   }
@@ -734,15 +919,24 @@ LoopMargins margins_from(const StateSpace& loop, bool stable, const LoopResponse
   // the axis, a sign change of Im L is a crossing, refined by bisection on L itself. A run of
   // points on the negative real axis (a loop whose phase stays at -180 over a band) is one
   // crossover: at a gain crossover inside the band if there is one, else where |L| is nearest 1.
-  const auto on_axis = [](cd l) { return std::abs(l.imag()) <= 1e-9 * std::abs(l); };
+  const auto on_axis = [](cd l) {
+    // |Im L| <= 1e-9 |L|, without the hypot: |L| is in [max, sqrt 2 max] of the parts' moduli.
+    const double re = std::abs(l.real()), im = std::abs(l.imag());
+    return im <= 1e-9 * re || (im <= 1e-9 * std::abs(l));
+  };
   for (std::size_t k = 0; k < wk.size();) {
     if (on_axis(lk[k])) {
       std::size_t e = k;
       while (e + 1 < wk.size() && on_axis(lk[e + 1]) && (lk[e + 1].real() < 0.0) == (lk[k].real() < 0.0)) ++e;
       if (lk[k].real() < 0.0) {
         std::size_t best = k;
+        // |log |L|| is smallest where max(|L|, 1/|L|) is.
+        const auto off_one = [](cd l) {
+          const double a = std::abs(l);
+          return std::max(a, 1.0 / a);
+        };
         for (std::size_t i = k; i <= e; ++i) {
-          if (std::abs(std::log(std::abs(lk[i]))) < std::abs(std::log(std::abs(lk[best])))) best = i;
+          if (off_one(lk[i]) < off_one(lk[best])) best = i;
         }
         double w = wk[best];
         cd l = lk[best];
@@ -792,9 +986,9 @@ LoopMargins margins(const StateSpace& loop) {
   };
   // 10 points a decade over two decades beyond the poles and zeros, and the resonances.
   const std::vector<double> grid = make_grid(loop, 2, 10.0, 2.0);
-  std::vector<cd> values;
-  values.reserve(grid.size());
-  for (const double w : grid) values.push_back(L(w).value_or(cd(std::numeric_limits<double>::quiet_NaN(), 0.0)));
+  Eigen::MatrixXcd on_grid;  // NaN at a pole
+  ev.try_evaluate_many(grid, on_grid);
+  const std::vector<cd> values(on_grid.data(), on_grid.data() + on_grid.size());
   return margins_from(loop, closed_loop_stable(S), L, grid, values);
 }
 
@@ -814,13 +1008,13 @@ BodeDiagram bode(const StateSpace& sys, int points) {
   if (!to_nyquist) {
     for (int k = 1; k <= 10; ++k) grid.push_back(std::pow(10.0, b + 0.1 * k));
   }
-  Eigen::MatrixXcd G, work;
-  const cd nan(std::numeric_limits<double>::quiet_NaN(), 0.0);
-  std::vector<Eigen::MatrixXcd> outside;  // G at the extension points, in grid order
+  std::vector<double> extension;  // the grid's points outside the Bode grid, in order
   for (std::size_t k = 0; k < grid.size(); ++k) {
-    if (k >= first && k < first + w.size()) continue;
-    outside.push_back(ev.try_evaluate(grid[k], G, work) ? G : Eigen::MatrixXcd::Constant(sys.ny(), sys.nu(), nan));
+    if (k < first || k >= first + w.size()) extension.push_back(grid[k]);
   }
+  Eigen::MatrixXcd outside;  // G there, NaN at a pole
+  ev.try_evaluate_many(extension, outside);
+  Eigen::MatrixXcd G, work;
   // Channels output-major, as transfer_functions.
   for (Eigen::Index i = 0; i < sys.ny(); ++i) {
     for (Eigen::Index j = 0; j < sys.nu(); ++j) {
@@ -838,10 +1032,11 @@ BodeDiagram bode(const StateSpace& sys, int points) {
       };
       std::vector<cd> values;
       values.reserve(grid.size());
-      std::size_t o = 0;
+      const Eigen::Index row = i + sys.ny() * j;
+      Eigen::Index o = 0;
       for (std::size_t k = 0; k < grid.size(); ++k) {
         const bool inside = k >= first && k < first + w.size();
-        values.push_back(inside ? d.response.values(i + sys.ny() * j, static_cast<Eigen::Index>(k - first)) : outside[o++](i, j));
+        values.push_back(inside ? d.response.values(row, static_cast<Eigen::Index>(k - first)) : outside(row, o++));
       }
       d.margins.emplace_back(margins_from(loop, closed_loop_stable(*S), L, grid, values));
     }

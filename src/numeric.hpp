@@ -1,6 +1,7 @@
 #pragma once
 // Small numeric helpers shared by src/. Internal.
 
+#include <algorithm>
 #include <cmath>
 #include <complex>
 #include <limits>
@@ -33,6 +34,22 @@ template <class Derived>
 void ldexp_in_place(Eigen::MatrixBase<Derived>& M, int e) {
   for (Eigen::Index j = 0; j < M.cols(); ++j)
     for (Eigen::Index i = 0; i < M.rows(); ++i) M(i, j) = std::ldexp(M(i, j), e);
+}
+
+/// The 2-norm of a vector, scaled by its largest |entry| so that it neither overflows nor
+/// underflows: Eigen's stableNorm without the temporaries it makes for a strided block (a row).
+/// A NaN entry gives NaN.
+template <class Derived>
+double scaled_norm(const Eigen::MatrixBase<Derived>& v) {
+  double big = 0.0;
+  for (Eigen::Index k = 0; k < v.size(); ++k) big = std::max(big, std::abs(v(k)));
+  if (!(big > 0.0) || !std::isfinite(big)) return v.hasNaN() ? std::numeric_limits<double>::quiet_NaN() : big;
+  double s = 0.0;
+  for (Eigen::Index k = 0; k < v.size(); ++k) {
+    const double x = v(k) / big;
+    s += x * x;
+  }
+  return big * std::sqrt(s);
 }
 
 inline bool is_finite(std::complex<double> z) { return std::isfinite(z.real()) && std::isfinite(z.imag()); }

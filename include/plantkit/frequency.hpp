@@ -55,6 +55,17 @@ class FrequencyEvaluator {
   /// not finite.
   bool try_evaluate(double w, Eigen::MatrixXcd& out, Eigen::MatrixXcd& work) const;
 
+  /// G at every frequency of w: column k of `values` (ny * nu rows, entry output + ny * input)
+  /// is G(w[k]), the same numbers as evaluate gives, computed several frequencies at a time (the
+  /// solves are chains of dependent divisions and products; side by side they overlap).
+  /// @throws as operator(), for the first bad frequency.
+  void evaluate_many(const std::vector<double>& w, Eigen::MatrixXcd& values) const;
+
+  /// As evaluate_many, but a point that is a pole (or where G overflows) gets a column of NaN
+  /// instead of an exception; false if there is one. @throws std::invalid_argument if a
+  /// frequency is not finite.
+  bool try_evaluate_many(const std::vector<double>& w, Eigen::MatrixXcd& values) const;
+
   const StateSpace& system() const { return sys_; }
 
  private:
