@@ -73,6 +73,13 @@ Eigen::Matrix<double, 1, 1> largest(const X& x, const Y& y) {
 
 }  // namespace
 
+void detail::balance_matrix(MatrixXd& M) {
+  MatrixXd none_b(M.rows(), 0), none_c(0, M.cols());
+  Eigen::VectorXd t = Eigen::VectorXd::Ones(M.rows());
+  for (int sweep = 0; sweep < 100 && balance_states(M, none_b, none_c, t, false, false); ++sweep) {
+  }
+}
+
 BalancedSystem balance(const StateSpace& sys) {
   MatrixXd A = sys.A(), B = sys.B(), C = sys.C(), D = sys.D();
   const Index n = A.rows(), m = B.cols(), p = C.rows();

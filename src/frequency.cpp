@@ -18,7 +18,7 @@
 #include "plantkit/eigenvalues.hpp"
 #include "plantkit/format.hpp"
 #include "plantkit/matrix_equations.hpp"
-#include "lapack.hpp"
+#include "numeric.hpp"
 
 namespace plantkit {
 namespace {
@@ -148,7 +148,7 @@ std::vector<double> hamiltonian_crossings(const ContinuousImage& im, double gamm
   H.bottomLeftCorner(n, n) = gamma * im.C.transpose() * Slu.solve(im.C);
   H.bottomRightCorner(n, n) = -H.topLeftCorner(n, n).transpose();
   if (!H.allFinite()) return {};
-  detail::lapack_balance(H);  // a similarity by powers of 2: the same eigenvalues
+  detail::balance_matrix(H);  // a similarity by powers of 2: the same eigenvalues
   const double floor = 1e3 * kEps * H.cwiseAbs().rowwise().sum().maxCoeff();
   std::vector<double> w;
   if (!for_each_eigenvalue(H, [&](cd l) {
@@ -598,29 +598,35 @@ Eigen::MatrixXcd FrequencyEvaluator::at(cd s) const {
 // ---------------------------------------------------------------------------------------------
 // FrequencyResponse
 
-Eigen::VectorXcd FrequencyResponse::channel(Eigen::Index output, Eigen::Index input) const {
+Eigen::Index FrequencyResponse::channel_row(Eigen::Index output, Eigen::Index input) const {
   if (output < 0 || output >= ny || input < 0 || input >= nu) {
     throw std::out_of_range("FrequencyResponse::channel: (" + std::to_string(output) + ", " + std::to_string(input) +
                             ") is outside " + std::to_string(ny) + " x " + std::to_string(nu));
   }
-  return values.row(output + ny * input).transpose();
+  return output + ny * input;
+}
+
+Eigen::VectorXcd FrequencyResponse::channel(Eigen::Index output, Eigen::Index input) const {
+  return values.row(channel_row(output, input)).transpose();
 }
 
 Eigen::VectorXd FrequencyResponse::magnitude_db(Eigen::Index output, Eigen::Index input) const {
-  const Eigen::VectorXcd g = channel(output, input);
+  const auto g = values.row(channel_row(output, input));
   Eigen::VectorXd db(g.size());
+  // 10 log10 |G|^2 = (10 log10 2) log2 |G|^2 where |G|^2 is a normal double (no hypot, and
+  // log2 is the cheaper function), else 20 log10 |G|.
+  const double db_per_octave = 10.0 * std::log10(2.0);
   for (Eigen::Index k = 0; k < g.size(); ++k) {
-    // 10 log10 |G|^2 where |G|^2 is a normal double (no hypot), else 20 log10 |G|.
     const double n2 = std::norm(g[k]);
     db[k] = n2 >= std::numeric_limits<double>::min() && n2 <= std::numeric_limits<double>::max()
-                ? 10.0 * std::log10(n2)
+                ? db_per_octave * std::log2(n2)
                 : 20.0 * std::log10(std::max(std::abs(g[k]), std::numeric_limits<double>::min()));
   }
   return db;
 }
 
 Eigen::VectorXd FrequencyResponse::phase_deg(Eigen::Index output, Eigen::Index input) const {
-  const Eigen::VectorXcd g = channel(output, input);
+  const auto g = values.row(channel_row(output, input));
   Eigen::VectorXd ph(g.size());
   double offset = 0.0, last = 0.0;
   for (Eigen::Index k = 0; k < g.size(); ++k) {

@@ -44,13 +44,29 @@ double scaled_norm(const Eigen::MatrixBase<Derived>& v) {
   double big = 0.0;
   for (Eigen::Index k = 0; k < v.size(); ++k) big = std::max(big, std::abs(v(k)));
   if (!(big > 0.0) || !std::isfinite(big)) return v.hasNaN() ? std::numeric_limits<double>::quiet_NaN() : big;
+  // Scaled by the power of 2 nearest below big (a product, exact), or divided by big where that
+  // power is outside the normal doubles.
+  int e = 0;
+  std::frexp(big, &e);
   double s = 0.0;
+  if (e > -1000 && e < 1000) {
+    const double f = std::ldexp(1.0, 1 - e);
+    for (Eigen::Index k = 0; k < v.size(); ++k) {
+      const double x = v(k) * f;
+      s += x * x;
+    }
+    return std::ldexp(std::sqrt(s), e - 1);
+  }
   for (Eigen::Index k = 0; k < v.size(); ++k) {
     const double x = v(k) / big;
     s += x * x;
   }
   return big * std::sqrt(s);
 }
+
+/// M balanced in place by a diagonal similarity of powers of 2 (LAPACK dgebal's scaling, 'S'),
+/// so that its eigenvalues are the same. Defined in balance.cpp.
+void balance_matrix(Eigen::MatrixXd& M);
 
 inline bool is_finite(std::complex<double> z) { return std::isfinite(z.real()) && std::isfinite(z.imag()); }
 

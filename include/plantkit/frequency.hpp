@@ -96,6 +96,9 @@ struct FrequencyResponse {
   Eigen::VectorXd magnitude_db(Eigen::Index output, Eigen::Index input) const;
   /// The phase [deg], unwrapped continuously along the frequencies, starting in (-180, 180].
   Eigen::VectorXd phase_deg(Eigen::Index output, Eigen::Index input) const;
+
+ private:
+  Eigen::Index channel_row(Eigen::Index output, Eigen::Index input) const;  // checked
 };
 
 /// The response of every channel at the frequencies w [rad/s] (each finite and >= 0; for a
