@@ -137,15 +137,22 @@ struct ContinuousImage {
 std::vector<double> hamiltonian_crossings(const ContinuousImage& im, double gamma) {
   const Eigen::Index n = im.A.rows(), m = im.B.cols(), p = im.C.rows();
   if (n == 0) return {};
-  const Eigen::MatrixXd R = im.D.transpose() * im.D - gamma * gamma * Eigen::MatrixXd::Identity(m, m);
-  const Eigen::MatrixXd S = im.D * im.D.transpose() - gamma * gamma * Eigen::MatrixXd::Identity(p, p);
-  const Eigen::PartialPivLU<Eigen::MatrixXd> Rlu(R), Slu(S);
-  const Eigen::MatrixXd RiDtC = Rlu.solve(im.D.transpose() * im.C);
-  const Eigen::MatrixXd RiBt = Rlu.solve(im.B.transpose());
   Eigen::MatrixXd H(2 * n, 2 * n);
-  H.topLeftCorner(n, n) = im.A - im.B * RiDtC;
-  H.topRightCorner(n, n) = -gamma * im.B * RiBt;
-  H.bottomLeftCorner(n, n) = gamma * im.C.transpose() * Slu.solve(im.C);
+  if (m == 1 && p == 1) {  // a single loop: R = S = d^2 - g^2, a number
+    const double d = im.D(0, 0), r = d * d - gamma * gamma;
+    const auto b = im.B.col(0);
+    const auto c = im.C.row(0);
+    H.topLeftCorner(n, n) = im.A - b * ((d / r) * c);
+    H.topRightCorner(n, n) = (-gamma / r) * (b * b.transpose());
+    H.bottomLeftCorner(n, n) = (gamma / r) * (c.transpose() * c);
+  } else {
+    const Eigen::MatrixXd R = im.D.transpose() * im.D - gamma * gamma * Eigen::MatrixXd::Identity(m, m);
+    const Eigen::MatrixXd S = im.D * im.D.transpose() - gamma * gamma * Eigen::MatrixXd::Identity(p, p);
+    const Eigen::PartialPivLU<Eigen::MatrixXd> Rlu(R), Slu(S);
+    H.topLeftCorner(n, n) = im.A - im.B * Rlu.solve(im.D.transpose() * im.C);
+    H.topRightCorner(n, n) = -gamma * im.B * Rlu.solve(im.B.transpose());
+    H.bottomLeftCorner(n, n) = gamma * im.C.transpose() * Slu.solve(im.C);
+  }
   H.bottomRightCorner(n, n) = -H.topLeftCorner(n, n).transpose();
   if (!H.allFinite()) return {};
   detail::balance_matrix(H);  // a similarity by powers of 2: the same eigenvalues
@@ -199,11 +206,10 @@ double bisect(G&& g, double a, double b, double ga) {
 struct Feature {
   double wn, zeta;
 };
-std::vector<Feature> features(const StateSpace& sys) {
+std::vector<Feature> features(const StateSpace& sys, const BalancedSystem& bs) {
   std::vector<cd> roots;
   const Eigen::Index n = sys.nx();
   if (n > 0) {
-    const BalancedSystem bs = balance(sys);
     const Eigen::MatrixXd& A = bs.system.A();
     const double scale = sys.is_discrete() ? 1.0 : std::ldexp(1.0, bs.scaling.frequency_exponent);
     const auto add = [&](const Eigen::MatrixXd& M) {
@@ -250,15 +256,16 @@ std::vector<Feature> features(const StateSpace& sys) {
 
 /// The grid of frequency_grid, with `per_decade` points a decade and `extra` decades beyond the
 /// features on each side.
-std::vector<double> make_grid(const StateSpace& sys, int points, double per_decade, double extra) {
-  const std::vector<Feature> fs = features(sys);
+std::vector<double> make_grid(const StateSpace& sys, const BalancedSystem& balanced, int points, double per_decade,
+                              double extra) {
+  const std::vector<Feature> fs = features(sys, balanced);
   double lo = 0.0, hi = 0.0;
   for (const Feature& f : fs) {
     lo = lo == 0.0 ? f.wn : std::min(lo, f.wn);
     hi = std::max(hi, f.wn);
   }
   if (lo == 0.0) {  // no poles or zeros away from the origin
-    const double scale = sys.is_discrete() ? 1.0 : std::ldexp(1.0, balance(sys).scaling.frequency_exponent);
+    const double scale = sys.is_discrete() ? 1.0 : std::ldexp(1.0, balanced.scaling.frequency_exponent);
     lo = scale, hi = scale;
   }
   // Keep the grid inside the doubles (a time unit of 2^±1000 would put it outside).
@@ -294,8 +301,9 @@ std::vector<double> make_grid(const StateSpace& sys, int points, double per_deca
 // ---------------------------------------------------------------------------------------------
 // FrequencyEvaluator
 
-FrequencyEvaluator::FrequencyEvaluator(const StateSpace& sys) : sys_(sys) {
-  const BalancedSystem b = balance(sys);
+FrequencyEvaluator::FrequencyEvaluator(const StateSpace& sys) : FrequencyEvaluator(sys, balance(sys)) {}
+
+FrequencyEvaluator::FrequencyEvaluator(const StateSpace& sys, const BalancedSystem& b) : sys_(sys) {
   const StateSpace& s = b.system;
   frequency_scale_ = sys.is_discrete() ? 1.0 : std::ldexp(1.0, b.scaling.frequency_exponent);
   const Eigen::VectorXd& tu = b.scaling.input;
@@ -669,7 +677,7 @@ FrequencyResponse frequency_response(const StateSpace& sys, const std::vector<do
 
 std::vector<double> frequency_grid(const StateSpace& sys, int points) {
   if (points < 2) throw std::invalid_argument("frequency_grid: points = " + std::to_string(points) + " must be >= 2");
-  return make_grid(sys, points, 0.0, 1.0);
+  return make_grid(sys, balance(sys), points, 0.0, 1.0);
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -984,14 +992,15 @@ LoopMargins margins_from(const StateSpace& loop, bool stable, const LoopResponse
 LoopMargins margins(const StateSpace& loop) {
   require_siso(loop, "margins");
   const StateSpace S = closed_loop_sensitivity(loop);
-  const FrequencyEvaluator ev(loop);
+  const BalancedSystem balanced = balance(loop);
+  const FrequencyEvaluator ev(loop, balanced);
   Eigen::MatrixXcd G, work;
   const LoopResponse L = [&](double w) -> std::optional<cd> {
     if (ev.try_evaluate(w, G, work)) return G(0, 0);
     return std::nullopt;
   };
   // 10 points a decade over two decades beyond the poles and zeros, and the resonances.
-  const std::vector<double> grid = make_grid(loop, 2, 10.0, 2.0);
+  const std::vector<double> grid = make_grid(loop, balanced, 2, 10.0, 2.0);
   Eigen::MatrixXcd on_grid;  // NaN at a pole
   ev.try_evaluate_many(grid, on_grid);
   const std::vector<cd> values(on_grid.data(), on_grid.data() + on_grid.size());
@@ -1000,8 +1009,10 @@ LoopMargins margins(const StateSpace& loop) {
 
 BodeDiagram bode(const StateSpace& sys, int points) {
   BodeDiagram d;
-  const std::vector<double> w = frequency_grid(sys, points);
-  const FrequencyEvaluator ev(sys);
+  if (points < 2) throw std::invalid_argument("bode: points = " + std::to_string(points) + " must be >= 2");
+  const BalancedSystem balanced = balance(sys);
+  const std::vector<double> w = make_grid(sys, balanced, points, 0.0, 1.0);
+  const FrequencyEvaluator ev(sys, balanced);
   d.response = response_on(ev, sys, w);
   // margins' grid: the Bode grid (at least as dense, over the same poles and zeros) and one more
   // decade on each side at 10 points a decade, so that it covers margins()'s two decades.

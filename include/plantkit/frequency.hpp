@@ -27,6 +27,7 @@
 
 #include <Eigen/Core>
 
+#include "plantkit/balance.hpp"
 #include "plantkit/linear_model.hpp"
 
 namespace plantkit {
@@ -69,6 +70,11 @@ class FrequencyEvaluator {
   const StateSpace& system() const { return sys_; }
 
  private:
+  // From balanced = balance(sys), for the functions here that need that balancing as well.
+  FrequencyEvaluator(const StateSpace& sys, const BalancedSystem& balanced);
+  friend struct BodeDiagram bode(const StateSpace& sys, int points);
+  friend struct LoopMargins margins(const StateSpace& loop);
+
   enum class Outcome { ok, pole, overflow };
   Outcome solve_at(std::complex<double> s, Eigen::MatrixXcd& out, Eigen::MatrixXcd& work) const;
   void evaluate_at(std::complex<double> s, Eigen::MatrixXcd& out, Eigen::MatrixXcd& work) const;
