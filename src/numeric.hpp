@@ -41,22 +41,14 @@ void ldexp_in_place(Eigen::MatrixBase<Derived>& M, int e) {
 /// A NaN entry gives NaN.
 template <class Derived>
 double scaled_norm(const Eigen::MatrixBase<Derived>& v) {
+  // The plain sum of squares where it is safely inside the normal doubles (the common case).
+  double plain = 0.0;
+  for (Eigen::Index k = 0; k < v.size(); ++k) plain += v(k) * v(k);
+  if (plain >= 0x1p-900 && plain <= 0x1p+900) return std::sqrt(plain);
   double big = 0.0;
   for (Eigen::Index k = 0; k < v.size(); ++k) big = std::max(big, std::abs(v(k)));
   if (!(big > 0.0) || !std::isfinite(big)) return v.hasNaN() ? std::numeric_limits<double>::quiet_NaN() : big;
-  // Scaled by the power of 2 nearest below big (a product, exact), or divided by big where that
-  // power is outside the normal doubles.
-  int e = 0;
-  std::frexp(big, &e);
   double s = 0.0;
-  if (e > -1000 && e < 1000) {
-    const double f = std::ldexp(1.0, 1 - e);
-    for (Eigen::Index k = 0; k < v.size(); ++k) {
-      const double x = v(k) * f;
-      s += x * x;
-    }
-    return std::ldexp(std::sqrt(s), e - 1);
-  }
   for (Eigen::Index k = 0; k < v.size(); ++k) {
     const double x = v(k) / big;
     s += x * x;
