@@ -21,8 +21,10 @@ bool balance_states(MatrixXd& A, MatrixXd& B, MatrixXd& C, Eigen::VectorXd& tx, 
     const double aii = A(i, i);
     A(i, i) = 0.0;
     using detail::scaled_norm;
-    double c = with_c ? std::hypot(scaled_norm(A.col(i)), scaled_norm(C.col(i))) : scaled_norm(A.col(i));
-    double r = with_b ? std::hypot(scaled_norm(A.row(i)), scaled_norm(B.row(i))) : scaled_norm(A.row(i));
+    // (No block is taken of an empty B or C: its data pointer is null.)
+    const bool use_b = with_b && B.cols() > 0, use_c = with_c && C.rows() > 0;
+    double c = use_c ? std::hypot(scaled_norm(A.col(i)), scaled_norm(C.col(i))) : scaled_norm(A.col(i));
+    double r = use_b ? std::hypot(scaled_norm(A.row(i)), scaled_norm(B.row(i))) : scaled_norm(A.row(i));
     A(i, i) = aii;
     if (!std::isfinite(c) || !std::isfinite(r) || (c == 0.0 && r == 0.0)) continue;
     int k = 0;  // the factor d_i = 2^k
@@ -52,12 +54,18 @@ bool balance_states(MatrixXd& A, MatrixXd& B, MatrixXd& C, Eigen::VectorXd& tx, 
       if (k == 0 || c + r >= 0.95 * s) continue;
     }
     // D^-1 A D with d_i = 2^k: row i of [A B] divided by it, column i of [A; C] multiplied.
-    auto row_a = A.row(i), row_b = B.row(i);
-    auto col_a = A.col(i), col_c = C.col(i);
+    auto row_a = A.row(i);
+    auto col_a = A.col(i);
     detail::ldexp_in_place(row_a, -k);
-    detail::ldexp_in_place(row_b, -k);
     detail::ldexp_in_place(col_a, k);
-    detail::ldexp_in_place(col_c, k);
+    if (B.cols() > 0) {
+      auto row_b = B.row(i);
+      detail::ldexp_in_place(row_b, -k);
+    }
+    if (C.rows() > 0) {
+      auto col_c = C.col(i);
+      detail::ldexp_in_place(col_c, k);
+    }
     tx(i) = std::ldexp(tx(i), k);
     changed = true;
   }

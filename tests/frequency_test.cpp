@@ -130,6 +130,52 @@ TEST_CASE("frequency response: closed forms, direct solves and badly scaled syst
   }
 }
 
+TEST_CASE("evaluate_many: the numbers of evaluate, bit for bit, several frequencies at a time", "[frequency]") {
+  // Every path: 1 to 10 states (the four-wide solve takes up to 8 with one input and at most 8
+  // outputs; the rest are solved one at a time), 1 to 9 outputs, two inputs, feedthrough,
+  // discrete models, poles on the grid (a column of NaN, and evaluate_many refuses as evaluate),
+  // badly scaled A, and counts that are not a multiple of 4.
+  std::mt19937 rng(20261215);
+  std::normal_distribution<double> N(0.0, 1.0);
+  for (int t = 0; t < 400; ++t) {
+    const int n = 1 + t % 10, m = t % 13 == 0 ? 2 : 1, p = 1 + (t / 10) % 9;
+    Eigen::MatrixXd A = Eigen::MatrixXd::NullaryExpr(n, n, [&] { return N(rng) * std::pow(10.0, 3.0 * N(rng)); });
+    if (t % 7 == 0) A.setZero();  // a pole of order n at the origin: w = 0 is on it
+    Eigen::MatrixXd D = Eigen::MatrixXd::Zero(p, m);
+    if (t % 3 == 0) D = Eigen::MatrixXd::NullaryExpr(p, m, [&] { return N(rng); });
+    const double Ts = t % 4 == 0 ? 0.1 : 0.0;
+    const StateSpace s(A, Eigen::MatrixXd::NullaryExpr(n, m, [&] { return N(rng); }),
+                       Eigen::MatrixXd::NullaryExpr(p, n, [&] { return N(rng); }), D, Ts);
+    std::vector<double> w;
+    const int count = 1 + t % 23;
+    for (int k = 0; k < count; ++k) w.push_back(Ts > 0 ? k * (kPi / Ts) / std::max(1, count - 1) : (k == 0 ? 0.0 : std::pow(10.0, -3 + 6.0 * k / count)));
+    const FrequencyEvaluator ev(s);
+    Eigen::MatrixXcd many, G, work;
+    const bool all = ev.try_evaluate_many(w, many);
+    REQUIRE(many.rows() == p * m);
+    REQUIRE(many.cols() == count);
+    bool each = true;
+    for (int k = 0; k < count; ++k) {
+      if (ev.try_evaluate(w[static_cast<std::size_t>(k)], G, work)) {
+        const Eigen::VectorXcd g = G.reshaped();
+        for (Eigen::Index i = 0; i < g.size(); ++i) {
+          CHECK(many(i, k).real() == g[i].real());
+          CHECK(many(i, k).imag() == g[i].imag());
+        }
+      } else {
+        each = false;
+        CHECK(std::isnan(many(0, k).real()));
+      }
+    }
+    CHECK(all == each);
+    if (!each) CHECK_THROWS_AS(ev.evaluate_many(w, many), std::domain_error);
+  }
+  const StateSpace integrator(M({{0}}), M({{1}}), M({{1}}), M({{0}}));
+  Eigen::MatrixXcd v;
+  CHECK_THROWS_AS(FrequencyEvaluator(integrator).evaluate_many({1.0, std::nan("")}, v), std::invalid_argument);
+  CHECK_THROWS_WITH(FrequencyEvaluator(integrator).evaluate_many({1.0, 2.0, 0.0}, v), Contains("pole"));
+}
+
 TEST_CASE("frequency grid: the decades around every pole and zero, and every resonance", "[frequency]") {
   const StateSpace s = second_order(50.0, 0.001);
   const std::vector<double> w = frequency_grid(s, 100);
