@@ -23,6 +23,8 @@ find_package(SUNDIALS 6.4 REQUIRED COMPONENTS ${PLANTKIT_SUNDIALS_COMPONENTS})
 # LAPACK (Debian's liblapack-dev) through its C interface LAPACKE (liblapacke-dev).
 list(APPEND CMAKE_MODULE_PATH ${PROJECT_SOURCE_DIR}/cmake)
 find_package(LAPACKE REQUIRED)
+# The ensembles and the region-of-attraction sweep run on std::thread (header code).
+find_package(Threads REQUIRED)
 
 # Warnings for our own targets only (never for consumers).
 if(PLANTKIT_BUILD_FUZZERS)
@@ -71,7 +73,7 @@ target_include_directories(plantkit PUBLIC
   $<BUILD_INTERFACE:${PROJECT_BINARY_DIR}/include>
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 target_link_libraries(plantkit
-  PUBLIC Eigen3::Eigen
+  PUBLIC Eigen3::Eigen Threads::Threads
   PRIVATE LAPACKE::LAPACKE SUNDIALS::cvodes SUNDIALS::nvecserial SUNDIALS::sunmatrixdense SUNDIALS::sunlinsoldense
           SUNDIALS::sunnonlinsolfixedpoint $<BUILD_INTERFACE:plantkit_warnings>)
 target_compile_definitions(plantkit PRIVATE PLANTKIT_VERSION_STRING="${PROJECT_VERSION}")

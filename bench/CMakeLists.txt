@@ -2,7 +2,8 @@ find_package(benchmark 1.7 REQUIRED)
 
 # The baselines call CVODE directly, so this binary links SUNDIALS itself: CVODES, as the library
 # does (libsundials_cvode and libsundials_cvodes define the same CVode* symbols).
-add_executable(plantkit_bench kernels_bench.cpp simulate_bench.cpp control_bench.cpp discrete_bench.cpp frequency_bench.cpp alloc_counter.cpp)
+add_executable(plantkit_bench kernels_bench.cpp simulate_bench.cpp control_bench.cpp discrete_bench.cpp frequency_bench.cpp ensemble_bench.cpp
+               alloc_counter.cpp)
 target_link_libraries(plantkit_bench PRIVATE plantkit::plantkit benchmark::benchmark benchmark::benchmark_main
                       SUNDIALS::cvodes SUNDIALS::nvecserial SUNDIALS::sunmatrixdense SUNDIALS::sunlinsoldense)
 

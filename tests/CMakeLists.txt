@@ -13,6 +13,7 @@ set(PLANTKIT_TESTS
   discretized_plant_test
   frequency_test
   eigenvalues_test
+  ensemble_test
   integrator_test
   jacobian_check_test
   limits_test

@@ -6,6 +6,7 @@
 #include "plantkit/compare.hpp"
 #include "plantkit/balance.hpp"
 #include "plantkit/eigenvalues.hpp"
+#include "plantkit/ensemble.hpp"
 #include "plantkit/format.hpp"
 #include "plantkit/frequency.hpp"
 #include "plantkit/simulation.hpp"

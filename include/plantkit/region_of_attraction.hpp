@@ -2,27 +2,25 @@
 /// @file
 /// How far from an equilibrium a controller still works on the nonlinear plant: the closed loop
 /// is simulated from every point of a grid (or of a seeded random sample) over named state
-/// ranges, and each run is classified as converged, escaped or undecided. The runs go to a pool
-/// of threads, one Simulator each; the result does not depend on the number of threads.
+/// ranges, and each run is classified as converged, escaped or undecided. The runs go to the
+/// ensemble pool (ensemble.hpp), one Simulator per thread; the result does not depend on the
+/// number of threads.
 
 #include <algorithm>
-#include <atomic>
-#include <chrono>
 #include <cmath>
 #include <cstddef>
 #include <exception>
 #include <functional>
 #include <limits>
-#include <mutex>
 #include <random>
 #include <stdexcept>
 #include <string>
 #include <string_view>
-#include <thread>
 #include <vector>
 
 #include <Eigen/Core>
 
+#include "plantkit/ensemble.hpp"
 #include "plantkit/plant.hpp"
 #include "plantkit/simulate.hpp"
 
@@ -208,11 +206,6 @@ RegionOfAttraction<P::nx> region_of_attraction(const P& plant, const typename P:
   sim.progress = nullptr;
   if (!(opt.time_limit >= 0.0)) throw std::invalid_argument("region_of_attraction: time_limit must be >= 0");
   if (opt.time_limit > 0.0 && (sim.time_limit == 0.0 || sim.time_limit > opt.time_limit)) sim.time_limit = opt.time_limit;
-  const auto started = std::chrono::steady_clock::now();
-  const auto out_of_time = [&] {
-    return opt.time_limit > 0.0 &&
-           std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count() > opt.time_limit;
-  };
 
   // Which of x_eq's neighbourhoods a state is in.
   const auto inside = [&](const auto& x, const std::vector<double>& lim) {
@@ -255,59 +248,41 @@ RegionOfAttraction<P::nx> region_of_attraction(const P& plant, const typename P:
                       Direction::falling, EventAction::stop, "escape"});
   }
 
-  std::atomic<std::size_t> next{0}, done{0};
-  std::atomic<bool> stop{false};
-  std::mutex mutex;  // serialises progress and the first exception
-  std::exception_ptr error;
-  const std::size_t total = starts.size();
-  const std::size_t report_every = std::max<std::size_t>(1, total / 100);
-  const auto work = [&] {
-    Simulator<P> simulator(plant, sim);
-    for (;;) {
-      if (stop.load(std::memory_order_relaxed)) return;
-      if (out_of_time()) {
-        stop = true;
-        return;
-      }
-      const std::size_t k = next.fetch_add(1);
-      if (k >= total) return;
-      RoaPoint<P::nx>& pt = result.points[k];
-      pt.x0 = starts[k];
-      try {
-        const Trajectory tr = simulator.run(starts[k], controller, times, events);
+  // The runs go to the ensemble pool; a failed simulation is classified from what it computed
+  // (a blow-up escapes), a run not started (the sweep was cancelled) is undecided.
+  const auto case_of = [&](std::size_t k) { return EnsembleCase<P, Controller>{plant, starts[k], controller, events}; };
+  const auto reduce = detail::Overloaded{
+      [&](std::size_t, const Trajectory& tr) {
+        RoaPoint<P::nx> pt;
         if (tr.stopped_by_event) {
           pt.outcome = Outcome::escaped;
           pt.time = tr.events.back().t;
         } else {
           classify(tr, true, pt);
         }
-      } catch (const SimulationError& e) {
+        return pt;
+      },
+      [&](std::size_t, const SimulationError& e) {
+        RoaPoint<P::nx> pt;
         classify(e.trajectory(), false, pt);
         if (pt.outcome != Outcome::escaped && e.flag() == "STATE_NOT_FINITE") {
           pt.outcome = Outcome::escaped;
           pt.time = e.time();
         }
-      } catch (...) {
-        const std::lock_guard<std::mutex> lock(mutex);
-        if (!error) error = std::current_exception();
-        stop = true;
-        return;
-      }
-      const std::size_t d = done.fetch_add(1) + 1;
-      if (opt.progress && (d % report_every == 0 || d == total)) {
-        const std::lock_guard<std::mutex> lock(mutex);
-        if (!stop && !opt.progress(d, total)) stop = true;
-      }
-    }
-  };
-  unsigned threads = opt.threads ? opt.threads : std::max(1u, std::thread::hardware_concurrency());
-  threads = static_cast<unsigned>(std::min<std::size_t>(threads, std::max<std::size_t>(1, total)));
-  std::vector<std::thread> pool;
-  for (unsigned i = 1; i < threads; ++i) pool.emplace_back(work);
-  work();
-  for (auto& t : pool) t.join();
-  if (error) std::rethrow_exception(error);
-  result.cancelled = stop.load();
+        return pt;
+      }};
+  EnsembleOptions ens;
+  ens.threads = opt.threads;
+  ens.time_limit = opt.time_limit;
+  ens.progress = opt.progress;
+  EnsembleResult<RoaPoint<P::nx>> runs = simulate_ensemble(starts.size(), case_of, times, reduce, sim, ens);
+  const std::size_t total = starts.size();
+  for (std::size_t k = 0; k < total; ++k) {
+    EnsembleRun<RoaPoint<P::nx>>& run = runs.runs[k];
+    if (run.exception) std::rethrow_exception(run.exception);  // the controller's or the plant's own
+    if (run.value) result.points[k] = *run.value;
+  }
+  result.cancelled = runs.cancelled;
   for (std::size_t k = 0; k < total; ++k) {
     RoaPoint<P::nx>& pt = result.points[k];
     pt.x0 = starts[k];

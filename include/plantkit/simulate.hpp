@@ -187,6 +187,8 @@ class Simulator {
   explicit Simulator(P plant, SimulationOptions options = {}) : plant_(std::move(plant)), options_(std::move(options)) {}
 
   const P& plant() const { return plant_; }
+  /// Another plant (other parameters) for the next runs, keeping the CVODE memory.
+  void reset_plant(P plant) { plant_ = std::move(plant); }
   const SimulationOptions& options() const { return options_; }
   SimulationOptions& options() { return options_; }
 
