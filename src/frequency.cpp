@@ -359,12 +359,9 @@ enum class Solve { ok, pole, overflow };
 /// out += C X where (sb I - H) X = B, from W = [-H | B] (n x (n + m), column-major, overwritten)
 /// and `inv` (n entries of scratch): elimination with partial pivoting between neighbouring rows
 /// (H is upper Hessenberg: one entry below the diagonal in each column), the reciprocal of each
-/// pivot kept for the back substitution. N > 0 and M > 0 are n and m known at compile time (the
-/// loops unrolled for the small models this library is about), 0 any.
-template <int N, int M>
-Solve solve_hessenberg(Eigen::Index n_runtime, Eigen::Index m_runtime, Eigen::Index p, cd sb, double norm, const cd* C,
-                       cd* W, cd* inv, cd* o) {
-  const Eigen::Index n = N > 0 ? N : n_runtime, m = M > 0 ? M : m_runtime;
+/// pivot kept for the back substitution.
+Solve solve_hessenberg(Eigen::Index n, Eigen::Index m, Eigen::Index p, cd sb, double norm, const cd* C, cd* W, cd* inv,
+                       cd* o) {
   for (Eigen::Index j = 0; j < n; ++j) W[j + j * n] += sb;
   // A pivot below this (in the 1-norm of its parts, within sqrt 2 of its modulus) is a pole.
   const double tiny = 4.0 * kEps * (norm + abs1(sb));
@@ -411,16 +408,7 @@ FrequencyEvaluator::Outcome FrequencyEvaluator::solve_at(cd s, Eigen::MatrixXcd&
   cd* inv = W + (n + m) * n;
   const cd* C = C_.data();
   cd* o = out.data();
-  Solve r;
-  switch (m == 1 ? n : 0) {  // one input: the common case, unrolled
-    case 1: r = solve_hessenberg<1, 1>(n, m, p, sb, norm_, C, W, inv, o); break;
-    case 2: r = solve_hessenberg<2, 1>(n, m, p, sb, norm_, C, W, inv, o); break;
-    case 3: r = solve_hessenberg<3, 1>(n, m, p, sb, norm_, C, W, inv, o); break;
-    case 4: r = solve_hessenberg<4, 1>(n, m, p, sb, norm_, C, W, inv, o); break;
-    case 5: r = solve_hessenberg<5, 1>(n, m, p, sb, norm_, C, W, inv, o); break;
-    case 6: r = solve_hessenberg<6, 1>(n, m, p, sb, norm_, C, W, inv, o); break;
-    default: r = solve_hessenberg<0, 0>(n, m, p, sb, norm_, C, W, inv, o); break;
-  }
+  const Solve r = solve_hessenberg(n, m, p, sb, norm_, C, W, inv, o);
   switch (r) {
     case Solve::ok: return Outcome::ok;
     case Solve::pole: return Outcome::pole;
@@ -431,9 +419,9 @@ FrequencyEvaluator::Outcome FrequencyEvaluator::solve_at(cd s, Eigen::MatrixXcd&
 
 namespace {
 
-/// solve_hessenberg<N, 1> on L points at once, lane by lane the same operations in the same order
-/// (so the same numbers), written so that the compiler keeps the lanes side by side in vector
-/// registers. W0 = [-H | b] (N x (N + 1), real), C (p x N, real), sr/si the points s_b. A lane
+/// solve_hessenberg for n = N and m = 1 on L points at once, lane by lane the same operations in
+/// the same order (so the same numbers), written so that the compiler keeps the lanes side by
+/// side in vector registers. W0 = [-H | b] (N x (N + 1), real), C (p x N, real), sr/si the points s_b. A lane
 /// that meets a pole or a reciprocal outside the fast range, or whose G is not finite, is marked
 /// in `redo` for the caller to solve alone.
 template <int N, int L>

@@ -213,10 +213,17 @@ TEST_CASE("ensemble: cancelled by progress, by a flag and by the time limit", "[
     CHECK(r.not_run > 0);
     CHECK(r.done + r.failed + r.not_run == n);
   }
-  SECTION("a bad time limit is refused") {
+  SECTION("bad options and times are refused once, before any run") {
     EnsembleOptions opt;
     opt.time_limit = -1.0;
     CHECK_THROWS_WITH(simulate_ensemble(n, cart_case, cart_times(), FinalState{}, {}, opt), Contains("time_limit"));
+    CHECK_THROWS_WITH(simulate_ensemble(n, cart_case, {0.0, 1.0, 1.0}), Contains("times[2]"));
+    CHECK_THROWS_WITH(simulate_ensemble(n, cart_case, {0.0, std::nan("")}), Contains("times[1]"));
+    CHECK_THROWS_WITH(simulate_ensemble(n, cart_case, std::vector<double>{}), Contains("no output times"));
+    // No cases: no runs, nothing to refuse.
+    const auto none = simulate_ensemble(0, cart_case, cart_times());
+    CHECK(none.runs.empty());
+    CHECK(none.done + none.failed + none.not_run == 0);
   }
 }
 

@@ -11,6 +11,7 @@
 #include <algorithm>
 #include <atomic>
 #include <chrono>
+#include <cmath>
 #include <condition_variable>
 #include <cstddef>
 #include <exception>
@@ -97,6 +98,11 @@ struct EnsembleSummary {
 
 namespace detail {
 
+/// The reduction that keeps the whole trajectory (moved into the slot, not copied).
+struct KeepTrajectory {
+  Trajectory operator()(std::size_t, const Trajectory& tr) const { return tr; }
+};
+
 template <class CaseFn>
 using ensemble_case_t = std::decay_t<std::invoke_result_t<const CaseFn&, std::size_t>>;
 
@@ -119,6 +125,14 @@ void run_ensemble_pool(std::size_t n, const CaseFn& case_of, const std::vector<d
   using P = typename ensemble_case_traits<Case>::plant;
   using R = std::decay_t<std::invoke_result_t<const Reduce&, std::size_t, const Trajectory&>>;
   if (!(opt.time_limit >= 0.0)) throw std::invalid_argument("simulate_ensemble: time_limit must be >= 0");
+  // The times are every run's: refused once here rather than in every slot.
+  for (std::size_t k = 0; k < times.size(); ++k) {
+    if (!std::isfinite(times[k]) || (k > 0 && !(times[k] > times[k - 1]))) {
+      throw std::invalid_argument("simulate_ensemble: times[" + std::to_string(k) +
+                                  "] must be finite and after the one before");
+    }
+  }
+  if (times.empty()) throw std::invalid_argument("simulate_ensemble: no output times");
   const auto started = std::chrono::steady_clock::now();
   const auto should_stop = [&] {
     if (stop.load(std::memory_order_relaxed)) return true;
@@ -152,8 +166,12 @@ void run_ensemble_pool(std::size_t n, const CaseFn& case_of, const std::vector<d
             } else {
               simulator.emplace(std::move(c.plant), sim);
             }
-            const Trajectory tr = simulator->run(c.x0, c.input, times, c.events);
-            run.value.emplace(reduce(k, tr));
+            Trajectory tr = simulator->run(c.x0, c.input, times, c.events);
+            if constexpr (std::is_same_v<Reduce, KeepTrajectory>) {
+              run.value.emplace(std::move(tr));
+            } else {
+              run.value.emplace(reduce(k, tr));
+            }
             run.status = RunStatus::done;
           } catch (const SimulationError& e) {
             run.status = RunStatus::failed;
@@ -223,7 +241,8 @@ void count_run(const EnsembleRun<R>& run, std::size_t& done, std::size_t& failed
 /// same, bit for bit, for any number of threads and equal those of a serial loop of simulate().
 /// The runs' own progress callbacks are taken over (to cancel them); `simulation` is otherwise
 /// the options of every run.
-/// @throws std::invalid_argument for bad options; a run's own failures are in its slot.
+/// @throws std::invalid_argument for bad options or times (empty, not finite, not increasing);
+///         a run's own failures are in its slot.
 template <class CaseFn, class Reduce>
 auto simulate_ensemble(std::size_t n, const CaseFn& case_of, const std::vector<double>& times, const Reduce& reduce,
                        const SimulationOptions& simulation = {}, const EnsembleOptions& options = {}) {
@@ -243,8 +262,7 @@ template <class CaseFn>
 EnsembleResult<Trajectory> simulate_ensemble(std::size_t n, const CaseFn& case_of, const std::vector<double>& times,
                                              const SimulationOptions& simulation = {},
                                              const EnsembleOptions& options = {}) {
-  return simulate_ensemble(
-      n, case_of, times, [](std::size_t, const Trajectory& tr) { return tr; }, simulation, options);
+  return simulate_ensemble(n, case_of, times, detail::KeepTrajectory{}, simulation, options);
 }
 
 /// The common ensembles: the cross of nothing, one list zipped with another. `plants` and `x0`
@@ -274,8 +292,7 @@ EnsembleResult<Trajectory> simulate_ensemble(const std::vector<P>& plants, const
                                              const InputFn& input, const std::vector<double>& times,
                                              const SimulationOptions& simulation = {},
                                              const EnsembleOptions& options = {}) {
-  return simulate_ensemble(
-      plants, x0, input, times, [](std::size_t, const Trajectory& tr) { return tr; }, simulation, options);
+  return simulate_ensemble(plants, x0, input, times, detail::KeepTrajectory{}, simulation, options);
 }
 
 /// A reduction: the state at the last time reached.
