@@ -354,28 +354,37 @@ inline cd recip(cd a) {
 }
 inline double abs1(cd a) { return std::abs(a.real()) + std::abs(a.imag()); }
 
-enum class Solve { ok, pole, overflow };
+}  // namespace
 
-/// out += C X where (sb I - H) X = B, from W = [-H | B] (n x (n + m), column-major, overwritten)
-/// and `inv` (n entries of scratch): elimination with partial pivoting between neighbouring rows
-/// (H is upper Hessenberg: one entry below the diagonal in each column), the reciprocal of each
-/// pivot kept for the back substitution.
-Solve solve_hessenberg(Eigen::Index n, Eigen::Index m, Eigen::Index p, cd sb, double norm, const cd* C, cd* W, cd* inv,
-                       cd* o) {
+FrequencyEvaluator::Outcome FrequencyEvaluator::solve_at(cd s, Eigen::MatrixXcd& out, Eigen::MatrixXcd& work) const {
+  const Eigen::Index n = H_.rows(), m = D_.cols(), p = D_.rows();
+  out = D_;
+  if (n == 0) return Outcome::ok;
+  const cd sb = s / frequency_scale_;
+  // out += C X where (sb I - H) X = B: [sI - H | B] reduced by elimination with partial pivoting
+  // between neighbouring rows (H is upper Hessenberg: one entry below the diagonal in each
+  // column), the reciprocal of each pivot kept (in the last column of `work`) for the back
+  // substitution.
+  work.resize(n, n + m + 1);
+  cd* W = work.data();
+  std::copy(start_.data(), start_.data() + n * (n + m), W);  // [-H | B]
+  cd* inv = W + (n + m) * n;
+  const cd* c = C_.data();
+  cd* o = out.data();
   for (Eigen::Index j = 0; j < n; ++j) W[j + j * n] += sb;
   // A pivot below this (in the 1-norm of its parts, within sqrt 2 of its modulus) is a pole.
-  const double tiny = 4.0 * kEps * (norm + abs1(sb));
+  const double tiny = 4.0 * kEps * (norm_ + abs1(sb));
   const Eigen::Index cols = n + m;
   for (Eigen::Index k = 0; k + 1 < n; ++k) {
     if (abs1(W[k + 1 + k * n]) > abs1(W[k + k * n])) {
       for (Eigen::Index j = k; j < cols; ++j) std::swap(W[k + j * n], W[k + 1 + j * n]);
     }
-    if (!(abs1(W[k + k * n]) > tiny)) return Solve::pole;
+    if (!(abs1(W[k + k * n]) > tiny)) return Outcome::pole;
     inv[k] = recip(W[k + k * n]);
     const cd l = mul(W[k + 1 + k * n], inv[k]);
     for (Eigen::Index j = k + 1; j < cols; ++j) W[k + 1 + j * n] -= mul(l, W[k + j * n]);
   }
-  if (!(abs1(W[n - 1 + (n - 1) * n]) > tiny)) return Solve::pole;
+  if (!(abs1(W[n - 1 + (n - 1) * n]) > tiny)) return Outcome::pole;
   inv[n - 1] = recip(W[n - 1 + (n - 1) * n]);
   for (Eigen::Index q = 0; q < m; ++q) {
     cd* x = W + (n + q) * n;
@@ -385,41 +394,18 @@ Solve solve_hessenberg(Eigen::Index n, Eigen::Index m, Eigen::Index p, cd sb, do
       x[i] = mul(acc, inv[i]);
     }
     for (Eigen::Index j = 0; j < n; ++j) {
-      for (Eigen::Index i = 0; i < p; ++i) o[i + q * p] += mul(C[i + j * p], x[j]);
+      for (Eigen::Index i = 0; i < p; ++i) o[i + q * p] += mul(c[i + j * p], x[j]);
     }
   }
   for (Eigen::Index i = 0; i < p * m; ++i) {
-    if (!std::isfinite(o[i].real()) || !std::isfinite(o[i].imag())) return Solve::overflow;
+    if (!std::isfinite(o[i].real()) || !std::isfinite(o[i].imag())) return Outcome::overflow;
   }
-  return Solve::ok;
-}
-
-}  // namespace
-
-FrequencyEvaluator::Outcome FrequencyEvaluator::solve_at(cd s, Eigen::MatrixXcd& out, Eigen::MatrixXcd& work) const {
-  const Eigen::Index n = H_.rows(), m = D_.cols(), p = D_.rows();
-  out = D_;
-  if (n == 0) return Outcome::ok;
-  const cd sb = s / frequency_scale_;
-  // `work` is [sI - H | B] and, in its last column, the reciprocals of the pivots.
-  work.resize(n, n + m + 1);
-  cd* W = work.data();
-  std::copy(start_.data(), start_.data() + n * (n + m), W);  // [-H | B]
-  cd* inv = W + (n + m) * n;
-  const cd* C = C_.data();
-  cd* o = out.data();
-  const Solve r = solve_hessenberg(n, m, p, sb, norm_, C, W, inv, o);
-  switch (r) {
-    case Solve::ok: return Outcome::ok;
-    case Solve::pole: return Outcome::pole;
-    case Solve::overflow: break;
-  }
-  return Outcome::overflow;
+  return Outcome::ok;
 }
 
 namespace {
 
-/// solve_hessenberg for n = N and m = 1 on L points at once, lane by lane the same operations in
+/// solve_at for n = N and m = 1 on L points at once, lane by lane the same operations in
 /// the same order (so the same numbers), written so that the compiler keeps the lanes side by
 /// side in vector registers. W0 = [-H | b] (N x (N + 1), real), C (p x N, real), sr/si the points s_b. A lane
 /// that meets a pole or a reciprocal outside the fast range, or whose G is not finite, is marked
