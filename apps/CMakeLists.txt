@@ -2,7 +2,7 @@ find_package(CLI11 2.1 REQUIRED CONFIG)
 find_package(nlohmann_json 3.11 REQUIRED CONFIG)
 
 # Option parsing, text and JSON reports shared by the programs.
-add_library(plantkit_apps_common STATIC common/cli.cpp common/control_options.cpp common/figures.cpp common/plot.cpp common/frequency_report.cpp common/input_file.cpp common/model_setup.cpp common/pzmap_report.cpp common/report.cpp common/simulate_command.cpp common/time_report.cpp)
+add_library(plantkit_apps_common STATIC common/batch.cpp common/cli.cpp common/control_options.cpp common/figures.cpp common/plot.cpp common/frequency_report.cpp common/input_file.cpp common/model_setup.cpp common/pzmap_report.cpp common/report.cpp common/simulate_command.cpp common/time_report.cpp)
 target_include_directories(plantkit_apps_common PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(plantkit_apps_common
   PUBLIC plantkit::plantkit CLI11::CLI11 nlohmann_json::nlohmann_json

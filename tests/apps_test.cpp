@@ -2,7 +2,9 @@
 // of the library, and every kind of bad input exits 2 with one line on stderr and nothing on stdout.
 
 #include <sys/wait.h>
+#include <unistd.h>
 
+#include <algorithm>
 #include <cmath>
 #include <complex>
 #include <cstdlib>
@@ -852,4 +854,169 @@ TEST_CASE("apps: the exercises print each plant's equations of motion as its cla
   starts_with(j["exercises"][0]["equations"], plantkit::DcMotor<>::equations);
   starts_with(j["exercises"][1]["equations"], plantkit::CartPendulum<>::equations);
   starts_with(j["exercises"][2]["equations"], plantkit::Manipulator<>::equations);
+}
+
+namespace {
+
+std::string write_temp(const std::string& name, const std::string& text) {
+  const std::filesystem::path p = std::filesystem::temp_directory_path() / ("plantkit_batch_" + std::to_string(::getpid()) + "_" + name);
+  std::ofstream(p) << text;
+  return p.string();
+}
+
+std::vector<json> json_lines(const std::string& text) {
+  std::vector<json> out;
+  std::istringstream in(text);
+  std::string line;
+  while (std::getline(in, line)) out.push_back(json::parse(line));
+  return out;
+}
+
+// Twelve cart cases: open loop, lqr, place and a given gain, other parameters, and three that
+// fail in their slots (a weight that is not definite, an input that blows the state up, poles
+// that cannot be placed).
+const std::string batch_cases = R"({"x0": [0.1, 0, 0, 0], "t_end": 1}
+{"x0": [0.5, 0, 0, 0], "t_end": 10, "dt": 0.5, "controller": {"type": "lqr", "q": [10, 1, 10, 1], "r": [0.1]}}
+{"parameters": {"M": 2.5, "m": 0.3}, "x0": [0.3, 0, 0, 0], "t_end": 10, "controller": {"type": "place", "poles": [-2, -3, "-1+2j", {"re": -1, "im": -2}]}}
+{"x0": [0.1, 0, 0, 0], "t_end": 2, "controller": {"type": "k", "k": [[-54.6, -9.4, -10, -9.8]], "u_min": [-3], "u_max": [3]}}
+
+{"x0": [0, 0, 0, 0], "u": 0.5, "t_end": 2, "dt": 0.25}
+{"x0": [0.2, 0, 0, 0], "t_end": 1, "controller": {"type": "lqr", "q": [-1, 1, 1, 1], "r": 1}}
+{"x0": [0.1, 0, 0, 0], "u": [1e300], "t_end": 1}
+{"parameters": {"l": 0.8}, "x0": [0.05, 0.1, 0, 0], "t_end": 3, "controller": {"type": "lqr", "q": [[10, 0, 0, 0], [0, 1, 0, 0], [0, 0, 10, 0], [0, 0, 0, 1]], "r": [[0.1]]}}
+{"x0": [0.1, 0, 0, 0], "t_end": 1, "controller": {"type": "place", "poles": [-1, -1, -1, -1, -1]}}
+{"x0": [3.0, 0, 0, 0], "t_end": 0.5}
+{"x0": [0.1, 0, 0, 0], "t_end": 1, "controller": {"type": "lqr", "q": [1, 1, 1, 1], "r": [1], "x_op": [0, 0, 0.5, 0]}}
+{"x0": [0.2, -0.1, 0.3, 0], "t_end": 4, "dt": 0.1, "controller": {"type": "lqr", "q": [10, 1, 10, 1], "r": [0.1], "u_min": [-1], "u_max": [1]}}
+)";
+
+}  // namespace
+
+TEST_CASE("apps: batch runs one case per line, in order, failures in their slots", "[apps][batch]") {
+  const std::string file = write_temp("cases.jsonl", batch_cases);
+  const Run r = run("plantkit-cart-pendulum", {"batch", file});
+  INFO(r.err);
+  REQUIRE(r.rc == 0);
+  CHECK(r.err.empty());
+  const std::vector<json> out = json_lines(r.out);
+  REQUIRE(out.size() == 12);
+  for (std::size_t i = 0; i < out.size(); ++i) {
+    INFO("case " << i << ": " << out[i].dump());
+    CHECK(out[i]["index"] == i);
+    const bool fails = i == 5 || i == 6 || i == 8;
+    CHECK(out[i]["status"] == (fails ? "error" : "ok"));
+    if (fails) {
+      CHECK(!out[i]["error"].get<std::string>().empty());
+    } else {
+      CHECK(out[i]["x_final"].size() == 4);
+      CHECK(out[i]["stats"]["steps"].get<long>() > 0);
+      CHECK(!out[i].contains("t"));
+    }
+  }
+  CHECK_THAT(out[5]["error"].get<std::string>(), Catch::Matchers::Contains("Q"));
+  // The controllers catch the pendulum; the open loop from 3 rad swings on.
+  for (std::size_t i : {1, 2, 7})
+    for (int k = 0; k < 4; ++k) CHECK(std::abs(out[i]["x_final"][k].get<double>()) < 0.05);
+  // A case is the same run as `simulate` with the same options, bit for bit.
+  const json sim = run_json("plantkit-cart-pendulum", {"simulate", "--x0", "0.5,0,0,0", "--t-end", "10", "--dt", "0.5", "--controller",
+                                                       "lqr", "--q", "10,1,10,1", "--r", "0.1", "--format", "json"});
+  CHECK(out[1]["x_final"] == sim["x"].back());
+  CHECK(out[1]["stats"] == sim["stats"]);
+  const json open = run_json("plantkit-cart-pendulum", {"simulate", "--x0", "0,0,0,0", "--u", "0.5", "--t-end", "2", "--dt", "0.25",
+                                                        "--format", "json"});
+  CHECK(out[4]["x_final"] == open["x"].back());
+
+  SECTION("any number of threads gives the same lines") {
+    for (const char* threads : {"1", "3"}) CHECK(run("plantkit-cart-pendulum", {"batch", file, "--threads", threads}).out == r.out);
+  }
+  SECTION("the shards' outputs, concatenated and sorted by index, are the unsharded output") {
+    std::vector<json> all;
+    for (int s = 0; s < 5; ++s) {
+      const Run part = run("plantkit-cart-pendulum", {"batch", file, "--shard", std::to_string(s) + "/5"});
+      REQUIRE(part.rc == 0);
+      for (const json& j : json_lines(part.out)) {
+        CHECK(j["index"].get<int>() % 5 == s);
+        all.push_back(j);
+      }
+    }
+    std::sort(all.begin(), all.end(), [](const json& a, const json& b) { return a["index"] < b["index"]; });
+    REQUIRE(all.size() == out.size());
+    for (std::size_t i = 0; i < all.size(); ++i) CHECK(all[i].dump() == out[i].dump());
+  }
+  SECTION("--trajectories adds t, x and u") {
+    const std::vector<json> tr = json_lines(run("plantkit-cart-pendulum", {"batch", file, "--trajectories", "--shard", "4/12"}).out);
+    REQUIRE(tr.size() == 1);
+    CHECK(tr[0]["t"] == open["t"]);
+    CHECK(tr[0]["x"] == open["x"]);
+    CHECK(tr[0]["u"] == open["u"]);
+  }
+}
+
+TEST_CASE("apps: batch of the other plants, the manipulator's controller at theta_bar", "[apps][batch]") {
+  const std::string motor = write_temp("motor.jsonl", R"({"parameters": {"R": 2}, "x0": [0, 0, 0], "u": 1, "t_end": 0.5}
+{"x0": [0, 0, 0], "u": [2], "t_end": 0.5, "dt": 0.05}
+)");
+  const std::vector<json> m = json_lines(run("plantkit-dc-motor", {"batch", motor}).out);
+  REQUIRE(m.size() == 2);
+  const json sim = run_json("plantkit-dc-motor", {"simulate", "--param", "R=2", "--x0", "0,0,0", "--u", "1", "--t-end", "0.5", "--format", "json"});
+  CHECK(m[0]["x_final"] == sim["x"].back());
+  const std::string arm = write_temp("arm.jsonl", R"({"x0": [0.9, 0], "t_end": 5, "controller": {"type": "lqr", "q": [10, 1], "r": [1], "theta_bar": 1.0}}
+)");
+  const std::vector<json> a = json_lines(run("plantkit-manipulator", {"batch", arm}).out);
+  REQUIRE(a.size() == 1);
+  INFO(a[0].dump());
+  REQUIRE(a[0]["status"] == "ok");
+  CHECK(a[0]["x_final"][0].get<double>() == Approx(1.0).margin(1e-3));
+}
+
+TEST_CASE("apps: batch refuses a malformed line naming it, with exit 2 and nothing on stdout; no cases, no output", "[apps][batch][errors]") {
+  const std::string good = R"({"x0": [0.1, 0, 0, 0], "t_end": 1})";
+  const std::vector<std::pair<std::string, std::string>> bad{
+      {"{\"x0\": [0.1, 0, 0, 0], \"t_end\": 1", "line 3: not JSON"},
+      {"[1, 2]", "line 3: expected one JSON object"},
+      {R"({"t_end": 1})", "line 3: x0 is missing"},
+      {R"({"x0": [0.1, 0, 0], "t_end": 1})", "line 3: x0: 3 numbers, expected 4 (theta, theta_dot, x, x_dot)"},
+      {R"({"x0": [0.1, 0, "a", 0], "t_end": 1})", "line 3: x0[2]: expected a number, not a string"},
+      {R"({"x_0": [0.1, 0, 0, 0], "t_end": 1})", "line 3: unknown field 'x_0'"},
+      {R"({"x0": [0.1, 0, 0, 0], "t_end": -1})", "line 3: t_end: -1 must be > 0"},
+      {R"({"x0": [0.1, 0, 0, 0]})", "line 3: t_end is missing"},
+      {R"({"x0": [0.1, 0, 0, 0], "t_end": 1, "dt": 1e-9})", "line 3: dt"},
+      {R"({"parameters": {"mass": 1}, "x0": [0.1, 0, 0, 0], "t_end": 1})", "line 3: parameters: unknown parameter 'mass'"},
+      {R"({"parameters": {"M": -1}, "x0": [0.1, 0, 0, 0], "t_end": 1})", "line 3: "},
+      {R"({"x0": [0.1, 0, 0, 0], "t_end": 1, "u": 1, "controller": {"type": "k", "k": [[1, 2, 3, 4]]}})", "line 3: give u"},
+      {R"({"x0": [0.1, 0, 0, 0], "t_end": 1, "controller": {"type": "pid"}})", "line 3: controller.type: 'pid' is not lqr, place or k"},
+      {R"({"x0": [0.1, 0, 0, 0], "t_end": 1, "controller": {"type": "lqr", "q": [1, 1, 1, 1]}})", "line 3: controller: lqr needs q and r"},
+      {R"({"x0": [0.1, 0, 0, 0], "t_end": 1, "controller": {"type": "k", "k": [[1, 2, 3]]}})", "line 3: controller.k[0]: expected a row of 4"},
+      {R"({"x0": [0.1, 0, 0, 0], "t_end": 1, "controller": {"type": "place", "poles": ["-1+j", "x"]}})", "line 3: controller.poles[1]"},
+      {R"({"x0": [0.1, 0, 0, 0], "t_end": 1, "controller": {"type": "lqr", "q": [1, 1, 1, 1], "r": [1], "theta_bar": 1}})",
+       "line 3: controller.theta_bar: only the manipulator"},
+      {R"({"x0": [1e999, 0, 0, 0], "t_end": 1})", "line 3: "},
+  };
+  for (const auto& [line, message] : bad) {
+    // The malformed line comes after a good one and a blank one: nothing runs, nothing is printed.
+    const std::string file = write_temp("bad.jsonl", good + "\n\n" + line + "\n" + good + "\n");
+    for (const char* shard : {"0/1", "1/2"}) {
+      const Run r = run("plantkit-cart-pendulum", {"batch", file, "--shard", shard});
+      INFO(line << " (shard " << shard << "): " << r.err);
+      CHECK(r.rc == 2);
+      CHECK(r.out.empty());
+      CHECK_THAT(r.err, Catch::Matchers::Contains(message));
+      CHECK(std::count(r.err.begin(), r.err.end(), '\n') == 1);
+    }
+  }
+  for (const std::vector<std::string>& args : {std::vector<std::string>{"batch", "--shard", "2/2"}, {"batch", "--shard", "1"},
+                                               {"batch", "--shard", "0/0"}, {"batch", "--threads", "-1"},
+                                               {"batch", "/nonexistent/cases.jsonl"}}) {
+    const Run r = run("plantkit-cart-pendulum", args);
+    INFO(args.back() << ": " << r.err);
+    CHECK(r.rc == 2);
+    CHECK(r.out.empty());
+  }
+  // An empty input (stdin here is /dev/null), or only blank lines: an empty output.
+  for (const std::vector<std::string>& args : {std::vector<std::string>{"batch"}, {"batch", "-"}, {"batch", write_temp("blank.jsonl", "\n  \n")}}) {
+    const Run r = run("plantkit-cart-pendulum", args);
+    CHECK(r.rc == 0);
+    CHECK(r.out.empty());
+    CHECK(r.err.empty());
+  }
 }

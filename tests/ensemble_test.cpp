@@ -156,6 +156,25 @@ TEST_CASE("ensemble: lists of plants and initial states, one of each or one per 
   CHECK_THROWS_AS(simulate_ensemble(std::vector<Motor>{}, x0, volts, t), std::invalid_argument);
 }
 
+TEST_CASE("ensemble: a case may bring its own output times", "[ensemble]") {
+  // Case k runs to 0.1 (k + 1) s in steps of 0.05 s; the shared times serve the others.
+  const auto case_of = [](std::size_t k) {
+    constexpr std::size_t healthy[] = {0, 1, 2, 4, 6, 8};  // none poisoned, every x0 finite
+    auto c = cart_case(healthy[k]);
+    if (k % 2 == 0) c.times = output_times(0.0, 0.1 * static_cast<double>(k + 1), 0.05);
+    return c;
+  };
+  const std::size_t n = 6;
+  const auto r = simulate_ensemble(n, case_of, cart_times());
+  REQUIRE(r.done == n);
+  for (std::size_t k = 0; k < n; ++k) {
+    const auto c = case_of(k);
+    const auto& t = c.times.empty() ? cart_times() : c.times;
+    CHECK(r.runs[k].value->t == t);
+    CHECK(r.runs[k].value->x == simulate(c.plant, c.x0, c.input, t).x);
+  }
+}
+
 TEST_CASE("ensemble: cancelled by progress, by a flag and by the time limit", "[ensemble][tsan]") {
   constexpr std::size_t n = 400;
   const auto check_cancelled = [&](const EnsembleResult<Eigen::VectorXd>& r) {
@@ -219,7 +238,10 @@ TEST_CASE("ensemble: cancelled by progress, by a flag and by the time limit", "[
     CHECK_THROWS_WITH(simulate_ensemble(n, cart_case, cart_times(), FinalState{}, {}, opt), Contains("time_limit"));
     CHECK_THROWS_WITH(simulate_ensemble(n, cart_case, {0.0, 1.0, 1.0}), Contains("times[2]"));
     CHECK_THROWS_WITH(simulate_ensemble(n, cart_case, {0.0, std::nan("")}), Contains("times[1]"));
-    CHECK_THROWS_WITH(simulate_ensemble(n, cart_case, std::vector<double>{}), Contains("no output times"));
+    // No shared times and none of the case's own: every slot fails, saying why.
+    const auto untimed = simulate_ensemble(3, cart_case, std::vector<double>{}, FinalState{});
+    CHECK(untimed.failed == 3);
+    CHECK_THAT(untimed.runs[2].message, Contains("start time"));
     // No cases: no runs, nothing to refuse.
     const auto none = simulate_ensemble(0, cart_case, cart_times());
     CHECK(none.runs.empty());

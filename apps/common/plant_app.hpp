@@ -6,6 +6,7 @@
 #include <string>
 #include <vector>
 
+#include "common/commands/batch.hpp"
 #include "common/commands/bode.hpp"
 #include "common/commands/compare.hpp"
 #include "common/commands/discretize.hpp"
@@ -40,6 +41,7 @@ int plant_main(int argc, char** argv, const PlantAppSpec& spec) {
   commands.push_back(std::make_unique<PzmapCommand<P>>(app, spec));
   commands.push_back(std::make_unique<CompareCommand<P>>(app, spec));
   commands.push_back(std::make_unique<RoaCommand<P>>(app, spec));
+  commands.push_back(std::make_unique<BatchCommand<P>>(app, spec));
   return run_program(app, argc, argv, [&]() -> std::string {
     for (const auto& c : commands)
       if (c->parsed()) return c->run();

@@ -13,19 +13,40 @@ CLI::App* add_simulate_command(CLI::App& app, SimulateArgs& args, const std::vec
   args.u_option = sim->add_option("--u", args.u, "constant input, comma-separated: " + join(inputs) + " (default 0)");
   sim->add_option("--t-end", args.t_end, "end time [s], > 0; the start time is 0")->required();
   args.dt_option = sim->add_option("--dt", args.dt, "output interval [s] (default t_end / 100)");
-  sim->add_option("--rtol", args.rtol, "relative tolerance")->capture_default_str();
-  sim->add_option("--atol", args.atol, "absolute tolerance")->capture_default_str();
-  std::vector<std::string> methods{"bdf", "adams"};
-  if (PLANTKIT_HAS_ODEINT) methods.push_back("dopri5");
-  sim->add_option("--method", args.method,
-                  "integration method: bdf (stiff or not), adams (non-stiff)" +
-                      std::string(PLANTKIT_HAS_ODEINT ? ", dopri5 (explicit Dormand-Prince, small non-stiff plants)" : ""))
-      ->check(CLI::IsMember(methods))
-      ->capture_default_str();
-  sim->add_option("--max-steps", args.max_steps, "steps allowed over the whole run (bounds the work)")->capture_default_str();
-  sim->add_option("--time-limit", args.time_limit, "wall-clock limit of the run [s], 0 = none")->capture_default_str();
+  add_integrator_options(*sim, args);
   add_format_option(*sim, args.format, {"csv", "json"});
   return sim;
+}
+
+void add_integrator_options(CLI::App& app, SimulateArgs& args) {
+  app.add_option("--rtol", args.rtol, "relative tolerance")->capture_default_str();
+  app.add_option("--atol", args.atol, "absolute tolerance")->capture_default_str();
+  std::vector<std::string> methods{"bdf", "adams"};
+  if (PLANTKIT_HAS_ODEINT) methods.push_back("dopri5");
+  app.add_option("--method", args.method,
+                 "integration method: bdf (stiff or not), adams (non-stiff)" +
+                     std::string(PLANTKIT_HAS_ODEINT ? ", dopri5 (explicit Dormand-Prince, small non-stiff plants)" : ""))
+      ->check(CLI::IsMember(methods))
+      ->capture_default_str();
+  app.add_option("--max-steps", args.max_steps, "steps allowed over the whole run (bounds the work)")->capture_default_str();
+  app.add_option("--time-limit", args.time_limit, "wall-clock limit of the run [s], 0 = none")->capture_default_str();
+}
+
+SimulationOptions integrator_options(const SimulateArgs& args) {
+  SimulationOptions o;
+  o.rtol = parse_number(args.rtol, "--rtol");
+  o.atol = parse_number(args.atol, "--atol");
+  if (!(o.rtol > 0.0)) throw UsageError("--rtol: " + args.rtol + " must be > 0");
+  if (!(o.atol > 0.0)) throw UsageError("--atol: " + args.atol + " must be > 0");
+  const double max_steps = parse_number(args.max_steps, "--max-steps");
+  if (!(max_steps >= 1.0 && max_steps <= 1e15 && max_steps == std::floor(max_steps))) {
+    throw UsageError("--max-steps: " + args.max_steps + " must be a whole number in [1, 1e15]");
+  }
+  o.max_total_steps = static_cast<long>(max_steps);
+  o.time_limit = parse_number(args.time_limit, "--time-limit");
+  if (!(o.time_limit >= 0.0)) throw UsageError("--time-limit: " + args.time_limit + " must be >= 0");
+  o.method = args.method == "adams" ? Method::adams : args.method == "dopri5" ? Method::dopri5 : Method::bdf;
+  return o;
 }
 
 SimulationSetup simulation_setup(const SimulateArgs& args) {
@@ -41,18 +62,7 @@ SimulationSetup simulation_setup(const SimulateArgs& args) {
   } catch (const std::invalid_argument& e) {
     throw UsageError(std::string("--dt: ") + e.what());
   }
-  s.options.rtol = parse_number(args.rtol, "--rtol");
-  s.options.atol = parse_number(args.atol, "--atol");
-  if (!(s.options.rtol > 0.0)) throw UsageError("--rtol: " + args.rtol + " must be > 0");
-  if (!(s.options.atol > 0.0)) throw UsageError("--atol: " + args.atol + " must be > 0");
-  const double max_steps = parse_number(args.max_steps, "--max-steps");
-  if (!(max_steps >= 1.0 && max_steps <= 1e15 && max_steps == std::floor(max_steps))) {
-    throw UsageError("--max-steps: " + args.max_steps + " must be a whole number in [1, 1e15]");
-  }
-  s.options.max_total_steps = static_cast<long>(max_steps);
-  s.options.time_limit = parse_number(args.time_limit, "--time-limit");
-  if (!(s.options.time_limit >= 0.0)) throw UsageError("--time-limit: " + args.time_limit + " must be >= 0");
-  s.options.method = args.method == "adams" ? Method::adams : args.method == "dopri5" ? Method::dopri5 : Method::bdf;
+  s.options = integrator_options(args);
   s.csv = args.format == "csv";
   return s;
 }
@@ -76,15 +86,18 @@ Json trajectory_json(const Trajectory& tr) {
   j["t"] = tr.t;
   j["x"] = json_matrix(tr.x.transpose());
   j["u"] = json_matrix(tr.u.transpose());
-  const auto& s = tr.stats;
-  j["stats"] = Json{{"steps", s.steps},
-                    {"rhs_evals", s.rhs_evals},
-                    {"jac_evals", s.jac_evals},
-                    {"error_test_failures", s.error_test_failures},
-                    {"nonlinear_iterations", s.nonlinear_iterations},
-                    {"nonlinear_convergence_failures", s.nonlinear_convergence_failures}};
+  j["stats"] = stats_json(tr.stats);
   require_finite(j);
   return j;
+}
+
+Json stats_json(const SimulationStats& s) {
+  return Json{{"steps", s.steps},
+              {"rhs_evals", s.rhs_evals},
+              {"jac_evals", s.jac_evals},
+              {"error_test_failures", s.error_test_failures},
+              {"nonlinear_iterations", s.nonlinear_iterations},
+              {"nonlinear_convergence_failures", s.nonlinear_convergence_failures}};
 }
 
 }  // namespace plantkit::apps

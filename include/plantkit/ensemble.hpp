@@ -41,6 +41,8 @@ struct EnsembleCase {
   typename P::State x0;
   InputFn input;
   std::vector<Event<P>> events = {};
+  /// This run's output times (from its first, the start time); empty: the ensemble's `times`.
+  std::vector<double> times = {};
 };
 
 /// How an ensemble runs.
@@ -125,14 +127,14 @@ void run_ensemble_pool(std::size_t n, const CaseFn& case_of, const std::vector<d
   using P = typename ensemble_case_traits<Case>::plant;
   using R = std::decay_t<std::invoke_result_t<const Reduce&, std::size_t, const Trajectory&>>;
   if (!(opt.time_limit >= 0.0)) throw std::invalid_argument("simulate_ensemble: time_limit must be >= 0");
-  // The times are every run's: refused once here rather than in every slot.
+  // The shared times are refused once here rather than in every slot (a case's own times are
+  // checked by its run, and a bad one fails that slot only).
   for (std::size_t k = 0; k < times.size(); ++k) {
     if (!std::isfinite(times[k]) || (k > 0 && !(times[k] > times[k - 1]))) {
       throw std::invalid_argument("simulate_ensemble: times[" + std::to_string(k) +
                                   "] must be finite and after the one before");
     }
   }
-  if (times.empty()) throw std::invalid_argument("simulate_ensemble: no output times");
   const auto started = std::chrono::steady_clock::now();
   const auto should_stop = [&] {
     if (stop.load(std::memory_order_relaxed)) return true;
@@ -166,7 +168,7 @@ void run_ensemble_pool(std::size_t n, const CaseFn& case_of, const std::vector<d
             } else {
               simulator.emplace(std::move(c.plant), sim);
             }
-            Trajectory tr = simulator->run(c.x0, c.input, times, c.events);
+            Trajectory tr = simulator->run(c.x0, c.input, c.times.empty() ? times : c.times, c.events);
             if constexpr (std::is_same_v<Reduce, KeepTrajectory>) {
               run.value.emplace(std::move(tr));
             } else {

@@ -26,6 +26,11 @@ struct SimulateArgs {
 CLI::App* add_simulate_command(CLI::App& app, SimulateArgs& args, const std::vector<std::string_view>& states,
                                const std::vector<std::string_view>& inputs, const std::string& parameters);
 
+/// --rtol, --atol, --method, --max-steps and --time-limit (of each run) on `app`.
+void add_integrator_options(CLI::App& app, SimulateArgs& args);
+/// The SimulationOptions of those options. @throws UsageError naming a bad one.
+SimulationOptions integrator_options(const SimulateArgs& args);
+
 /// Output times and options from the typed arguments. @throws UsageError naming a bad one.
 struct SimulationSetup {
   std::vector<double> times;
@@ -39,6 +44,8 @@ std::string trajectory_csv(const Trajectory& tr, const std::vector<std::string_v
                            const std::vector<std::string_view>& inputs);
 /// {"t": [...], "x": [[...]...], "u": [[...]...], "stats": {...}}: one row of x and u per time.
 Json trajectory_json(const Trajectory& tr);
+/// {"steps", "rhs_evals", "jac_evals", "error_test_failures", "nonlinear_iterations", ...}.
+Json stats_json(const SimulationStats& s);
 
 template <ParametrizedPlant P>
 class SimulateCommand final : public Command {
