@@ -142,9 +142,21 @@ void baseline_cart_eigenvalues(benchmark::State& st) {
     benchmark::DoNotOptimize(es.eigenvalues());
   }
 }
+// The whole analysis (issue 13's goal: <= 10 us), with its heap allocations per call; the
+// baseline is the same results from the separate calls, each balancing and solving the
+// eigenvalue problem on its own (what analyze did before it shared them).
 void plantkit_cart_analysis(benchmark::State& st) {  // stability, structure, every transfer function
   const plantkit::StateSpace sys(plantkit::linearize(Cart{}, Cart::State::Zero(), Cart::Input::Zero()));
-  for (auto _ : st) benchmark::DoNotOptimize(plantkit::analyze(sys));
+  bench::with_allocation_counter(st, [&] { benchmark::DoNotOptimize(plantkit::analyze(sys)); });
+}
+void baseline_cart_analysis(benchmark::State& st) {
+  const plantkit::StateSpace sys(plantkit::linearize(Cart{}, Cart::State::Zero(), Cart::Input::Zero()));
+  bench::with_allocation_counter(st, [&] {
+    plantkit::Analysis a{plantkit::stability(sys),       plantkit::controllability(sys), plantkit::observability(sys),
+                         plantkit::stabilizability(sys), plantkit::detectability(sys),   plantkit::transfer_functions(sys),
+                         plantkit::balance(sys).scaling};
+    benchmark::DoNotOptimize(a);
+  });
 }
 void plantkit_cart_check_jacobians(benchmark::State& st) {
   const Cart plant;
@@ -163,4 +175,5 @@ BENCHMARK(baseline_cart_linearize);
 BENCHMARK(plantkit_cart_eigenvalues);
 BENCHMARK(baseline_cart_eigenvalues);
 BENCHMARK(plantkit_cart_analysis);
+BENCHMARK(baseline_cart_analysis);
 BENCHMARK(plantkit_cart_check_jacobians);

@@ -7,6 +7,7 @@
 
 #include <Eigen/SVD>
 
+#include "analysis_parts.hpp"
 #include "plantkit/format.hpp"
 
 namespace plantkit {
@@ -41,9 +42,15 @@ std::string_view to_string(Stability s) {
 
 namespace {
 
-// The verdict about the imaginary axis (continuous time) or the unit circle (discrete time).
 StabilityReport judge(const Eigen::Ref<const Eigen::MatrixXd>& A, const Tolerances& tol, bool discrete) {
-  const Spectrum sp = spectrum(A, tol);
+  return detail::stability_of(A, spectrum(A, tol), tol, discrete);
+}
+
+}  // namespace
+
+// The verdict about the imaginary axis (continuous time) or the unit circle (discrete time).
+StabilityReport detail::stability_of(const Eigen::Ref<const Eigen::MatrixXd>& A, const Spectrum& sp, const Tolerances& tol,
+                                     bool discrete) {
   StabilityReport rep;
   rep.discrete = discrete;
   rep.eigenvalues = sp.values;
@@ -102,7 +109,17 @@ StabilityReport judge(const Eigen::Ref<const Eigen::MatrixXd>& A, const Toleranc
   return rep;
 }
 
-}  // namespace
+Spectrum detail::scaled_spectrum(Spectrum sp, int e) {
+  const auto scale = [e](cd z) { return cd(std::ldexp(z.real(), e), std::ldexp(z.imag(), e)); };
+  for (auto& v : sp.values) v = scale(v);
+  for (auto& u : sp.uncertainty) u = std::ldexp(u, e);
+  for (auto& c : sp.clusters) {
+    c.value = scale(c.value);
+    c.uncertainty = std::ldexp(c.uncertainty, e);
+    c.radius = std::ldexp(c.radius, e);
+  }
+  return sp;
+}
 
 StabilityReport stability(const Eigen::Ref<const Eigen::MatrixXd>& A, const Tolerances& tol) { return judge(A, tol, false); }
 

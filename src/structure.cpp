@@ -11,6 +11,7 @@
 #include "plantkit/format.hpp"
 #include "plantkit/stability.hpp"
 #include "staircase.hpp"
+#include "analysis_parts.hpp"
 
 namespace plantkit {
 
@@ -133,32 +134,62 @@ RankTest kalman_test(const MatrixXd& A, const MatrixXd& B, const Tolerances& tol
   return t;
 }
 
-// PBH figures of (A, B) (balanced, frequency exponent e) at the clusters `select` picks.
-template <class Select>
-RankTest pbh_test(const MatrixXd& A, const MatrixXd& B, int e, const Tolerances& tol, Select select, const char* method) {
+// The PBH figure of (A, B) (balanced) at one eigenvalue cluster: the n-th singular value of
+// [A - lambda I, B] over |[A B]|_F, and the rank to the tolerance.
+struct PbhPoint {
+  EigenvalueCluster cluster;
+  double smallest = 1.0;
+  int rank = 0;
+};
+
+// The PBH figures at every cluster of `sp` (A's spectrum, in the balanced units). None when
+// [A B] is zero: then every rank test passes trivially.
+std::vector<PbhPoint> pbh_points(const MatrixXd& A, const MatrixXd& B, const Spectrum& sp, const Tolerances& tol) {
   const Index n = A.rows(), m = B.cols();
+  std::vector<PbhPoint> out;
+  if (n == 0) return out;
+  MatrixXd AB(n, n + m);
+  AB << A, B;
+  const double scale = AB.stableNorm();
+  if (scale == 0.0) return out;
+  MatrixXd R(n, n + m);  // at a real eigenvalue the pencil is real: a real SVD, a quarter of the work
+  R.rightCols(m) = B;
+  Eigen::MatrixXcd M;
+  for (const EigenvalueCluster& c : sp.clusters) {
+    Eigen::VectorXd sv;
+    if (c.value.imag() == 0.0) {
+      R.leftCols(n) = A;
+      R.leftCols(n).diagonal().array() -= c.value.real();
+      sv = Eigen::JacobiSVD<MatrixXd>(R).singularValues();
+    } else {
+      if (M.size() == 0) {
+        M.resize(n, n + m);
+        M.rightCols(m) = B.cast<cd>();
+      }
+      M.leftCols(n) = A.cast<cd>();
+      M.leftCols(n).diagonal().array() -= c.value;
+      sv = Eigen::JacobiSVD<Eigen::MatrixXcd>(M).singularValues();
+    }
+    out.push_back({c, sv(n - 1) / scale, static_cast<int>((sv.array() > tol.rank * scale).count())});
+  }
+  return out;
+}
+
+// The PBH rank test over the points `select` picks (frequency exponent e for the weakest mode).
+template <class Select>
+RankTest pbh_test(const std::vector<PbhPoint>& points, Index n, int e, const Tolerances& tol, Select select, const char* method) {
   RankTest t;
   t.method = method;
   t.tolerance = tol.rank;
   t.required = static_cast<int>(n);
   t.rank = static_cast<int>(n);
-  if (n == 0) return t;
-  MatrixXd AB(n, n + m);
-  AB << A, B;
-  const double scale = AB.stableNorm();
-  if (scale == 0.0) return t;
-  for (const EigenvalueCluster& c : spectrum(A, tol).clusters) {
-    if (!select(c)) continue;
-    Eigen::MatrixXcd M(n, n + m);
-    M.leftCols(n) = A.cast<cd>() - c.value * Eigen::MatrixXcd::Identity(n, n);
-    M.rightCols(m) = B.cast<cd>();
-    const Eigen::VectorXd sv = Eigen::JacobiSVD<Eigen::MatrixXcd>(M).singularValues();
-    const double smallest = sv(n - 1) / scale;
-    if (smallest < t.smallest_singular_value) {
-      t.smallest_singular_value = smallest;
-      t.weakest_mode = detail::ldexp(c.value, e);
+  for (const PbhPoint& p : points) {
+    if (!select(p.cluster)) continue;
+    if (p.smallest < t.smallest_singular_value) {
+      t.smallest_singular_value = p.smallest;
+      t.weakest_mode = detail::ldexp(p.cluster.value, e);
     }
-    t.rank = std::min(t.rank, static_cast<int>((sv.array() > tol.rank * scale).count()));
+    t.rank = std::min(t.rank, p.rank);
   }
   return t;
 }
@@ -169,61 +200,54 @@ std::string list_modes(const Eigen::VectorXcd& v) {
   return out;
 }
 
-enum class Kind { controllable, stabilizable };
-
-// The staircase verdict on (A, B) (balanced, frequency exponent e), with its evidence.
-// `subject` names the property's pair in messages: "the inputs" or "the outputs".
+// The staircase verdicts on (A, B) (balanced, frequency exponent e), with their evidence: the
+// pair's controllability (observability when `dual`) and stabilizability (detectability), which
+// share the staircase and the PBH figures. `sp` is A's spectrum in the balanced units.
 // `discrete`: the unstable modes are those on or outside the unit circle, not in the closed
 // right half-plane.
-Structure decide(const MatrixXd& A, const MatrixXd& B, int e, Kind kind, const Tolerances& tol, bool dual, bool discrete) {
-  validate(tol);
+detail::PairStructure decide(const MatrixXd& A, const MatrixXd& B, int e, const Tolerances& tol, bool dual, bool discrete,
+                             const Spectrum& sp) {
   const Index n = A.rows();
   const detail::Staircase st = detail::staircase(A, B, tol);
-  Structure s;
-  s.order = st.order;
-  s.required = n;
+  detail::PairStructure out;
+  Structure& full = out.full;
+  Structure& stab = out.stabilizable;
+  full.order = stab.order = st.order;
+  full.required = stab.required = n;
   const char* verb = dual ? "observable from the outputs" : "reachable from the inputs";
+  const std::string space = dual ? "observable" : "controllable";
   if (st.order < n) {
     const MatrixXd hidden = st.At.bottomRightCorner(n - st.order, n - st.order);
-    s.hidden_modes = detail::unscaled(eigenvalues(hidden), e, "structure: a mode");
-    if (kind == Kind::controllable) {
-      s.holds = false;
-    } else {
-      s.holds = (discrete ? discrete_stability(hidden, tol) : stability(hidden, tol)).verdict == Stability::asymptotically_stable;
-    }
-  }
-  const std::string space = dual ? "observable" : "controllable";
-  if (st.order == n) {
-    s.reason = n == 0 ? std::string("no states") : "all " + std::to_string(n) + " states are " + verb;
+    full.hidden_modes = detail::unscaled(eigenvalues(hidden), e, "structure: a mode");
+    stab.hidden_modes = full.hidden_modes;
+    full.holds = false;
+    stab.holds = (discrete ? discrete_stability(hidden, tol) : stability(hidden, tol)).verdict == Stability::asymptotically_stable;
+    full.reason = "the " + space + " subspace has dimension " + std::to_string(st.order) + " of " + std::to_string(n) +
+                  "; the modes not " + verb + " are " + list_modes(full.hidden_modes);
+    stab.reason = full.reason + (stab.holds ? ", all asymptotically stable" : ", not all asymptotically stable");
   } else {
-    s.reason = "the " + space + " subspace has dimension " + std::to_string(st.order) + " of " + std::to_string(n) +
-               "; the modes not " + verb + " are " + list_modes(s.hidden_modes);
-    if (kind == Kind::stabilizable) {
-      s.reason += s.holds ? ", all asymptotically stable" : ", not all asymptotically stable";
-    }
+    full.reason = stab.reason = n == 0 ? std::string("no states") : "all " + std::to_string(n) + " states are " + verb;
   }
-  if (kind == Kind::controllable) {
-    s.kalman = kalman_test(A, B, tol, dual ? "Kalman rank of [C; CA; ...; CA^(n-1)]" : "Kalman rank of [B AB ... A^(n-1) B]");
-    s.pbh = pbh_test(A, B, e, tol, [](const EigenvalueCluster&) { return true; },
-                     dual ? "PBH: rank [A - lambda I; C] at every eigenvalue" : "PBH: rank [A - lambda I, B] at every eigenvalue");
-  } else {
-    s.pbh = pbh_test(A, B, e, tol,
-                     [discrete](const EigenvalueCluster& c) {
-                       return (discrete ? std::abs(c.value) - 1.0 : c.value.real()) >= -c.uncertainty;
-                     },
-                     dual ? (discrete ? "PBH: rank [A - lambda I; C] at every eigenvalue with |lambda| >= 1"
-                                      : "PBH: rank [A - lambda I; C] at every eigenvalue with Re >= 0")
-                          : (discrete ? "PBH: rank [A - lambda I, B] at every eigenvalue with |lambda| >= 1"
-                                      : "PBH: rank [A - lambda I, B] at every eigenvalue with Re >= 0"));
-  }
-  return s;
+  full.kalman = kalman_test(A, B, tol, dual ? "Kalman rank of [C; CA; ...; CA^(n-1)]" : "Kalman rank of [B AB ... A^(n-1) B]");
+  const std::vector<PbhPoint> points = pbh_points(A, B, sp, tol);
+  full.pbh = pbh_test(points, n, e, tol, [](const EigenvalueCluster&) { return true; },
+                      dual ? "PBH: rank [A - lambda I; C] at every eigenvalue" : "PBH: rank [A - lambda I, B] at every eigenvalue");
+  stab.pbh = pbh_test(points, n, e, tol,
+                      [discrete](const EigenvalueCluster& c) {
+                        return (discrete ? std::abs(c.value) - 1.0 : c.value.real()) >= -c.uncertainty;
+                      },
+                      dual ? (discrete ? "PBH: rank [A - lambda I; C] at every eigenvalue with |lambda| >= 1"
+                                       : "PBH: rank [A - lambda I; C] at every eigenvalue with Re >= 0")
+                           : (discrete ? "PBH: rank [A - lambda I, B] at every eigenvalue with |lambda| >= 1"
+                                       : "PBH: rank [A - lambda I, B] at every eigenvalue with Re >= 0"));
+  return out;
 }
 
-Structure test_pair(const StateSpace& sys, Kind kind, bool dual, const Tolerances& tol) {
+detail::PairStructure test_pair(const StateSpace& sys, bool dual, const Tolerances& tol) {
+  validate(tol);
   const BalancedSystem b = balance(sys);
-  const StateSpace& s = b.system;
-  if (dual) return decide(s.A().transpose(), s.C().transpose(), b.scaling.frequency_exponent, kind, tol, true, s.is_discrete());
-  return decide(s.A(), s.B(), b.scaling.frequency_exponent, kind, tol, false, s.is_discrete());
+  const MatrixXd A = dual ? MatrixXd(b.system.A().transpose()) : b.system.A();
+  return detail::structure_pair(b, spectrum(A, tol), dual, tol);
 }
 
 }  // namespace
@@ -234,18 +258,17 @@ bool Structure::tests_agree() const {
   return pbh_says == holds;
 }
 
-Structure controllability(const StateSpace& sys, const Tolerances& tol) {
-  return test_pair(sys, Kind::controllable, false, tol);
+detail::PairStructure detail::structure_pair(const BalancedSystem& b, const Spectrum& sp, bool dual, const Tolerances& tol) {
+  const StateSpace& s = b.system;
+  const int e = b.scaling.frequency_exponent;
+  if (dual) return decide(s.A().transpose(), s.C().transpose(), e, tol, true, s.is_discrete(), sp);
+  return decide(s.A(), s.B(), e, tol, false, s.is_discrete(), sp);
 }
-Structure observability(const StateSpace& sys, const Tolerances& tol) {
-  return test_pair(sys, Kind::controllable, true, tol);
-}
-Structure stabilizability(const StateSpace& sys, const Tolerances& tol) {
-  return test_pair(sys, Kind::stabilizable, false, tol);
-}
-Structure detectability(const StateSpace& sys, const Tolerances& tol) {
-  return test_pair(sys, Kind::stabilizable, true, tol);
-}
+
+Structure controllability(const StateSpace& sys, const Tolerances& tol) { return test_pair(sys, false, tol).full; }
+Structure observability(const StateSpace& sys, const Tolerances& tol) { return test_pair(sys, true, tol).full; }
+Structure stabilizability(const StateSpace& sys, const Tolerances& tol) { return test_pair(sys, false, tol).stabilizable; }
+Structure detectability(const StateSpace& sys, const Tolerances& tol) { return test_pair(sys, true, tol).stabilizable; }
 
 ControllabilityStaircase controllability_staircase(const Eigen::Ref<const MatrixXd>& A,
                                                    const Eigen::Ref<const MatrixXd>& B, const Tolerances& tol) {

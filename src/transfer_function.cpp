@@ -8,6 +8,7 @@
 #include "plantkit/balance.hpp"
 #include "plantkit/eigenvalues.hpp"
 #include "plantkit/polynomial.hpp"
+#include "analysis_parts.hpp"
 #include "staircase.hpp"
 #include "zeros.hpp"
 
@@ -97,13 +98,17 @@ TransferFunction transfer_function(const StateSpace& sys, Index output, Index in
   return channel_tf(balance(sys), output, input, tol);
 }
 
+std::vector<TransferFunction> detail::transfer_functions(const BalancedSystem& b, const Tolerances& tol) {
+  std::vector<TransferFunction> out;
+  out.reserve(static_cast<std::size_t>(b.system.ny() * b.system.nu()));
+  for (Index i = 0; i < b.system.ny(); ++i)
+    for (Index j = 0; j < b.system.nu(); ++j) out.push_back(channel_tf(b, i, j, tol));
+  return out;
+}
+
 std::vector<TransferFunction> transfer_functions(const StateSpace& sys, const Tolerances& tol) {
   validate(tol);
-  const BalancedSystem b = balance(sys);
-  std::vector<TransferFunction> out;
-  for (Index i = 0; i < sys.ny(); ++i)
-    for (Index j = 0; j < sys.nu(); ++j) out.push_back(channel_tf(b, i, j, tol));
-  return out;
+  return detail::transfer_functions(balance(sys), tol);
 }
 
 }  // namespace plantkit

@@ -276,3 +276,61 @@ TEST_CASE("analysis: the three plants keep their answers in any units", "[analys
     }
   }
 }
+
+namespace {
+
+void check_same_rank_test(const RankTest& a, const RankTest& b) {
+  CHECK(a.method == b.method);
+  CHECK(a.rank == b.rank);
+  CHECK(a.required == b.required);
+  CHECK(std::abs(a.smallest_singular_value - b.smallest_singular_value) <= 1e-9 * std::max(1.0, b.smallest_singular_value));
+  CHECK(a.weakest_mode.has_value() == b.weakest_mode.has_value());
+}
+
+void check_same_structure(const Structure& a, const Structure& b) {
+  CHECK(a.holds == b.holds);
+  CHECK(a.order == b.order);
+  CHECK(a.reason == b.reason);
+  check_same_roots(a.hidden_modes, to_vector(b.hidden_modes), 1e-9, 1.0);
+  CHECK(a.kalman.has_value() == b.kalman.has_value());
+  if (a.kalman && b.kalman) check_same_rank_test(*a.kalman, *b.kalman);
+  check_same_rank_test(a.pbh, b.pbh);
+}
+
+}  // namespace
+
+TEST_CASE("analysis: analyze, which shares one balancing and one spectrum, says what each function says alone", "[analysis]") {
+  Random rng(20261217);
+  std::vector<StateSpace> systems;
+  for (int kind = 0; kind < 24; ++kind) {
+    const Eigen::Index n = 1 + kind % 6, m = 1 + kind % 2, p = 1 + (kind / 2) % 3;
+    systems.push_back(random_model(rng, n, m, p, kind).ss());
+  }
+  systems.emplace_back(linearize(plantkit::CartPendulum<>{}, plantkit::CartPendulum<>::State::Zero(), plantkit::CartPendulum<>::Input::Zero()));
+  systems.emplace_back(linearize(plantkit::DcMotor<>{}, plantkit::DcMotor<>::State::Zero(), plantkit::DcMotor<>::Input::Zero()));
+  // A double integrator with a hidden stable mode, and a discrete model.
+  systems.emplace_back((MatrixXd(3, 3) << 0, 1, 0, 0, 0, 0, 0, 0, -2).finished(), (MatrixXd(3, 1) << 0, 1, 0).finished(),
+                       (MatrixXd(1, 3) << 1, 0, 1).finished(), MatrixXd::Zero(1, 1));
+  systems.emplace_back((MatrixXd(2, 2) << 1, 0.1, 0, 1).finished(), (MatrixXd(2, 1) << 0.005, 0.1).finished(),
+                       (MatrixXd(1, 2) << 1, 0).finished(), MatrixXd::Zero(1, 1), 0.1);
+  for (std::size_t k = 0; k < systems.size(); ++k) {
+    INFO("system " << k);
+    const StateSpace& sys = systems[k];
+    const Analysis a = analyze(sys);
+    const StabilityReport s = stability(sys);
+    CHECK(a.stability.verdict == s.verdict);
+    CHECK(a.stability.reason == s.reason);
+    check_same_roots(a.stability.eigenvalues, to_vector(s.eigenvalues), 1e-12, 1.0);
+    check_same_structure(a.controllability, controllability(sys));
+    check_same_structure(a.observability, observability(sys));
+    check_same_structure(a.stabilizability, stabilizability(sys));
+    check_same_structure(a.detectability, detectability(sys));
+    const auto tfs = transfer_functions(sys);
+    REQUIRE(a.transfer_functions.size() == tfs.size());
+    for (std::size_t c = 0; c < tfs.size(); ++c) {
+      CHECK(a.transfer_functions[c].num == tfs[c].num);
+      CHECK(a.transfer_functions[c].den == tfs[c].den);
+      CHECK(a.transfer_functions[c].gain == tfs[c].gain);
+    }
+  }
+}

@@ -1,0 +1,36 @@
+#pragma once
+// The pieces of the analysis that analyze() computes once and shares: each public function
+// (stability, controllability, ..., transfer_functions) is one of these on its own balancing
+// and spectrum; analyze() balances once, computes one spectrum, and hands both to all of them.
+
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "plantkit/balance.hpp"
+#include "plantkit/eigenvalues.hpp"
+#include "plantkit/stability.hpp"
+#include "plantkit/structure.hpp"
+#include "plantkit/transfer_function.hpp"
+
+namespace plantkit::detail {
+
+/// The stability verdict on A from its spectrum `sp` (as spectrum(A, tol) gives it).
+StabilityReport stability_of(const Eigen::Ref<const Eigen::MatrixXd>& A, const Spectrum& sp, const Tolerances& tol, bool discrete);
+
+/// `sp` in units 2^e times larger (every value, uncertainty and radius times 2^e: exact).
+Spectrum scaled_spectrum(Spectrum sp, int e);
+
+/// A pair's two verdicts, which share the staircase and the PBH figures.
+struct PairStructure {
+  Structure full;          ///< controllability (observability of the dual pair)
+  Structure stabilizable;  ///< stabilizability (detectability)
+};
+/// The structure of (A, B) of the balanced model `b` (of (A^T, C^T) when dual), with `sp` the
+/// spectrum of its A in the balanced units.
+PairStructure structure_pair(const BalancedSystem& b, const Spectrum& sp, bool dual, const Tolerances& tol);
+
+/// Every channel's minimal transfer function, from the balanced model `b`.
+std::vector<TransferFunction> transfer_functions(const BalancedSystem& b, const Tolerances& tol);
+
+}  // namespace plantkit::detail
