@@ -1006,7 +1006,7 @@ TEST_CASE("apps: batch refuses a malformed line naming it, with exit 2 and nothi
   }
   for (const std::vector<std::string>& args : {std::vector<std::string>{"batch", "--shard", "2/2"}, {"batch", "--shard", "1"},
                                                {"batch", "--shard", "0/0"}, {"batch", "--threads", "-1"},
-                                               {"batch", "/nonexistent/cases.jsonl"}}) {
+                                               {"batch", "/nonexistent/cases.jsonl"}, {"batch", "/tmp"}, {"batch", "/dev/zero"}}) {
     const Run r = run("plantkit-cart-pendulum", args);
     INFO(args.back() << ": " << r.err);
     CHECK(r.rc == 2);

@@ -2,6 +2,7 @@
 
 #include <charconv>
 #include <cmath>
+#include <filesystem>
 #include <fstream>
 #include <iostream>
 #include <limits>
@@ -42,17 +43,31 @@ Shard parse_shard(const std::string& text) {
   return s;
 }
 
-void read_json_lines(const std::string& path, const std::function<void(std::size_t, std::size_t, const nlohmann::json&)>& each) {
-  std::ifstream file;
-  const bool from_stdin = path.empty() || path == "-";
-  if (!from_stdin) {
-    file.open(path, std::ios::binary);
-    if (!file) throw UsageError(quote_text(path) + ": cannot be read");
+namespace {
+
+// Reads the next line (without its '\n') into `line`; false at the end of the input. A line
+// longer than `cap` bytes is refused rather than read on (a device such as /dev/zero has none).
+bool next_line(std::streambuf& in, std::string& line, std::size_t cap, std::size_t number) {
+  line.clear();
+  for (;;) {
+    const int c = in.sbumpc();
+    if (c == std::char_traits<char>::eof()) return !line.empty();
+    if (c == '\n') return true;
+    if (line.size() == cap) {
+      throw UsageError("line " + std::to_string(number) + ": longer than " + std::to_string(cap >> 20) + " MiB (one case per line)");
+    }
+    line += static_cast<char>(c);
   }
-  std::istream& in = from_stdin ? std::cin : file;
+}
+
+}  // namespace
+
+void read_json_lines(std::istream& in, const std::function<void(std::size_t, std::size_t, const nlohmann::json&)>& each) {
+  std::streambuf* buf = in.rdbuf();
+  if (buf == nullptr) throw UsageError("the input cannot be read");
   std::string line;
   std::size_t number = 0, index = 0;
-  while (std::getline(in, line)) {
+  while (next_line(*buf, line, std::size_t{1} << 20, number + 1)) {
     ++number;
     if (!line.empty() && line.back() == '\r') line.pop_back();
     if (line.find_first_not_of(" \t") == std::string::npos) continue;
@@ -67,7 +82,15 @@ void read_json_lines(const std::string& path, const std::function<void(std::size
     }
     ++index;
   }
-  if (in.bad()) throw UsageError((from_stdin ? std::string("stdin") : quote_text(path)) + ": a read failed");
+}
+
+void read_json_lines(const std::string& path, const std::function<void(std::size_t, std::size_t, const nlohmann::json&)>& each) {
+  if (path.empty() || path == "-") return read_json_lines(std::cin, each);
+  std::error_code ec;
+  if (std::filesystem::is_directory(path, ec)) throw UsageError(quote_text(path) + ": is a directory, not a file of cases");
+  std::ifstream file(path, std::ios::binary);
+  if (!file) throw UsageError(quote_text(path) + ": cannot be read");
+  read_json_lines(file, each);
 }
 
 namespace field {

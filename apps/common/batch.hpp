@@ -7,6 +7,7 @@
 #include <cstddef>
 #include <functional>
 #include <initializer_list>
+#include <istream>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -31,6 +32,8 @@ Shard parse_shard(const std::string& text);
 /// the case (blank lines are skipped and not counted). A line that is not one JSON object is a
 /// UsageError "line L: ...", as is whatever `each` throws as std::invalid_argument.
 void read_json_lines(const std::string& path, const std::function<void(std::size_t, std::size_t, const nlohmann::json&)>& each);
+/// The same from a stream. A line longer than 1 MiB is refused (exit 2) rather than read on.
+void read_json_lines(std::istream& in, const std::function<void(std::size_t, std::size_t, const nlohmann::json&)>& each);
 
 /// The typed fields of a case. `what` names the field in messages ("x0", "controller.q").
 namespace field {

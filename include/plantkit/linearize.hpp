@@ -28,8 +28,10 @@ using LinearModelOf = LinearModel<P::nx, P::nu, P::ny>;
 ///         operating point; the message names the first such entry). A returned model is finite.
 namespace detail {
 
+/// The exact check behind linearize's screen: throws naming the first entry that is not finite,
+/// returns if there is none.
 template <class Model>
-[[noreturn, gnu::noinline, gnu::cold]] void throw_model_not_finite(const Model& m) {
+[[gnu::noinline, gnu::cold]] void throw_if_model_not_finite(const Model& m) {
   const auto first = [](const auto& M, const char* name) -> std::string {
     for (Eigen::Index j = 0; j < M.cols(); ++j)
       for (Eigen::Index i = 0; i < M.rows(); ++i)
@@ -45,6 +47,7 @@ template <class Model>
                                first(m.C, "C"), first(m.D, "D")}) {
     if (bad.empty()) bad = s;
   }
+  if (bad.empty()) return;
   throw std::domain_error("linearize: the linear model is not finite at this operating point: " + bad +
                           " (the plant overflows there)");
 }
@@ -75,9 +78,9 @@ PLANTKIT_ALWAYS_INLINE LinearModelOf<P> linearize(const P& plant, const typename
     m.residual -= x;  // a discrete equilibrium is a fixed point of f
     m.sample_time = plant.sample_time();
   }
-  const double probe = detail::finite_probe(m.A) + detail::finite_probe(m.B) + detail::finite_probe(m.C) +
-                       detail::finite_probe(m.D) + detail::finite_probe(m.y0) + detail::finite_probe(m.residual);
-  if (probe != 0.0) [[unlikely]] detail::throw_model_not_finite(m);
+  const double sum = (detail::entry_sum(m.A) + detail::entry_sum(m.B)) + (detail::entry_sum(m.C) + detail::entry_sum(m.D)) +
+                     (detail::entry_sum(m.y0) + detail::entry_sum(m.residual));
+  if (detail::screen_fails(sum)) [[unlikely]] detail::throw_if_model_not_finite(m);
   return m;
 }
 

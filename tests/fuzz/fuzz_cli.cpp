@@ -27,6 +27,9 @@ extern "C" int LLVMFuzzerInitialize(int*, char***) {
   // (libFuzzer and the sanitizers write to file descriptor 2 directly and stay visible).
   const int null = ::open("/dev/null", O_WRONLY);
   if (null >= 0) ::dup2(null, STDOUT_FILENO);
+  // `batch` without a file reads stdin: an empty one (its cases are fuzzed by fuzz_batch).
+  const int empty = ::open("/dev/null", O_RDONLY);
+  if (empty >= 0) ::dup2(empty, STDIN_FILENO);
   static std::ostringstream sink;
   std::cerr.rdbuf(sink.rdbuf());
   // --plot builds its figure and script, then runs a "gnuplot" that draws nothing: the programs
@@ -52,11 +55,14 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   std::vector<std::string> argv_strings{"plantkit-" + program};
   bool simulate = false;
   for (size_t i = 1; i < args.size(); ++i) {
+    // No device or kernel file as the batch's input (a terminal would wait for a line).
+    for (const char* dir : {"/dev", "/proc", "/sys"})
+      if (args[i].rfind(dir, 0) == 0) return 0;
     if (args[i] == "--max-steps" || args[i] == "--time-limit") {
       ++i;  // drop it and its value
       continue;
     }
-    simulate = simulate || args[i] == "simulate" || args[i] == "roa";
+    simulate = simulate || args[i] == "simulate" || args[i] == "roa" || args[i] == "batch";
     argv_strings.push_back(args[i]);
     if (args[i] == "--plot" && i + 1 < args.size()) {
       // A file name that would be drawn goes to one fixed place; others are refused as typed.
@@ -72,6 +78,9 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
       argv_strings.insert(argv_strings.end(), {"--time-limit", "2", "--threads", "1"});
     } else {
       argv_strings.insert(argv_strings.end(), {"--max-steps", "20000", "--time-limit", "5"});
+      if (std::find(argv_strings.begin(), argv_strings.end(), "batch") != argv_strings.end()) {
+        argv_strings.insert(argv_strings.end(), {"--threads", "1"});
+      }
     }
   }
   std::vector<char*> argv;

@@ -59,7 +59,7 @@ Trajectory run_dopri5(const Rhs& f, const InputFn& input, const State& x0, const
     ++stats.rhs_evals;
     if (!budget.tick(t)) [[unlikely]] fail(budget.reason().flag, budget.reason().message);
     const Input u = input(segments.input_time(t), x);
-    if (first_non_finite(u.data(), nu) >= 0 && first_non_finite(x.data(), nx) < 0) [[unlikely]] {
+    if (screen_fails(entry_sum(u)) && first_non_finite(u.data(), nu) >= 0 && first_non_finite(x.data(), nx) < 0) [[unlikely]] {
       Trajectory& tr = rec.trajectory();
       throw_not_finite("stopped", "INPUT_NOT_FINITE", "input", t, u.data(), nu, x.data(), nx, rec.t_reached(), tr);
     }

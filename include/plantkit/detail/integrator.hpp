@@ -84,10 +84,12 @@ int first_non_finite_slow(const double* d, int n);
 
 /// Index of the first entry of d[0..n) that is not finite, or -1.
 inline int first_non_finite(const double* d, int n) {
-  // x * 0 is 0 for finite x and NaN for NaN or Inf: one test for the whole vector in the common case.
-  double probe = 0.0;
-  for (int i = 0; i < n; ++i) probe += d[i] * 0.0;
-  return probe == 0.0 ? -1 : first_non_finite_slow(d, n);
+  // s - s is 0 for a finite sum s and NaN for an infinite or NaN one: one test for the whole vector
+  // in the common case; the exact scan runs only when the sum is not finite (a non-finite entry,
+  // or finite ones whose sum overflows).
+  double sum = 0.0;
+  for (int i = 0; i < n; ++i) sum += d[i];
+  return sum - sum == 0.0 ? -1 : first_non_finite_slow(d, n);
 }
 
 /// Ends a run: trims `partial` to its recorded times and throws SimulationError with the message
