@@ -9,3 +9,8 @@ target_link_libraries(plantkit_bench PRIVATE plantkit::plantkit benchmark::bench
 
 add_executable(plantkit_work_precision work_precision.cpp)
 target_link_libraries(plantkit_work_precision PRIVATE plantkit::plantkit)
+
+# Instruction counts of issue 13's ratios, run under callgrind by bench/callgrind_ratios.
+add_executable(plantkit_callgrind callgrind/kernel_counts.cpp)
+target_link_libraries(plantkit_callgrind PRIVATE plantkit::plantkit SUNDIALS::cvodes SUNDIALS::nvecserial SUNDIALS::sunmatrixdense
+                      SUNDIALS::sunlinsoldense)

@@ -48,10 +48,26 @@ Trajectory run_dopri5(const Rhs& f, const InputFn& input, const State& x0, const
   const auto fail = [&](const std::string& flag, const std::string& why) {
     rec.fail(flag.rfind("DOPRI5_", 0) == 0 ? "Dormand-Prince failed" : "stopped", flag, why);
   };
+  // A state reached and an output recorded, their finiteness screened with the fixed sizes known
+  // here (the Recorder's exact checks, which name the entry, run only when a screen fails).
+  const auto reach = [&](double t, const State& x) {
+    if (screen_fails(entry_sum(x) + (t - t))) [[unlikely]] {
+      rec.reach(t, x.data());
+    } else {
+      rec.reached_at_least(t);  // t only grows: this is t_reached = t
+    }
+  };
   const auto record = [&](double t, const State& x) {
-    rec.reach(t, x.data());
-    Eigen::Map<Input>(rec.next_input()) = input(t, x);
-    rec.record(t, x.data());
+    reach(t, x);
+    const Input u = input(t, x);
+    Eigen::Map<Input>(rec.next_input()) = u;
+    if (screen_fails(entry_sum(u))) [[unlikely]] {
+      rec.record(t, x.data());
+    } else {
+      Trajectory& tr = rec.trajectory();
+      std::copy(x.data(), x.data() + nx, tr.x.col(static_cast<Eigen::Index>(tr.t.size())).data());
+      tr.t.push_back(t);
+    }
   };
 
   RunBudget budget(opt, t0, t_last);
@@ -148,7 +164,7 @@ Trajectory run_dopri5(const Rhs& f, const InputFn& input, const State& x0, const
       }
       x.swap(x_new);
       dxdt.swap(dxdt_new);
-      rec.reach(t, x.data());
+      reach(t, x);
     }
   }
   return rec.take();
