@@ -1,5 +1,7 @@
 #include "plantkit/analysis.hpp"
 
+#include <optional>
+
 #include "analysis_parts.hpp"
 
 namespace plantkit {
@@ -7,20 +9,24 @@ namespace plantkit {
 // Each result is what its own function gives (stability(sys), controllability(sys), ...), but the
 // model is balanced once and its eigenvalue problem solved once: the spectrum of A serves the
 // stability verdict and, in the balanced units, the four PBH tests; each pair's staircase and
-// PBH figures serve both of its properties.
+// PBH figures serve both of its properties, and with one input the staircase of (A, B) is also
+// the first half of every channel's minimal realisation.
 Analysis analyze(const StateSpace& sys, const Tolerances& tol) {
   validate(tol);
   const BalancedSystem b = balance(sys);
   const Spectrum sp = spectrum(sys.A(), tol);
   const Spectrum balanced = detail::scaled_spectrum(sp, -b.scaling.frequency_exponent);
-  detail::PairStructure c = detail::structure_pair(b, balanced, false, tol);
+  const std::optional<detail::ControllablePart> reach =
+      sys.nu() == 1 ? std::optional(detail::controllable_part(b.system.A(), b.system.B(), tol)) : std::nullopt;
+  const detail::ControllablePart* shared = reach ? &*reach : nullptr;
+  detail::PairStructure c = detail::structure_pair(b, balanced, false, tol, shared);
   detail::PairStructure o = detail::structure_pair(b, balanced, true, tol);
   return {detail::stability_of(sys.A(), sp, tol, sys.is_discrete()),
           std::move(c.full),
           std::move(o.full),
           std::move(c.stabilizable),
           std::move(o.stabilizable),
-          detail::transfer_functions(b, tol),
+          detail::transfer_functions(b, tol, shared),
           b.scaling};
 }
 

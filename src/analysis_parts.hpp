@@ -12,6 +12,7 @@
 #include "plantkit/stability.hpp"
 #include "plantkit/structure.hpp"
 #include "plantkit/transfer_function.hpp"
+#include "staircase.hpp"
 
 namespace plantkit::detail {
 
@@ -27,10 +28,15 @@ struct PairStructure {
   Structure stabilizable;  ///< stabilizability (detectability)
 };
 /// The structure of (A, B) of the balanced model `b` (of (A^T, C^T) when dual), with `sp` the
-/// spectrum of its A in the balanced units.
-PairStructure structure_pair(const BalancedSystem& b, const Spectrum& sp, bool dual, const Tolerances& tol);
+/// spectrum of its A in the balanced units. `controllable`, when given, is controllable_part(A, B)
+/// of the balanced model (not used for the dual pair).
+PairStructure structure_pair(const BalancedSystem& b, const Spectrum& sp, bool dual, const Tolerances& tol,
+                             const ControllablePart* controllable = nullptr);
 
-/// Every channel's minimal transfer function, from the balanced model `b`.
-std::vector<TransferFunction> transfer_functions(const BalancedSystem& b, const Tolerances& tol);
+/// Every channel's minimal transfer function, from the balanced model `b`; the channels of one
+/// input share its controllable part. `controllable`, when given and the model has one input, is
+/// controllable_part(A, B) of the balanced model.
+std::vector<TransferFunction> transfer_functions(const BalancedSystem& b, const Tolerances& tol,
+                                                 const ControllablePart* controllable = nullptr);
 
 }  // namespace plantkit::detail

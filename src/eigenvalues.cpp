@@ -1,7 +1,6 @@
 #include "plantkit/eigenvalues.hpp"
 
 #include <cmath>
-#include <functional>
 #include <limits>
 #include <numeric>
 #include <string>
@@ -27,45 +26,56 @@ void require_square_finite(const Eigen::Ref<const MatrixXd>& A, const char* who)
   if (!A.allFinite()) throw std::invalid_argument(std::string(who) + ": A has a non-finite entry");
 }
 
-// The strongly connected components of the graph with an edge i -> j where A(i, j) != 0 (Tarjan).
-// Permuted to the components' order A is block triangular, so its eigenvalues are those of the
-// diagonal blocks, exactly.
-std::vector<std::vector<Index>> components(const Eigen::Ref<const MatrixXd>& A) {
-  const Index n = A.rows();
-  std::vector<Index> index(n, -1), low(n, 0), stack;
-  std::vector<bool> on_stack(n, false);
-  std::vector<std::vector<Index>> out;
-  Index counter = 0;
-  std::function<void(Index)> visit = [&](Index v) {
-    index[v] = low[v] = counter++;
-    stack.push_back(v);
-    on_stack[v] = true;
+class Components {
+ public:
+  explicit Components(const Eigen::Ref<const MatrixXd>& A)
+      : A_(A), index_(static_cast<std::size_t>(A.rows()), -1), low_(static_cast<std::size_t>(A.rows()), 0),
+        on_stack_(static_cast<std::size_t>(A.rows()), false) {
+    for (Index v = 0; v < A.rows(); ++v)
+      if (index_[v] < 0) visit(v);
+  }
+  std::vector<std::vector<Index>> result() && { return std::move(out_); }
+
+ private:
+  void visit(Index v) {
+    const Index n = A_.rows();
+    index_[v] = low_[v] = counter_++;
+    stack_.push_back(v);
+    on_stack_[v] = true;
     for (Index w = 0; w < n; ++w) {
-      if (w == v || A(v, w) == 0.0) continue;
-      if (index[w] < 0) {
+      if (w == v || A_(v, w) == 0.0) continue;
+      if (index_[w] < 0) {
         visit(w);
-        low[v] = std::min(low[v], low[w]);
-      } else if (on_stack[w]) {
-        low[v] = std::min(low[v], index[w]);
+        low_[v] = std::min(low_[v], low_[w]);
+      } else if (on_stack_[w]) {
+        low_[v] = std::min(low_[v], index_[w]);
       }
     }
-    if (low[v] == index[v]) {
+    if (low_[v] == index_[v]) {
       std::vector<Index> comp;
       Index w = -1;
       do {
-        w = stack.back();
-        stack.pop_back();
-        on_stack[w] = false;
+        w = stack_.back();
+        stack_.pop_back();
+        on_stack_[w] = false;
         comp.push_back(w);
       } while (w != v);
       std::sort(comp.begin(), comp.end());
-      out.push_back(std::move(comp));
+      out_.push_back(std::move(comp));
     }
-  };
-  for (Index v = 0; v < n; ++v)
-    if (index[v] < 0) visit(v);
-  return out;
-}
+  }
+
+  const Eigen::Ref<const MatrixXd>& A_;
+  std::vector<Index> index_, low_, stack_;
+  std::vector<bool> on_stack_;
+  std::vector<std::vector<Index>> out_;
+  Index counter_ = 0;
+};
+
+// The strongly connected components of the graph with an edge i -> j where A(i, j) != 0 (Tarjan).
+// Permuted to the components' order A is block triangular, so its eigenvalues are those of the
+// diagonal blocks, exactly.
+std::vector<std::vector<Index>> components(const Eigen::Ref<const MatrixXd>& A) { return Components(A).result(); }
 
 struct Copy {
   cd value;

@@ -1,9 +1,11 @@
 #include "lapack.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <complex>
 #include <stdexcept>
 #include <string>
+#include <vector>
 
 #define lapack_complex_float std::complex<float>
 #define lapack_complex_double std::complex<double>
@@ -38,6 +40,12 @@ Eigen::VectorXd lapack_balance(Eigen::MatrixXd& A) {
   return scale;
 }
 
+// What dgeevx (BALANC = 'N', SENSE = 'E') does, without the parts that only its eigenvectors of A
+// need: the Hessenberg form (dgehrd), the Schur form T (dhseqr, no Schur vectors: the iteration
+// on T is the same, so the eigenvalues are dgeevx's), T's own left and right eigenvectors (dtrevc)
+// and from them the reciprocal condition numbers (dtrsna, which takes the eigenvectors of T or of
+// any orthogonal similarity of it). No eigenvectors of A, no Q, no workspace queries for the
+// small matrices the analysis mostly sees.
 LapackEigen lapack_eigen(Eigen::MatrixXd A) {
   const lapack_int n = to_int(A.rows());
   LapackEigen r;
@@ -45,12 +53,41 @@ LapackEigen lapack_eigen(Eigen::MatrixXd A) {
   r.wi.resize(n);
   r.rconde.resize(n);
   if (n == 0) return r;
+  for (Eigen::Index j = 0; j < n; ++j) {  // dlange('1'): the largest column sum, in its order
+    double sum = 0.0;
+    for (Eigen::Index i = 0; i < n; ++i) sum += std::abs(A(i, j));
+    r.norm1 = std::max(r.norm1, sum);
+  }
+  // Workspace: n suffices below LAPACK's crossovers (dgehrd blocks from 128, dhseqr from 75);
+  // beyond them, each routine's own query.
+  lapack_int lwork = std::max<lapack_int>(1, 3 * n);
+  std::vector<double> tau(static_cast<std::size_t>(std::max<lapack_int>(1, n - 1)));
+  if (n >= 75) {
+    double q1 = 0.0, q2 = 0.0;
+    check(LAPACKE_dgehrd_work(LAPACK_COL_MAJOR, n, 1, n, A.data(), n, tau.data(), &q1, -1), "dgehrd");
+    double z = 0.0;
+    check(LAPACKE_dhseqr_work(LAPACK_COL_MAJOR, 'S', 'N', n, 1, n, A.data(), n, r.wr.data(), r.wi.data(), &z, 1, &q2, -1),
+          "dhseqr");
+    lwork = std::max({lwork, static_cast<lapack_int>(q1), static_cast<lapack_int>(q2)});
+  }
+  std::vector<double> work(static_cast<std::size_t>(lwork));
+  check(LAPACKE_dgehrd_work(LAPACK_COL_MAJOR, n, 1, n, A.data(), n, tau.data(), work.data(), lwork), "dgehrd");
+  double z = 0.0;
+  check(LAPACKE_dhseqr_work(LAPACK_COL_MAJOR, 'S', 'N', n, 1, n, A.data(), n, r.wr.data(), r.wi.data(), &z, 1,
+                            work.data(), lwork),
+        "dhseqr");
+  // dhseqr leaves the reflectors of dgehrd below the subdiagonal; dtrevc and dtrsna read T's
+  // upper quasi-triangle only.
   Eigen::MatrixXd vl(n, n), vr(n, n);
-  Eigen::VectorXd scale(n), rcondv(n);
-  lapack_int ilo = 0, ihi = 0;
-  check(LAPACKE_dgeevx(LAPACK_COL_MAJOR, 'N', 'V', 'V', 'E', n, A.data(), n, r.wr.data(), r.wi.data(), vl.data(), n,
-                       vr.data(), n, &ilo, &ihi, scale.data(), &r.norm1, r.rconde.data(), rcondv.data()),
-        "dgeevx");
+  lapack_int m = 0;
+  check(LAPACKE_dtrevc_work(LAPACK_COL_MAJOR, 'B', 'A', nullptr, n, A.data(), n, vl.data(), n, vr.data(), n, n, &m,
+                            work.data()),
+        "dtrevc");
+  double sep = 0.0, w = 0.0;
+  lapack_int iw = 0;
+  check(LAPACKE_dtrsna_work(LAPACK_COL_MAJOR, 'E', 'A', nullptr, n, A.data(), n, vl.data(), n, vr.data(), n,
+                            r.rconde.data(), &sep, n, &m, &w, 1, &iw),
+        "dtrsna");
   return r;
 }
 

@@ -29,12 +29,23 @@ struct Staircase {
 };
 Staircase staircase(const Eigen::MatrixXd& A, const Eigen::MatrixXd& B, const Tolerances& tol);
 
+/// The staircase of (A, B) and the eigenvalues of the part it cannot reach: the first half of the
+/// minimal realisation, which depends on the inputs only (every output of one input shares it).
+struct ControllablePart {
+  Staircase stair;
+  Eigen::VectorXcd uncontrollable;
+};
+ControllablePart controllable_part(const Eigen::MatrixXd& A, const Eigen::MatrixXd& B, const Tolerances& tol);
+
 /// The minimal part of (A, B, C, D) as given, and the eigenvalues of the removed parts.
 struct Minimal {
   Eigen::MatrixXd A, B, C, D;
   Eigen::VectorXcd uncontrollable, unobservable;
 };
 Minimal minimal(const Eigen::MatrixXd& A, const Eigen::MatrixXd& B, const Eigen::MatrixXd& C,
+                const Eigen::MatrixXd& D, const Tolerances& tol);
+/// The same from the controllable part `c` of (A, B), as controllable_part(A, B, tol) gives it.
+Minimal minimal(const ControllablePart& c, const Eigen::MatrixXd& A, const Eigen::MatrixXd& B, const Eigen::MatrixXd& C,
                 const Eigen::MatrixXd& D, const Tolerances& tol);
 
 }  // namespace plantkit::detail

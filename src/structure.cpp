@@ -86,13 +86,25 @@ Staircase staircase(const MatrixXd& A, const MatrixXd& B, const Tolerances& tol)
   return s;
 }
 
+ControllablePart controllable_part(const MatrixXd& A, const MatrixXd& B, const Tolerances& tol) {
+  ControllablePart c{staircase(A, B, tol), {}};
+  const Index n = A.rows(), nc = c.stair.order;
+  if (nc < n) c.uncontrollable = eigenvalues(c.stair.At.bottomRightCorner(n - nc, n - nc));
+  return c;
+}
+
 Minimal minimal(const MatrixXd& A, const MatrixXd& B, const MatrixXd& C, const MatrixXd& D, const Tolerances& tol) {
+  return minimal(controllable_part(A, B, tol), A, B, C, D, tol);
+}
+
+Minimal minimal(const ControllablePart& cp, const MatrixXd& A, const MatrixXd& B, const MatrixXd& C, const MatrixXd& D,
+                const Tolerances& tol) {
   const Index n = A.rows();
   Minimal m{A, B, C, D, {}, {}};
-  const Staircase c = staircase(m.A, m.B, tol);
+  const Staircase& c = cp.stair;
   const Index nc = c.order;
   if (nc < n) {  // when nothing is removed the coordinates are kept
-    m.uncontrollable = eigenvalues(c.At.bottomRightCorner(n - nc, n - nc));
+    m.uncontrollable = cp.uncontrollable;
     m.C = m.C * c.Q.leftCols(nc);
     m.A = c.At.topLeftCorner(nc, nc);
     m.B = c.Bt.topRows(nc);
@@ -112,6 +124,18 @@ Minimal minimal(const MatrixXd& A, const MatrixXd& B, const MatrixXd& C, const M
 
 namespace {
 
+// The singular values of M (real or complex), with no heap storage when M is at most 8 x 16 (the
+// small models the analysis mostly sees: a JacobiSVD of fixed maximum size).
+template <class Derived>
+Eigen::VectorXd singular_values(const Eigen::MatrixBase<Derived>& M) {
+  using Scalar = typename Derived::Scalar;
+  if (M.rows() <= 8 && M.cols() <= 16) {
+    using Small = Eigen::Matrix<Scalar, Eigen::Dynamic, Eigen::Dynamic, 0, 8, 16>;
+    return Eigen::JacobiSVD<Small>(Small(M)).singularValues();
+  }
+  return Eigen::JacobiSVD<Eigen::Matrix<Scalar, Eigen::Dynamic, Eigen::Dynamic>>(M).singularValues();
+}
+
 // Kalman rank of [B, aB, a^2 B, ...] with a = A / max(1, |A|_F) (A balanced).
 RankTest kalman_test(const MatrixXd& A, const MatrixXd& B, const Tolerances& tol, const char* method) {
   const Index n = A.rows(), m = B.cols();
@@ -127,7 +151,7 @@ RankTest kalman_test(const MatrixXd& A, const MatrixXd& B, const Tolerances& tol
     K.middleCols(k * m, m) = block;
     block = As * block;
   }
-  const Eigen::VectorXd sv = Eigen::JacobiSVD<MatrixXd>(K).singularValues();
+  const Eigen::VectorXd sv = singular_values(K);
   const double top = sv.size() ? sv(0) : 0.0;
   t.rank = top > 0 ? static_cast<int>((sv.array() > tol.rank * top).count()) : 0;
   t.smallest_singular_value = top > 0 && sv.size() >= n ? sv(n - 1) / top : 0.0;
@@ -160,7 +184,7 @@ std::vector<PbhPoint> pbh_points(const MatrixXd& A, const MatrixXd& B, const Spe
     if (c.value.imag() == 0.0) {
       R.leftCols(n) = A;
       R.leftCols(n).diagonal().array() -= c.value.real();
-      sv = Eigen::JacobiSVD<MatrixXd>(R).singularValues();
+      sv = singular_values(R);
     } else {
       if (M.size() == 0) {
         M.resize(n, n + m);
@@ -168,7 +192,7 @@ std::vector<PbhPoint> pbh_points(const MatrixXd& A, const MatrixXd& B, const Spe
       }
       M.leftCols(n) = A.cast<cd>();
       M.leftCols(n).diagonal().array() -= c.value;
-      sv = Eigen::JacobiSVD<Eigen::MatrixXcd>(M).singularValues();
+      sv = singular_values(M);
     }
     out.push_back({c, sv(n - 1) / scale, static_cast<int>((sv.array() > tol.rank * scale).count())});
   }
@@ -206,9 +230,9 @@ std::string list_modes(const Eigen::VectorXcd& v) {
 // `discrete`: the unstable modes are those on or outside the unit circle, not in the closed
 // right half-plane.
 detail::PairStructure decide(const MatrixXd& A, const MatrixXd& B, int e, const Tolerances& tol, bool dual, bool discrete,
-                             const Spectrum& sp) {
+                             const Spectrum& sp, const detail::ControllablePart& cp) {
   const Index n = A.rows();
-  const detail::Staircase st = detail::staircase(A, B, tol);
+  const detail::Staircase& st = cp.stair;
   detail::PairStructure out;
   Structure& full = out.full;
   Structure& stab = out.stabilizable;
@@ -218,7 +242,7 @@ detail::PairStructure decide(const MatrixXd& A, const MatrixXd& B, int e, const 
   const std::string space = dual ? "observable" : "controllable";
   if (st.order < n) {
     const MatrixXd hidden = st.At.bottomRightCorner(n - st.order, n - st.order);
-    full.hidden_modes = detail::unscaled(eigenvalues(hidden), e, "structure: a mode");
+    full.hidden_modes = detail::unscaled(cp.uncontrollable, e, "structure: a mode");
     stab.hidden_modes = full.hidden_modes;
     full.holds = false;
     stab.holds = (discrete ? discrete_stability(hidden, tol) : stability(hidden, tol)).verdict == Stability::asymptotically_stable;
@@ -258,11 +282,16 @@ bool Structure::tests_agree() const {
   return pbh_says == holds;
 }
 
-detail::PairStructure detail::structure_pair(const BalancedSystem& b, const Spectrum& sp, bool dual, const Tolerances& tol) {
+detail::PairStructure detail::structure_pair(const BalancedSystem& b, const Spectrum& sp, bool dual, const Tolerances& tol,
+                                             const ControllablePart* controllable) {
   const StateSpace& s = b.system;
   const int e = b.scaling.frequency_exponent;
-  if (dual) return decide(s.A().transpose(), s.C().transpose(), e, tol, true, s.is_discrete(), sp);
-  return decide(s.A(), s.B(), e, tol, false, s.is_discrete(), sp);
+  if (dual) {
+    const MatrixXd At = s.A().transpose(), Ct = s.C().transpose();
+    return decide(At, Ct, e, tol, true, s.is_discrete(), sp, controllable_part(At, Ct, tol));
+  }
+  if (controllable) return decide(s.A(), s.B(), e, tol, false, s.is_discrete(), sp, *controllable);
+  return decide(s.A(), s.B(), e, tol, false, s.is_discrete(), sp, controllable_part(s.A(), s.B(), tol));
 }
 
 Structure controllability(const StateSpace& sys, const Tolerances& tol) { return test_pair(sys, false, tol).full; }

@@ -2,6 +2,7 @@
 
 #include <cmath>
 #include <limits>
+#include <optional>
 #include <stdexcept>
 
 #include "numeric.hpp"
@@ -43,11 +44,13 @@ std::optional<double> dc_gain(double gain, const Eigen::VectorXcd& z, const Eige
   return v.real();
 }
 
-// The channel (output, input) of the balanced model `b`, in the original units.
-TransferFunction channel_tf(const BalancedSystem& b, Index output, Index input, const Tolerances& tol) {
+// The channel (output, input) of the balanced model `b`, in the original units; `reach` is the
+// controllable part of (A, b_input).
+TransferFunction channel_tf(const BalancedSystem& b, Index output, Index input, const detail::ControllablePart& reach,
+                            const Tolerances& tol) {
   const StateSpace ch = b.system.channel(output, input);
   const int e = b.scaling.frequency_exponent;
-  const detail::Minimal m = detail::minimal(ch.A(), ch.B(), ch.C(), ch.D(), tol);
+  const detail::Minimal m = detail::minimal(reach, ch.A(), ch.B(), ch.C(), ch.D(), tol);
   TransferFunction tf;
   tf.output = output;
   tf.input = input;
@@ -95,14 +98,25 @@ std::complex<double> TransferFunction::operator()(std::complex<double> s) const 
 TransferFunction transfer_function(const StateSpace& sys, Index output, Index input, const Tolerances& tol) {
   validate(tol);
   (void)sys.channel(output, input);  // the range check, before any work
-  return channel_tf(balance(sys), output, input, tol);
+  const BalancedSystem b = balance(sys);
+  const MatrixXd bj = b.system.B().col(input);
+  return channel_tf(b, output, input, detail::controllable_part(b.system.A(), bj, tol), tol);
 }
 
-std::vector<TransferFunction> detail::transfer_functions(const BalancedSystem& b, const Tolerances& tol) {
-  std::vector<TransferFunction> out;
-  out.reserve(static_cast<std::size_t>(b.system.ny() * b.system.nu()));
-  for (Index i = 0; i < b.system.ny(); ++i)
-    for (Index j = 0; j < b.system.nu(); ++j) out.push_back(channel_tf(b, i, j, tol));
+std::vector<TransferFunction> detail::transfer_functions(const BalancedSystem& b, const Tolerances& tol,
+                                                         const ControllablePart* controllable) {
+  const Index ny = b.system.ny(), nu = b.system.nu();
+  std::vector<TransferFunction> out(static_cast<std::size_t>(ny * nu));
+  if (ny == 0) return out;
+  for (Index j = 0; j < nu; ++j) {
+    std::optional<ControllablePart> own;
+    if (!controllable || nu != 1) {
+      const MatrixXd bj = b.system.B().col(j);
+      own = controllable_part(b.system.A(), bj, tol);
+    }
+    const ControllablePart& reach = own ? *own : *controllable;
+    for (Index i = 0; i < ny; ++i) out[static_cast<std::size_t>(i * nu + j)] = channel_tf(b, i, j, reach, tol);
+  }
   return out;
 }
 

@@ -331,6 +331,11 @@ TEST_CASE("analysis: analyze, which shares one balancing and one spectrum, says 
       CHECK(a.transfer_functions[c].num == tfs[c].num);
       CHECK(a.transfer_functions[c].den == tfs[c].den);
       CHECK(a.transfer_functions[c].gain == tfs[c].gain);
+      // The channels of one input share its controllable part; one channel alone computes its own.
+      const auto one = transfer_function(sys, tfs[c].output, tfs[c].input);
+      CHECK(one.num == tfs[c].num);
+      CHECK(one.den == tfs[c].den);
+      CHECK(one.cancelled == tfs[c].cancelled);
     }
   }
 }

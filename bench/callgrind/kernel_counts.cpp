@@ -2,7 +2,7 @@
 // case runs plantkit's call and the hand-written or Boost.Odeint baseline of bench/ on the same
 // problem, `reps` times, in functions of their own (count_<case>_plantkit, count_<case>_baseline),
 // so that callgrind's inclusive counts per function divided by reps are the instructions per call.
-//   plantkit_callgrind CASE REPS     CASE: linearize, dopri5_motor, dopri5_arm, dopri5_cart, dopri5_swing
+//   plantkit_callgrind CASE REPS     CASE: linearize, analyze, dopri5_motor, dopri5_arm, dopri5_cart, dopri5_swing
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
@@ -54,6 +54,21 @@ template <class T>
     C(0, 0) = C(1, 2) = 1.0;
     const Eigen::Vector2d y(x(0), x(2)), Dm = Eigen::Vector2d::Zero();
     sink(A), sink(B), sink(C), sink(y), sink(Dm), sink(xd);
+  }
+}
+
+// --- analyze: as bench/kernels_bench.cpp's plantkit_cart_analysis; the baseline is the separate calls
+[[gnu::noinline]] void count_analyze_plantkit(long reps) {
+  const plantkit::StateSpace sys(plantkit::linearize(Cart{}, Cart::State::Zero(), Cart::Input::Zero()));
+  for (long i = 0; i < reps; ++i) sink(plantkit::analyze(sys));
+}
+[[gnu::noinline]] void count_analyze_baseline(long reps) {
+  const plantkit::StateSpace sys(plantkit::linearize(Cart{}, Cart::State::Zero(), Cart::Input::Zero()));
+  for (long i = 0; i < reps; ++i) {
+    const plantkit::Analysis a{plantkit::stability(sys),       plantkit::controllability(sys), plantkit::observability(sys),
+                               plantkit::stabilizability(sys), plantkit::detectability(sys),   plantkit::transfer_functions(sys),
+                               plantkit::balance(sys).scaling};
+    sink(a);
   }
 }
 
@@ -123,6 +138,9 @@ int main(int argc, char** argv) {
   if (c == "linearize") {
     count_linearize_plantkit(reps);
     count_linearize_baseline(reps);
+  } else if (c == "analyze") {
+    count_analyze_plantkit(reps);
+    count_analyze_baseline(reps);
 #if PLANTKIT_HAS_ODEINT
   } else if (c == "dopri5_motor") {
     s = count_dopri5_motor_plantkit(reps) - count_dopri5_motor_baseline(reps);
