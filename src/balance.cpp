@@ -123,12 +123,14 @@ BalancedSystem balance(const StateSpace& sys) {
   const auto output_units = [&] {
     bool changed = false;
     for (Index i = 0; i < p; ++i) {
-      const int e = detail::exponent_of(largest(C.row(i), D.row(i)));
+      // Entry by entry: a row block of C or D without columns would offset a null pointer.
+      double top = 0.0;
+      for (Index j = 0; j < n; ++j) top = std::max(top, std::abs(C(i, j)));
+      for (Index j = 0; j < m; ++j) top = std::max(top, std::abs(D(i, j)));
+      const int e = detail::exponent_of(Eigen::Matrix<double, 1, 1>(top));
       if (e == 0) continue;
-      auto c = C.row(i);
-      auto d = D.row(i);
-      detail::ldexp_in_place(c, -e);
-      detail::ldexp_in_place(d, -e);
+      for (Index j = 0; j < n; ++j) C(i, j) = std::ldexp(C(i, j), -e);
+      for (Index j = 0; j < m; ++j) D(i, j) = std::ldexp(D(i, j), -e);
       sc.output(i) = std::ldexp(sc.output(i), e);
       changed = true;
     }

@@ -48,6 +48,7 @@ if(PLANTKIT_BUILD_APPS)
 
   add_executable(plots_test plots_test.cpp)
   target_link_libraries(plots_test PRIVATE nlohmann_json::nlohmann_json Catch2::Catch2WithMain plantkit_warnings)
+  target_compile_features(plots_test PRIVATE cxx_std_20)  # it does not link plantkit, which brings C++20 to the others
   target_compile_definitions(plots_test PRIVATE PLANTKIT_BIN_DIR="$<TARGET_FILE_DIR:plantkit-exercises>")
   add_dependencies(plots_test plantkit-dc-motor plantkit-cart-pendulum plantkit-manipulator plantkit-exercises)
   catch_discover_tests(plots_test)

@@ -364,7 +364,9 @@ TEST_CASE("apps: simulate refuses bad arguments with exit 2, and a CVODE failure
       {{"simulate", "--x0", "0,0,0,0", "--t-end", "1", "--time-limit", "-1"}, "--time-limit"},
   };
   for (const auto& [args, message] : cases) {
-    INFO([&] { std::string s; for (const auto& a : args) s += a + " "; return s; }());
+    std::string command_line;  // (a lambda cannot capture a structured binding before Clang 16)
+    for (const auto& a : args) command_line += a + " ";
+    INFO(command_line);
     const Run r = run("plantkit-cart-pendulum", args);
     INFO("stderr: " << r.err);
     CHECK(r.rc == 2);
