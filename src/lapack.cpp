@@ -58,8 +58,8 @@ LapackEigen lapack_eigen(Eigen::MatrixXd A) {
     for (Eigen::Index i = 0; i < n; ++i) sum += std::abs(A(i, j));
     r.norm1 = std::max(r.norm1, sum);
   }
-  // Workspace: n suffices below LAPACK's crossovers (dgehrd blocks from 128, dhseqr from 75);
-  // beyond them, each routine's own query.
+  // Workspace: dtrevc's 3n, which also covers dgehrd and dhseqr below their crossovers (dgehrd
+  // blocks from 128, dhseqr switches to its multishift code from 75); beyond them, their queries.
   lapack_int lwork = std::max<lapack_int>(1, 3 * n);
   std::vector<double> tau(static_cast<std::size_t>(std::max<lapack_int>(1, n - 1)));
   if (n >= 75) {

@@ -12,8 +12,8 @@ namespace plantkit::detail {
 /// rows and columns of A have comparable norms. Rounding-free.
 Eigen::VectorXd lapack_balance(Eigen::MatrixXd& A);
 
-/// dgeevx's eigenvalues without balancing (the caller balances): the eigenvalues wr + i wi, their reciprocal
-/// condition numbers rconde and the 1-norm of A. @throws std::runtime_error if QR did not converge.
+/// What dgeevx gives without balancing (the caller balances): the eigenvalues wr + i wi, their
+/// reciprocal condition numbers rconde and the 1-norm of A. @throws std::runtime_error if QR did not converge.
 struct LapackEigen {
   Eigen::VectorXd wr, wi, rconde;
   double norm1 = 0.0;
