@@ -11,8 +11,8 @@
 
 #include <Eigen/Eigenvalues>
 #include <Eigen/LU>
-#include <Eigen/SVD>
 
+#include "jacobi_svd.hpp"
 #include "plantkit/balance.hpp"
 #include "plantkit/discrete.hpp"
 #include "plantkit/eigenvalues.hpp"
@@ -169,8 +169,7 @@ std::vector<double> hamiltonian_crossings(const ContinuousImage& im, double gamm
 
 double sigma_max(const Eigen::MatrixXcd& G) {
   if (G.size() == 1) return std::abs(G(0, 0));
-  if (G.size() == 0) return 0.0;
-  return Eigen::JacobiSVD<Eigen::MatrixXcd>(G).singularValues()(0);
+  return detail::largest_singular_value(G);
 }
 
 /// A root of g in [a, b] where g changes sign (g(a) = ga): the Illinois variant of regula

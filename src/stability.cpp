@@ -5,9 +5,8 @@
 #include <limits>
 #include <optional>
 
-#include <Eigen/SVD>
-
 #include "analysis_parts.hpp"
+#include "jacobi_svd.hpp"
 #include "plantkit/format.hpp"
 
 namespace plantkit {
@@ -21,7 +20,7 @@ int geometric_multiplicity(const BalancedMatrix& bal, const EigenvalueCluster& c
   const cd lambda(std::ldexp(on_axis.real(), -bal.exponent), std::ldexp(on_axis.imag(), -bal.exponent));
   const Eigen::MatrixXcd shifted =
       bal.matrix.cast<cd>() - lambda * Eigen::MatrixXcd::Identity(n, n);
-  const Eigen::VectorXd sv = Eigen::JacobiSVD<Eigen::MatrixXcd>(shifted).singularValues();
+  const Eigen::VectorXd sv = detail::singular_values(shifted);
   const double threshold = std::ldexp(c.radius, -bal.exponent) +
                            tol.eigenvalue_margin * static_cast<double>(n) *
                                std::numeric_limits<double>::epsilon() * bal.matrix.norm();

@@ -3,8 +3,7 @@
 #include <algorithm>
 #include <cmath>
 
-#include <Eigen/SVD>
-
+#include "jacobi_svd.hpp"
 #include "numeric.hpp"
 #include "plantkit/balance.hpp"
 #include "plantkit/eigenvalues.hpp"
@@ -45,9 +44,9 @@ Compression compress_rows(const MatrixXd& M, double threshold) {
     Us.applyHouseholderOnTheLeft(essential, tau, work.data());
     sv = Eigen::VectorXd::Constant(1, std::abs(beta));
   } else {
-    const Eigen::JacobiSVD<MatrixXd> svd(sub, Eigen::ComputeFullU);
-    Us = svd.matrixU();
-    sv = svd.singularValues();
+    LeftSvd svd = left_svd(sub);
+    Us = std::move(svd.U);
+    sv = std::move(svd.s);
   }
   out.rank = (sv.array() > threshold).count();
   for (Index i = 0; i < k; ++i) out.U.row(nonzero[static_cast<std::size_t>(i)]).head(k) = Us.row(i);
@@ -124,17 +123,7 @@ Minimal minimal(const ControllablePart& cp, const MatrixXd& A, const MatrixXd& B
 
 namespace {
 
-// The singular values of M (real or complex), with no heap storage when M is at most 8 x 16 (the
-// small models the analysis mostly sees: a JacobiSVD of fixed maximum size).
-template <class Derived>
-Eigen::VectorXd singular_values(const Eigen::MatrixBase<Derived>& M) {
-  using Scalar = typename Derived::Scalar;
-  if (M.rows() <= 8 && M.cols() <= 16) {
-    using Small = Eigen::Matrix<Scalar, Eigen::Dynamic, Eigen::Dynamic, 0, 8, 16>;
-    return Eigen::JacobiSVD<Small>(Small(M)).singularValues();
-  }
-  return Eigen::JacobiSVD<Eigen::Matrix<Scalar, Eigen::Dynamic, Eigen::Dynamic>>(M).singularValues();
-}
+using detail::singular_values;
 
 // Kalman rank of [B, aB, a^2 B, ...] with a = A / max(1, |A|_F) (A balanced).
 RankTest kalman_test(const MatrixXd& A, const MatrixXd& B, const Tolerances& tol, const char* method) {

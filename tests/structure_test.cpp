@@ -139,3 +139,76 @@ TEST_CASE("structure: matrices that do not fit together are refused with their s
   const StateSpace ok(MatrixXd::Zero(2, 2), MatrixXd::Ones(2, 1), MatrixXd::Ones(1, 2), MatrixXd::Zero(1, 1));
   CHECK_THROWS_AS(ok.frequency_response(0.0), std::domain_error);  // s = 0 is an eigenvalue
 }
+
+// The singular values behind the PBH and Kalman tests and the staircase's compressions
+// (src/jacobi_svd.hpp, internal): one-sided Jacobi, against Eigen's two-sided JacobiSVD.
+#include <Eigen/SVD>
+
+#include "../src/jacobi_svd.hpp"
+
+namespace {
+
+template <class Mat>
+void check_against_eigen(const Mat& M) {
+  const Eigen::VectorXd ours = detail::singular_values(M);
+  const Eigen::VectorXd ref = Eigen::JacobiSVD<Mat>(M).singularValues();
+  INFO("M =\n" << M << "\nours " << ours.transpose() << "\nEigen " << ref.transpose());
+  REQUIRE(ours.size() == ref.size());
+  const double top = ref.size() ? ref(0) : 0.0;
+  for (Eigen::Index i = 0; i < ref.size(); ++i) {
+    CHECK(std::abs(ours(i) - ref(i)) <= 1e-14 * static_cast<double>(M.rows() + M.cols()) * top);
+    if (i > 0) CHECK(ours(i) <= ours(i - 1));
+  }
+}
+
+}  // namespace
+
+TEST_CASE("structure: one-sided Jacobi singular values agree with Eigen's SVD, real and complex, any shape", "[structure][svd]") {
+  std::srand(7);
+  for (int trial = 0; trial < 300; ++trial) {
+    const auto rows = static_cast<Eigen::Index>(1 + trial % 9), cols = static_cast<Eigen::Index>(1 + (trial / 9) % 11);
+    MatrixXd M = MatrixXd::Random(rows, cols);
+    if (trial % 3 == 1) {  // graded: columns over 12 orders of magnitude
+      for (Eigen::Index j = 0; j < cols; ++j) M.col(j) *= std::pow(10.0, -12.0 * static_cast<double>(j) / static_cast<double>(cols));
+    }
+    if (trial % 3 == 2 && rows > 1) M.row(rows - 1) = 2.0 * M.row(0);  // rank deficient
+    check_against_eigen(M);
+    check_against_eigen(Eigen::MatrixXcd(M.cast<std::complex<double>>() + std::complex<double>(0, 1) * MatrixXd::Random(rows, cols)));
+  }
+  // Larger than the stack path; scaled far from 1 (the power-of-2 scaling is exact).
+  check_against_eigen(MatrixXd(1e200 * MatrixXd::Random(20, 23)));
+  check_against_eigen(MatrixXd(1e-200 * MatrixXd::Random(23, 17)));
+  // Exact structure: a zero matrix, a rank-one matrix.
+  CHECK(detail::singular_values(MatrixXd::Zero(3, 4)).isZero(0.0));
+  const Eigen::VectorXd r1 = detail::singular_values(MatrixXd(Eigen::Vector3d(1, 2, 2) * Eigen::RowVector2d(3, 4)));
+  CHECK(r1(0) == Approx(15.0).epsilon(1e-15));
+  CHECK(std::abs(r1(1)) <= 1e-14);
+  CHECK(std::isnan(detail::singular_values(MatrixXd::Constant(2, 2, std::nan("")))(0)));
+}
+
+TEST_CASE("structure: left_svd gives an orthogonal U with U^T M of orthogonal rows, their norms the singular values", "[structure][svd]") {
+  std::srand(11);
+  for (int trial = 0; trial < 200; ++trial) {
+    const auto rows = static_cast<Eigen::Index>(1 + trial % 7), cols = static_cast<Eigen::Index>(1 + (trial / 7) % 6);
+    MatrixXd M = MatrixXd::Random(rows, cols);
+    if (trial % 2 == 1 && rows > 2) M.row(1) = M.row(0) - 0.5 * M.row(2);  // rank deficient
+    const detail::LeftSvd s = detail::left_svd(M);
+    INFO("M =\n" << M);
+    REQUIRE(s.U.rows() == rows);
+    REQUIRE(s.s.size() == rows);
+    CHECK((s.U.transpose() * s.U - MatrixXd::Identity(rows, rows)).norm() <= 1e-14 * static_cast<double>(rows));
+    const MatrixXd W = s.U.transpose() * M;
+    const MatrixXd gram = W * W.transpose();
+    const double top = s.s(0);
+    for (Eigen::Index i = 0; i < rows; ++i) {
+      CHECK(std::abs(W.row(i).norm() - s.s(i)) <= 1e-14 * static_cast<double>(rows + cols) * top);
+      for (Eigen::Index j = 0; j < i; ++j) CHECK(std::abs(gram(i, j)) <= 1e-14 * static_cast<double>(rows + cols) * top * top);
+      if (i > 0) CHECK(s.s(i) <= s.s(i - 1));
+    }
+    // The singular values are Eigen's (and zeros beyond min(rows, cols)).
+    const Eigen::VectorXd ref = Eigen::JacobiSVD<MatrixXd>(M).singularValues();
+    for (Eigen::Index i = 0; i < rows; ++i) {
+      CHECK(std::abs(s.s(i) - (i < ref.size() ? ref(i) : 0.0)) <= 1e-14 * static_cast<double>(rows + cols) * top);
+    }
+  }
+}

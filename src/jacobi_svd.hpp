@@ -1,0 +1,156 @@
+#pragma once
+// Singular values (and left singular vectors) by one-sided Jacobi, the method of Hestenes as in
+// Demmel and Veselic, "Jacobi's method is more accurate than QR" (SIAM J. Matrix Anal. Appl. 13,
+// 1992) and LAPACK's dgesvj: plane rotations applied to the columns of X until every pair is
+// orthogonal to working precision; the column norms are then the singular values. Internal to src/.
+//
+// Why not Eigen's JacobiSVD or LAPACK's dgesvd: the analysis computes many SVDs of matrices of
+// a few rows (PBH pencils, Kalman matrices, staircase blocks), where those spend most of their
+// work outside the arithmetic (for a 4 x 5 matrix, JacobiSVD of fixed maximum size takes 12.8k
+// instructions, dgesvd and dgesvj 21k, this about a fifth of JacobiSVD), and JacobiSVD's
+// instantiations for real and complex, fixed and dynamic sizes were most of the compile time of
+// the files that used them.
+
+#include <algorithm>
+#include <cmath>
+#include <complex>
+#include <limits>
+#include <numeric>
+#include <vector>
+
+#include <Eigen/Core>
+
+namespace plantkit::detail {
+
+namespace jacobi {
+
+inline double abs2(double x) { return x * x; }
+inline double abs2(std::complex<double> z) { return std::norm(z); }
+inline double conj(double x) { return x; }
+inline std::complex<double> conj(std::complex<double> z) { return std::conj(z); }
+
+// Orthogonalises the columns of X (p x k, entries of modest size: the caller scales by a power of
+// 2) by rotations X <- X G, applying the same G to the columns of V when V is not null.
+template <class MatX, class MatV>
+void orthogonalize_columns(MatX& X, MatV* V) {
+  using Scalar = typename MatX::Scalar;
+  const Eigen::Index p = X.rows(), k = X.cols();
+  const double tol = std::sqrt(static_cast<double>(std::max<Eigen::Index>(p, 1))) * std::numeric_limits<double>::epsilon();
+  constexpr int max_sweeps = 40;  // quadratic convergence: 5 to 10 sweeps are usual
+  for (int sweep = 0; sweep < max_sweeps; ++sweep) {
+    bool rotated = false;
+    for (Eigen::Index i = 0; i + 1 < k; ++i) {
+      for (Eigen::Index j = i + 1; j < k; ++j) {
+        double a = 0.0, b = 0.0;
+        Scalar g(0);
+        for (Eigen::Index r = 0; r < p; ++r) {
+          a += abs2(X(r, i));
+          b += abs2(X(r, j));
+          g += conj(X(r, i)) * X(r, j);
+        }
+        const double ag = std::abs(g);
+        if (!(ag > tol * std::sqrt(a) * std::sqrt(b))) continue;  // orthogonal already (or a zero column)
+        rotated = true;
+        const Scalar phase = g / ag;  // the rotation acts on x_i and phase^-1 x_j, whose product is real
+        const double zeta = (b - a) / (2.0 * ag);
+        const double t = std::copysign(1.0, zeta) / (std::abs(zeta) + std::sqrt(1.0 + zeta * zeta));
+        const double c = 1.0 / std::sqrt(1.0 + t * t), s = c * t;
+        const auto rotate = [&](auto& M) {
+          for (Eigen::Index r = 0; r < M.rows(); ++r) {
+            const Scalar xi = M(r, i), xj = M(r, j) * conj(phase);
+            M(r, i) = c * xi - s * xj;
+            M(r, j) = s * xi + c * xj;
+          }
+        };
+        rotate(X);
+        if (V) rotate(*V);
+      }
+    }
+    if (!rotated) return;
+  }
+}
+
+// The power of 2 that brings the largest |entry| of M to [1, 2) (0 for a zero or non-finite M).
+template <class Mat>
+int scale_exponent(const Mat& M) {
+  double top = 0.0;
+  for (Eigen::Index j = 0; j < M.cols(); ++j)
+    for (Eigen::Index i = 0; i < M.rows(); ++i) top = std::max(top, std::abs(M(i, j)));
+  if (!(top > 0.0) || !std::isfinite(top)) return 0;
+  int e = 0;
+  std::frexp(top, &e);
+  return 1 - e;
+}
+
+template <class Mat>
+double column_norm(const Mat& X, Eigen::Index j) {
+  double s = 0.0;
+  for (Eigen::Index r = 0; r < X.rows(); ++r) s += abs2(X(r, j));
+  return std::sqrt(s);
+}
+
+template <class Scalar>
+using Work = Eigen::Matrix<Scalar, Eigen::Dynamic, Eigen::Dynamic, 0, 16, 16>;  // on the stack
+
+template <class Mat, class Derived>
+Eigen::VectorXd singular_values_in(const Eigen::MatrixBase<Derived>& M) {
+  // X with at least as many rows as columns: M itself, or M^H (the same singular values).
+  const bool wide = M.rows() < M.cols();
+  Mat X = wide ? Mat(M.adjoint()) : Mat(M);
+  const int e = scale_exponent(X);
+  X *= std::ldexp(1.0, e);
+  orthogonalize_columns(X, static_cast<Mat*>(nullptr));
+  Eigen::VectorXd sv(X.cols());
+  for (Eigen::Index j = 0; j < X.cols(); ++j) sv(j) = std::ldexp(column_norm(X, j), -e);
+  std::sort(sv.begin(), sv.end(), [](double x, double y) { return x > y; });
+  return sv;
+}
+
+}  // namespace jacobi
+
+/// The min(rows, cols) singular values of M (real or complex), largest first; NaN if M is not
+/// finite. No heap storage for the work when M has at most 16 rows and 16 columns.
+template <class Derived>
+Eigen::VectorXd singular_values(const Eigen::MatrixBase<Derived>& M) {
+  using Scalar = typename Derived::Scalar;
+  if (!M.allFinite()) return Eigen::VectorXd::Constant(std::min(M.rows(), M.cols()), std::numeric_limits<double>::quiet_NaN());
+  if (M.rows() <= 16 && M.cols() <= 16) return jacobi::singular_values_in<jacobi::Work<Scalar>>(M);
+  return jacobi::singular_values_in<Eigen::Matrix<Scalar, Eigen::Dynamic, Eigen::Dynamic>>(M);
+}
+
+/// The largest singular value of M (0 for an empty M).
+template <class Derived>
+double largest_singular_value(const Eigen::MatrixBase<Derived>& M) {
+  if (M.size() == 0) return 0.0;
+  return singular_values(M)(0);
+}
+
+/// A real M (k x p, finite): an orthogonal U (k x k) and the singular values s (k of them, zeros
+/// included when k > p), largest first, with U^T M having orthogonal rows of norms s.
+struct LeftSvd {
+  Eigen::MatrixXd U;
+  Eigen::VectorXd s;
+};
+inline LeftSvd left_svd(const Eigen::MatrixXd& M) {
+  // One-sided Jacobi on the columns of X = M^T: X G has orthogonal columns, so G^T M has
+  // orthogonal rows, and U = G.
+  const Eigen::Index k = M.rows();
+  Eigen::MatrixXd X = M.transpose();
+  const int e = jacobi::scale_exponent(X);
+  X *= std::ldexp(1.0, e);
+  Eigen::MatrixXd G = Eigen::MatrixXd::Identity(k, k);
+  jacobi::orthogonalize_columns(X, &G);
+  Eigen::VectorXd norms(k);
+  for (Eigen::Index j = 0; j < k; ++j) norms(j) = std::ldexp(jacobi::column_norm(X, j), -e);
+  std::vector<Eigen::Index> order(static_cast<std::size_t>(k));
+  std::iota(order.begin(), order.end(), Eigen::Index{0});
+  std::stable_sort(order.begin(), order.end(), [&](Eigen::Index x, Eigen::Index y) { return norms(x) > norms(y); });
+  LeftSvd out{Eigen::MatrixXd(k, k), Eigen::VectorXd(k)};
+  for (Eigen::Index j = 0; j < k; ++j) {
+    out.U.col(j) = G.col(order[static_cast<std::size_t>(j)]);
+    out.s(j) = norms(order[static_cast<std::size_t>(j)]);
+  }
+  return out;
+}
+
+}  // namespace plantkit::detail
