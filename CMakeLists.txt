@@ -61,6 +61,7 @@ add_library(plantkit
   src/structure.cpp
   src/time_response.cpp
   src/tolerances.cpp
+  src/trim.cpp
   src/transfer_function.cpp
   src/version.cpp
   src/zeros.cpp)

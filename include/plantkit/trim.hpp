@@ -10,14 +10,22 @@
 #include <vector>
 
 #include <Eigen/Core>
-#include <Eigen/QR>
-#include <Eigen/SVD>
 
 #include "plantkit/detail/checks.hpp"
 #include "plantkit/format.hpp"
 #include "plantkit/plant.hpp"
 
 namespace plantkit {
+
+namespace detail {
+// The plant-independent linear algebra of trim's Newton iteration, compiled once in the library
+// (src/trim.cpp) rather than in every program that trims a plant.
+/// The numerical rank of J: its singular values above rank_tolerance times the largest.
+Eigen::Index trim_rank(const Eigen::MatrixXd& J, double rank_tolerance);
+/// The minimum-norm least-squares step -J^+ F, J's rank decided by a complete orthogonal
+/// decomposition with the threshold rank_tolerance.
+Eigen::VectorXd trim_newton_step(const Eigen::MatrixXd& J, const Eigen::VectorXd& F, double rank_tolerance);
+}  // namespace detail
 
 /// Why trim failed.
 enum class TrimFailure {
@@ -167,9 +175,7 @@ TrimResult<P> trim(const P& plant, const TrimSpec<P>& spec, const TrimOptions& o
     }
     if (r <= opt.tolerance) {
       if (nz > 0) {
-        Eigen::JacobiSVD<Eigen::MatrixXd> svd(J);
-        const Eigen::VectorXd sv = svd.singularValues();
-        const Index rank = (sv.array() > opt.rank_tolerance * std::max(sv(0), 1e-300)).count();
+        const Index rank = detail::trim_rank(J, opt.rank_tolerance);
         if (rank < nz) {
           throw TrimError(TrimFailure::underdetermined,
                           "trim: under-determined: the equilibrium is not isolated in the free "
@@ -196,11 +202,7 @@ TrimResult<P> trim(const P& plant, const TrimSpec<P>& spec, const TrimOptions& o
 
     const Eigen::VectorXd g = J.transpose() * F;  // gradient of |f|^2 / 2
     if (g.norm() <= 1e-12 * J.norm() * F.norm()) throw stationary("the gradient of |f|^2 vanishes");
-    Eigen::CompleteOrthogonalDecomposition<Eigen::MatrixXd> cod;
-    cod.setThreshold(opt.rank_tolerance);
-    cod.compute(J);
-    const Eigen::VectorXd rhs = F;  // dynamic: GCC 12 misreads Eigen's packet path on a 1 x 1 fixed right-hand side
-    const Eigen::VectorXd dz = -cod.solve(rhs);
+    const Eigen::VectorXd dz = detail::trim_newton_step(J, F, opt.rank_tolerance);
     const double slope = F.dot(J * dz);  // directional derivative of |f|^2 / 2, <= 0
     const double phi = 0.5 * F.squaredNorm();
     double alpha = 1.0;
