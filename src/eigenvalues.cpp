@@ -215,4 +215,8 @@ Eigen::VectorXd characteristic_polynomial(const Eigen::Ref<const MatrixXd>& A) {
   return poly_from_roots(eigenvalues(A));
 }
 
+template Eigen::Matrix<std::complex<double>, 2, 1> eigenvalues<2>(const Eigen::Matrix<double, 2, 2>&);
+template Eigen::Matrix<std::complex<double>, 3, 1> eigenvalues<3>(const Eigen::Matrix<double, 3, 3>&);
+template Eigen::Matrix<std::complex<double>, 4, 1> eigenvalues<4>(const Eigen::Matrix<double, 4, 4>&);
+
 }  // namespace plantkit

@@ -66,6 +66,11 @@ Eigen::Matrix<std::complex<double>, N, 1> eigenvalues(const Eigen::Matrix<double
   });
   return ev;
 }
+// The plants' sizes are compiled once, in the library (src/eigenvalues.cpp), not in every file
+// that calls them: EigenSolver's fixed-size instantiations are a large part of a program's compile.
+extern template Eigen::Matrix<std::complex<double>, 2, 1> eigenvalues<2>(const Eigen::Matrix<double, 2, 2>&);
+extern template Eigen::Matrix<std::complex<double>, 3, 1> eigenvalues<3>(const Eigen::Matrix<double, 3, 3>&);
+extern template Eigen::Matrix<std::complex<double>, 4, 1> eigenvalues<4>(const Eigen::Matrix<double, 4, 4>&);
 
 /// Coefficients of det(sI - A), highest power first, monic (size n + 1), from the eigenvalues
 /// (as numpy.poly does), so that the roots are accurate even where the coefficients are not.
