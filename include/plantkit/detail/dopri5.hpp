@@ -26,6 +26,19 @@ namespace plantkit::detail {
 #pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
 #endif
 
+// The rare ends of an evaluation of f, out of line and cold, so that the evaluation itself (which
+// the stepper makes six times a step) stays small: a spent budget, and an input that is not
+// finite at a finite state.
+[[noreturn, gnu::cold, gnu::noinline]] inline void dopri5_out_of_budget(Recorder& rec, const RunBudget& budget) {
+  rec.fail("stopped", budget.reason().flag, budget.reason().message);
+}
+[[gnu::cold, gnu::noinline]] inline void dopri5_check_input(Recorder& rec, double t, const double* u, int nu, const double* x,
+                                                            int nx) {
+  if (first_non_finite(u, nu) >= 0 && first_non_finite(x, nx) < 0) {
+    throw_not_finite("stopped", "INPUT_NOT_FINITE", "input", t, u, nu, x, nx, rec.t_reached(), rec.trajectory());
+  }
+}
+
 /// Integrates x' = f(x, input(t, x)) through `times` with breakpoints (f: (const State&, const
 /// Input&) -> State; input: (double, const State&) -> Input), recording x and u at each output time.
 /// The checks, limits, segments and recording are those of the CVODE path (detail/integrator.hpp).
@@ -73,12 +86,9 @@ Trajectory run_dopri5(const Rhs& f, const InputFn& input, const State& x0, const
   RunBudget budget(opt, t0, t_last);
   const auto system = [&](const State& x, State& dxdt, double t) {
     ++stats.rhs_evals;
-    if (!budget.tick(t)) [[unlikely]] fail(budget.reason().flag, budget.reason().message);
+    if (!budget.tick(t)) [[unlikely]] dopri5_out_of_budget(rec, budget);
     const Input u = input(segments.input_time(t), x);
-    if (screen_fails(entry_sum(u)) && first_non_finite(u.data(), nu) >= 0 && first_non_finite(x.data(), nx) < 0) [[unlikely]] {
-      Trajectory& tr = rec.trajectory();
-      throw_not_finite("stopped", "INPUT_NOT_FINITE", "input", t, u.data(), nu, x.data(), nx, rec.t_reached(), tr);
-    }
+    if (screen_fails(entry_sum(u))) [[unlikely]] dopri5_check_input(rec, t, u.data(), nu, x.data(), nx);
     dxdt = f(x, u);
   };
 
