@@ -7,7 +7,8 @@
 // Why not Eigen's JacobiSVD or LAPACK's dgesvd: the analysis computes many SVDs of matrices of
 // a few rows (PBH pencils, Kalman matrices, staircase blocks), where those spend most of their
 // work outside the arithmetic (for a 4 x 5 matrix, JacobiSVD of fixed maximum size takes 12.8k
-// instructions, dgesvd and dgesvj 21k, this about a fifth of JacobiSVD), and JacobiSVD's
+// instructions, dgesvd and dgesvj 21k, this 6.5k; complex: JacobiSVD 44k, zgesvj 27k, this
+// 24k), and JacobiSVD's
 // instantiations for real and complex, fixed and dynamic sizes were most of the compile time of
 // the files that used them.
 
