@@ -8,9 +8,8 @@
 // a few rows (PBH pencils, Kalman matrices, staircase blocks), where those spend most of their
 // work outside the arithmetic (for a 4 x 5 matrix, JacobiSVD of fixed maximum size takes 12.8k
 // instructions, dgesvd and dgesvj 21k, this 6.5k; complex: JacobiSVD 44k, zgesvj 27k, this
-// 24k), and JacobiSVD's
-// instantiations for real and complex, fixed and dynamic sizes were most of the compile time of
-// the files that used them.
+// 24k), and JacobiSVD's instantiations for real and complex, fixed and dynamic sizes were most
+// of the compile time of the files that used them.
 
 #include <algorithm>
 #include <cmath>
@@ -20,6 +19,8 @@
 #include <vector>
 
 #include <Eigen/Core>
+
+#include "numeric.hpp"
 
 namespace plantkit::detail {
 
@@ -71,23 +72,21 @@ void orthogonalize_columns(MatX& X, MatV* V) {
   }
 }
 
-// The power of 2 that brings the largest |entry| of M to [1, 2) (0 for a zero or non-finite M).
-template <class Mat>
-int scale_exponent(const Mat& M) {
-  double top = 0.0;
-  for (Eigen::Index j = 0; j < M.cols(); ++j)
-    for (Eigen::Index i = 0; i < M.rows(); ++i) top = std::max(top, std::abs(M(i, j)));
-  if (!(top > 0.0) || !std::isfinite(top)) return 0;
-  int e = 0;
-  std::frexp(top, &e);
-  return 1 - e;
-}
-
-template <class Mat>
-double column_norm(const Mat& X, Eigen::Index j) {
-  double s = 0.0;
-  for (Eigen::Index r = 0; r < X.rows(); ++r) s += abs2(X(r, j));
-  return std::sqrt(s);
+// Orthogonalises the columns of X (finite) as orthogonalize_columns does, after scaling it by
+// the power of 2 that brings its largest |entry| to [1, 2) (exact, so that no sum of squares
+// overflows), and returns the column norms in the units of the X given.
+template <class MatX, class MatV>
+Eigen::VectorXd orthogonal_column_norms(MatX& X, MatV* V) {
+  const int e = exponent_of(X);
+  X *= std::ldexp(1.0, -e);
+  orthogonalize_columns(X, V);
+  Eigen::VectorXd norms(X.cols());
+  for (Eigen::Index j = 0; j < X.cols(); ++j) {
+    double s = 0.0;
+    for (Eigen::Index r = 0; r < X.rows(); ++r) s += abs2(X(r, j));
+    norms(j) = std::ldexp(std::sqrt(s), e);
+  }
+  return norms;
 }
 
 template <class Scalar>
@@ -98,11 +97,7 @@ Eigen::VectorXd singular_values_in(const Eigen::MatrixBase<Derived>& M) {
   // X with at least as many rows as columns: M itself, or M^H (the same singular values).
   const bool wide = M.rows() < M.cols();
   Mat X = wide ? Mat(M.adjoint()) : Mat(M);
-  const int e = scale_exponent(X);
-  X *= std::ldexp(1.0, e);
-  orthogonalize_columns(X, static_cast<Mat*>(nullptr));
-  Eigen::VectorXd sv(X.cols());
-  for (Eigen::Index j = 0; j < X.cols(); ++j) sv(j) = std::ldexp(column_norm(X, j), -e);
+  Eigen::VectorXd sv = orthogonal_column_norms(X, static_cast<Mat*>(nullptr));
   std::sort(sv.begin(), sv.end(), [](double x, double y) { return x > y; });
   return sv;
 }
@@ -137,12 +132,8 @@ inline LeftSvd left_svd(const Eigen::MatrixXd& M) {
   // orthogonal rows, and U = G.
   const Eigen::Index k = M.rows();
   Eigen::MatrixXd X = M.transpose();
-  const int e = jacobi::scale_exponent(X);
-  X *= std::ldexp(1.0, e);
   Eigen::MatrixXd G = Eigen::MatrixXd::Identity(k, k);
-  jacobi::orthogonalize_columns(X, &G);
-  Eigen::VectorXd norms(k);
-  for (Eigen::Index j = 0; j < k; ++j) norms(j) = std::ldexp(jacobi::column_norm(X, j), -e);
+  const Eigen::VectorXd norms = jacobi::orthogonal_column_norms(X, &G);
   std::vector<Eigen::Index> order(static_cast<std::size_t>(k));
   std::iota(order.begin(), order.end(), Eigen::Index{0});
   std::stable_sort(order.begin(), order.end(), [&](Eigen::Index x, Eigen::Index y) { return norms(x) > norms(y); });

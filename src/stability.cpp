@@ -61,7 +61,7 @@ StabilityReport detail::stability_of(const Eigen::Ref<const Eigen::MatrixXd>& A,
     if (out > c.uncertainty) {
       rep.right_half_plane.push_back(c.value);
     } else if (out >= -c.uncertainty) {
-      if (!bal) bal = balance_matrix(A);
+      if (!bal) bal = plantkit::balance_matrix(A);
       const cd on_boundary = discrete ? (c.value == cd(0.0, 0.0) ? cd(1.0, 0.0) : c.value / std::abs(c.value))
                                       : cd(0.0, c.value.imag());
       rep.imaginary_axis.push_back({on_boundary, c.multiplicity, geometric_multiplicity(*bal, c, on_boundary, tol), c.uncertainty});
