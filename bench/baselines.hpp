@@ -2,7 +2,9 @@
 // Hand-written baselines: the models as plain fixed-size Eigen code, and the same simulation
 // written directly on the CVODE C API (BDF, dense solver, analytic Jacobian; CVODES, whose CVODE
 // part is the same code and which the library links). Nothing from
-// plantkit is used here, so that the ratios measure plantkit's overhead.
+// plantkit is used here, so that the ratios measure plantkit's overhead. The models' functions
+// are always inlined, as plantkit's plants are: otherwise whether the compiler inlines them
+// depends on what else the file holds, and the baseline's count moved by up to 4 % with it.
 
 #include <cmath>
 #include <vector>
@@ -20,14 +22,14 @@ namespace baseline {
 struct Cart {
   static constexpr int nx = 4;
   static constexpr double M = 1.0, m = 0.3, l = 0.3, g = 9.81;
-  static void f(const double* x, double u, double* xd) {
+  [[gnu::always_inline]] static void f(const double* x, double u, double* xd) {
     const double s = std::sin(x[0]), c = std::cos(x[0]), w2 = x[1] * x[1], D = M + m * s * s;
     xd[0] = x[1];
     xd[1] = ((M + m) * g * s - u * c - m * l * s * c * w2) / (l * D);
     xd[2] = x[3];
     xd[3] = (u + m * l * s * w2 - m * g * s * c) / D;
   }
-  static void jac(const double* x, double u, double* J) {  // column-major 4x4
+  [[gnu::always_inline]] static void jac(const double* x, double u, double* J) {  // column-major 4x4
     const double s = std::sin(x[0]), c = std::cos(x[0]), w = x[1], w2 = w * w, c2 = c * c - s * s;
     const double D = M + m * s * s, dD = 2 * m * s * c;
     const double N2 = (M + m) * g * s - u * c - m * l * s * c * w2, N4 = u + m * l * s * w2 - m * g * s * c;
@@ -47,12 +49,12 @@ struct Motor {
   static constexpr int nx = 3;
   static constexpr double Jm = 0.02, b = 0.05, K = 0.02, R = 1.0, L = 0.03;
   static constexpr double a22 = -b / Jm, a23 = K / Jm, a32 = -K / L, a33 = -R / L, b3 = 1.0 / L;
-  static void f(const double* x, double u, double* xd) {
+  [[gnu::always_inline]] static void f(const double* x, double u, double* xd) {
     xd[0] = x[1];
     xd[1] = a22 * x[1] + a23 * x[2];
     xd[2] = a32 * x[1] + a33 * x[2] + b3 * u;
   }
-  static void jac(const double*, double, double* J) {
+  [[gnu::always_inline]] static void jac(const double*, double, double* J) {
     const double A[9] = {0, 0, 0, 1, -b / Jm, -K / L, 0, K / Jm, -R / L};  // column-major
     for (int i = 0; i < 9; ++i) J[i] = A[i];
   }
@@ -63,11 +65,11 @@ struct Arm {
   static constexpr int nx = 2;
   static constexpr double I = 3.52 * 0.5 * 0.5 + 0.66 * 1.4 * 1.4, W = (3.52 * 0.5 + 0.66 * 1.4) * 9.81, B = 0.01;
   static constexpr double inv_I = 1.0 / I, cB = B * inv_I, cW = W * inv_I;
-  static void f(const double* x, double u, double* xd) {
+  [[gnu::always_inline]] static void f(const double* x, double u, double* xd) {
     xd[0] = x[1];
     xd[1] = inv_I * u - cB * x[1] - cW * std::cos(x[0]);
   }
-  static void jac(const double* x, double, double* J) {
+  [[gnu::always_inline]] static void jac(const double* x, double, double* J) {
     J[0] = 0.0;
     J[1] = cW * std::sin(x[0]);
     J[2] = 1.0;

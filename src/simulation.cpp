@@ -26,7 +26,11 @@ void validate_simulation(int nx, const double* x0, const std::vector<double>& ti
     if (!opt.atol_per_state.empty()) bad("per-state absolute tolerances need a CVODE method (bdf or adams)");
   }
   if (times.empty()) bad("times must hold at least the start time");
-  for (std::size_t k = 0; k < times.size(); ++k) {
+  // Strictly increasing from a finite first to a finite last time means all finite (a NaN fails
+  // every comparison): one comparison per time, and the exact search for the message only on failure.
+  bool increasing = std::isfinite(times.front()) && std::isfinite(times.back());
+  for (std::size_t k = 1; k < times.size(); ++k) increasing &= times[k] > times[k - 1];
+  for (std::size_t k = 0; !increasing && k < times.size(); ++k) {
     if (!std::isfinite(times[k])) bad("times[" + std::to_string(k) + "] = " + format_double(times[k]) + " is not finite");
     if (k > 0 && !(times[k] > times[k - 1])) {
       bad("times must increase strictly: times[" + std::to_string(k) + "] = " + format_double(times[k]) +
@@ -126,6 +130,7 @@ std::string not_finite_message(const char* what, double t, const double* v, int 
 RunBudget::RunBudget(const SimulationOptions& opt, double t_start, double t_end)
     : opt_(&opt), t_start_(t_start), t_end_(t_end),
       max_evals_(opt.max_rhs_evals > 0 ? opt.max_rhs_evals : std::numeric_limits<long>::max()),
+      check_at_(std::min(4096L, max_evals_ == std::numeric_limits<long>::max() ? max_evals_ : max_evals_ + 1)),
       started_(seconds_now()) {}
 
 bool RunBudget::slow_tick(double t) {
@@ -149,6 +154,8 @@ bool RunBudget::slow_tick(double t) {
     reason_ = {"CANCELLED", "cancelled by the progress callback"};
     return false;
   }
+  check_at_ = (evals_ / 4096 + 1) * 4096;
+  if (max_evals_ < check_at_) check_at_ = max_evals_ + 1;  // max_evals_ < LONG_MAX here
   return true;
 }
 

@@ -153,12 +153,56 @@ TEST_CASE("limits: the evaluation budget, the wall clock and cancellation stop a
       CHECK(p.t >= last_t);
       CHECK(p.t_start == 0.0);
       CHECK(p.t_end == 1e6);
-      CHECK(p.rhs_evals > 0);
+      CHECK(p.rhs_evals == 4096L * (calls + 1));  // consulted every 4096 evaluations
       last_t = p.t;
       return ++calls < 3;
     };
     CHECK(outcome(Cart{}, Cart::State(0.1, 0, 0, 0), zero, times, o) == "CANCELLED");
     CHECK(calls == 3);
+  }
+}
+
+TEST_CASE("limits: the evaluation budget is exact and is the statistics' count", "[limits]") {
+  const auto times = output_times(0.0, 1e6, 1.0);
+  for (const Method m : methods()) {
+    INFO(name(m));
+    // A limit on either side of the progress interval (4096) and on it.
+    for (const long limit : {1000L, 4095L, 4096L, 4097L, 9000L}) {
+      INFO("max_rhs_evals " << limit);
+      SimulationOptions o;
+      o.method = m;
+      o.max_rhs_evals = limit;
+      long calls = 0;  // the input is evaluated with every evaluation of f (and at each output)
+      const auto input = [&](double, const Cart::State&) {
+        ++calls;
+        return Cart::Input::Zero();
+      };
+      try {
+        simulate(Cart{}, Cart::State(0.1, 0, 0, 0), input, times, o);
+        FAIL("no SimulationError");
+      } catch (const SimulationError& e) {
+        CHECK(e.flag() == "MAX_RHS_EVALS");
+        const SimulationStats& st = e.trajectory().stats;
+        // CVODE's count also holds the calls refused after the limit (which call no user function).
+        CHECK(st.rhs_evals > limit);
+        if (m == Method::dopri5) {  // the one evaluation refused is counted, never made
+          CHECK(st.rhs_evals == limit + 1);
+          CHECK(calls == limit + static_cast<long>(e.trajectory().t.size()));
+        }
+      }
+    }
+  }
+  if (PLANTKIT_HAS_ODEINT) {  // a run that ends normally counts every evaluation too
+    long calls = 0;
+    const auto input = [&](double, const Cart::State&) {
+      ++calls;
+      return Cart::Input::Zero();
+    };
+    SimulationOptions o;
+    o.method = Method::dopri5;
+    const auto tr = simulate(Cart{}, Cart::State(0.1, 0, 0, 0), input, output_times(0.0, 10.0, 0.1), o);
+    CHECK(tr.stats.rhs_evals > 6 * tr.stats.steps);
+    CHECK(calls == tr.stats.rhs_evals + static_cast<long>(tr.t.size()));
   }
 }
 

@@ -63,7 +63,7 @@ PLANTKIT_ALWAYS_INLINE LinearModelOf<P> linearize(const P& plant, const typename
   // common terms between f and the Jacobians.
   const typename P::State x = x0;
   const typename P::Input u = u0;
-  LinearModelOf<P> m = [&] {
+  LinearModelOf<P> m = [&]() PLANTKIT_ALWAYS_INLINE_LAMBDA {
     if constexpr (DiscretePlant<P> && requires { plant.step(x, u).f; plant.step(x, u).dfdx; plant.step(x, u).dfdu; }) {
       // A plant that computes its map and both Jacobians in one go (a discretised plant: one
       // integration with sensitivities instead of three).

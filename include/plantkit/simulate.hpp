@@ -18,6 +18,7 @@
 #include "plantkit/detail/checks.hpp"
 #include "plantkit/config.hpp"
 #include "plantkit/detail/integrator.hpp"
+#include "plantkit/detail/macros.hpp"
 #include "plantkit/plant.hpp"
 #include "plantkit/simulation.hpp"
 
@@ -137,7 +138,7 @@ struct PlantSystem {
   const InputFn* input;
   const std::vector<Event<P>>* events;
 
-  static Input input_at(const PlantSystem& s, double t, const State& x) {
+  PLANTKIT_ALWAYS_INLINE static Input input_at(const PlantSystem& s, double t, const State& x) {
     if constexpr (std::is_convertible_v<std::invoke_result_t<const InputFn&, double, const State&>, double> && P::nu == 1) {
       return Input::Constant(static_cast<double>((*s.input)(t, x)));
     } else {
@@ -243,8 +244,10 @@ class Simulator {
                       const detail::OdeSystem& sys) {
     if (opt.method != Method::dopri5) return integrator_.run(sys, x0.data(), times, opt);
 #if PLANTKIT_HAS_ODEINT
-    const auto input = [&glue](double t, const State& x) { return Glue::input_at(glue, t, x); };
-    const auto rhs = [&glue](const State& x, const typename P::Input& u) { return glue.plant->f(x, u); };
+    const auto input = [&glue](double t, const State& x) PLANTKIT_ALWAYS_INLINE_LAMBDA { return Glue::input_at(glue, t, x); };
+    const auto rhs = [&glue](const State& x, const typename P::Input& u) PLANTKIT_ALWAYS_INLINE_LAMBDA {
+      return glue.plant->f(x, u);
+    };
     return detail::run_dopri5<State, typename P::Input>(rhs, input, x0, times, opt, events.size());
 #else
     (void)glue;

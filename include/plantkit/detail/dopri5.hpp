@@ -14,6 +14,7 @@
 #include <boost/numeric/odeint/external/eigen/eigen.hpp>
 
 #include "plantkit/detail/checks.hpp"
+#include "plantkit/detail/macros.hpp"
 #include "plantkit/format.hpp"
 #include "plantkit/detail/integrator.hpp"
 
@@ -35,7 +36,7 @@ namespace plantkit::detail {
 [[gnu::cold, gnu::noinline]] inline void dopri5_check_input(Recorder& rec, double t, const double* u, int nu, const double* x,
                                                             int nx) {
   if (first_non_finite(u, nu) >= 0 && first_non_finite(x, nx) < 0) {
-    throw_not_finite("stopped", "INPUT_NOT_FINITE", "input", t, u, nu, x, nx, rec.t_reached(), rec.trajectory());
+    rec.fail_not_finite("stopped", "INPUT_NOT_FINITE", "input", t, u, nu, x, nx);
   }
 }
 
@@ -61,32 +62,34 @@ Trajectory run_dopri5(const Rhs& f, const InputFn& input, const State& x0, const
   const auto fail = [&](const std::string& flag, const std::string& why) {
     rec.fail(flag.rfind("DOPRI5_", 0) == 0 ? "Dormand-Prince failed" : "stopped", flag, why);
   };
-  // A state reached and an output recorded, their finiteness screened with the fixed sizes known
-  // here (the Recorder's exact checks, which name the entry, run only when a screen fails).
-  const auto reach = [&](double t, const State& x) {
-    if (screen_fails(entry_sum(x) + (t - t))) [[unlikely]] {
-      rec.reach(t, x.data());
-    } else {
-      rec.reached_at_least(t);  // t only grows: this is t_reached = t
-    }
-  };
+  // The outputs, written in order into the columns the Recorder reserved (one per output time).
+  // The state is screened (it comes from finite states, but the dense output could overflow), then
+  // the input there is evaluated and screened; the Recorder's exact checks, which name the entry,
+  // run only when a screen fails.
+  Trajectory& tr = rec.trajectory();
+  double* x_slot = tr.x.data();
+  double* u_slot = tr.u.data();
   const auto record = [&](double t, const State& x) {
-    reach(t, x);
+    if (screen_fails(entry_sum(x))) [[unlikely]] rec.reach(t, x.data());
+    rec.reached(t);
     const Input u = input(t, x);
-    Eigen::Map<Input>(rec.next_input()) = u;
+    Eigen::Map<Input>{u_slot} = u;
     if (screen_fails(entry_sum(u))) [[unlikely]] {
       rec.record(t, x.data());
     } else {
-      Trajectory& tr = rec.trajectory();
-      std::copy(x.data(), x.data() + nx, tr.x.col(static_cast<Eigen::Index>(tr.t.size())).data());
+      Eigen::Map<State>{x_slot} = x;
       tr.t.push_back(t);
     }
+    x_slot += nx;
+    u_slot += nu;
   };
 
+  // Every evaluation of f counts towards the run's budget, which is also the statistics' count. A
+  // stage's time lies within its step, which ends at or before a finite output time.
   RunBudget budget(opt, t0, t_last);
-  const auto system = [&](const State& x, State& dxdt, double t) {
-    ++stats.rhs_evals;
-    if (!budget.tick(t)) [[unlikely]] dopri5_out_of_budget(rec, budget);
+  rec.on_finish([](void* b, SimulationStats& st) { st.rhs_evals = static_cast<const RunBudget*>(b)->evals(); }, &budget);
+  const auto system = [&](const State& x, State& dxdt, double t) PLANTKIT_ALWAYS_INLINE_LAMBDA {
+    if (!budget.tick_at_finite_time(t)) [[unlikely]] dopri5_out_of_budget(rec, budget);
     const Input u = input(segments.input_time(t), x);
     if (screen_fails(entry_sum(u))) [[unlikely]] dopri5_check_input(rec, t, u.data(), nu, x.data(), nx);
     dxdt = f(x, u);
@@ -150,7 +153,9 @@ Trajectory run_dopri5(const Rhs& f, const InputFn& input, const State& x0, const
         if (too_small(h)) fail("DOPRI5_STEP_TOO_SMALL", "the step size " + format_double(h) + " fell below rounding");
         continue;
       }
-      if (!x_new.allFinite() || !dxdt_new.allFinite()) {  // a NaN error estimate passes the test: reject by hand
+      // A NaN error estimate passes the test: reject by hand (an overflowing sum of finite entries
+      // fails the screen but passes the exact check).
+      if (screen_fails(entry_sum(x_new) + entry_sum(dxdt_new)) && !(x_new.allFinite() && dxdt_new.allFinite())) {
         t = t_old;
         dt = 0.25 * h_tried;
         ++stats.error_test_failures;
@@ -174,7 +179,7 @@ Trajectory run_dopri5(const Rhs& f, const InputFn& input, const State& x0, const
       }
       x.swap(x_new);
       dxdt.swap(dxdt_new);
-      reach(t, x);
+      rec.reached(t);  // x is finite: checked above
     }
   }
   return rec.take();

@@ -61,12 +61,16 @@ class RunBudget {
   /// Counts one evaluation of f at time t: true while the run may go on. Cheap: the clock and the
   /// progress callback are consulted every 4096 evaluations only.
   bool tick(double t) {
-    ++evals_;
-    if (evals_ > max_evals_ || (evals_ & 4095) == 0 || !(std::abs(t) <= std::numeric_limits<double>::max())) {
-      return slow_tick(t);
-    }
+    if (++evals_ >= check_at_ || !(std::abs(t) <= std::numeric_limits<double>::max())) [[unlikely]] return slow_tick(t);
     return true;
   }
+  /// tick(t) for a method whose times are finite by construction (an explicit method's stages lie
+  /// within a step that ends at or before a finite output time): one comparison.
+  bool tick_at_finite_time(double t) {
+    if (++evals_ >= check_at_) [[unlikely]] return slow_tick(t);
+    return true;
+  }
+  long evals() const { return evals_; }
   const StopReason& reason() const { return reason_; }
 
  private:
@@ -76,6 +80,7 @@ class RunBudget {
   double t_start_, t_end_;
   long evals_ = 0;
   long max_evals_;
+  long check_at_;  // the next count at which slow_tick runs: a multiple of 4096, or max_evals_ + 1
   double started_;  // steady clock, seconds
   StopReason reason_;
 };
@@ -182,6 +187,15 @@ class Recorder {
   /// Notes a time reached without a state to check (a failed call's last time), if finite.
   void reached_at_least(double t) {
     if (std::isfinite(t) && t > t_reached_) t_reached_ = t;
+  }
+  /// Notes a finite time t >= t_reached() whose state the method has already checked finite.
+  void reached(double t) { t_reached_ = t; }
+  /// Ends the run on a value that is not finite: throw_not_finite(how, flag, what, t, v, n, x, nx)
+  /// with the trajectory recorded so far.
+  [[noreturn]] void fail_not_finite(const char* how, const char* flag, const char* what, double t, const double* v, int n,
+                                    const double* x, int nx) {
+    finish();
+    throw_not_finite(how, flag, what, t, v, n, x, nx, t_reached_, tr_);
   }
   double t_reached() const { return t_reached_; }
   void start_at(double t0) { t_reached_ = t0; }

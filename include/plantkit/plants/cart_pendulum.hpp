@@ -8,6 +8,7 @@
 
 #include <Eigen/Core>
 
+#include "plantkit/detail/macros.hpp"
 #include "plantkit/parameters.hpp"
 #include "plantkit/plant.hpp"
 
@@ -96,7 +97,7 @@ class CartPendulum {
 
   const Params& params() const { return p_; }
 
-  State f(const State& x, const Input& u) const {
+  PLANTKIT_ALWAYS_INLINE State f(const State& x, const Input& u) const {
     using std::cos;
     using std::sin;
     const T s = sin(x(0));
@@ -111,13 +112,13 @@ class CartPendulum {
     return xdot;
   }
 
-  Output h(const State& x, const Input& /*u*/) const {
+  PLANTKIT_ALWAYS_INLINE Output h(const State& x, const Input& /*u*/) const {
     Output y;
     y << x(0), x(2);
     return y;
   }
 
-  Eigen::Matrix<T, nx, nx> dfdx(const State& x, const Input& u) const {
+  PLANTKIT_ALWAYS_INLINE Eigen::Matrix<T, nx, nx> dfdx(const State& x, const Input& u) const {
     using std::cos;
     using std::sin;
     const T s = sin(x(0));
@@ -141,7 +142,7 @@ class CartPendulum {
     return A;
   }
 
-  Eigen::Matrix<T, nx, nu> dfdu(const State& x, const Input& /*u*/) const {
+  PLANTKIT_ALWAYS_INLINE Eigen::Matrix<T, nx, nu> dfdu(const State& x, const Input& /*u*/) const {
     using std::cos;
     using std::sin;
     const T s = sin(x(0));
@@ -152,14 +153,14 @@ class CartPendulum {
     return B;
   }
 
-  Eigen::Matrix<T, ny, nx> dhdx(const State& /*x*/, const Input& /*u*/) const {
+  PLANTKIT_ALWAYS_INLINE Eigen::Matrix<T, ny, nx> dhdx(const State& /*x*/, const Input& /*u*/) const {
     Eigen::Matrix<T, ny, nx> C = Eigen::Matrix<T, ny, nx>::Zero();
     C(0, 0) = T(1);
     C(1, 2) = T(1);
     return C;
   }
 
-  Eigen::Matrix<T, ny, nu> dhdu(const State& /*x*/, const Input& /*u*/) const {
+  PLANTKIT_ALWAYS_INLINE Eigen::Matrix<T, ny, nu> dhdu(const State& /*x*/, const Input& /*u*/) const {
     return Eigen::Matrix<T, ny, nu>::Zero();
   }
 

@@ -7,6 +7,7 @@
 
 #include <Eigen/Core>
 
+#include "plantkit/detail/macros.hpp"
 #include "plantkit/parameters.hpp"
 #include "plantkit/plant.hpp"
 
@@ -89,15 +90,15 @@ class DcMotor {
 
   const Params& params() const { return p_; }
 
-  State f(const State& x, const Input& u) const {
+  PLANTKIT_ALWAYS_INLINE State f(const State& x, const Input& u) const {
     State xdot;
     xdot << x(1), a22_ * x(1) + a23_ * x(2), a32_ * x(1) + a33_ * x(2) + b3_ * u(0);
     return xdot;
   }
 
-  Output h(const State& x, const Input& /*u*/) const { return x.template head<ny>(); }
+  PLANTKIT_ALWAYS_INLINE Output h(const State& x, const Input& /*u*/) const { return x.template head<ny>(); }
 
-  Eigen::Matrix<T, nx, nx> dfdx(const State& /*x*/, const Input& /*u*/) const {
+  PLANTKIT_ALWAYS_INLINE Eigen::Matrix<T, nx, nx> dfdx(const State& /*x*/, const Input& /*u*/) const {
     Eigen::Matrix<T, nx, nx> A;
     A << T(0), T(1), T(0),        //
         T(0), T(a22_), T(a23_),  //
@@ -105,20 +106,20 @@ class DcMotor {
     return A;
   }
 
-  Eigen::Matrix<T, nx, nu> dfdu(const State& /*x*/, const Input& /*u*/) const {
+  PLANTKIT_ALWAYS_INLINE Eigen::Matrix<T, nx, nu> dfdu(const State& /*x*/, const Input& /*u*/) const {
     Eigen::Matrix<T, nx, nu> B;
     B << T(0), T(0), T(b3_);
     return B;
   }
 
-  Eigen::Matrix<T, ny, nx> dhdx(const State& /*x*/, const Input& /*u*/) const {
+  PLANTKIT_ALWAYS_INLINE Eigen::Matrix<T, ny, nx> dhdx(const State& /*x*/, const Input& /*u*/) const {
     Eigen::Matrix<T, ny, nx> C = Eigen::Matrix<T, ny, nx>::Zero();
     C(0, 0) = T(1);
     C(1, 1) = T(1);
     return C;
   }
 
-  Eigen::Matrix<T, ny, nu> dhdu(const State& /*x*/, const Input& /*u*/) const {
+  PLANTKIT_ALWAYS_INLINE Eigen::Matrix<T, ny, nu> dhdu(const State& /*x*/, const Input& /*u*/) const {
     return Eigen::Matrix<T, ny, nu>::Zero();
   }
 

@@ -10,6 +10,7 @@
 
 #include <Eigen/Core>
 
+#include "plantkit/detail/macros.hpp"
 #include "plantkit/parameters.hpp"
 #include "plantkit/plant.hpp"
 
@@ -99,7 +100,7 @@ class Manipulator {
 
   const Params& params() const { return p_; }
 
-  State f(const State& x, const Input& u) const {
+  PLANTKIT_ALWAYS_INLINE State f(const State& x, const Input& u) const {
     using std::cos;
     State xdot;
     xdot(0) = x(1);
@@ -107,9 +108,9 @@ class Manipulator {
     return xdot;
   }
 
-  Output h(const State& x, const Input& /*u*/) const { return x.template head<ny>(); }
+  PLANTKIT_ALWAYS_INLINE Output h(const State& x, const Input& /*u*/) const { return x.template head<ny>(); }
 
-  Eigen::Matrix<T, nx, nx> dfdx(const State& x, const Input& /*u*/) const {
+  PLANTKIT_ALWAYS_INLINE Eigen::Matrix<T, nx, nx> dfdx(const State& x, const Input& /*u*/) const {
     using std::sin;
     Eigen::Matrix<T, nx, nx> A;
     A << T(0), T(1),  //
@@ -117,19 +118,19 @@ class Manipulator {
     return A;
   }
 
-  Eigen::Matrix<T, nx, nu> dfdu(const State& /*x*/, const Input& /*u*/) const {
+  PLANTKIT_ALWAYS_INLINE Eigen::Matrix<T, nx, nu> dfdu(const State& /*x*/, const Input& /*u*/) const {
     Eigen::Matrix<T, nx, nu> B;
     B << T(0), T(inv_inertia_);
     return B;
   }
 
-  Eigen::Matrix<T, ny, nx> dhdx(const State& /*x*/, const Input& /*u*/) const {
+  PLANTKIT_ALWAYS_INLINE Eigen::Matrix<T, ny, nx> dhdx(const State& /*x*/, const Input& /*u*/) const {
     Eigen::Matrix<T, ny, nx> C;
     C << T(1), T(0);
     return C;
   }
 
-  Eigen::Matrix<T, ny, nu> dhdu(const State& /*x*/, const Input& /*u*/) const {
+  PLANTKIT_ALWAYS_INLINE Eigen::Matrix<T, ny, nu> dhdu(const State& /*x*/, const Input& /*u*/) const {
     return Eigen::Matrix<T, ny, nu>::Zero();
   }
 
