@@ -3,11 +3,13 @@
 #include <cmath>
 #include <limits>
 #include <numeric>
+#include <span>
 #include <string>
 
 #include "lapack.hpp"
 #include "numeric.hpp"
 #include "plantkit/polynomial.hpp"
+#include "small_vector.hpp"
 
 namespace plantkit {
 namespace {
@@ -26,22 +28,38 @@ void require_square_finite(const Eigen::Ref<const MatrixXd>& A, const char* who)
   if (!A.allFinite()) throw std::invalid_argument(std::string(who) + ": A has a non-finite entry");
 }
 
+// The strongly connected components of the graph with an edge i -> j where A(i, j) != 0, as one
+// list of vertices grouped by component (each group sorted) and where each group starts.
+// Permuted to the components' order A is block triangular, so its eigenvalues are those of the
+// diagonal blocks, exactly.
+struct ComponentList {
+  detail::SmallVector<Index, 16> vertices;
+  detail::SmallVector<std::size_t, 17> starts;  // group c is vertices[starts[c], starts[c + 1])
+  std::size_t count() const { return starts.size() - 1; }
+};
+
+// Tarjan's algorithm.
 class Components {
  public:
-  explicit Components(const Eigen::Ref<const MatrixXd>& A)
-      : A_(A), index_(static_cast<std::size_t>(A.rows()), -1), low_(static_cast<std::size_t>(A.rows()), 0),
-        on_stack_(static_cast<std::size_t>(A.rows()), false) {
+  Components(const Eigen::Ref<const MatrixXd>& A, ComponentList& out) : A_(A), out_(out) {
+    const auto n = static_cast<std::size_t>(A.rows());
+    index_.assign(n, -1);
+    low_.assign(n, 0);
+    on_stack_.assign(n, 0);
+    stack_.reserve(n);
+    out_.vertices.reserve(n);
+    out_.starts.reserve(n + 1);
+    out_.starts.push_back(0);
     for (Index v = 0; v < A.rows(); ++v)
       if (index_[v] < 0) visit(v);
   }
-  std::vector<std::vector<Index>> result() && { return std::move(out_); }
 
  private:
   void visit(Index v) {
     const Index n = A_.rows();
     index_[v] = low_[v] = counter_++;
     stack_.push_back(v);
-    on_stack_[v] = true;
+    on_stack_[v] = 1;
     for (Index w = 0; w < n; ++w) {
       if (w == v || A_(v, w) == 0.0) continue;
       if (index_[w] < 0) {
@@ -52,47 +70,49 @@ class Components {
       }
     }
     if (low_[v] == index_[v]) {
-      std::vector<Index> comp;
+      const std::size_t first = out_.vertices.size();
       Index w = -1;
       do {
         w = stack_.back();
         stack_.pop_back();
-        on_stack_[w] = false;
-        comp.push_back(w);
+        on_stack_[w] = 0;
+        out_.vertices.push_back(w);
       } while (w != v);
-      std::sort(comp.begin(), comp.end());
-      out_.push_back(std::move(comp));
+      std::sort(out_.vertices.begin() + first, out_.vertices.end());
+      out_.starts.push_back(out_.vertices.size());
     }
   }
 
   const Eigen::Ref<const MatrixXd>& A_;
-  std::vector<Index> index_, low_, stack_;
-  std::vector<bool> on_stack_;
-  std::vector<std::vector<Index>> out_;
+  ComponentList& out_;
+  detail::SmallVector<Index, 16> index_, low_, stack_;
+  detail::SmallVector<char, 16> on_stack_;
   Index counter_ = 0;
 };
 
-// The strongly connected components of the graph with an edge i -> j where A(i, j) != 0 (Tarjan).
-// Permuted to the components' order A is block triangular, so its eigenvalues are those of the
-// diagonal blocks, exactly.
-std::vector<std::vector<Index>> components(const Eigen::Ref<const MatrixXd>& A) { return Components(A).result(); }
+constexpr std::size_t no_block = static_cast<std::size_t>(-1);
 
 struct Copy {
   cd value;
-  double error;  // LAPACK's bound eps |A_k|_1 / rcond, absolute; 0 for a 1x1 block
-  std::size_t block;
+  double error;       // LAPACK's bound eps |A_k|_1 / rcond, absolute; 0 for a 1x1 block
+  std::size_t block;  // into the blocks of more than one vertex, or no_block
 };
 
 struct Block {
-  MatrixXd balanced;  // 2^-exponent D^-1 A_k D (empty for a 1x1 block)
+  MatrixXd balanced;  // 2^-exponent D^-1 A_k D
   int exponent = 0;
 };
 
 struct UnionFind {
-  std::vector<std::size_t> parent;
+  detail::SmallVector<std::size_t, 16> parent;
   explicit UnionFind(std::size_t n) : parent(n) { std::iota(parent.begin(), parent.end(), std::size_t{0}); }
   std::size_t find(std::size_t i) { return parent[i] == i ? i : parent[i] = find(parent[i]); }
   void join(std::size_t a, std::size_t b) { parent[find(a)] = find(b); }
+};
+
+struct ValueUncertainty {
+  cd value;
+  double uncertainty;
 };
 
 }  // namespace
@@ -114,16 +134,19 @@ Spectrum spectrum(const Eigen::Ref<const MatrixXd>& A, const Tolerances& tol) {
   if (n == 0) return out;
 
   // 1-2: eigenvalues and error bounds per irreducible diagonal block.
-  std::vector<Copy> copies;
+  ComponentList comps;
+  Components(A, comps);
+  detail::SmallVector<Copy, 16> copies;
+  copies.reserve(static_cast<std::size_t>(n));
   std::vector<Block> blocks;
-  for (const auto& comp : components(A)) {
-    const std::size_t b = blocks.size();
-    blocks.emplace_back();
-    if (comp.size() == 1) {
-      copies.push_back({cd(A(comp[0], comp[0]), 0.0), 0.0, b});
+  for (std::size_t g = 0; g < comps.count(); ++g) {
+    const Index* comp = comps.vertices.begin() + comps.starts[g];
+    const auto k = static_cast<Index>(comps.starts[g + 1] - comps.starts[g]);
+    if (k == 1) {
+      copies.push_back({cd(A(comp[0], comp[0]), 0.0), 0.0, no_block});
       continue;
     }
-    const auto k = static_cast<Index>(comp.size());
+    const std::size_t b = blocks.size();
     MatrixXd Ak(k, k);
     for (Index i = 0; i < k; ++i)
       for (Index j = 0; j < k; ++j) Ak(i, j) = A(comp[i], comp[j]);
@@ -137,7 +160,7 @@ Spectrum spectrum(const Eigen::Ref<const MatrixXd>& A, const Tolerances& tol) {
       const double worst = 2.0 * std::pow(eps, 1.0 / static_cast<double>(k)) * e.norm1;
       copies.push_back({detail::ldexp(cd(e.wr(i), e.wi(i)), bal.exponent), std::ldexp(std::min(first_order, worst), bal.exponent), b});
     }
-    blocks[b] = {bal.matrix, bal.exponent};
+    blocks.push_back({bal.matrix, bal.exponent});
   }
   for (const Copy& c : copies) {
     if (!std::isfinite(c.value.real()) || !std::isfinite(c.value.imag()) || !std::isfinite(c.error)) {
@@ -152,11 +175,17 @@ Spectrum spectrum(const Eigen::Ref<const MatrixXd>& A, const Tolerances& tol) {
     for (std::size_t j = i + 1; j < copies.size(); ++j)
       if (std::abs(copies[i].value - copies[j].value) <= margin * (copies[i].error + copies[j].error)) uf.join(i, j);
 
-  std::vector<std::vector<std::size_t>> members(copies.size());
-  for (std::size_t i = 0; i < copies.size(); ++i) members[uf.find(i)].push_back(i);
-  std::vector<std::pair<cd, double>> values;  // (value, uncertainty) per copy
-  for (const auto& group : members) {
-    if (group.empty()) continue;
+  // The copies grouped by cluster, the clusters in the order of their representatives.
+  detail::SmallVector<std::size_t, 16> root(copies.size()), order(copies.size());
+  for (std::size_t i = 0; i < copies.size(); ++i) root[i] = uf.find(i), order[i] = i;
+  std::sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) { return root[a] != root[b] ? root[a] < root[b] : a < b; });
+  detail::SmallVector<ValueUncertainty, 16> values;  // per copy
+  values.reserve(copies.size());
+  detail::SmallVector<char, 16> seen;
+  out.clusters.reserve(copies.size());
+  for (std::size_t first = 0, last = 0; first < order.size(); first = last) {
+    while (last < order.size() && root[order[last]] == root[order[first]]) ++last;
+    const std::span<const std::size_t> group(order.begin() + first, order.begin() + last);
     EigenvalueCluster c;
     cd sum = 0.0;
     double worst = 0.0;
@@ -172,11 +201,11 @@ Spectrum spectrum(const Eigen::Ref<const MatrixXd>& A, const Tolerances& tol) {
       for (std::size_t i : group) c.radius = std::max(c.radius, std::abs(copies[i].value - c.value));
       c.radius += margin * worst;
       // The mean is far better determined than the copies: its condition number per block.
-      std::vector<bool> seen(blocks.size(), false);
+      seen.assign(blocks.size(), 0);
       for (std::size_t i : group) {
         const std::size_t b = copies[i].block;
-        if (seen[b] || blocks[b].balanced.size() == 0) continue;
-        seen[b] = true;
+        if (b == no_block || seen[b]) continue;
+        seen[b] = 1;
         const int e = blocks[b].exponent;
         const cd mean = c.value;
         const double radius = c.radius;
@@ -193,18 +222,18 @@ Spectrum spectrum(const Eigen::Ref<const MatrixXd>& A, const Tolerances& tol) {
     }
     if (std::abs(c.value.real()) <= c.uncertainty) c.value.real(0.0);
     if (std::abs(c.value.imag()) <= c.uncertainty) c.value.imag(0.0);
-    for (std::size_t k = 0; k < group.size(); ++k) values.emplace_back(c.value, c.uncertainty);
+    for (std::size_t k = 0; k < group.size(); ++k) values.push_back({c.value, c.uncertainty});
     out.clusters.push_back(c);
   }
   const auto before = [](cd a, cd b) { return a.real() != b.real() ? a.real() > b.real() : a.imag() < b.imag(); };
-  std::sort(values.begin(), values.end(), [&](const auto& a, const auto& b) { return before(a.first, b.first); });
+  std::sort(values.begin(), values.end(), [&](const auto& a, const auto& b) { return before(a.value, b.value); });
   std::sort(out.clusters.begin(), out.clusters.end(),
             [&](const EigenvalueCluster& a, const EigenvalueCluster& b) { return before(a.value, b.value); });
   out.values.resize(n);
   out.uncertainty.resize(n);
   for (Index i = 0; i < n; ++i) {
-    out.values(i) = values[static_cast<std::size_t>(i)].first;
-    out.uncertainty(i) = values[static_cast<std::size_t>(i)].second;
+    out.values(i) = values[static_cast<std::size_t>(i)].value;
+    out.uncertainty(i) = values[static_cast<std::size_t>(i)].uncertainty;
   }
   return out;
 }

@@ -4,6 +4,7 @@
 #include <cmath>
 
 #include "jacobi_svd.hpp"
+#include "small_vector.hpp"
 #include "numeric.hpp"
 #include "plantkit/balance.hpp"
 #include "plantkit/eigenvalues.hpp"
@@ -23,33 +24,50 @@ namespace detail {
 Compression compress_rows(const MatrixXd& M, double threshold) {
   const Index r = M.rows();
   Compression out{MatrixXd::Zero(r, r), 0};
-  std::vector<Index> nonzero, zero;
-  for (Index i = 0; i < r; ++i) (M.cols() > 0 && (M.row(i).array() != 0.0).any() ? nonzero : zero).push_back(i);
-  const auto k = static_cast<Index>(nonzero.size());
-  for (Index j = 0; j < static_cast<Index>(zero.size()); ++j) out.U(zero[static_cast<std::size_t>(j)], k + j) = 1.0;
+  // The rows with a nonzero entry, in order, then the zero rows, which go to the bottom as they are.
+  SmallVector<Index, 16> rows;
+  rows.reserve(static_cast<std::size_t>(r));
+  const auto nonzero = [&](Index i) { return M.cols() > 0 && (M.row(i).array() != 0.0).any(); };
+  for (Index i = 0; i < r; ++i)
+    if (nonzero(i)) rows.push_back(i);
+  const auto k = static_cast<Index>(rows.size());
+  for (Index i = 0; i < r; ++i)
+    if (!nonzero(i)) rows.push_back(i);
+  for (Index j = k; j < r; ++j) out.U(rows[static_cast<std::size_t>(j)], j) = 1.0;
   if (k == 0) return out;
-  MatrixXd sub(k, M.cols());
-  for (Index i = 0; i < k; ++i) sub.row(i) = M.row(nonzero[static_cast<std::size_t>(i)]);
-  MatrixXd Us = MatrixXd::Identity(k, k);
-  Eigen::VectorXd sv;
-  if (k == 1) {
-    sv = Eigen::VectorXd::Constant(1, sub.norm());  // one row: no rotation at all
-  } else if (sub.cols() == 1) {
+  const auto place = [&](const auto& Us) {  // the rotation of the nonzero rows, into their rows of U
+    for (Index i = 0; i < k; ++i) out.U.row(rows[static_cast<std::size_t>(i)]).head(k) = Us.row(i);
+  };
+  // Small work arrays on the stack, each aligned as a MatrixXd's storage so that Eigen's kernels
+  // (and so the rounding) are those of the MatrixXd they replace.
+  using AlignedVector = Eigen::Map<Eigen::VectorXd, Eigen::Aligned16>;
+  if (k == 1) {  // one row: no rotation at all
+    SmallVector<double, 16> work(static_cast<std::size_t>(M.cols()));
+    AlignedVector row(work.begin(), M.cols());
+    row = M.row(rows[0]).transpose();
+    out.U(rows[0], 0) = 1.0;
+    out.rank = row.norm() > threshold ? 1 : 0;
+  } else if (M.cols() == 1) {
     // One column (every step of a single-input staircase): the Householder reflection that maps
     // it onto the first axis; its one singular value is its norm.
-    Eigen::VectorXd essential(k - 1);
+    const Index even = (k + 1) / 2 * 2;  // offsets that keep the alignment
+    SmallVector<double, 16 * 16 + 3 * 16> work(static_cast<std::size_t>(3 * even + k * k));
+    AlignedVector column(work.begin(), k), essential(work.begin() + even, k - 1), scratch(work.begin() + 2 * even, k);
+    Eigen::Map<MatrixXd, Eigen::Aligned16> Us(work.begin() + 3 * even, k, k);
+    for (Index i = 0; i < k; ++i) column(i) = M(rows[static_cast<std::size_t>(i)], 0);
     double tau = 0.0, beta = 0.0;
-    sub.col(0).makeHouseholder(essential, tau, beta);
-    Eigen::VectorXd work(k);
-    Us.applyHouseholderOnTheLeft(essential, tau, work.data());
-    sv = Eigen::VectorXd::Constant(1, std::abs(beta));
+    column.makeHouseholder(essential, tau, beta);
+    Us.setIdentity();
+    Us.applyHouseholderOnTheLeft(essential, tau, scratch.data());
+    out.rank = std::abs(beta) > threshold ? 1 : 0;
+    place(Us);
   } else {
-    LeftSvd svd = left_svd(sub);
-    Us = std::move(svd.U);
-    sv = std::move(svd.s);
+    MatrixXd sub(k, M.cols());
+    for (Index i = 0; i < k; ++i) sub.row(i) = M.row(rows[static_cast<std::size_t>(i)]);
+    const LeftSvd svd = left_svd(sub);
+    out.rank = (svd.s.array() > threshold).count();
+    place(svd.U);
   }
-  out.rank = (sv.array() > threshold).count();
-  for (Index i = 0; i < k; ++i) out.U.row(nonzero[static_cast<std::size_t>(i)]).head(k) = Us.row(i);
   return out;
 }
 
