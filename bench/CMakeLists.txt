@@ -11,6 +11,6 @@ add_executable(plantkit_work_precision work_precision.cpp)
 target_link_libraries(plantkit_work_precision PRIVATE plantkit::plantkit)
 
 # Instruction counts of issue 13's ratios, run under callgrind by bench/callgrind_ratios.
-add_executable(plantkit_callgrind callgrind/kernel_counts.cpp)
+add_executable(plantkit_callgrind callgrind/kernel_counts.cpp callgrind/kernel_counts_baseline.cpp)
 target_link_libraries(plantkit_callgrind PRIVATE plantkit::plantkit SUNDIALS::cvodes SUNDIALS::nvecserial SUNDIALS::sunmatrixdense
                       SUNDIALS::sunlinsoldense)

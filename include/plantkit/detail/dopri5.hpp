@@ -44,7 +44,7 @@ namespace plantkit::detail {
 /// Input&) -> State; input: (double, const State&) -> Input), recording x and u at each output time.
 /// The checks, limits, segments and recording are those of the CVODE path (detail/integrator.hpp).
 template <class State, class Input, class Rhs, class InputFn>
-Trajectory run_dopri5(const Rhs& f, const InputFn& input, const State& x0, const std::vector<double>& times,
+[[gnu::flatten]] Trajectory run_dopri5(const Rhs& f, const InputFn& input, const State& x0, const std::vector<double>& times,
                       const SimulationOptions& opt, std::size_t n_events) {
   namespace odeint = boost::numeric::odeint;
   using Stepper = odeint::runge_kutta_dopri5<State, double, State, double, odeint::vector_space_algebra>;
@@ -69,7 +69,7 @@ Trajectory run_dopri5(const Rhs& f, const InputFn& input, const State& x0, const
   Trajectory& tr = rec.trajectory();
   double* x_slot = tr.x.data();
   double* u_slot = tr.u.data();
-  const auto record = [&](double t, const State& x) {
+  const auto record = [&](double t, const State& x) PLANTKIT_ALWAYS_INLINE_LAMBDA {
     if (screen_fails(entry_sum(x))) [[unlikely]] rec.reach(t, x.data());
     rec.reached(t);
     const Input u = input(t, x);
