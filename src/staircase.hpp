@@ -18,7 +18,7 @@ struct Compression {
   Eigen::MatrixXd U;
   Eigen::Index rank = 0;
 };
-Compression compress_rows(const Eigen::MatrixXd& M, double threshold);
+Compression compress_rows(const Eigen::Ref<const Eigen::MatrixXd>& M, double threshold);
 
 /// The controllability staircase of (A, B) as given (see controllability_staircase): At = Q^T A Q,
 /// Bt = Q^T B, with the parts taken as zero set to exactly 0.

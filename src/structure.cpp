@@ -21,7 +21,7 @@ using cd = std::complex<double>;
 
 namespace detail {
 
-Compression compress_rows(const MatrixXd& M, double threshold) {
+Compression compress_rows(const Eigen::Ref<const MatrixXd>& M, double threshold) {
   const Index r = M.rows();
   Compression out{MatrixXd::Zero(r, r), 0};
   // The rows with a nonzero entry, in order, then the zero rows, which go to the bottom as they are.
@@ -73,23 +73,35 @@ Compression compress_rows(const MatrixXd& M, double threshold) {
 
 Staircase staircase(const MatrixXd& A, const MatrixXd& B, const Tolerances& tol) {
   const Index n = A.rows();
+  const Index m = B.cols();
   Staircase s{A, B, MatrixXd::Identity(n, n), 0, {}};
-  MatrixXd AB(n, n + B.cols());
+  s.blocks.reserve(static_cast<std::size_t>(n));
+  // Work storage, on the stack for small systems and aligned as a MatrixXd's (so that Eigen's
+  // kernels, and the rounding, are those of the MatrixXd temporaries it replaces): [A B], then
+  // each product before it is copied into place, as an assignment of a product does.
+  SmallVector<double, 16 * 17> work(static_cast<std::size_t>(n * (n + m)));
+  using Work = Eigen::Map<MatrixXd, Eigen::Aligned16>;
+  Work AB(work.begin(), n, n + m);
   AB << A, B;
   const double noise = 16.0 * static_cast<double>(n) * eps * AB.stableNorm();
+  const auto assign = [&](auto&& dst, const auto& product) {
+    Work tmp(work.begin(), dst.rows(), dst.cols());
+    tmp.noalias() = product;
+    dst = tmp;
+  };
   Index k = 0, pk = 0;
   bool first = true;
   while (k < n) {
     const Index w = first ? B.cols() : k - pk;
     if (w == 0) break;
-    const MatrixXd blk = first ? s.Bt : MatrixXd(s.At.block(k, pk, n - k, w));
     const double scale = first ? s.Bt.stableNorm() : s.At.block(k, pk, n - k, n - pk).stableNorm();
-    const Compression c = compress_rows(blk, std::max(tol.rank * scale, noise));
+    const double threshold = std::max(tol.rank * scale, noise);
+    const Compression c = first ? compress_rows(s.Bt, threshold) : compress_rows(s.At.block(k, pk, n - k, w), threshold);
     const Index r = n - k;
-    s.At.bottomRows(r) = c.U.transpose() * s.At.bottomRows(r);
-    s.At.rightCols(r) = s.At.rightCols(r) * c.U;
-    s.Bt.bottomRows(r) = c.U.transpose() * s.Bt.bottomRows(r);
-    s.Q.rightCols(r) = s.Q.rightCols(r) * c.U;
+    assign(s.At.bottomRows(r), c.U.transpose() * s.At.bottomRows(r));
+    assign(s.At.rightCols(r), s.At.rightCols(r) * c.U);
+    assign(s.Bt.bottomRows(r), c.U.transpose() * s.Bt.bottomRows(r));
+    assign(s.Q.rightCols(r), s.Q.rightCols(r) * c.U);
     // What the compression left below the significant rows is zero to the tolerance: make it exact.
     if (first) s.Bt.bottomRows(r - c.rank).setZero();
     else s.At.block(k + c.rank, pk, r - c.rank, w).setZero();
