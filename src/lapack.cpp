@@ -11,6 +11,8 @@
 #define lapack_complex_double std::complex<double>
 #include <lapacke.h>
 
+#include "small_vector.hpp"
+
 namespace plantkit::detail {
 namespace {
 
@@ -61,31 +63,34 @@ LapackEigen lapack_eigen(Eigen::MatrixXd A) {
   // Workspace: dtrevc's 3n, which also covers dgehrd and dhseqr below their crossovers (dgehrd
   // blocks from 128, dhseqr switches to its multishift code from 75); beyond them, their queries.
   lapack_int lwork = std::max<lapack_int>(1, 3 * n);
-  std::vector<double> tau(static_cast<std::size_t>(std::max<lapack_int>(1, n - 1)));
   if (n >= 75) {
-    double q1 = 0.0, q2 = 0.0;
-    check(LAPACKE_dgehrd_work(LAPACK_COL_MAJOR, n, 1, n, A.data(), n, tau.data(), &q1, -1), "dgehrd");
+    double q1 = 0.0, q2 = 0.0, dummy_tau = 0.0;
+    check(LAPACKE_dgehrd_work(LAPACK_COL_MAJOR, n, 1, n, A.data(), n, &dummy_tau, &q1, -1), "dgehrd");
     double z = 0.0;
     check(LAPACKE_dhseqr_work(LAPACK_COL_MAJOR, 'S', 'N', n, 1, n, A.data(), n, r.wr.data(), r.wi.data(), &z, 1, &q2, -1),
           "dhseqr");
     lwork = std::max({lwork, static_cast<lapack_int>(q1), static_cast<lapack_int>(q2)});
   }
-  std::vector<double> work(static_cast<std::size_t>(lwork));
-  check(LAPACKE_dgehrd_work(LAPACK_COL_MAJOR, n, 1, n, A.data(), n, tau.data(), work.data(), lwork), "dgehrd");
+  // One block of storage for tau, the workspace and T's left and right eigenvectors: on the stack
+  // up to n = 16 (the analysis calls this a dozen times for a small plant).
+  const std::size_t nn = static_cast<std::size_t>(n) * static_cast<std::size_t>(n);
+  const std::size_t ntau = static_cast<std::size_t>(std::max<lapack_int>(1, n - 1));
+  SmallVector<double, 15 + 48 + 2 * 256> store(ntau + static_cast<std::size_t>(lwork) + 2 * nn);
+  double* tau = store.begin();
+  double* work = tau + ntau;
+  double* vl = work + lwork;
+  double* vr = vl + nn;
+  check(LAPACKE_dgehrd_work(LAPACK_COL_MAJOR, n, 1, n, A.data(), n, tau, work, lwork), "dgehrd");
   double z = 0.0;
-  check(LAPACKE_dhseqr_work(LAPACK_COL_MAJOR, 'S', 'N', n, 1, n, A.data(), n, r.wr.data(), r.wi.data(), &z, 1,
-                            work.data(), lwork),
+  check(LAPACKE_dhseqr_work(LAPACK_COL_MAJOR, 'S', 'N', n, 1, n, A.data(), n, r.wr.data(), r.wi.data(), &z, 1, work, lwork),
         "dhseqr");
   // dhseqr leaves the reflectors of dgehrd below the subdiagonal; dtrevc and dtrsna read T's
   // upper quasi-triangle only.
-  Eigen::MatrixXd vl(n, n), vr(n, n);
   lapack_int m = 0;
-  check(LAPACKE_dtrevc_work(LAPACK_COL_MAJOR, 'B', 'A', nullptr, n, A.data(), n, vl.data(), n, vr.data(), n, n, &m,
-                            work.data()),
-        "dtrevc");
+  check(LAPACKE_dtrevc_work(LAPACK_COL_MAJOR, 'B', 'A', nullptr, n, A.data(), n, vl, n, vr, n, n, &m, work), "dtrevc");
   double sep = 0.0, w = 0.0;
   lapack_int iw = 0;
-  check(LAPACKE_dtrsna_work(LAPACK_COL_MAJOR, 'E', 'A', nullptr, n, A.data(), n, vl.data(), n, vr.data(), n,
+  check(LAPACKE_dtrsna_work(LAPACK_COL_MAJOR, 'E', 'A', nullptr, n, A.data(), n, vl, n, vr, n,
                             r.rconde.data(), &sep, n, &m, &w, 1, &iw),
         "dtrsna");
   return r;

@@ -10,15 +10,12 @@
 
 namespace plantkit::detail {
 
-/// An orthogonal U (rows of M square) with U^T M = [M1; 0], M1 of `rank` rows: M's singular
-/// values above `threshold`. Rows of M that are exactly zero are permuted below the others and
-/// never mixed with them, so that exact structure survives; the part taken as zero is not
-/// returned (the caller sets it to 0).
-struct Compression {
-  Eigen::MatrixXd U;
-  Eigen::Index rank = 0;
-};
-Compression compress_rows(const Eigen::Ref<const Eigen::MatrixXd>& M, double threshold);
+/// Writes into U (square, as many rows as M) an orthogonal U with U^T M = [M1; 0], M1 of the
+/// returned rank's rows: M's singular values above `threshold`. Rows of M that are exactly zero are
+/// permuted below the others and never mixed with them, so that exact structure survives; the part
+/// taken as zero is not returned (the caller sets it to 0). U is the caller's storage (the
+/// staircase and the reduction keep it on the stack).
+Eigen::Index compress_rows(const Eigen::Ref<const Eigen::MatrixXd>& M, double threshold, Eigen::Ref<Eigen::MatrixXd> U);
 
 /// The controllability staircase of (A, B) as given (see controllability_staircase): At = Q^T A Q,
 /// Bt = Q^T B, with the parts taken as zero set to exactly 0.

@@ -1,7 +1,9 @@
 #include "plantkit/structure.hpp"
 
 #include <algorithm>
+#include <cassert>
 #include <cmath>
+#include <utility>
 
 #include "jacobi_svd.hpp"
 #include "small_vector.hpp"
@@ -21,9 +23,11 @@ using cd = std::complex<double>;
 
 namespace detail {
 
-Compression compress_rows(const Eigen::Ref<const MatrixXd>& M, double threshold) {
+Index compress_rows(const Eigen::Ref<const MatrixXd>& M, double threshold, Eigen::Ref<MatrixXd> U) {
   const Index r = M.rows();
-  Compression out{MatrixXd::Zero(r, r), 0};
+  assert(U.rows() == r && U.cols() == r);
+  U.setZero();
+  Index rank = 0;
   // The rows with a nonzero entry, in order, then the zero rows, which go to the bottom as they are.
   SmallVector<Index, 16> rows;
   rows.reserve(static_cast<std::size_t>(r));
@@ -33,10 +37,10 @@ Compression compress_rows(const Eigen::Ref<const MatrixXd>& M, double threshold)
   const auto k = static_cast<Index>(rows.size());
   for (Index i = 0; i < r; ++i)
     if (!nonzero(i)) rows.push_back(i);
-  for (Index j = k; j < r; ++j) out.U(rows[static_cast<std::size_t>(j)], j) = 1.0;
-  if (k == 0) return out;
+  for (Index j = k; j < r; ++j) U(rows[static_cast<std::size_t>(j)], j) = 1.0;
+  if (k == 0) return rank;
   const auto place = [&](const auto& Us) {  // the rotation of the nonzero rows, into their rows of U
-    for (Index i = 0; i < k; ++i) out.U.row(rows[static_cast<std::size_t>(i)]).head(k) = Us.row(i);
+    for (Index i = 0; i < k; ++i) U.row(rows[static_cast<std::size_t>(i)]).head(k) = Us.row(i);
   };
   // Small work arrays on the stack, each aligned as a MatrixXd's storage so that Eigen's kernels
   // (and so the rounding) are those of the MatrixXd they replace.
@@ -45,8 +49,8 @@ Compression compress_rows(const Eigen::Ref<const MatrixXd>& M, double threshold)
     SmallVector<double, 16> work(static_cast<std::size_t>(M.cols()));
     AlignedVector row(work.begin(), M.cols());
     row = M.row(rows[0]).transpose();
-    out.U(rows[0], 0) = 1.0;
-    out.rank = row.norm() > threshold ? 1 : 0;
+    U(rows[0], 0) = 1.0;
+    rank = row.norm() > threshold ? 1 : 0;
   } else if (M.cols() == 1) {
     // One column (every step of a single-input staircase): the Householder reflection that maps
     // it onto the first axis; its one singular value is its norm.
@@ -59,16 +63,16 @@ Compression compress_rows(const Eigen::Ref<const MatrixXd>& M, double threshold)
     column.makeHouseholder(essential, tau, beta);
     Us.setIdentity();
     Us.applyHouseholderOnTheLeft(essential, tau, scratch.data());
-    out.rank = std::abs(beta) > threshold ? 1 : 0;
+    rank = std::abs(beta) > threshold ? 1 : 0;
     place(Us);
   } else {
     MatrixXd sub(k, M.cols());
     for (Index i = 0; i < k; ++i) sub.row(i) = M.row(rows[static_cast<std::size_t>(i)]);
     const LeftSvd svd = left_svd(sub);
-    out.rank = (svd.s.array() > threshold).count();
+    rank = (svd.s.array() > threshold).count();
     place(svd.U);
   }
-  return out;
+  return rank;
 }
 
 Staircase staircase(const MatrixXd& A, const MatrixXd& B, const Tolerances& tol) {
@@ -79,7 +83,9 @@ Staircase staircase(const MatrixXd& A, const MatrixXd& B, const Tolerances& tol)
   // Work storage, on the stack for small systems and aligned as a MatrixXd's (so that Eigen's
   // kernels, and the rounding, are those of the MatrixXd temporaries it replaces): [A B], then
   // each product before it is copied into place, as an assignment of a product does.
-  SmallVector<double, 16 * 17> work(static_cast<std::size_t>(n * (n + m)));
+  // U's storage follows, at an offset that keeps it aligned.
+  const Index u_at = (n * (n + m) + 1) / 2 * 2;
+  SmallVector<double, 16 * 17 + 16 * 16> work(static_cast<std::size_t>(u_at + n * n));
   using Work = Eigen::Map<MatrixXd, Eigen::Aligned16>;
   Work AB(work.begin(), n, n + m);
   AB << A, B;
@@ -96,19 +102,20 @@ Staircase staircase(const MatrixXd& A, const MatrixXd& B, const Tolerances& tol)
     if (w == 0) break;
     const double scale = first ? s.Bt.stableNorm() : s.At.block(k, pk, n - k, n - pk).stableNorm();
     const double threshold = std::max(tol.rank * scale, noise);
-    const Compression c = first ? compress_rows(s.Bt, threshold) : compress_rows(s.At.block(k, pk, n - k, w), threshold);
     const Index r = n - k;
-    assign(s.At.bottomRows(r), c.U.transpose() * s.At.bottomRows(r));
-    assign(s.At.rightCols(r), s.At.rightCols(r) * c.U);
-    assign(s.Bt.bottomRows(r), c.U.transpose() * s.Bt.bottomRows(r));
-    assign(s.Q.rightCols(r), s.Q.rightCols(r) * c.U);
+    Work U(work.begin() + u_at, r, r);
+    const Index rank = first ? compress_rows(s.Bt, threshold, U) : compress_rows(s.At.block(k, pk, r, w), threshold, U);
+    assign(s.At.bottomRows(r), U.transpose() * s.At.bottomRows(r));
+    assign(s.At.rightCols(r), s.At.rightCols(r) * U);
+    assign(s.Bt.bottomRows(r), U.transpose() * s.Bt.bottomRows(r));
+    assign(s.Q.rightCols(r), s.Q.rightCols(r) * U);
     // What the compression left below the significant rows is zero to the tolerance: make it exact.
-    if (first) s.Bt.bottomRows(r - c.rank).setZero();
-    else s.At.block(k + c.rank, pk, r - c.rank, w).setZero();
-    if (c.rank == 0) break;
-    s.blocks.push_back(c.rank);
+    if (first) s.Bt.bottomRows(r - rank).setZero();
+    else s.At.block(k + rank, pk, r - rank, w).setZero();
+    if (rank == 0) break;
+    s.blocks.push_back(rank);
     pk = k;
-    k += c.rank;
+    k += rank;
     first = false;
   }
   s.order = k;
@@ -163,12 +170,21 @@ RankTest kalman_test(const MatrixXd& A, const MatrixXd& B, const Tolerances& tol
   t.tolerance = tol.rank;
   t.required = static_cast<int>(n);
   if (n == 0) return t;
-  const MatrixXd As = A / std::max(1.0, A.stableNorm());
+  // As and the two blocks A^k B, A^(k+1) B on the stack, aligned as MatrixXd's (the same kernels).
+  const Index nn = (n * n + 1) / 2 * 2, nm = (n * m + 1) / 2 * 2;
+  detail::SmallVector<double, 16 * 16 + 2 * 16 * 4> work(static_cast<std::size_t>(nn + 2 * nm));
+  using Work = Eigen::Map<MatrixXd, Eigen::Aligned16>;
+  Work As(work.begin(), n, n);
+  As = A / std::max(1.0, A.stableNorm());
+  double* cur = work.begin() + nn;
+  double* next = cur + nm;
+  Work{cur, n, m} = B;
   MatrixXd K(n, n * m);
-  MatrixXd block = B;
   for (Index k = 0; k < n; ++k) {
+    const Work block{cur, n, m};
     K.middleCols(k * m, m) = block;
-    block = As * block;
+    Work{next, n, m}.noalias() = As * block;
+    std::swap(cur, next);
   }
   const Eigen::VectorXd sv = singular_values(K);
   const double top = sv.size() ? sv(0) : 0.0;

@@ -1,11 +1,13 @@
 #include "plantkit/zeros.hpp"
 
 #include <algorithm>
+#include <utility>
 #include <stdexcept>
 
 #include <Eigen/LU>
 
 #include "numeric.hpp"
+#include "small_vector.hpp"
 #include "plantkit/balance.hpp"
 #include "plantkit/eigenvalues.hpp"
 #include "staircase.hpp"
@@ -18,63 +20,112 @@ using Eigen::MatrixXd;
 
 namespace detail {
 
+namespace {
+using Work = Eigen::Map<MatrixXd, Eigen::Aligned16>;
+Index even(Index k) { return (k + 1) / 2 * 2; }  // sizes that keep the next block aligned
+}  // namespace
+
 double rounding_floor(const MatrixXd& A, const MatrixXd& B, const MatrixXd& C, const MatrixXd& D) {
-  MatrixXd S(A.rows() + C.rows(), A.cols() + B.cols());
+  SmallVector<double, 256> store(static_cast<std::size_t>((A.rows() + C.rows()) * (A.cols() + B.cols())));
+  Work S(store.begin(), A.rows() + C.rows(), A.cols() + B.cols());
   S << A, B, C, D;
   return 16.0 * static_cast<double>(std::max<Index>(1, A.rows())) * eps * S.stableNorm();
 }
 
-Reduced reduce(MatrixXd A, MatrixXd B, MatrixXd C, MatrixXd D, const Tolerances& tol, double noise) {
+Reduced reduce(const MatrixXd& A0, const MatrixXd& B0, const MatrixXd& C0, const MatrixXd& D0, const Tolerances& tol,
+               double noise) {
+  const Index m = B0.cols();
+  Index n = A0.rows(), p = C0.rows();
+  // Storage for the whole pass, on the stack for small systems and aligned as a MatrixXd's (so
+  // that Eigen's kernels, and the rounding, are those of the MatrixXd temporaries it replaces): the
+  // current system, the next one (each step writes it from the current), and the step's
+  // temporaries. The order shrinks and the rows never grow, so the first sizes bound every step.
+  const Index nn = even(n * n), nm = even(n * m), pn = even(p * n), pm = even(p * m);
+  SmallVector<double, 1024> store(static_cast<std::size_t>(2 * (nn + nm + pn + pm) + even(p * (n + m)) + 5 * pn + pm +
+                                                            4 * nn + nm + even(p * p)));
+  double* next_free = store.begin();
+  const auto carve = [&](Index size) {
+    double* q = next_free;
+    next_free += size;
+    return q;
+  };
+  double* cur[4] = {carve(nn), carve(nm), carve(pn), carve(pm)};  // A, B, C, D
+  double* nxt[4] = {carve(nn), carve(nm), carve(pn), carve(pm)};
+  double *const w_cd = carve(even(p * (n + m))), *const w_cu = carve(pn), *const w_du = carve(pm), *const w_c2 = carve(pn),
+                *const w_c2t = carve(pn), *const w_ctop = carve(pn), *const w_c1 = carve(pn), *const w_v = carve(nn),
+                *const w_t1 = carve(nn), *const w_at = carve(nn), *const w_bt = carve(nm), *const w_ud = carve(even(p * p)),
+                *const w_uc = carve(nn);
+  Work{cur[0], n, n} = A0;
+  Work{cur[1], n, m} = B0;
+  Work{cur[2], p, n} = C0;
+  Work{cur[3], p, m} = D0;
+  // The step's last part: C and D become Cu's and Du's first sigma rows (A and B stay).
+  const auto keep_rows = [&](const Work& Cu, const Work& Du, Index sigma) {
+    Work{nxt[2], sigma, n} = Cu.topRows(sigma);
+    Work{nxt[3], sigma, m} = Du.topRows(sigma);
+    std::swap(cur[2], nxt[2]);
+    std::swap(cur[3], nxt[3]);
+    p = sigma;
+  };
   double gain = 1.0;
-  while (C.rows() > 0) {
-    const Index n = A.rows(), m = B.cols(), p = C.rows();
-    MatrixXd CD(p, n + m);
+  while (p > 0) {
+    const Work A{cur[0], n, n}, B{cur[1], n, m}, C{cur[2], p, n}, D{cur[3], p, m};
+    Work CD{w_cd, p, n + m};
     CD << C, D;
     const double scale = CD.stableNorm();
     if (scale == 0.0) {  // outputs identically zero: no constraint at all
-      C.resize(0, n);
-      D.resize(0, m);
+      p = 0;
       break;
     }
     const double threshold = std::max(tol.rank * scale, noise);
     // Compress the feedthrough rows: U^T D = [D1; 0].
-    const Compression cd = compress_rows(D, threshold);
-    const Index sigma = cd.rank;
-    MatrixXd Cu = cd.U.transpose() * C, Du = cd.U.transpose() * D;
+    Work Ud{w_ud, p, p};
+    const Index sigma = compress_rows(D, threshold, Ud);
+    Work Cu{w_cu, p, n}, Du{w_du, p, m};
+    Cu.noalias() = Ud.transpose() * C;
+    Du.noalias() = Ud.transpose() * D;
     Du.bottomRows(p - sigma).setZero();
     if (sigma == p) {
-      C = std::move(Cu);
-      D = std::move(Du);
+      keep_rows(Cu, Du, sigma);
       break;
     }
     if (n == 0) {  // the rows without feedthrough are zero (and Cu has no columns to take a block of)
-      C = Cu.topRows(sigma);
-      D = Du.topRows(sigma);
+      keep_rows(Cu, Du, sigma);
       break;
     }
-    const MatrixXd C2 = Cu.bottomRows(p - sigma);
-    C = Cu.topRows(sigma);
-    D = Du.topRows(sigma);
+    Work C2{w_c2, p - sigma, n}, C2t{w_c2t, n, p - sigma}, Ctop{w_ctop, sigma, n};
+    C2 = Cu.bottomRows(p - sigma);
+    C2t = C2.transpose();
+    Ctop = Cu.topRows(sigma);
     // Compress the columns of the rows without feedthrough: C2 V = [0, C22], C22 of full column rank.
-    const Compression cc = compress_rows(C2.transpose(), threshold);
-    const Index tau = cc.rank;
-    if (tau == 0) break;  // those rows are zero: dropped
-    MatrixXd V(n, n);
-    V << cc.U.rightCols(n - tau), cc.U.leftCols(tau);
+    Work Uc{w_uc, n, n};
+    const Index tau = compress_rows(C2t, threshold, Uc);
+    if (tau == 0) {  // those rows are zero: dropped
+      keep_rows(Cu, Du, sigma);
+      break;
+    }
+    Work V{w_v, n, n};
+    V << Uc.rightCols(n - tau), Uc.leftCols(tau);
     if (p - sigma == 1 && tau == 1) gain *= (C2 * V.col(n - 1))(0, 0);
     // At a zero the tau states that C22 sees vanish, and so does their derivative: its rows
     // [A21 B2] are new output rows, whose feedthrough B2 the next step examines.
-    const MatrixXd At = V.transpose() * A * V, Bt = V.transpose() * B, C1 = C * V;
-    const Index n1 = n - tau;
-    MatrixXd Cn(sigma + tau, n1), Dn(sigma + tau, m);
+    Work T1{w_t1, n, n}, At{w_at, n, n}, Bt{w_bt, n, m}, C1{w_c1, sigma, n};
+    T1.noalias() = V.transpose() * A;
+    At.noalias() = T1 * V;
+    Bt.noalias() = V.transpose() * B;
+    C1.noalias() = Ctop * V;
+    const Index n1 = n - tau, p1 = sigma + tau;
+    Work An{nxt[0], n1, n1}, Bn{nxt[1], n1, m}, Cn{nxt[2], p1, n1}, Dn{nxt[3], p1, m};
     if (n1 > 0) Cn << C1.leftCols(n1), At.bottomLeftCorner(tau, n1);  // (no block of an empty matrix)
-    if (m > 0) Dn << D, Bt.bottomRows(tau);
-    A = At.topLeftCorner(n1, n1);
-    B = Bt.topRows(n1);
-    C = std::move(Cn);
-    D = std::move(Dn);
+    if (m > 0) Dn << Du.topRows(sigma), Bt.bottomRows(tau);
+    An = At.topLeftCorner(n1, n1);
+    Bn = Bt.topRows(n1);
+    for (int k = 0; k < 4; ++k) std::swap(cur[k], nxt[k]);
+    n = n1;
+    p = p1;
   }
-  return {std::move(A), std::move(B), std::move(C), std::move(D), gain};
+  return {MatrixXd(Work{cur[0], n, n}), MatrixXd(Work{cur[1], n, m}), MatrixXd(Work{cur[2], p, n}),
+          MatrixXd(Work{cur[3], p, m}), gain};
 }
 
 Reduced reduce_both(const MatrixXd& A, const MatrixXd& B, const MatrixXd& C, const MatrixXd& D, const Tolerances& tol) {

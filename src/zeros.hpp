@@ -14,8 +14,8 @@ struct Reduced {
   Eigen::MatrixXd A, B, C, D;
   double gain = 1.0;
 };
-Reduced reduce(Eigen::MatrixXd A, Eigen::MatrixXd B, Eigen::MatrixXd C, Eigen::MatrixXd D, const Tolerances& tol,
-               double noise);
+Reduced reduce(const Eigen::MatrixXd& A, const Eigen::MatrixXd& B, const Eigen::MatrixXd& C, const Eigen::MatrixXd& D,
+               const Tolerances& tol, double noise);
 
 /// Both passes (the second on the dual): D square and invertible. The zeros are the eigenvalues
 /// of A - B D^-1 C (of A when D is empty).
