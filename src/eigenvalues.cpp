@@ -5,6 +5,7 @@
 #include <numeric>
 #include <span>
 #include <string>
+#include <utility>
 
 #include "lapack.hpp"
 #include "numeric.hpp"
@@ -150,17 +151,20 @@ Spectrum spectrum(const Eigen::Ref<const MatrixXd>& A, const Tolerances& tol) {
     MatrixXd Ak(k, k);
     for (Index i = 0; i < k; ++i)
       for (Index j = 0; j < k; ++j) Ak(i, j) = A(comp[i], comp[j]);
-    const BalancedMatrix bal = balance_matrix(Ak);
-    const detail::LapackEigen e = detail::lapack_eigen(bal.matrix);
+    // balance_matrix(Ak), in place and without the scaling, which only the public function returns.
+    detail::lapack_balance_in_place(Ak);
+    const int exponent = exponent_of(Ak);
+    detail::ldexp_in_place(Ak, -exponent);
+    const detail::LapackEigen e = detail::lapack_eigen(Ak);
     for (Index i = 0; i < k; ++i) {
       // The first-order bound eps |A_k| / rcond blows up for the copies of a defective eigenvalue
       // (rcond ~ 0); no eigenvalue of a k x k block moves by more than about eps^(1/k) |A_k|
       // under a perturbation of eps |A_k| (the k x k Jordan block is the worst case), so cap it there.
       const double first_order = eps * e.norm1 / std::max(e.rconde(i), eps * eps);
       const double worst = 2.0 * std::pow(eps, 1.0 / static_cast<double>(k)) * e.norm1;
-      copies.push_back({detail::ldexp(cd(e.wr(i), e.wi(i)), bal.exponent), std::ldexp(std::min(first_order, worst), bal.exponent), b});
+      copies.push_back({detail::ldexp(cd(e.wr(i), e.wi(i)), exponent), std::ldexp(std::min(first_order, worst), exponent), b});
     }
-    blocks.push_back({bal.matrix, bal.exponent});
+    blocks.push_back({std::move(Ak), exponent});
   }
   for (const Copy& c : copies) {
     if (!std::isfinite(c.value.real()) || !std::isfinite(c.value.imag()) || !std::isfinite(c.error)) {

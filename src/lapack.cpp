@@ -33,13 +33,26 @@ lapack_logical in_unit_disc(const double* ar, const double* ai, const double* b)
 
 }  // namespace
 
-Eigen::VectorXd lapack_balance(Eigen::MatrixXd& A) {
+namespace {
+// dgebal through its _work entry: the callers' matrices are finite (LAPACKE_dgebal would scan
+// them for NaN once more).
+void dgebal_scaling(Eigen::MatrixXd& A, double* scale) {
   const lapack_int n = to_int(A.rows());
-  Eigen::VectorXd scale = Eigen::VectorXd::Ones(n);
-  if (n == 0) return scale;
   lapack_int ilo = 0, ihi = 0;
-  check(LAPACKE_dgebal(LAPACK_COL_MAJOR, 'S', n, A.data(), n, &ilo, &ihi, scale.data()), "dgebal");
+  check(LAPACKE_dgebal_work(LAPACK_COL_MAJOR, 'S', n, A.data(), n, &ilo, &ihi, scale), "dgebal");
+}
+}  // namespace
+
+Eigen::VectorXd lapack_balance(Eigen::MatrixXd& A) {
+  Eigen::VectorXd scale = Eigen::VectorXd::Ones(A.rows());
+  if (A.rows() > 0) dgebal_scaling(A, scale.data());
   return scale;
+}
+
+void lapack_balance_in_place(Eigen::MatrixXd& A) {
+  if (A.rows() == 0) return;
+  SmallVector<double, 16> scale(static_cast<std::size_t>(A.rows()), 1.0);
+  dgebal_scaling(A, scale.begin());
 }
 
 // What dgeevx (BALANC = 'N', SENSE = 'E') does, without the parts that only its eigenvectors of A
@@ -48,8 +61,8 @@ Eigen::VectorXd lapack_balance(Eigen::MatrixXd& A) {
 // and from them the reciprocal condition numbers (dtrsna, which takes the eigenvectors of T or of
 // any orthogonal similarity of it). No eigenvectors of A, no Q, no workspace queries for the
 // small matrices the analysis mostly sees.
-LapackEigen lapack_eigen(Eigen::MatrixXd A) {
-  const lapack_int n = to_int(A.rows());
+LapackEigen lapack_eigen(const Eigen::Ref<const Eigen::MatrixXd>& A0) {
+  const lapack_int n = to_int(A0.rows());
   LapackEigen r;
   r.wr.resize(n);
   r.wi.resize(n);
@@ -57,25 +70,28 @@ LapackEigen lapack_eigen(Eigen::MatrixXd A) {
   if (n == 0) return r;
   for (Eigen::Index j = 0; j < n; ++j) {  // dlange('1'): the largest column sum, in its order
     double sum = 0.0;
-    for (Eigen::Index i = 0; i < n; ++i) sum += std::abs(A(i, j));
+    for (Eigen::Index i = 0; i < n; ++i) sum += std::abs(A0(i, j));
     r.norm1 = std::max(r.norm1, sum);
   }
   // Workspace: dtrevc's 3n, which also covers dgehrd and dhseqr below their crossovers (dgehrd
   // blocks from 128, dhseqr switches to its multishift code from 75); beyond them, their queries.
   lapack_int lwork = std::max<lapack_int>(1, 3 * n);
   if (n >= 75) {
-    double q1 = 0.0, q2 = 0.0, dummy_tau = 0.0;
-    check(LAPACKE_dgehrd_work(LAPACK_COL_MAJOR, n, 1, n, A.data(), n, &dummy_tau, &q1, -1), "dgehrd");
-    double z = 0.0;
-    check(LAPACKE_dhseqr_work(LAPACK_COL_MAJOR, 'S', 'N', n, 1, n, A.data(), n, r.wr.data(), r.wi.data(), &z, 1, &q2, -1),
+    // (A query reads no matrix: `none` stands for A and tau.)
+    double q1 = 0.0, q2 = 0.0, none = 0.0, z = 0.0;
+    check(LAPACKE_dgehrd_work(LAPACK_COL_MAJOR, n, 1, n, &none, n, &none, &q1, -1), "dgehrd");
+    check(LAPACKE_dhseqr_work(LAPACK_COL_MAJOR, 'S', 'N', n, 1, n, &none, n, r.wr.data(), r.wi.data(), &z, 1, &q2, -1),
           "dhseqr");
     lwork = std::max({lwork, static_cast<lapack_int>(q1), static_cast<lapack_int>(q2)});
   }
-  // One block of storage for tau, the workspace and T's left and right eigenvectors: on the stack
-  // up to n = 16 (the analysis calls this a dozen times for a small plant).
+  // One block of storage for tau, the workspace, T's left and right eigenvectors and the copy of A
+  // that becomes T: on the stack up to n = 16 (the analysis calls this a dozen times for a small
+  // plant).
   const std::size_t nn = static_cast<std::size_t>(n) * static_cast<std::size_t>(n);
   const std::size_t ntau = static_cast<std::size_t>(std::max<lapack_int>(1, n - 1));
-  SmallVector<double, 15 + 48 + 2 * 256> store(ntau + static_cast<std::size_t>(lwork) + 2 * nn);
+  SmallVector<double, 15 + 48 + 3 * 256> store(ntau + static_cast<std::size_t>(lwork) + 3 * nn);
+  Eigen::Map<Eigen::MatrixXd> A(store.begin() + ntau + static_cast<std::size_t>(lwork) + 2 * nn, n, n);
+  A = A0;  // overwritten: the Hessenberg form, then T
   double* tau = store.begin();
   double* work = tau + ntau;
   double* vl = work + lwork;

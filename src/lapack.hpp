@@ -11,6 +11,8 @@ namespace plantkit::detail {
 /// dgebal with JOB = 'S': A <- D^-1 A D with D a diagonal of powers of 2 (returned), so that the
 /// rows and columns of A have comparable norms. Rounding-free.
 Eigen::VectorXd lapack_balance(Eigen::MatrixXd& A);
+/// The same without D (kept on the stack for small A).
+void lapack_balance_in_place(Eigen::MatrixXd& A);
 
 /// What dgeevx gives without balancing (the caller balances): the eigenvalues wr + i wi, their
 /// reciprocal condition numbers rconde and the 1-norm of A. @throws std::runtime_error if QR did not converge.
@@ -18,7 +20,7 @@ struct LapackEigen {
   Eigen::VectorXd wr, wi, rconde;
   double norm1 = 0.0;
 };
-LapackEigen lapack_eigen(Eigen::MatrixXd A);
+LapackEigen lapack_eigen(const Eigen::Ref<const Eigen::MatrixXd>& A);
 
 /// dgees then dtrsen (JOB = 'E'): the reciprocal condition number of the mean of the selected
 /// eigenvalues of A, and the 1-norm of A. `select(re, im)` picks eigenvalues; choosing one of a
