@@ -58,4 +58,8 @@ class SmallVector {
   std::size_t size_ = 0, capacity_ = N;
 };
 
+/// k rounded up to even: the size of a block of doubles within a work array that keeps the next
+/// block aligned to 16 bytes, as Eigen aligns a MatrixXd's storage.
+constexpr std::ptrdiff_t aligned_size(std::ptrdiff_t k) { return (k + 1) / 2 * 2; }
+
 }  // namespace plantkit::detail

@@ -54,7 +54,7 @@ Index compress_rows(const Eigen::Ref<const MatrixXd>& M, double threshold, Eigen
   } else if (M.cols() == 1) {
     // One column (every step of a single-input staircase): the Householder reflection that maps
     // it onto the first axis; its one singular value is its norm.
-    const Index even = (k + 1) / 2 * 2;  // offsets that keep the alignment
+    const Index even = aligned_size(k);  // offsets that keep the alignment
     SmallVector<double, 16 * 16 + 3 * 16> work(static_cast<std::size_t>(3 * even + k * k));
     AlignedVector column(work.begin(), k), essential(work.begin() + even, k - 1), scratch(work.begin() + 2 * even, k);
     Eigen::Map<MatrixXd, Eigen::Aligned16> Us(work.begin() + 3 * even, k, k);
@@ -84,7 +84,7 @@ Staircase staircase(const MatrixXd& A, const MatrixXd& B, const Tolerances& tol)
   // kernels, and the rounding, are those of the MatrixXd temporaries it replaces): [A B], then
   // each product before it is copied into place, as an assignment of a product does.
   // U's storage follows, at an offset that keeps it aligned.
-  const Index u_at = (n * (n + m) + 1) / 2 * 2;
+  const Index u_at = aligned_size(n * (n + m));
   SmallVector<double, 16 * 17 + 16 * 16> work(static_cast<std::size_t>(u_at + n * n));
   using Work = Eigen::Map<MatrixXd, Eigen::Aligned16>;
   Work AB(work.begin(), n, n + m);
@@ -171,7 +171,7 @@ RankTest kalman_test(const MatrixXd& A, const MatrixXd& B, const Tolerances& tol
   t.required = static_cast<int>(n);
   if (n == 0) return t;
   // As and the two blocks A^k B, A^(k+1) B on the stack, aligned as MatrixXd's (the same kernels).
-  const Index nn = (n * n + 1) / 2 * 2, nm = (n * m + 1) / 2 * 2;
+  const Index nn = detail::aligned_size(n * n), nm = detail::aligned_size(n * m);
   detail::SmallVector<double, 16 * 16 + 2 * 16 * 4> work(static_cast<std::size_t>(nn + 2 * nm));
   using Work = Eigen::Map<MatrixXd, Eigen::Aligned16>;
   Work As(work.begin(), n, n);

@@ -22,7 +22,6 @@ namespace detail {
 
 namespace {
 using Work = Eigen::Map<MatrixXd, Eigen::Aligned16>;
-Index even(Index k) { return (k + 1) / 2 * 2; }  // sizes that keep the next block aligned
 }  // namespace
 
 double rounding_floor(const MatrixXd& A, const MatrixXd& B, const MatrixXd& C, const MatrixXd& D) {
@@ -40,9 +39,9 @@ Reduced reduce(const MatrixXd& A0, const MatrixXd& B0, const MatrixXd& C0, const
   // that Eigen's kernels, and the rounding, are those of the MatrixXd temporaries it replaces): the
   // current system, the next one (each step writes it from the current), and the step's
   // temporaries. The order shrinks and the rows never grow, so the first sizes bound every step.
-  const Index nn = even(n * n), nm = even(n * m), pn = even(p * n), pm = even(p * m);
-  SmallVector<double, 1024> store(static_cast<std::size_t>(2 * (nn + nm + pn + pm) + even(p * (n + m)) + 5 * pn + pm +
-                                                            4 * nn + nm + even(p * p)));
+  const Index nn = aligned_size(n * n), nm = aligned_size(n * m), pn = aligned_size(p * n), pm = aligned_size(p * m);
+  const Index pp = aligned_size(p * p), cd = aligned_size(p * (n + m));
+  SmallVector<double, 1024> store(static_cast<std::size_t>(2 * (nn + nm + pn + pm) + cd + 5 * pn + pm + 4 * nn + nm + pp));
   double* next_free = store.begin();
   const auto carve = [&](Index size) {
     double* q = next_free;
@@ -51,10 +50,11 @@ Reduced reduce(const MatrixXd& A0, const MatrixXd& B0, const MatrixXd& C0, const
   };
   double* cur[4] = {carve(nn), carve(nm), carve(pn), carve(pm)};  // A, B, C, D
   double* nxt[4] = {carve(nn), carve(nm), carve(pn), carve(pm)};
-  double *const w_cd = carve(even(p * (n + m))), *const w_cu = carve(pn), *const w_du = carve(pm), *const w_c2 = carve(pn),
-                *const w_c2t = carve(pn), *const w_ctop = carve(pn), *const w_c1 = carve(pn), *const w_v = carve(nn),
-                *const w_t1 = carve(nn), *const w_at = carve(nn), *const w_bt = carve(nm), *const w_ud = carve(even(p * p)),
-                *const w_uc = carve(nn);
+  double* const w_cd = carve(cd);  // [C D]
+  double *const w_ud = carve(pp), *const w_cu = carve(pn), *const w_du = carve(pm);  // U^T [C D] with U^T D = [D1; 0]
+  double *const w_c2 = carve(pn), *const w_c2t = carve(pn), *const w_ctop = carve(pn);  // Cu's two parts, C2^T
+  double *const w_uc = carve(nn), *const w_v = carve(nn);  // C2^T's compression and V
+  double *const w_t1 = carve(nn), *const w_at = carve(nn), *const w_bt = carve(nm), *const w_c1 = carve(pn);  // the products
   Work{cur[0], n, n} = A0;
   Work{cur[1], n, m} = B0;
   Work{cur[2], p, n} = C0;
