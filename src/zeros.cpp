@@ -1,8 +1,8 @@
 #include "plantkit/zeros.hpp"
 
 #include <algorithm>
-#include <utility>
 #include <stdexcept>
+#include <utility>
 
 #include <Eigen/LU>
 
@@ -85,11 +85,9 @@ Reduced reduce(const MatrixXd& A0, const MatrixXd& B0, const MatrixXd& C0, const
     Cu.noalias() = Ud.transpose() * C;
     Du.noalias() = Ud.transpose() * D;
     Du.bottomRows(p - sigma).setZero();
-    if (sigma == p) {
-      keep_rows(Cu, Du, sigma);
-      break;
-    }
-    if (n == 0) {  // the rows without feedthrough are zero (and Cu has no columns to take a block of)
+    // Every row has feedthrough, or there are no states: the rows without feedthrough are zero
+    // (and Cu has no columns to take a block of).
+    if (sigma == p || n == 0) {
       keep_rows(Cu, Du, sigma);
       break;
     }
