@@ -66,7 +66,7 @@ bool balance_states(MatrixXd& A, MatrixXd& B, MatrixXd& C, Eigen::VectorXd& tx, 
       auto col_c = C.col(i);
       detail::ldexp_in_place(col_c, k);
     }
-    tx(i) = std::ldexp(tx(i), k);
+    tx(i) = detail::ldexp(tx(i), k);
     changed = true;
   }
   return changed;
@@ -114,7 +114,7 @@ BalancedSystem balance(const StateSpace& sys) {
       auto d = D.col(j);
       detail::ldexp_in_place(b, -e);
       detail::ldexp_in_place(d, -e);
-      sc.input(j) = std::ldexp(sc.input(j), -e);
+      sc.input(j) = detail::ldexp(sc.input(j), -e);
       changed = true;
     }
     return changed;
@@ -129,9 +129,9 @@ BalancedSystem balance(const StateSpace& sys) {
       for (Index j = 0; j < m; ++j) top = std::max(top, std::abs(D(i, j)));
       const int e = detail::exponent_of(Eigen::Matrix<double, 1, 1>(top));
       if (e == 0) continue;
-      for (Index j = 0; j < n; ++j) C(i, j) = std::ldexp(C(i, j), -e);
-      for (Index j = 0; j < m; ++j) D(i, j) = std::ldexp(D(i, j), -e);
-      sc.output(i) = std::ldexp(sc.output(i), e);
+      for (Index j = 0; j < n; ++j) C(i, j) = detail::ldexp(C(i, j), -e);
+      for (Index j = 0; j < m; ++j) D(i, j) = detail::ldexp(D(i, j), -e);
+      sc.output(i) = detail::ldexp(sc.output(i), e);
       changed = true;
     }
     return changed;

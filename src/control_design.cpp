@@ -446,10 +446,10 @@ PlacementResult place(const StateSpace& sys, const std::vector<cd>& poles) {
   res.max_error = match_error(res.requested, res.achieved);
   // First-order bound: the rounding of A - B K (about n eps (|A_b| + |B_b K_b|) in balanced
   // units) times the eigenvector conditioning; modes that were not moved are where A has them.
-  const double allowed = std::ldexp(1e3 * static_cast<double>(n) * eps * res.eigenvector_condition *
+  const double allowed = detail::ldexp(1e3 * static_cast<double>(n) * eps * res.eigenvector_condition *
                                         (Ab.norm() + (Bb * Kb).norm()),
                                     e) +
-                         (st.order < n ? std::ldexp(1e-6 * scale, e) : 0.0);
+                         (st.order < n ? detail::ldexp(1e-6 * scale, e) : 0.0);
   if (!(res.max_error <= allowed)) {
     throw ControlError(ControlFailure::placement_failed, "place: the closed-loop poles miss the requested ones by " +
                                                              format_short(res.max_error) + " (eigenvector condition number " +

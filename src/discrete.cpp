@@ -217,9 +217,9 @@ StateSpace c2d(const StateSpace& sys, double Ts, Discretization method, double p
   // 2^e Ts and the pre-warp frequency 2^-e w; the discrete map does not depend on the unit.
   const BalancedSystem b = balance(sys);
   const int e = b.scaling.frequency_exponent;
-  const double h = std::ldexp(Ts, e);
+  const double h = detail::ldexp(Ts, e);
   if (!std::isfinite(h) || h == 0.0) throw std::domain_error("c2d: the sample time is outside the model's time scale");
-  const Matrices r = c2d_balanced({b.system.A(), b.system.B(), b.system.C(), b.system.D()}, h, method, std::ldexp(prewarp, -e));
+  const Matrices r = c2d_balanced({b.system.A(), b.system.B(), b.system.C(), b.system.D()}, h, method, detail::ldexp(prewarp, -e));
   return unbalanced(r, b.scaling, Ts, "c2d");
 }
 

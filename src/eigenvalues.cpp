@@ -162,7 +162,7 @@ Spectrum spectrum(const Eigen::Ref<const MatrixXd>& A, const Tolerances& tol) {
       // under a perturbation of eps |A_k| (the k x k Jordan block is the worst case), so cap it there.
       const double first_order = eps * e.norm1 / std::max(e.rconde(i), eps * eps);
       const double worst = 2.0 * std::pow(eps, 1.0 / static_cast<double>(k)) * e.norm1;
-      copies.push_back({detail::ldexp(cd(e.wr(i), e.wi(i)), exponent), std::ldexp(std::min(first_order, worst), exponent), b});
+      copies.push_back({detail::ldexp(cd(e.wr(i), e.wi(i)), exponent), detail::ldexp(std::min(first_order, worst), exponent), b});
     }
     blocks.push_back({std::move(Ak), exponent});
   }
@@ -218,7 +218,7 @@ Spectrum spectrum(const Eigen::Ref<const MatrixXd>& A, const Tolerances& tol) {
           return std::abs(z - mean) <= radius || std::abs(z - std::conj(mean)) <= radius;
         });
         const double norm1 = blocks[b].balanced.cwiseAbs().colwise().sum().maxCoeff();
-        c.uncertainty = std::max(c.uncertainty, margin * std::ldexp(eps * norm1 / std::max(s, eps), e));
+        c.uncertainty = std::max(c.uncertainty, margin * detail::ldexp(eps * norm1 / std::max(s, eps), e));
       }
     }
     if (!std::isfinite(c.uncertainty) || !std::isfinite(c.radius)) {

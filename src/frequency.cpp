@@ -107,7 +107,7 @@ struct ContinuousImage {
     B = b.system.B() * tu.cwiseInverse().asDiagonal();
     C = ty.asDiagonal() * b.system.C();
     D = c.D();
-    scale = std::ldexp(1.0, b.scaling.frequency_exponent);
+    scale = detail::ldexp(1.0, b.scaling.frequency_exponent);
     const auto power_of_2 = [](const Eigen::MatrixXd& X) {
       const double m = X.size() > 0 ? X.cwiseAbs().maxCoeff() : 0.0;
       return m > 0.0 && std::isfinite(m) ? std::exp2(std::round(std::log2(m))) : 1.0;
@@ -210,7 +210,7 @@ std::vector<Feature> features(const StateSpace& sys, const BalancedSystem& bs) {
   const Eigen::Index n = sys.nx();
   if (n > 0) {
     const Eigen::MatrixXd& A = bs.system.A();
-    const double scale = sys.is_discrete() ? 1.0 : std::ldexp(1.0, bs.scaling.frequency_exponent);
+    const double scale = sys.is_discrete() ? 1.0 : detail::ldexp(1.0, bs.scaling.frequency_exponent);
     const auto add = [&](const Eigen::MatrixXd& M) {
       if (!M.allFinite()) return;
       for_each_eigenvalue(M, [&](cd l) { roots.push_back(sys.is_discrete() ? l : l * scale); });
@@ -264,7 +264,7 @@ std::vector<double> make_grid(const StateSpace& sys, const BalancedSystem& balan
     hi = std::max(hi, f.wn);
   }
   if (lo == 0.0) {  // no poles or zeros away from the origin
-    const double scale = sys.is_discrete() ? 1.0 : std::ldexp(1.0, balanced.scaling.frequency_exponent);
+    const double scale = sys.is_discrete() ? 1.0 : detail::ldexp(1.0, balanced.scaling.frequency_exponent);
     lo = scale, hi = scale;
   }
   // Keep the grid inside the doubles (a time unit of 2^±1000 would put it outside).
@@ -304,7 +304,7 @@ FrequencyEvaluator::FrequencyEvaluator(const StateSpace& sys) : FrequencyEvaluat
 
 FrequencyEvaluator::FrequencyEvaluator(const StateSpace& sys, const BalancedSystem& b) : sys_(sys) {
   const StateSpace& s = b.system;
-  frequency_scale_ = sys.is_discrete() ? 1.0 : std::ldexp(1.0, b.scaling.frequency_exponent);
+  frequency_scale_ = sys.is_discrete() ? 1.0 : detail::ldexp(1.0, b.scaling.frequency_exponent);
   const Eigen::VectorXd& tu = b.scaling.input;
   const Eigen::VectorXd& ty = b.scaling.output;
   const Eigen::MatrixXd Bb = s.B() * tu.cwiseInverse().asDiagonal();
@@ -729,7 +729,7 @@ double h2_norm(const StateSpace& sys) {
   }
   const Eigen::MatrixXd P = lyap(b.system.A(), Q).X;
   // ||G||^2 = (1/2pi) int |G(jw)|^2 dw = 2^e ||G_b||^2 (w = 2^e w_b).
-  const double scale = std::ldexp(1.0, b.scaling.frequency_exponent);
+  const double scale = detail::ldexp(1.0, b.scaling.frequency_exponent);
   return finite_norm(std::sqrt(std::max(0.0, scale * (Cb * P * Cb.transpose()).trace())));
 }
 

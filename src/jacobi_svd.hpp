@@ -78,13 +78,13 @@ void orthogonalize_columns(MatX& X, MatV* V) {
 template <class MatX, class MatV>
 Eigen::VectorXd orthogonal_column_norms(MatX& X, MatV* V) {
   const int e = exponent_of(X);
-  X *= std::ldexp(1.0, -e);
+  X *= detail::ldexp(1.0, -e);
   orthogonalize_columns(X, V);
   Eigen::VectorXd norms(X.cols());
   for (Eigen::Index j = 0; j < X.cols(); ++j) {
     double s = 0.0;
     for (Eigen::Index r = 0; r < X.rows(); ++r) s += abs2(X(r, j));
-    norms(j) = std::ldexp(std::sqrt(s), e);
+    norms(j) = detail::ldexp(std::sqrt(s), e);
   }
   return norms;
 }

@@ -2,6 +2,8 @@
 // Small numeric helpers shared by src/. Internal.
 
 #include <algorithm>
+#include <bit>
+#include <cstdint>
 #include <cmath>
 #include <complex>
 #include <limits>
@@ -24,14 +26,27 @@ int exponent_of(const Eigen::MatrixBase<Derived>& M) {
   return e - 1;
 }
 
+/// 2^e as a double, for e in [-1022, 1023] (the normal powers of two).
+inline double pow2(int e) { return std::bit_cast<double>(static_cast<std::uint64_t>(e + 1023) << 52); }
+
+/// x 2^e: std::ldexp's result, bit for bit, at the cost of one multiplication. For e in the normal
+/// range 2^e is exact, so the product is x 2^e rounded once, which is what ldexp returns (the same
+/// overflow to infinity, the same rounding of a subnormal result, signs and NaNs kept); glibc's
+/// ldexp is a library call of some twenty instructions, and the analysis makes hundreds of them.
+inline double ldexp(double x, int e) { return e >= -1022 && e <= 1023 ? x * pow2(e) : std::ldexp(x, e); }
+
 /// z 2^e, exactly (unless it overflows or underflows).
 inline std::complex<double> ldexp(std::complex<double> z, int e) {
-  return {std::ldexp(z.real(), e), std::ldexp(z.imag(), e)};
+  return {ldexp(z.real(), e), ldexp(z.imag(), e)};
 }
 
 /// M 2^e entry by entry, exactly.
 template <class Derived>
 void ldexp_in_place(Eigen::MatrixBase<Derived>& M, int e) {
+  if (e >= -1022 && e <= 1023) {
+    M.derived() *= pow2(e);
+    return;
+  }
   for (Eigen::Index j = 0; j < M.cols(); ++j)
     for (Eigen::Index i = 0; i < M.rows(); ++i) M(i, j) = std::ldexp(M(i, j), e);
 }

@@ -7,6 +7,7 @@
 
 #include "analysis_parts.hpp"
 #include "jacobi_svd.hpp"
+#include "numeric.hpp"
 #include "plantkit/format.hpp"
 
 namespace plantkit {
@@ -17,11 +18,11 @@ using cd = std::complex<double>;
 // Geometric multiplicity of the axis eigenvalue `c` (mean on the axis) of A.
 int geometric_multiplicity(const BalancedMatrix& bal, const EigenvalueCluster& c, cd on_axis, const Tolerances& tol) {
   const Eigen::Index n = bal.matrix.rows();
-  const cd lambda(std::ldexp(on_axis.real(), -bal.exponent), std::ldexp(on_axis.imag(), -bal.exponent));
+  const cd lambda(detail::ldexp(on_axis.real(), -bal.exponent), detail::ldexp(on_axis.imag(), -bal.exponent));
   const Eigen::MatrixXcd shifted =
       bal.matrix.cast<cd>() - lambda * Eigen::MatrixXcd::Identity(n, n);
   const Eigen::VectorXd sv = detail::singular_values(shifted);
-  const double threshold = std::ldexp(c.radius, -bal.exponent) +
+  const double threshold = detail::ldexp(c.radius, -bal.exponent) +
                            tol.eigenvalue_margin * static_cast<double>(n) *
                                std::numeric_limits<double>::epsilon() * bal.matrix.norm();
   const int zero = static_cast<int>((sv.array() <= threshold).count());
@@ -109,13 +110,13 @@ StabilityReport detail::stability_of(const Eigen::Ref<const Eigen::MatrixXd>& A,
 }
 
 Spectrum detail::scaled_spectrum(Spectrum sp, int e) {
-  const auto scale = [e](cd z) { return cd(std::ldexp(z.real(), e), std::ldexp(z.imag(), e)); };
+  const auto scale = [e](cd z) { return cd(detail::ldexp(z.real(), e), detail::ldexp(z.imag(), e)); };
   for (auto& v : sp.values) v = scale(v);
-  for (auto& u : sp.uncertainty) u = std::ldexp(u, e);
+  for (auto& u : sp.uncertainty) u = detail::ldexp(u, e);
   for (auto& c : sp.clusters) {
     c.value = scale(c.value);
-    c.uncertainty = std::ldexp(c.uncertainty, e);
-    c.radius = std::ldexp(c.radius, e);
+    c.uncertainty = detail::ldexp(c.uncertainty, e);
+    c.radius = detail::ldexp(c.radius, e);
   }
   return sp;
 }

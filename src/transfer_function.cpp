@@ -72,7 +72,7 @@ TransferFunction channel_tf(const BalancedSystem& b, Index output, Index input, 
   int ey = 0, eu = 0;
   std::frexp(b.scaling.output(output), &ey);
   std::frexp(b.scaling.input(input), &eu);
-  tf.gain = std::ldexp(r.gain * r.D(0, 0), e * tf.relative_degree + ey - eu);
+  tf.gain = detail::ldexp(r.gain * r.D(0, 0), e * tf.relative_degree + ey - eu);
   if (!std::isfinite(tf.gain)) throw std::overflow_error("transfer_function: the gain is outside the double range");
   tf.num = poly_from_roots(tf.zeros, tf.gain);
   tf.den = poly_from_roots(tf.poles);
