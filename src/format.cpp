@@ -17,9 +17,14 @@ std::string format_double(double v) {
 
 std::string format_short(double v, int digits) {
   if (v == 0.0) v = 0.0;  // no "-0"
-  std::array<char, 40> buf{};
-  std::snprintf(buf.data(), buf.size(), "%.*g", digits, v);
-  return buf.data();
+  // to_chars with a precision is printf's %.*g in the C locale, character for character, without
+  // the format string's parsing (the analysis writes its reasons with dozens of these).
+  std::array<char, 64> buf;
+  const auto res = std::to_chars(buf.data(), buf.data() + buf.size(), v, std::chars_format::general, digits);
+  if (res.ec == std::errc{}) return std::string(buf.data(), res.ptr);
+  std::array<char, 400> wide{};  // more digits than 64 characters hold (printf pads them with zeros)
+  std::snprintf(wide.data(), wide.size(), "%.*g", digits, v);
+  return wide.data();
 }
 
 std::string format_short(std::complex<double> z, int digits) {
