@@ -75,12 +75,12 @@ void orthogonalize_columns(MatX& X, MatV* V) {
 // Orthogonalises the columns of X (finite) as orthogonalize_columns does, after scaling it by
 // the power of 2 that brings its largest |entry| to [1, 2) (exact, so that no sum of squares
 // overflows), and returns the column norms in the units of the X given.
-template <class MatX, class MatV>
-Eigen::VectorXd orthogonal_column_norms(MatX& X, MatV* V) {
+template <class Values = Eigen::VectorXd, class MatX, class MatV>
+Values orthogonal_column_norms(MatX& X, MatV* V) {
   const int e = exponent_of(X);
   X *= detail::ldexp(1.0, -e);
   orthogonalize_columns(X, V);
-  Eigen::VectorXd norms(X.cols());
+  Values norms(X.cols());
   for (Eigen::Index j = 0; j < X.cols(); ++j) {
     double s = 0.0;
     for (Eigen::Index r = 0; r < X.rows(); ++r) s += abs2(X(r, j));
@@ -92,26 +92,37 @@ Eigen::VectorXd orthogonal_column_norms(MatX& X, MatV* V) {
 template <class Scalar>
 using Work = Eigen::Matrix<Scalar, Eigen::Dynamic, Eigen::Dynamic, 0, 16, 16>;  // on the stack
 
-template <class Mat, class Derived>
-Eigen::VectorXd singular_values_in(const Eigen::MatrixBase<Derived>& M) {
+template <class Values, class Mat, class Derived>
+Values singular_values_in(const Eigen::MatrixBase<Derived>& M) {
   // X with at least as many rows as columns: M itself, or M^H (the same singular values).
   const bool wide = M.rows() < M.cols();
   Mat X = wide ? Mat(M.adjoint()) : Mat(M);
-  Eigen::VectorXd sv = orthogonal_column_norms(X, static_cast<Mat*>(nullptr));
+  Values sv = orthogonal_column_norms<Values>(X, static_cast<Mat*>(nullptr));
   std::sort(sv.begin(), sv.end(), [](double x, double y) { return x > y; });
   return sv;
 }
 
 }  // namespace jacobi
 
+/// A vector of at most 16 values, on the stack: the singular values of a small matrix.
+using SmallValues = Eigen::Matrix<double, Eigen::Dynamic, 1, 0, 16, 1>;
+
 /// The min(rows, cols) singular values of M (real or complex), largest first; NaN if M is not
-/// finite. No heap storage for the work when M has at most 16 rows and 16 columns.
-template <class Derived>
-Eigen::VectorXd singular_values(const Eigen::MatrixBase<Derived>& M) {
+/// finite. No heap storage for the work when M has at most 16 rows and 16 columns, nor for the
+/// result when `Values` is SmallValues (which needs min(rows, cols) <= 16).
+template <class Values = Eigen::VectorXd, class Derived>
+Values singular_values(const Eigen::MatrixBase<Derived>& M) {
   using Scalar = typename Derived::Scalar;
-  if (!M.allFinite()) return Eigen::VectorXd::Constant(std::min(M.rows(), M.cols()), std::numeric_limits<double>::quiet_NaN());
-  if (M.rows() <= 16 && M.cols() <= 16) return jacobi::singular_values_in<jacobi::Work<Scalar>>(M);
-  return jacobi::singular_values_in<Eigen::Matrix<Scalar, Eigen::Dynamic, Eigen::Dynamic>>(M);
+  if (!M.allFinite()) return Values::Constant(std::min(M.rows(), M.cols()), std::numeric_limits<double>::quiet_NaN());
+  if (M.rows() <= 16 && M.cols() <= 16) return jacobi::singular_values_in<Values, jacobi::Work<Scalar>>(M);
+  return jacobi::singular_values_in<Values, Eigen::Matrix<Scalar, Eigen::Dynamic, Eigen::Dynamic>>(M);
+}
+
+/// f(singular_values(M)), with the values on the stack when there are at most 16 of them.
+template <class Derived, class F>
+decltype(auto) with_singular_values(const Eigen::MatrixBase<Derived>& M, F&& f) {
+  if (std::min(M.rows(), M.cols()) <= 16) return f(singular_values<SmallValues>(M));
+  return f(singular_values(M));
 }
 
 /// The largest singular value of M (0 for an empty M).

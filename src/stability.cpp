@@ -19,14 +19,19 @@ using cd = std::complex<double>;
 int geometric_multiplicity(const BalancedMatrix& bal, const EigenvalueCluster& c, cd on_axis, const Tolerances& tol) {
   const Eigen::Index n = bal.matrix.rows();
   const cd lambda(detail::ldexp(on_axis.real(), -bal.exponent), detail::ldexp(on_axis.imag(), -bal.exponent));
-  const Eigen::MatrixXcd shifted =
-      bal.matrix.cast<cd>() - lambda * Eigen::MatrixXcd::Identity(n, n);
-  const Eigen::VectorXd sv = detail::singular_values(shifted);
   const double threshold = detail::ldexp(c.radius, -bal.exponent) +
                            tol.eigenvalue_margin * static_cast<double>(n) *
                                std::numeric_limits<double>::epsilon() * bal.matrix.norm();
-  const int zero = static_cast<int>((sv.array() <= threshold).count());
-  return std::clamp(zero, 1, c.multiplicity);
+  const auto zero = [&](const auto& sv) { return static_cast<int>((sv.array() <= threshold).count()); };
+  // At a real eigenvalue (s = 0, z = 1) the shifted matrix is real, and the real SVD gives the
+  // complex one's values exactly (every imaginary part it would carry is zero): a quarter of the work.
+  if (lambda.imag() == 0.0) {
+    Eigen::MatrixXd shifted = bal.matrix;
+    shifted.diagonal().array() -= lambda.real();
+    return std::clamp(detail::with_singular_values(shifted, zero), 1, c.multiplicity);
+  }
+  const Eigen::MatrixXcd shifted = bal.matrix.cast<cd>() - lambda * Eigen::MatrixXcd::Identity(n, n);
+  return std::clamp(detail::with_singular_values(shifted, zero), 1, c.multiplicity);
 }
 
 }  // namespace

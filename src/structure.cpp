@@ -160,8 +160,6 @@ Minimal minimal(const ControllablePart& cp, const MatrixXd& A, const MatrixXd& B
 
 namespace {
 
-using detail::singular_values;
-
 // Kalman rank of [B, aB, a^2 B, ...] with a = A / max(1, |A|_F) (A balanced).
 RankTest kalman_test(const MatrixXd& A, const MatrixXd& B, const Tolerances& tol, const char* method) {
   const Index n = A.rows(), m = B.cols();
@@ -179,17 +177,19 @@ RankTest kalman_test(const MatrixXd& A, const MatrixXd& B, const Tolerances& tol
   double* cur = work.begin() + nn;
   double* next = cur + nm;
   Work{cur, n, m} = B;
-  MatrixXd K(n, n * m);
+  detail::SmallVector<double, 256> kwork(static_cast<std::size_t>(n * n * m));
+  Work K(kwork.begin(), n, n * m);
   for (Index k = 0; k < n; ++k) {
     const Work block{cur, n, m};
     K.middleCols(k * m, m) = block;
     Work{next, n, m}.noalias() = As * block;
     std::swap(cur, next);
   }
-  const Eigen::VectorXd sv = singular_values(K);
-  const double top = sv.size() ? sv(0) : 0.0;
-  t.rank = top > 0 ? static_cast<int>((sv.array() > tol.rank * top).count()) : 0;
-  t.smallest_singular_value = top > 0 && sv.size() >= n ? sv(n - 1) / top : 0.0;
+  detail::with_singular_values(K, [&](const auto& sv) {
+    const double top = sv.size() ? sv(0) : 0.0;
+    t.rank = top > 0 ? static_cast<int>((sv.array() > tol.rank * top).count()) : 0;
+    t.smallest_singular_value = top > 0 && sv.size() >= n ? sv(n - 1) / top : 0.0;
+  });
   return t;
 }
 
@@ -207,19 +207,27 @@ std::vector<PbhPoint> pbh_points(const MatrixXd& A, const MatrixXd& B, const Spe
   const Index n = A.rows(), m = B.cols();
   std::vector<PbhPoint> out;
   if (n == 0) return out;
-  MatrixXd AB(n, n + m);
+  out.reserve(sp.clusters.size());
+  // [A B], then the real pencil R, on the stack and aligned as MatrixXd's (the same kernels).
+  const Index size = n * (n + m);
+  detail::SmallVector<double, 2 * 16 * 20> work(static_cast<std::size_t>(2 * detail::aligned_size(size)));
+  using Work = Eigen::Map<MatrixXd, Eigen::Aligned16>;
+  Work AB(work.begin(), n, n + m);
   AB << A, B;
   const double scale = AB.stableNorm();
   if (scale == 0.0) return out;
-  MatrixXd R(n, n + m);  // at a real eigenvalue the pencil is real: a real SVD, a quarter of the work
+  // At a real eigenvalue the pencil is real: a real SVD, a quarter of the work.
+  Work R(work.begin() + detail::aligned_size(size), n, n + m);
   R.rightCols(m) = B;
   Eigen::MatrixXcd M;
+  const auto add = [&](const EigenvalueCluster& c, const auto& sv) {
+    out.push_back({c, sv(n - 1) / scale, static_cast<int>((sv.array() > tol.rank * scale).count())});
+  };
   for (const EigenvalueCluster& c : sp.clusters) {
-    Eigen::VectorXd sv;
     if (c.value.imag() == 0.0) {
       R.leftCols(n) = A;
       R.leftCols(n).diagonal().array() -= c.value.real();
-      sv = singular_values(R);
+      detail::with_singular_values(R, [&](const auto& sv) { add(c, sv); });
     } else {
       if (M.size() == 0) {
         M.resize(n, n + m);
@@ -227,9 +235,8 @@ std::vector<PbhPoint> pbh_points(const MatrixXd& A, const MatrixXd& B, const Spe
       }
       M.leftCols(n) = A.cast<cd>();
       M.leftCols(n).diagonal().array() -= c.value;
-      sv = singular_values(M);
+      detail::with_singular_values(M, [&](const auto& sv) { add(c, sv); });
     }
-    out.push_back({c, sv(n - 1) / scale, static_cast<int>((sv.array() > tol.rank * scale).count())});
   }
   return out;
 }

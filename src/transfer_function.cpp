@@ -48,13 +48,16 @@ std::optional<double> dc_gain(double gain, const Eigen::VectorXcd& z, const Eige
 // controllable part of (A, b_input).
 TransferFunction channel_tf(const BalancedSystem& b, Index output, Index input, const detail::ControllablePart& reach,
                             const Tolerances& tol) {
-  const StateSpace ch = b.system.channel(output, input);
+  const StateSpace& sys = b.system;
   const int e = b.scaling.frequency_exponent;
-  const detail::Minimal m = detail::minimal(reach, ch.A(), ch.B(), ch.C(), ch.D(), tol);
+  // The channel's B, C and D; A is the model's own (no StateSpace of the channel: its copy of A
+  // and its checks of entries that the balanced model has already passed).
+  const MatrixXd bj = sys.B().col(input), ci = sys.C().row(output), dij = sys.D().block(output, input, 1, 1);
+  const detail::Minimal m = detail::minimal(reach, sys.A(), bj, ci, dij, tol);
   TransferFunction tf;
   tf.output = output;
   tf.input = input;
-  tf.sample_time = ch.sample_time();
+  tf.sample_time = sys.sample_time();
   tf.cancelled = detail::unscaled(concat(m.uncontrollable, m.unobservable), e, "transfer_function: a pole or zero");
   const detail::Reduced r = detail::reduce(m.A, m.B, m.C, m.D, tol, detail::rounding_floor(m.A, m.B, m.C, m.D));
   if (r.C.rows() == 0) {  // no transfer at all: every mode is cancelled
@@ -76,13 +79,13 @@ TransferFunction channel_tf(const BalancedSystem& b, Index output, Index input, 
   if (!std::isfinite(tf.gain)) throw std::overflow_error("transfer_function: the gain is outside the double range");
   tf.num = poly_from_roots(tf.zeros, tf.gain);
   tf.den = poly_from_roots(tf.poles);
-  tf.dc_gain = dc_gain(tf.gain, tf.zeros, tf.poles, ch.is_discrete());
+  tf.dc_gain = dc_gain(tf.gain, tf.zeros, tf.poles, sys.is_discrete());
   for (const auto& p : tf.poles) {
-    if (ch.is_discrete() && p == cd(0.0, 0.0)) {
+    if (sys.is_discrete() && p == cd(0.0, 0.0)) {
       tf.pole_info.push_back({p, std::nullopt, 1.0});
       continue;
     }
-    const cd s = ch.is_discrete() ? std::log(p) / ch.sample_time() : p;
+    const cd s = sys.is_discrete() ? std::log(p) / sys.sample_time() : p;
     const double wn = std::abs(s);
     tf.pole_info.push_back({p, wn, wn > 0 ? std::optional<double>(-s.real() / wn) : std::nullopt});
   }
