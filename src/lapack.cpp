@@ -96,7 +96,9 @@ LapackEigen lapack_eigen(const Eigen::Ref<const Eigen::MatrixXd>& A0) {
   double* work = tau + ntau;
   double* vl = work + lwork;
   double* vr = vl + nn;
-  check(LAPACKE_dgehrd_work(LAPACK_COL_MAJOR, n, 1, n, A.data(), n, tau, work, lwork), "dgehrd");
+  // A matrix of order 1 or 2 is its own Hessenberg form: dgehrd's one reflector would be of order
+  // 1, the identity (tau = 0), and A would come back unchanged (LAPACK's dgehd2 and dlarfg).
+  if (n > 2) check(LAPACKE_dgehrd_work(LAPACK_COL_MAJOR, n, 1, n, A.data(), n, tau, work, lwork), "dgehrd");
   double z = 0.0;
   check(LAPACKE_dhseqr_work(LAPACK_COL_MAJOR, 'S', 'N', n, 1, n, A.data(), n, r.wr.data(), r.wi.data(), &z, 1, work, lwork),
         "dhseqr");
