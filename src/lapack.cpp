@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <complex>
+#include <limits>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -55,6 +56,59 @@ void lapack_balance_in_place(Eigen::MatrixXd& A) {
   dgebal_scaling(A, scale.begin());
 }
 
+namespace {
+
+extern "C" void dlanv2_(double* a, double* b, double* c, double* d, double* rt1r, double* rt1i, double* rt2r, double* rt2i,
+                        double* cs, double* sn);
+
+// lapack_eigen for order 2, which the block decomposition finds for every plant here (a pendulum's
+// angle and rate, a motor's current and speed): what dhseqr does for it, without its calls into
+// LAPACK's machinery, and T's condition numbers in closed form instead of from dtrevc's
+// eigenvectors and dtrsna. dhseqr sends a 2 x 2 to dlahqr, whose first step is its deflation
+// test on the one subdiagonal entry (a tiny entry, or Ahues and Kressner's criterion); if that
+// splits the matrix, the eigenvalues are the diagonal, else dlanv2 brings it to standard form. Both
+// are done here exactly so (dlanv2 is LAPACK's own), so the eigenvalues are LAPACK's bit for bit.
+void eigen_of_order_2(const Eigen::Ref<const Eigen::MatrixXd>& A0, LapackEigen& r) {
+  double a = A0(0, 0), b = A0(0, 1), c = A0(1, 0), d = A0(1, 1);
+  constexpr double ulp = std::numeric_limits<double>::epsilon();                  // dlamch('P')
+  constexpr double smlnum = std::numeric_limits<double>::min() * (2.0 / ulp);    // safmin (nh / ulp)
+  bool split = std::abs(c) <= smlnum;
+  if (!split && std::abs(c) <= ulp * (std::abs(a) + std::abs(d))) {
+    const double ab = std::max(std::abs(c), std::abs(b)), ba = std::min(std::abs(c), std::abs(b));
+    const double aa = std::max(std::abs(d), std::abs(a - d)), bb = std::min(std::abs(d), std::abs(a - d));
+    const double s = aa + ab;
+    split = ba * (ab / s) <= std::max(smlnum, ulp * (bb * (aa / s)));
+  }
+  if (split) {
+    c = 0.0;
+    r.wr << a, d;
+    r.wi << 0.0, 0.0;
+  } else {
+    double cs = 0.0, sn = 0.0;
+    dlanv2_(&a, &b, &c, &d, &r.wr(0), &r.wi(0), &r.wr(1), &r.wi(1), &cs, &sn);
+  }
+  // T = [a b; c d]. Its reciprocal condition numbers |y^H x| / (|x| |y|) from its right and left
+  // eigenvectors x, y, which are short closed forms:
+  // - triangular (c = 0): x = e1, y = (1, -b / q) for a, and x = (-b / q, 1), y = e2 for d, with q
+  //   the pivot d - a (a - d) of dtrevc's solve, which raises it to smin = max(ulp |lambda|,
+  //   smlnum) when it is smaller (dlaln2): both are |q| / |(q, b)|, about ulp |lambda| / |b| for a
+  //   defective pair, 1 for a multiple of the identity;
+  // - a complex pair in standard form (a = d, b c < 0): x = (b, i w), y = (c, -i w) with
+  //   w = sqrt(|b| |c|), so both are 2 sqrt(|b| |c|) / (|b| + |c|).
+  if (c == 0.0) {
+    const auto rcond = [&](double lambda) {
+      const double q = std::max(std::abs(a - d), std::max(ulp * std::abs(lambda), smlnum));
+      return q / std::hypot(q, b);
+    };
+    r.rconde << rcond(a), rcond(d);
+  } else {
+    const double s = 2.0 * (std::sqrt(std::abs(b)) * std::sqrt(std::abs(c))) / (std::abs(b) + std::abs(c));
+    r.rconde << s, s;
+  }
+}
+
+}  // namespace
+
 // What dgeevx (BALANC = 'N', SENSE = 'E') does, without the parts that only its eigenvectors of A
 // need: the Hessenberg form (dgehrd), the Schur form T (dhseqr, no Schur vectors: the iteration
 // on T is the same, so the eigenvalues are dgeevx's), T's own left and right eigenvectors (dtrevc)
@@ -72,6 +126,10 @@ LapackEigen lapack_eigen(const Eigen::Ref<const Eigen::MatrixXd>& A0) {
     double sum = 0.0;
     for (Eigen::Index i = 0; i < n; ++i) sum += std::abs(A0(i, j));
     r.norm1 = std::max(r.norm1, sum);
+  }
+  if (n == 2) {
+    eigen_of_order_2(A0, r);
+    return r;
   }
   // Workspace: dtrevc's 3n, which also covers dgehrd and dhseqr below their crossovers (dgehrd
   // blocks from 128, dhseqr switches to its multishift code from 75); beyond them, their queries.

@@ -15,7 +15,9 @@ Eigen::VectorXd lapack_balance(Eigen::MatrixXd& A);
 void lapack_balance_in_place(Eigen::MatrixXd& A);
 
 /// What dgeevx gives without balancing (the caller balances): the eigenvalues wr + i wi, their
-/// reciprocal condition numbers rconde and the 1-norm of A. @throws std::runtime_error if QR did not converge.
+/// reciprocal condition numbers rconde and the 1-norm of A. For order 2, LAPACK's own deflation
+/// test and dlanv2 (the same eigenvalues, bit for bit) and the condition numbers in closed form
+/// (to a few ulps of dtrsna's). @throws std::runtime_error if QR did not converge.
 struct LapackEigen {
   Eigen::VectorXd wr, wi, rconde;
   double norm1 = 0.0;

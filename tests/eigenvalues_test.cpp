@@ -339,3 +339,41 @@ TEST_CASE("eigenvalues: balance_matrix is exact: 2^-e D^-1 A D with powers of 2,
   CHECK(z.exponent == 0);
   CHECK(z.matrix == MatrixXd::Zero(2, 2));
 }
+
+TEST_CASE("eigenvalues: a 2x2 block's uncertainty is eps |A|_1 / s, s from its left and right eigenvectors", "[eigenvalues]") {
+  // Order 2 takes a closed form for the condition numbers (src/lapack.cpp); here s comes from
+  // Eigen's eigenvectors of the same balanced matrix instead: s_i = 1 / (|x_i| |row i of X^-1|).
+  Random rng(2112);
+  const Tolerances tol;
+  constexpr double eps = std::numeric_limits<double>::epsilon();
+  int checked = 0, complex_pairs = 0;
+  for (int trial = 0; trial < 400; ++trial) {
+    MatrixXd A = plantkit::test::random_matrix(rng, 2, 2);
+    if (trial % 4 == 1) A(1, 0) *= 1e-6;                       // nearly triangular: ill-conditioned
+    if (trial % 4 == 2) A *= std::ldexp(1.0, trial % 61 - 30);  // any scale
+    if (trial % 4 == 3) A(0, 1) *= 1e8;                       // badly scaled: dgebal evens it
+    if (A(0, 1) == 0.0 || A(1, 0) == 0.0) continue;           // one block of order 2
+    INFO("A =\n" << A);
+    const Spectrum sp = spectrum(A, tol);
+    if (sp.clusters.size() != 2) continue;  // two simple eigenvalues
+    const BalancedMatrix b = balance_matrix(A);
+    const Eigen::EigenSolver<MatrixXd> es(b.matrix);
+    const Eigen::MatrixXcd X = es.eigenvectors(), Y = X.inverse();
+    const double norm1 = b.matrix.cwiseAbs().colwise().sum().maxCoeff();
+    for (Index i = 0; i < 2; ++i) {
+      const double s = 1.0 / (X.col(i).norm() * Y.row(i).norm());
+      const double expected = std::ldexp(tol.eigenvalue_margin * eps * norm1 / s, b.exponent);
+      if (s < 1e-6) continue;  // near the cap on the first-order bound
+      const cd value = std::ldexp(1.0, b.exponent) * es.eigenvalues()(i);
+      Index k = 0;  // the same eigenvalue in the spectrum
+      for (Index j = 1; j < 2; ++j)
+        if (std::abs(sp.values(j) - value) < std::abs(sp.values(k) - value)) k = j;
+      INFO("eigenvalue " << value << ": s = " << s);
+      CHECK(sp.uncertainty(k) == Approx(expected).epsilon(1e-8));
+      ++checked;
+      if (value.imag() != 0.0) ++complex_pairs;
+    }
+  }
+  CHECK(checked > 400);
+  CHECK(complex_pairs > 100);
+}
