@@ -35,10 +35,63 @@ lapack_logical in_unit_disc(const double* ar, const double* ai, const double* b)
 }  // namespace
 
 namespace {
-// dgebal through its _work entry: the callers' matrices are finite (LAPACKE_dgebal would scan
-// them for NaN once more).
+
+// The 2-norm of x[0], x[inc], ... (n < 8 entries) as this machine's dnrm2 computes it (OpenBLAS's
+// x86-64 kernel): the squares summed in order in x87 extended precision, its square root rounded
+// once to double. (Where long double is another format the norm is as good, not the same bits.)
+double short_nrm2(const double* x, Eigen::Index n, Eigen::Index inc) {
+  long double s = 0.0L;
+  for (Eigen::Index i = 0; i < n; ++i) {
+    const long double v = x[i * inc];
+    s += v * v;
+  }
+  return static_cast<double>(std::sqrt(s));
+}
+
+// dgebal (JOB = 'S', LAPACK 3.5 and later: 2-norms of the rows and columns, diagonal included) for
+// n < 8, step for step: the analysis balances a dozen blocks of order 2 to 4 per call, for which
+// LAPACK's call (its argument checks, dlamch, and a BLAS call per norm, maximum and scaling)
+// costs ten times the arithmetic. Every scaling is by a power of 2, so the result is dgebal's
+// exactly wherever the norms are; tests/eigenvalues_test.cpp compares the two.
+void small_dgebal(Eigen::MatrixXd& A, double* scale) {
+  const Eigen::Index n = A.rows();
+  constexpr double radix = 2.0, factor = 0.95;
+  constexpr double sfmin1 = std::numeric_limits<double>::min() / std::numeric_limits<double>::epsilon();
+  constexpr double sfmax1 = 1.0 / sfmin1, sfmin2 = sfmin1 * radix, sfmax2 = 1.0 / sfmin2;
+  for (Eigen::Index i = 0; i < n; ++i) scale[i] = 1.0;
+  bool noconv = true;
+  while (noconv) {
+    noconv = false;
+    for (Eigen::Index i = 0; i < n; ++i) {
+      double c = short_nrm2(&A(0, i), n, 1), r = short_nrm2(&A(i, 0), n, n);
+      double ca = A.col(i).cwiseAbs().maxCoeff(), ra = A.row(i).cwiseAbs().maxCoeff();
+      if (c == 0.0 || r == 0.0) continue;
+      double g = r / radix, f = 1.0;
+      const double s = c + r;
+      while (!(c >= g || std::max({f, c, ca}) >= sfmax2 || std::min({r, g, ra}) <= sfmin2)) {
+        f *= radix, c *= radix, ca *= radix, r /= radix, g /= radix, ra /= radix;
+      }
+      g = c / radix;
+      while (!(g < r || std::max(r, ra) >= sfmax2 || std::min({f, c, g, ca}) <= sfmin2)) {
+        f /= radix, c /= radix, g /= radix, ca /= radix, r *= radix, ra *= radix;
+      }
+      if (c + r >= factor * s) continue;
+      if (f < 1.0 && scale[i] < 1.0 && f * scale[i] <= sfmin1) continue;
+      if (f > 1.0 && scale[i] > 1.0 && scale[i] >= sfmax1 / f) continue;
+      g = 1.0 / f;
+      scale[i] *= f;
+      noconv = true;
+      A.row(i) *= g;
+      A.col(i) *= f;
+    }
+  }
+}
+
+// dgebal: the loop above for small matrices; LAPACK's own through its _work entry otherwise
+// (the callers' matrices are finite: LAPACKE_dgebal would scan them for NaN once more).
 void dgebal_scaling(Eigen::MatrixXd& A, double* scale) {
   const lapack_int n = to_int(A.rows());
+  if (n < 8) return small_dgebal(A, scale);
   lapack_int ilo = 0, ihi = 0;
   check(LAPACKE_dgebal_work(LAPACK_COL_MAJOR, 'S', n, A.data(), n, &ilo, &ihi, scale), "dgebal");
 }

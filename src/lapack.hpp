@@ -9,7 +9,8 @@
 namespace plantkit::detail {
 
 /// dgebal with JOB = 'S': A <- D^-1 A D with D a diagonal of powers of 2 (returned), so that the
-/// rows and columns of A have comparable norms. Rounding-free.
+/// rows and columns of A have comparable norms. Rounding-free. Below order 8 its loop runs here
+/// (the same scaling, bit for bit: tests/eigenvalues_test.cpp), without LAPACK's call overhead.
 Eigen::VectorXd lapack_balance(Eigen::MatrixXd& A);
 /// The same without D (kept on the stack for small A).
 void lapack_balance_in_place(Eigen::MatrixXd& A);

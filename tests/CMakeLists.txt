@@ -36,6 +36,8 @@ foreach(test IN LISTS PLANTKIT_TESTS)
   target_link_libraries(${test} PRIVATE plantkit::plantkit Catch2::Catch2WithMain Threads::Threads plantkit_warnings)
   catch_discover_tests(${test})
 endforeach()
+# The eigenvalue tests compare plantkit's balancing with LAPACK's own dgebal.
+target_link_libraries(eigenvalues_test PRIVATE LAPACKE::LAPACKE)
 
 if(PLANTKIT_BUILD_APPS)
   find_package(nlohmann_json 3.11 REQUIRED CONFIG)

@@ -12,6 +12,10 @@
 
 #include "test_utils.hpp"
 
+#define lapack_complex_float std::complex<float>
+#define lapack_complex_double std::complex<double>
+#include <lapacke.h>
+
 using namespace plantkit;
 using plantkit::test::Random;
 using Eigen::Index;
@@ -376,4 +380,35 @@ TEST_CASE("eigenvalues: a 2x2 block's uncertainty is eps |A|_1 / s, s from its l
   }
   CHECK(checked > 400);
   CHECK(complex_pairs > 100);
+}
+
+TEST_CASE("eigenvalues: balance_matrix is LAPACK's dgebal ('S') bit for bit, below order 8 and above", "[eigenvalues]") {
+  // Below order 8 plantkit runs dgebal's loop itself (src/lapack.cpp); the scaling and the matrix
+  // must be LAPACK's exactly, on graded, sparse and badly scaled matrices.
+  Random rng(31337);
+  int scaled = 0;
+  for (int trial = 0; trial < 3000; ++trial) {
+    const Index n = 1 + trial % 10;
+    MatrixXd A = plantkit::test::random_matrix(rng, n, n);
+    for (Index j = 0; j < n; ++j)
+      for (Index i = 0; i < n; ++i) {
+        if (trial % 5 == 1) A(i, j) = std::ldexp(A(i, j), static_cast<int>(8 * (i - j)));  // graded
+        if (trial % 5 == 2 && (i * 7 + j * 3 + trial) % 3 == 0) A(i, j) = 0.0;            // sparse
+        if (trial % 5 == 3) A(i, j) = std::ldexp(A(i, j), static_cast<int>((i * 37 + j * 11 + trial) % 120) - 60);
+        if (trial % 5 == 4) A(i, j) = std::round(3.0 * A(i, j));  // small integers: exact ties
+      }
+    INFO("trial " << trial << ", A =\n" << A);
+    MatrixXd L = A;
+    Eigen::VectorXd scale(n);
+    lapack_int ilo = 0, ihi = 0;
+    REQUIRE(LAPACKE_dgebal_work(LAPACK_COL_MAJOR, 'S', static_cast<lapack_int>(n), L.data(), static_cast<lapack_int>(n),
+                                &ilo, &ihi, scale.data()) == 0);
+    const BalancedMatrix b = balance_matrix(A);
+    CHECK(b.scale == scale);
+    MatrixXd unscaled = b.matrix;
+    for (Index k = 0; k < unscaled.size(); ++k) unscaled(k) = std::ldexp(unscaled(k), b.exponent);
+    CHECK(unscaled == L);
+    if ((scale.array() != 1.0).any()) ++scaled;
+  }
+  CHECK(scaled > 1000);
 }
