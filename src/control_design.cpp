@@ -420,7 +420,7 @@ PlacementResult place(const StateSpace& sys, const std::vector<cd>& poles) {
     // K_t = rho X^-1 / beta, and K_b = K_t Q^T.
     const Eigen::VectorXcd rho = (st.At.row(0).cast<cd>() * X).transpose() - lv.cwiseProduct(X.row(0).transpose());
     const Eigen::VectorXd kt = xlu.solve(rho).real() / st.Bt(0, 0);
-    Kb = kt.transpose() * st.Q.transpose();
+    Kb = kt.transpose() * st.Q().transpose();
   } else {
     // A_b - B_b K_b = X diag(lambda) X^-1, so K_b = Z^+ U0' (A_b - X diag(lambda) X^-1).
     const MatrixXcd XL = X * lv.asDiagonal();

@@ -20,9 +20,17 @@ Eigen::Index compress_rows(const Eigen::Ref<const Eigen::MatrixXd>& M, double th
 /// The controllability staircase of (A, B) as given (see controllability_staircase): At = Q^T A Q,
 /// Bt = Q^T B, with the parts taken as zero set to exactly 0.
 struct Staircase {
-  Eigen::MatrixXd At, Bt, Q;
+  Eigen::MatrixXd At, Bt;
   Eigen::Index order = 0;
   std::vector<Eigen::Index> blocks;
+  /// Q, the product of the steps' rotations, formed when asked for: most callers need At, Bt and
+  /// the order only (the structure tests, a minimal realisation that removes nothing). The same
+  /// products in the same order as forming it along the way, so the same Q bit for bit.
+  Eigen::MatrixXd Q() const;
+  /// Each step's rotation U of the trailing rows (r x r, r = the rows not yet in a block), at
+  /// offsets that keep each 16-byte aligned as a MatrixXd's storage.
+  std::vector<double> rotations;
+  Eigen::Index steps = 0;
 };
 Staircase staircase(const Eigen::MatrixXd& A, const Eigen::MatrixXd& B, const Tolerances& tol);
 

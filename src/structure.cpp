@@ -78,8 +78,12 @@ Index compress_rows(const Eigen::Ref<const MatrixXd>& M, double threshold, Eigen
 Staircase staircase(const MatrixXd& A, const MatrixXd& B, const Tolerances& tol) {
   const Index n = A.rows();
   const Index m = B.cols();
-  Staircase s{A, B, MatrixXd::Identity(n, n), 0, {}};
+  Staircase s{A, B, 0, {}, {}, 0};
   s.blocks.reserve(static_cast<std::size_t>(n));
+  Index stored = 0;  // every step's U fits: r = n, n - 1, ..., 1 at most
+  for (Index r = 1; r <= n; ++r) stored += aligned_size(r * r);
+  s.rotations.resize(static_cast<std::size_t>(stored));
+  Index at = 0;
   // Work storage, on the stack for small systems and aligned as a MatrixXd's (so that Eigen's
   // kernels, and the rounding, are those of the MatrixXd temporaries it replaces): [A B], then
   // each product before it is copied into place, as an assignment of a product does.
@@ -108,7 +112,9 @@ Staircase staircase(const MatrixXd& A, const MatrixXd& B, const Tolerances& tol)
     assign(s.At.bottomRows(r), U.transpose() * s.At.bottomRows(r));
     assign(s.At.rightCols(r), s.At.rightCols(r) * U);
     assign(s.Bt.bottomRows(r), U.transpose() * s.Bt.bottomRows(r));
-    assign(s.Q.rightCols(r), s.Q.rightCols(r) * U);
+    Work{s.rotations.data() + at, r, r} = U;
+    at += aligned_size(r * r);
+    ++s.steps;
     // What the compression left below the significant rows is zero to the tolerance: make it exact.
     if (first) s.Bt.bottomRows(r - rank).setZero();
     else s.At.block(k + rank, pk, r - rank, w).setZero();
@@ -120,6 +126,26 @@ Staircase staircase(const MatrixXd& A, const MatrixXd& B, const Tolerances& tol)
   }
   s.order = k;
   return s;
+}
+
+MatrixXd Staircase::Q() const {
+  const Index n = At.rows();
+  MatrixXd q = MatrixXd::Identity(n, n);
+  // Q.rightCols(r) <- Q.rightCols(r) U for each step, through an aligned temporary as staircase()
+  // assigns its products (the same kernels).
+  SmallVector<double, 16 * 16> work(static_cast<std::size_t>(n * n));
+  using Work = Eigen::Map<MatrixXd, Eigen::Aligned16>;
+  using Rotation = Eigen::Map<const MatrixXd, Eigen::Aligned16>;
+  Index k = 0, at = 0;
+  for (Index j = 0; j < steps; ++j) {
+    const Index r = n - k;
+    Work tmp(work.begin(), n, r);
+    tmp.noalias() = q.rightCols(r) * Rotation(rotations.data() + at, r, r);
+    q.rightCols(r) = tmp;
+    at += aligned_size(r * r);
+    if (j < static_cast<Index>(blocks.size())) k += blocks[static_cast<std::size_t>(j)];
+  }
+  return q;
 }
 
 ControllablePart controllable_part(const MatrixXd& A, const MatrixXd& B, const Tolerances& tol) {
@@ -141,7 +167,7 @@ Minimal minimal(const ControllablePart& cp, const MatrixXd& A, const MatrixXd& B
   const Index nc = c.order;
   if (nc < n) {  // when nothing is removed the coordinates are kept
     m.uncontrollable = cp.uncontrollable;
-    m.C = m.C * c.Q.leftCols(nc);
+    m.C = m.C * c.Q().leftCols(nc);
     m.A = c.At.topLeftCorner(nc, nc);
     m.B = c.Bt.topRows(nc);
   }
@@ -149,7 +175,7 @@ Minimal minimal(const ControllablePart& cp, const MatrixXd& A, const MatrixXd& B
   const Index no = o.order;
   if (no < nc) {
     m.unobservable = eigenvalues(o.At.bottomRightCorner(nc - no, nc - no));
-    m.B = o.Q.leftCols(no).transpose() * m.B;
+    m.B = o.Q().leftCols(no).transpose() * m.B;
     m.C = o.Bt.topRows(no).transpose();
     m.A = o.At.topLeftCorner(no, no).transpose();
   }
@@ -350,7 +376,7 @@ ControllabilityStaircase controllability_staircase(const Eigen::Ref<const Matrix
   }
   if (!A.allFinite() || !B.allFinite()) throw std::invalid_argument("controllability_staircase: a non-finite entry");
   detail::Staircase s = detail::staircase(A, B, tol);
-  return {std::move(s.Q), s.order, std::move(s.blocks)};
+  return {s.Q(), s.order, std::move(s.blocks)};
 }
 
 MinimalRealization minimal_realization(const StateSpace& sys, const Tolerances& tol) {
