@@ -100,7 +100,8 @@ struct Copy {
 };
 
 struct Block {
-  MatrixXd balanced;  // 2^-exponent D^-1 A_k D
+  std::size_t at = 0;  // its balanced matrix 2^-exponent D^-1 A_k D (k x k) in the spectrum's arena
+  Index k = 0;
   int exponent = 0;
 };
 
@@ -139,7 +140,14 @@ Spectrum spectrum(const Eigen::Ref<const MatrixXd>& A, const Tolerances& tol) {
   Components(A, comps);
   detail::SmallVector<Copy, 16> copies;
   copies.reserve(static_cast<std::size_t>(n));
-  std::vector<Block> blocks;
+  // The blocks of more than one vertex, balanced, one after another in an arena on the stack (each
+  // at an offset that keeps it aligned as a MatrixXd's storage), and their eigenvalue results.
+  detail::SmallVector<Block, 8> blocks;
+  detail::SmallVector<double, 16 * 16 + 16> arena(static_cast<std::size_t>(n * n + n));
+  detail::SmallVector<double, 3 * 16> results(static_cast<std::size_t>(3 * n));
+  std::size_t used = 0;
+  using Work = Eigen::Map<MatrixXd, Eigen::Aligned16>;
+  const auto balanced = [&](const Block& b) { return Work(arena.begin() + b.at, b.k, b.k); };
   for (std::size_t g = 0; g < comps.count(); ++g) {
     const Index* comp = comps.vertices.begin() + comps.starts[g];
     const auto k = static_cast<Index>(comps.starts[g + 1] - comps.starts[g]);
@@ -148,14 +156,16 @@ Spectrum spectrum(const Eigen::Ref<const MatrixXd>& A, const Tolerances& tol) {
       continue;
     }
     const std::size_t b = blocks.size();
-    MatrixXd Ak(k, k);
+    Work Ak(arena.begin() + used, k, k);
     for (Index i = 0; i < k; ++i)
       for (Index j = 0; j < k; ++j) Ak(i, j) = A(comp[i], comp[j]);
     // balance_matrix(Ak), in place and without the scaling, which only the public function returns.
     detail::lapack_balance_in_place(Ak);
     const int exponent = exponent_of(Ak);
     detail::ldexp_in_place(Ak, -exponent);
-    const detail::LapackEigen e = detail::lapack_eigen(Ak);
+    detail::LapackEigen e{Eigen::Map<Eigen::VectorXd>(results.begin(), k), Eigen::Map<Eigen::VectorXd>(results.begin() + k, k),
+                          Eigen::Map<Eigen::VectorXd>(results.begin() + 2 * k, k)};
+    detail::lapack_eigen(Ak, e);
     for (Index i = 0; i < k; ++i) {
       // The first-order bound eps |A_k| / rcond blows up for the copies of a defective eigenvalue
       // (rcond ~ 0); no eigenvalue of a k x k block moves by more than about eps^(1/k) |A_k|
@@ -164,7 +174,8 @@ Spectrum spectrum(const Eigen::Ref<const MatrixXd>& A, const Tolerances& tol) {
       const double worst = 2.0 * std::pow(eps, 1.0 / static_cast<double>(k)) * e.norm1;
       copies.push_back({detail::ldexp(cd(e.wr(i), e.wi(i)), exponent), detail::ldexp(std::min(first_order, worst), exponent), b});
     }
-    blocks.push_back({std::move(Ak), exponent});
+    blocks.push_back({used, k, exponent});
+    used += static_cast<std::size_t>(detail::aligned_size(k * k));
   }
   for (const Copy& c : copies) {
     if (!std::isfinite(c.value.real()) || !std::isfinite(c.value.imag()) || !std::isfinite(c.error)) {
@@ -213,11 +224,11 @@ Spectrum spectrum(const Eigen::Ref<const MatrixXd>& A, const Tolerances& tol) {
         const int e = blocks[b].exponent;
         const cd mean = c.value;
         const double radius = c.radius;
-        const double s = detail::lapack_mean_rcond(blocks[b].balanced, [&](double re, double im) {
+        const double s = detail::lapack_mean_rcond(MatrixXd(balanced(blocks[b])), [&](double re, double im) {
           const cd z = detail::ldexp(cd(re, im), e);
           return std::abs(z - mean) <= radius || std::abs(z - std::conj(mean)) <= radius;
         });
-        const double norm1 = blocks[b].balanced.cwiseAbs().colwise().sum().maxCoeff();
+        const double norm1 = balanced(blocks[b]).cwiseAbs().colwise().sum().maxCoeff();
         c.uncertainty = std::max(c.uncertainty, margin * detail::ldexp(eps * norm1 / std::max(s, eps), e));
       }
     }

@@ -53,8 +53,8 @@ double short_nrm2(const double* x, Eigen::Index n, Eigen::Index inc) {
 // LAPACK's call (its argument checks, dlamch, and a BLAS call per norm, maximum and scaling)
 // costs ten times the arithmetic. Every scaling is by a power of 2, so the result is dgebal's
 // exactly wherever the norms are; tests/eigenvalues_test.cpp compares the two.
-void small_dgebal(Eigen::MatrixXd& A, double* scale) {
-  const Eigen::Index n = A.rows();
+void small_dgebal(Eigen::Ref<Eigen::MatrixXd> A, double* scale) {
+  const Eigen::Index n = A.rows(), lda = A.outerStride();
   constexpr double radix = 2.0, factor = 0.95;
   constexpr double sfmin1 = std::numeric_limits<double>::min() / std::numeric_limits<double>::epsilon();
   constexpr double sfmax1 = 1.0 / sfmin1, sfmin2 = sfmin1 * radix, sfmax2 = 1.0 / sfmin2;
@@ -63,7 +63,7 @@ void small_dgebal(Eigen::MatrixXd& A, double* scale) {
   while (noconv) {
     noconv = false;
     for (Eigen::Index i = 0; i < n; ++i) {
-      double c = short_nrm2(&A(0, i), n, 1), r = short_nrm2(&A(i, 0), n, n);
+      double c = short_nrm2(&A(0, i), n, 1), r = short_nrm2(&A(i, 0), n, lda);
       double ca = A.col(i).cwiseAbs().maxCoeff(), ra = A.row(i).cwiseAbs().maxCoeff();
       if (c == 0.0 || r == 0.0) continue;
       double g = r / radix, f = 1.0;
@@ -89,11 +89,11 @@ void small_dgebal(Eigen::MatrixXd& A, double* scale) {
 
 // dgebal: the loop above for small matrices; LAPACK's own through its _work entry otherwise
 // (the callers' matrices are finite: LAPACKE_dgebal would scan them for NaN once more).
-void dgebal_scaling(Eigen::MatrixXd& A, double* scale) {
+void dgebal_scaling(Eigen::Ref<Eigen::MatrixXd> A, double* scale) {
   const lapack_int n = to_int(A.rows());
   if (n < 8) return small_dgebal(A, scale);
   lapack_int ilo = 0, ihi = 0;
-  check(LAPACKE_dgebal_work(LAPACK_COL_MAJOR, 'S', n, A.data(), n, &ilo, &ihi, scale), "dgebal");
+  check(LAPACKE_dgebal_work(LAPACK_COL_MAJOR, 'S', n, A.data(), to_int(A.outerStride()), &ilo, &ihi, scale), "dgebal");
 }
 }  // namespace
 
@@ -103,7 +103,7 @@ Eigen::VectorXd lapack_balance(Eigen::MatrixXd& A) {
   return scale;
 }
 
-void lapack_balance_in_place(Eigen::MatrixXd& A) {
+void lapack_balance_in_place(Eigen::Ref<Eigen::MatrixXd> A) {
   if (A.rows() == 0) return;
   SmallVector<double, 16> scale(static_cast<std::size_t>(A.rows()), 1.0);
   dgebal_scaling(A, scale.begin());
@@ -168,22 +168,16 @@ void eigen_of_order_2(const Eigen::Ref<const Eigen::MatrixXd>& A0, LapackEigen& 
 // and from them the reciprocal condition numbers (dtrsna, which takes the eigenvectors of T or of
 // any orthogonal similarity of it). No eigenvectors of A, no Q, no workspace queries for the
 // small matrices the analysis mostly sees.
-LapackEigen lapack_eigen(const Eigen::Ref<const Eigen::MatrixXd>& A0) {
+void lapack_eigen(const Eigen::Ref<const Eigen::MatrixXd>& A0, LapackEigen& r) {
   const lapack_int n = to_int(A0.rows());
-  LapackEigen r;
-  r.wr.resize(n);
-  r.wi.resize(n);
-  r.rconde.resize(n);
-  if (n == 0) return r;
+  r.norm1 = 0.0;
+  if (n == 0) return;
   for (Eigen::Index j = 0; j < n; ++j) {  // dlange('1'): the largest column sum, in its order
     double sum = 0.0;
     for (Eigen::Index i = 0; i < n; ++i) sum += std::abs(A0(i, j));
     r.norm1 = std::max(r.norm1, sum);
   }
-  if (n == 2) {
-    eigen_of_order_2(A0, r);
-    return r;
-  }
+  if (n == 2) return eigen_of_order_2(A0, r);
   // Workspace: dtrevc's 3n, which also covers dgehrd and dhseqr below their crossovers (dgehrd
   // blocks from 128, dhseqr switches to its multishift code from 75); beyond them, their queries.
   lapack_int lwork = std::max<lapack_int>(1, 3 * n);
@@ -222,7 +216,6 @@ LapackEigen lapack_eigen(const Eigen::Ref<const Eigen::MatrixXd>& A0) {
   check(LAPACKE_dtrsna_work(LAPACK_COL_MAJOR, 'E', 'A', nullptr, n, A.data(), n, vl, n, vr, n,
                             r.rconde.data(), &sep, n, &m, &w, 1, &iw),
         "dtrsna");
-  return r;
 }
 
 LapackSchur lapack_schur(Eigen::MatrixXd A) {

@@ -13,17 +13,18 @@ namespace plantkit::detail {
 /// (the same scaling, bit for bit: tests/eigenvalues_test.cpp), without LAPACK's call overhead.
 Eigen::VectorXd lapack_balance(Eigen::MatrixXd& A);
 /// The same without D (kept on the stack for small A).
-void lapack_balance_in_place(Eigen::MatrixXd& A);
+void lapack_balance_in_place(Eigen::Ref<Eigen::MatrixXd> A);
 
 /// What dgeevx gives without balancing (the caller balances): the eigenvalues wr + i wi, their
 /// reciprocal condition numbers rconde and the 1-norm of A. For order 2, LAPACK's own deflation
 /// test and dlanv2 (the same eigenvalues, bit for bit) and the condition numbers in closed form
-/// (to a few ulps of dtrsna's). @throws std::runtime_error if QR did not converge.
+/// (to a few ulps of dtrsna's). The vectors are the caller's storage (the analysis keeps it on the
+/// stack), each of A's order. @throws std::runtime_error if QR did not converge.
 struct LapackEigen {
-  Eigen::VectorXd wr, wi, rconde;
+  Eigen::Map<Eigen::VectorXd> wr, wi, rconde;
   double norm1 = 0.0;
 };
-LapackEigen lapack_eigen(const Eigen::Ref<const Eigen::MatrixXd>& A);
+void lapack_eigen(const Eigen::Ref<const Eigen::MatrixXd>& A, LapackEigen& out);
 
 /// dgees then dtrsen (JOB = 'E'): the reciprocal condition number of the mean of the selected
 /// eigenvalues of A, and the 1-norm of A. `select(re, im)` picks eigenvalues; choosing one of a
