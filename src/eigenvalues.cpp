@@ -120,6 +120,7 @@ struct ValueUncertainty {
 }  // namespace
 
 BalancedMatrix balance_matrix(const Eigen::Ref<const MatrixXd>& A) {
+  require_square_finite(A, "balance_matrix");
   BalancedMatrix b;
   b.matrix = A;
   b.scale = detail::lapack_balance(b.matrix);

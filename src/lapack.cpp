@@ -69,6 +69,9 @@ void small_dgebal(Eigen::Ref<Eigen::MatrixXd> A, double* scale) {
       double g = r / radix, f = 1.0;
       const double s = c + r;
       while (!(c >= g || std::max({f, c, ca}) >= sfmax2 || std::min({r, g, ra}) <= sfmin2)) {
+        // dgebal's own exit for a NaN, which would otherwise scale without end (the callers pass
+        // finite matrices: this is the same error LAPACK's INFO = -3 gives).
+        if (std::isnan(c + f + ca + r + g + ra)) throw std::logic_error("dgebal: argument 3 is invalid");
         f *= radix, c *= radix, ca *= radix, r /= radix, g /= radix, ra /= radix;
       }
       g = c / radix;

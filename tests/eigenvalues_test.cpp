@@ -258,7 +258,9 @@ TEST_CASE("eigenvalues: a matrix that is not square or not finite is refused wit
     CHECK_THROWS_AS(spectrum(A), std::invalid_argument);
     CHECK_THROWS_WITH(eigenvalues(A), Catch::Contains("non-finite"));
     CHECK_THROWS_WITH(eigenvalues(Eigen::Matrix3d(A)), Catch::Contains("non-finite"));  // the fixed-size path
+    CHECK_THROWS_WITH(balance_matrix(A), Catch::Contains("balance_matrix: A has a non-finite entry"));
   }
+  CHECK_THROWS_WITH(balance_matrix(MatrixXd::Zero(2, 3)), Catch::Contains("balance_matrix: A must be square, got 2x3"));
   Tolerances bad;
   bad.eigenvalue_margin = 0.5;
   CHECK_THROWS_WITH(spectrum(MatrixXd::Identity(2, 2), bad), Catch::Contains("eigenvalue_margin"));

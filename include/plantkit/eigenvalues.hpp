@@ -78,6 +78,7 @@ Eigen::VectorXd characteristic_polynomial(const Eigen::Ref<const Eigen::MatrixXd
 
 /// Balances the square matrix A (LAPACK dgebal, powers of 2) and scales it by a power of 2 so
 /// that its largest entry is in [1, 2): A_b = 2^-e D^-1 A D. Returns A_b and e. Exact.
+/// @throws std::invalid_argument if A is not square or has a non-finite entry.
 struct BalancedMatrix {
   Eigen::MatrixXd matrix;
   Eigen::VectorXd scale;  ///< D
