@@ -23,8 +23,8 @@ bool balance_states(MatrixXd& A, MatrixXd& B, MatrixXd& C, Eigen::VectorXd& tx, 
     using detail::scaled_norm;
     // (No block is taken of an empty B or C: its data pointer is null.)
     const bool use_b = with_b && B.cols() > 0, use_c = with_c && C.rows() > 0;
-    double c = use_c ? std::hypot(scaled_norm(A.col(i)), scaled_norm(C.col(i))) : scaled_norm(A.col(i));
-    double r = use_b ? std::hypot(scaled_norm(A.row(i)), scaled_norm(B.row(i))) : scaled_norm(A.row(i));
+    double c = use_c ? detail::hypot(scaled_norm(A.col(i)), scaled_norm(C.col(i))) : scaled_norm(A.col(i));
+    double r = use_b ? detail::hypot(scaled_norm(A.row(i)), scaled_norm(B.row(i))) : scaled_norm(A.row(i));
     A(i, i) = aii;
     if (!std::isfinite(c) || !std::isfinite(r) || (c == 0.0 && r == 0.0)) continue;
     int k = 0;  // the factor d_i = 2^k

@@ -38,6 +38,7 @@ void orthogonalize_columns(MatX& X, MatV* V) {
   using Scalar = typename MatX::Scalar;
   const Eigen::Index p = X.rows(), k = X.cols();
   const double tol = std::sqrt(static_cast<double>(std::max<Eigen::Index>(p, 1))) * std::numeric_limits<double>::epsilon();
+  const double tol2 = tol * tol;
   constexpr int max_sweeps = 40;  // quadratic convergence: 5 to 10 sweeps are usual
   for (int sweep = 0; sweep < max_sweeps; ++sweep) {
     bool rotated = false;
@@ -50,8 +51,11 @@ void orthogonalize_columns(MatX& X, MatV* V) {
           b += abs2(X(r, j));
           g += conj(X(r, i)) * X(r, j);
         }
+        // Orthogonal already (or a zero column) when |g| <= tol |x_i| |x_j|: compared in squares
+        // where a b is safely normal (no square root), as the norms themselves elsewhere.
+        const double ab = a * b, g2 = abs2(g);
+        if (ab >= 0x1p-900 ? !(g2 > tol2 * ab) : !(std::abs(g) > tol * std::sqrt(a) * std::sqrt(b))) continue;
         const double ag = std::abs(g);
-        if (!(ag > tol * std::sqrt(a) * std::sqrt(b))) continue;  // orthogonal already (or a zero column)
         rotated = true;
         const Scalar phase = g / ag;  // the rotation acts on x_i and phase^-1 x_j, whose product is real
         const double zeta = (b - a) / (2.0 * ag);

@@ -71,6 +71,26 @@ double scaled_norm(const Eigen::MatrixBase<Derived>& v) {
   return big * std::sqrt(s);
 }
 
+/// The Frobenius norm of M: the plain sum of squares where it is safely inside the normal doubles
+/// (the common case, within rounding of Eigen's stableNorm at a fraction of its work), Eigen's
+/// stableNorm where it might overflow or underflow. A NaN entry gives NaN.
+template <class Derived>
+double frobenius_norm(const Eigen::MatrixBase<Derived>& M) {
+  double plain = 0.0;
+  for (Eigen::Index j = 0; j < M.cols(); ++j)
+    for (Eigen::Index i = 0; i < M.rows(); ++i) plain += M(i, j) * M(i, j);
+  if (plain >= 0x1p-900 && plain <= 0x1p+900) return std::sqrt(plain);
+  return M.stableNorm();
+}
+
+/// sqrt(x^2 + y^2) without overflow or underflow: the plain formula where the sum of squares is
+/// safely inside the normal doubles (within rounding of std::hypot, a library call of some fifty
+/// instructions), std::hypot elsewhere.
+inline double hypot(double x, double y) {
+  const double s = x * x + y * y;
+  return s >= 0x1p-900 && s <= 0x1p+900 ? std::sqrt(s) : std::hypot(x, y);
+}
+
 /// M balanced in place by a diagonal similarity of powers of 2 (LAPACK dgebal's scaling, 'S'),
 /// so that its eigenvalues are the same. Defined in balance.cpp.
 void balance_matrix(Eigen::MatrixXd& M);

@@ -93,7 +93,7 @@ Staircase staircase(const MatrixXd& A, const MatrixXd& B, const Tolerances& tol)
   using Work = Eigen::Map<MatrixXd, Eigen::Aligned16>;
   Work AB(work.begin(), n, n + m);
   AB << A, B;
-  const double noise = 16.0 * static_cast<double>(n) * eps * AB.stableNorm();
+  const double noise = 16.0 * static_cast<double>(n) * eps * detail::frobenius_norm(AB);
   const auto assign = [&](auto&& dst, const auto& product) {
     Work tmp(work.begin(), dst.rows(), dst.cols());
     tmp.noalias() = product;
@@ -104,7 +104,7 @@ Staircase staircase(const MatrixXd& A, const MatrixXd& B, const Tolerances& tol)
   while (k < n) {
     const Index w = first ? B.cols() : k - pk;
     if (w == 0) break;
-    const double scale = first ? s.Bt.stableNorm() : s.At.block(k, pk, n - k, n - pk).stableNorm();
+    const double scale = first ? frobenius_norm(s.Bt) : frobenius_norm(s.At.block(k, pk, n - k, n - pk));
     const double threshold = std::max(tol.rank * scale, noise);
     const Index r = n - k;
     Work U(work.begin() + u_at, r, r);
@@ -199,7 +199,7 @@ RankTest kalman_test(const MatrixXd& A, const MatrixXd& B, const Tolerances& tol
   detail::SmallVector<double, 16 * 16 + 2 * 16 * 4> work(static_cast<std::size_t>(nn + 2 * nm));
   using Work = Eigen::Map<MatrixXd, Eigen::Aligned16>;
   Work As(work.begin(), n, n);
-  As = A / std::max(1.0, A.stableNorm());
+  As = A / std::max(1.0, detail::frobenius_norm(A));
   double* cur = work.begin() + nn;
   double* next = cur + nm;
   Work{cur, n, m} = B;
@@ -240,7 +240,7 @@ std::vector<PbhPoint> pbh_points(const MatrixXd& A, const MatrixXd& B, const Spe
   using Work = Eigen::Map<MatrixXd, Eigen::Aligned16>;
   Work AB(work.begin(), n, n + m);
   AB << A, B;
-  const double scale = AB.stableNorm();
+  const double scale = detail::frobenius_norm(AB);
   if (scale == 0.0) return out;
   // At a real eigenvalue the pencil is real: a real SVD, a quarter of the work.
   Work R(work.begin() + detail::aligned_size(size), n, n + m);

@@ -28,7 +28,7 @@ double rounding_floor(const MatrixXd& A, const MatrixXd& B, const MatrixXd& C, c
   SmallVector<double, 256> store(static_cast<std::size_t>((A.rows() + C.rows()) * (A.cols() + B.cols())));
   Work S(store.begin(), A.rows() + C.rows(), A.cols() + B.cols());
   S << A, B, C, D;
-  return 16.0 * static_cast<double>(std::max<Index>(1, A.rows())) * eps * S.stableNorm();
+  return 16.0 * static_cast<double>(std::max<Index>(1, A.rows())) * eps * frobenius_norm(S);
 }
 
 Reduced reduce(const MatrixXd& A0, const MatrixXd& B0, const MatrixXd& C0, const MatrixXd& D0, const Tolerances& tol,
@@ -72,7 +72,7 @@ Reduced reduce(const MatrixXd& A0, const MatrixXd& B0, const MatrixXd& C0, const
     const Work A{cur[0], n, n}, B{cur[1], n, m}, C{cur[2], p, n}, D{cur[3], p, m};
     Work CD{w_cd, p, n + m};
     CD << C, D;
-    const double scale = CD.stableNorm();
+    const double scale = frobenius_norm(CD);
     if (scale == 0.0) {  // outputs identically zero: no constraint at all
       p = 0;
       break;
