@@ -8,9 +8,9 @@ namespace plantkit {
 
 // Each result is what its own function gives (stability(sys), controllability(sys), ...), but the
 // model is balanced once and its eigenvalue problem solved once: the spectrum of A serves the
-// stability verdict and, in the balanced units, the four PBH tests; each pair's staircase and
-// PBH figures serve both of its properties, and with one input the staircase of (A, B) is also
-// the first half of every channel's minimal realisation.
+// stability verdict, the poles of every channel of full order and, in the balanced units, the
+// four PBH tests; each pair's staircase and PBH figures serve both of its properties, and with
+// one input the staircase of (A, B) is also the first half of every channel's minimal realisation.
 Analysis analyze(const StateSpace& sys, const Tolerances& tol) {
   validate(tol);
   const BalancedSystem b = balance(sys);
@@ -21,12 +21,13 @@ Analysis analyze(const StateSpace& sys, const Tolerances& tol) {
   const detail::ControllablePart* shared = reach ? &*reach : nullptr;
   detail::PairStructure c = detail::structure_pair(b, balanced, false, tol, shared);
   detail::PairStructure o = detail::structure_pair(b, balanced, true, tol);
+  detail::ModelPoles poles{sys.A(), &sp.values, {}};
   return {detail::stability_of(sys.A(), sp, tol, sys.is_discrete()),
           std::move(c.full),
           std::move(o.full),
           std::move(c.stabilizable),
           std::move(o.stabilizable),
-          detail::transfer_functions(b, tol, shared),
+          detail::transfer_functions(b, poles, tol, shared),
           b.scaling};
 }
 

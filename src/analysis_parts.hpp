@@ -3,6 +3,7 @@
 // (stability, controllability, ..., transfer_functions) is one of these on its own balancing
 // and spectrum; analyze() balances once, computes one spectrum, and hands both to all of them.
 
+#include <optional>
 #include <vector>
 
 #include <Eigen/Core>
@@ -33,10 +34,20 @@ struct PairStructure {
 PairStructure structure_pair(const BalancedSystem& b, const Spectrum& sp, bool dual, const Tolerances& tol,
                              const ControllablePart* controllable = nullptr);
 
-/// Every channel's minimal transfer function, from the balanced model `b`; the channels of one
-/// input share its controllable part. `controllable`, when given and the model has one input, is
-/// controllable_part(A, B) of the balanced model.
-std::vector<TransferFunction> transfer_functions(const BalancedSystem& b, const Tolerances& tol,
+/// The eigenvalues of a model's A as spectrum(A).values gives them (in the model's units): `known`
+/// when the caller has them, else computed on first use. They are the poles of every channel of
+/// full order.
+struct ModelPoles {
+  const Eigen::Ref<const Eigen::MatrixXd> A;
+  const Eigen::VectorXcd* known = nullptr;
+  std::optional<Eigen::VectorXcd> computed;
+  const Eigen::VectorXcd& get();
+};
+
+/// Every channel's minimal transfer function, from the balanced model `b` (`model_poles`: the
+/// unbalanced model's A); the channels of one input share its controllable part. `controllable`,
+/// when given and the model has one input, is controllable_part(A, B) of the balanced model.
+std::vector<TransferFunction> transfer_functions(const BalancedSystem& b, ModelPoles& model_poles, const Tolerances& tol,
                                                  const ControllablePart* controllable = nullptr);
 
 }  // namespace plantkit::detail

@@ -44,10 +44,24 @@ std::optional<double> dc_gain(double gain, const Eigen::VectorXcd& z, const Eige
   return v.real();
 }
 
+}  // namespace
+
+// The eigenvalues of the model's own A (spectrum(A).values, in its units), computed on first use
+// and then kept: the poles of every channel that keeps all the states.
+const Eigen::VectorXcd& detail::ModelPoles::get() {
+  if (known) return *known;
+  if (!computed) computed = eigenvalues(A);
+  return *computed;
+}
+
+namespace {
+
 // The channel (output, input) of the balanced model `b`, in the original units; `reach` is the
-// controllable part of (A, b_input).
+// controllable part of (A, b_input) and `model_poles` the eigenvalues of the unbalanced model's A.
+// A channel that keeps every state has A's eigenvalues as its poles: those of the model's own A,
+// so that each channel and the stability verdict report the same values.
 TransferFunction channel_tf(const BalancedSystem& b, Index output, Index input, const detail::ControllablePart& reach,
-                            const Tolerances& tol) {
+                            detail::ModelPoles& model_poles, const Tolerances& tol) {
   const StateSpace& sys = b.system;
   const int e = b.scaling.frequency_exponent;
   // The channel's B, C and D; A is the model's own (no StateSpace of the channel: its copy of A
@@ -69,7 +83,8 @@ TransferFunction channel_tf(const BalancedSystem& b, Index output, Index input, 
   }
   const Index n = m.A.rows(), nz = r.A.rows();
   tf.relative_degree = static_cast<int>(n - nz);
-  tf.poles = detail::unscaled(eigenvalues(m.A), e, "transfer_function: a pole or zero");
+  tf.poles = detail::unscaled(n == sys.nx() ? model_poles.get() : eigenvalues(m.A), n == sys.nx() ? 0 : e,
+                              "transfer_function: a pole or zero");
   tf.zeros = detail::unscaled(detail::reduced_zeros(r), e, "transfer_function: a pole or zero");
   // The balanced channel's gain k_b: G(s) = (ty / tu) G_b(s / 2^e), so k = k_b (ty / tu) 2^(e r).
   int ey = 0, eu = 0;
@@ -103,11 +118,12 @@ TransferFunction transfer_function(const StateSpace& sys, Index output, Index in
   (void)sys.channel(output, input);  // the range check, before any work
   const BalancedSystem b = balance(sys);
   const MatrixXd bj = b.system.B().col(input);
-  return channel_tf(b, output, input, detail::controllable_part(b.system.A(), bj, tol), tol);
+  detail::ModelPoles poles{sys.A(), nullptr, {}};
+  return channel_tf(b, output, input, detail::controllable_part(b.system.A(), bj, tol), poles, tol);
 }
 
-std::vector<TransferFunction> detail::transfer_functions(const BalancedSystem& b, const Tolerances& tol,
-                                                         const ControllablePart* controllable) {
+std::vector<TransferFunction> detail::transfer_functions(const BalancedSystem& b, ModelPoles& model_poles,
+                                                         const Tolerances& tol, const ControllablePart* controllable) {
   const Index ny = b.system.ny(), nu = b.system.nu();
   std::vector<TransferFunction> out(static_cast<std::size_t>(ny * nu));
   if (ny == 0) return out;
@@ -118,14 +134,15 @@ std::vector<TransferFunction> detail::transfer_functions(const BalancedSystem& b
       own = controllable_part(b.system.A(), bj, tol);
     }
     const ControllablePart& reach = own ? *own : *controllable;
-    for (Index i = 0; i < ny; ++i) out[static_cast<std::size_t>(i * nu + j)] = channel_tf(b, i, j, reach, tol);
+    for (Index i = 0; i < ny; ++i) out[static_cast<std::size_t>(i * nu + j)] = channel_tf(b, i, j, reach, model_poles, tol);
   }
   return out;
 }
 
 std::vector<TransferFunction> transfer_functions(const StateSpace& sys, const Tolerances& tol) {
   validate(tol);
-  return detail::transfer_functions(balance(sys), tol);
+  detail::ModelPoles poles{sys.A(), nullptr, {}};
+  return detail::transfer_functions(balance(sys), poles, tol);
 }
 
 }  // namespace plantkit
