@@ -1,8 +1,11 @@
 #include "plantkit/balance.hpp"
 
 #include <cmath>
+#include <initializer_list>
+#include <utility>
 
 #include "numeric.hpp"
+#include "small_vector.hpp"
 
 namespace plantkit {
 using Eigen::Index;
@@ -72,6 +75,124 @@ bool balance_states(MatrixXd& A, MatrixXd& B, MatrixXd& C, Eigen::VectorXd& tx, 
   return changed;
 }
 
+// The starting point of the balancing, which does not depend on the units the model is given in:
+// the powers of 2 of Curtis and Reid's scaling ("On the automatic scaling of matrices for Gaussian
+// elimination", J. Inst. Maths Applics 10, 1972), applied to the system matrix. With Tx = 2^s,
+// Tu = 2^u, Ty = 2^w and the frequency exponent e (none for a discrete model), the balanced
+// entries are
+//   A_ij 2^(s_j - s_i - e), B_ij 2^(u_j - s_i - e), C_ki 2^(s_i - w_k), D_kj 2^(u_j - w_k),
+// and (s, u, w, e) minimises the sum of the squares of their log2 over the nonzero entries: a linear
+// least-squares problem, solved on its normal equations. A change of units shifts the solution by exactly that change, so the scaled
+// model is the same whatever the units, up to the rounding to powers of 2. Without it, the
+// balancing below can stop anywhere on a family of equally balanced models when A alone does
+// not fix the time unit (a chain of integrators), and end at one where an exact coefficient of
+// the transfer function is below the rank tolerance: G(s) = (0.3 s + 1) / s^2 with the velocity
+// in units of 1e-8 lost its zero.
+void log_balance(MatrixXd& A, MatrixXd& B, MatrixXd& C, MatrixXd& D, SystemScaling& sc, bool discrete) {
+  const Index n = A.rows(), m = B.cols(), p = C.rows();
+  const Index q = n + m + p + (discrete ? 0 : 1);
+  const Index u0 = n, w0 = n + m, ie = n + m + p;  // where u, w and e are in the unknowns
+  // One nonzero entry: up to three unknowns with coefficients +-1, and log2 |entry|.
+  struct Term {
+    Index at[3];
+    double sign[3];
+    int count;
+    double log2;
+  };
+  detail::SmallVector<Term, 48> terms;
+  terms.reserve(static_cast<std::size_t>((n + p) * (n + m)));
+  const auto add = [&](double v, std::initializer_list<std::pair<Index, double>> unknowns) {
+    if (v == 0.0) return;
+    Term t{{0, 0, 0}, {0.0, 0.0, 0.0}, 0, std::log2(std::abs(v))};
+    for (const auto& [at, sign] : unknowns) {
+      if (at < 0) continue;  // e of a discrete model: not an unknown
+      t.at[t.count] = at;
+      t.sign[t.count] = sign;
+      ++t.count;
+    }
+    if (t.count > 0) terms.push_back(t);
+  };
+  const Index e_at = discrete ? -1 : ie;
+  for (Index j = 0; j < n; ++j)
+    for (Index i = 0; i < n; ++i) {
+      if (i == j) add(A(i, i), {{e_at, -1.0}});
+      else add(A(i, j), {{j, 1.0}, {i, -1.0}, {e_at, -1.0}});
+    }
+  for (Index j = 0; j < m; ++j)
+    for (Index i = 0; i < n; ++i) add(B(i, j), {{u0 + j, 1.0}, {i, -1.0}, {e_at, -1.0}});
+  for (Index i = 0; i < n; ++i)
+    for (Index k = 0; k < p; ++k) add(C(k, i), {{i, 1.0}, {w0 + k, -1.0}});
+  for (Index j = 0; j < m; ++j)
+    for (Index k = 0; k < p; ++k) add(D(k, j), {{u0 + j, 1.0}, {w0 + k, -1.0}});
+  if (terms.empty()) return;
+  // The normal equations N x = -M^T l, N = M^T M, on the stack for small models.
+  detail::SmallVector<double, 16 * 16 + 2 * 16> work(static_cast<std::size_t>(q * q + 2 * q), 0.0);
+  using Map = Eigen::Map<MatrixXd>;
+  using VectorMap = Eigen::Map<Eigen::VectorXd>;
+  Map N(work.begin(), q, q);
+  VectorMap rhs(work.begin() + q * q, q), x(work.begin() + q * q + q, q);
+  for (const Term& t : terms)
+    for (int a = 0; a < t.count; ++a) {
+      rhs(t.at[a]) -= t.sign[a] * t.log2;
+      for (int b = 0; b < t.count; ++b) N(t.at[a], t.at[b]) += t.sign[a] * t.sign[b];
+    }
+  // N is singular (a common shift of every unit changes nothing; so does the unit of a state that
+  // nothing touches), and any solution gives the same scaled model: N + lambda I, lambda a 1e-9
+  // of N's largest diagonal entry, by Cholesky's method, gives the one of least norm to far
+  // better than the rounding to whole binary orders below needs.
+  double lambda = 0.0;
+  for (Index i = 0; i < q; ++i) lambda = std::max(lambda, N(i, i));
+  lambda *= 1e-9;
+  for (Index j = 0; j < q; ++j) {  // N = L L^T in its lower triangle
+    double djj = N(j, j) + lambda;
+    for (Index l = 0; l < j; ++l) djj -= N(j, l) * N(j, l);
+    if (!(djj > 0.0)) return;
+    const double ljj = std::sqrt(djj);
+    N(j, j) = ljj;
+    for (Index i = j + 1; i < q; ++i) {
+      double v = N(i, j);
+      for (Index l = 0; l < j; ++l) v -= N(i, l) * N(j, l);
+      N(i, j) = v / ljj;
+    }
+  }
+  for (Index i = 0; i < q; ++i) {  // L y = rhs, then L^T x = y
+    double v = rhs(i);
+    for (Index l = 0; l < i; ++l) v -= N(i, l) * x(l);
+    x(i) = v / N(i, i);
+  }
+  for (Index i = q - 1; i >= 0; --i) {
+    double v = x(i);
+    for (Index l = i + 1; l < q; ++l) v -= N(l, i) * x(l);
+    x(i) = v / N(i, i);
+  }
+  if (!x.allFinite()) return;
+  detail::SmallVector<int, 32> shift(static_cast<std::size_t>(q));
+  const auto k = [&](Index i) { return shift[static_cast<std::size_t>(i)]; };
+  for (Index i = 0; i < q; ++i) {
+    if (std::abs(x(i)) > 2000.0) return;
+    shift[static_cast<std::size_t>(i)] = static_cast<int>(std::lround(x(i)));
+  }
+  // Every scaled entry must stay a normal double: its exponent moves by the sum of its shifts.
+  for (const Term& t : terms) {
+    double moved = t.log2;
+    for (int a = 0; a < t.count; ++a) moved += t.sign[a] * k(t.at[a]);
+    if (std::abs(moved) > 1000.0) return;
+  }
+  const int e = discrete ? 0 : k(ie);
+  for (Index j = 0; j < n; ++j)
+    for (Index i = 0; i < n; ++i) A(i, j) = detail::ldexp(A(i, j), (i == j ? 0 : k(j) - k(i)) - e);
+  for (Index j = 0; j < m; ++j)
+    for (Index i = 0; i < n; ++i) B(i, j) = detail::ldexp(B(i, j), k(u0 + j) - k(i) - e);
+  for (Index i = 0; i < n; ++i)
+    for (Index l = 0; l < p; ++l) C(l, i) = detail::ldexp(C(l, i), k(i) - k(w0 + l));
+  for (Index j = 0; j < m; ++j)
+    for (Index l = 0; l < p; ++l) D(l, j) = detail::ldexp(D(l, j), k(u0 + j) - k(w0 + l));
+  for (Index i = 0; i < n; ++i) sc.state(i) = detail::ldexp(sc.state(i), k(i));
+  for (Index j = 0; j < m; ++j) sc.input(j) = detail::ldexp(sc.input(j), k(u0 + j));
+  for (Index l = 0; l < p; ++l) sc.output(l) = detail::ldexp(sc.output(l), k(w0 + l));
+  sc.frequency_exponent += e;
+}
+
 // The largest |entry| of two blocks, as a 1x1 matrix for exponent_of (0 if both are empty or zero).
 template <class X, class Y>
 Eigen::Matrix<double, 1, 1> largest(const X& x, const Y& y) {
@@ -136,6 +257,7 @@ BalancedSystem balance(const StateSpace& sys) {
     }
     return changed;
   };
+  log_balance(A, B, C, D, sc, sys.is_discrete());
   // First A alone (LAPACK dgebal's balancing): its couplings, not the sizes of B and C, say how
   // fast the states interact, and so what the time unit is. Then the whole system matrix.
   for (int sweep = 0; sweep < 20; ++sweep) {

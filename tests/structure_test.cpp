@@ -2,7 +2,10 @@
 
 #include <cmath>
 #include <numbers>
+#include <random>
 #include <tuple>
+
+#include <Eigen/QR>
 
 #include <catch2/catch.hpp>
 
@@ -210,5 +213,34 @@ TEST_CASE("structure: left_svd gives an orthogonal U with U^T M of orthogonal ro
     for (Eigen::Index i = 0; i < rows; ++i) {
       CHECK(std::abs(s.s(i) - (i < ref.size() ? ref(i) : 0.0)) <= 1e-14 * static_cast<double>(rows + cols) * top);
     }
+  }
+}
+
+TEST_CASE("structure: a hidden mode on the stability boundary is not stabilizable, whatever rounding makes of it", "[structure][tolerance]") {
+  // (A, B) = Q^T ([Ac A12; 0 Ah], [Bc; 0]) Q with Q a random rotation: the hidden block Ah has
+  // its modes at 0 or at +-i, which the staircase returns as a rounding error to either side.
+  // Neither is asymptotically stable; a hidden mode at -1 is, and the pair is stabilizable.
+  std::mt19937 gen(77);
+  std::normal_distribution<double> normal;
+  const auto random = [&](Eigen::Index r, Eigen::Index c) {
+    MatrixXd M(r, c);
+    for (Eigen::Index i = 0; i < M.size(); ++i) M.data()[i] = normal(gen);
+    return M;
+  };
+  for (int k = 0; k < 200; ++k) {
+    const int kind = k % 3;  // 0: hidden mode 0; 1: hidden pair +-i; 2: hidden mode -1
+    const Eigen::Index nh = kind == 1 ? 2 : 1, nc = 1 + k % 4, n = nc + nh;
+    MatrixXd A = MatrixXd::Zero(n, n), B = MatrixXd::Zero(n, 1);
+    A.topRows(nc) = random(nc, n);
+    B.topRows(nc) = random(nc, 1);
+    if (kind == 0) A(nc, nc) = 0.0;
+    if (kind == 1) A.bottomRightCorner(2, 2) << 0.0, 1.0, -1.0, 0.0;
+    if (kind == 2) A(nc, nc) = -1.0;
+    const MatrixXd Q = Eigen::HouseholderQR<MatrixXd>(random(n, n)).householderQ();
+    const StateSpace sys(Q * A * Q.transpose(), Q * B, random(1, n), MatrixXd::Zero(1, 1));
+    INFO("case " << k << ": hidden " << (kind == 0 ? "0" : kind == 1 ? "+-i" : "-1") << ", A\n" << sys.A());
+    const Structure s = stabilizability(sys);
+    if (controllability(sys).order != nc) continue;  // a random (Ac, Bc) can be nearly uncontrollable itself
+    CHECK(s.holds == (kind == 2));
   }
 }

@@ -317,15 +317,33 @@ TEST_CASE("transfer functions: the cart pendulum from a 1 g pendulum on a 1 t ca
     }
   }
   // A near-cancellation the rank tolerance decides: F2's zeros +-sqrt(g/l) sit a relative
-  // m/(2M) from the poles +-sqrt((M + m) g/(M l)). At m/M = 1e-6 (above, 1 g on 1 t) the pair is
-  // kept; at m/M = 1e-10 its coupling is below Tolerances::rank and the pair is cancelled:
-  // x/u = 1/(M s^2), the pendulum's modes reported as cancelled. (The reverse, m/M = 1e9, is
-  // near-uncontrollable for the same reason: A^2 b and b are parallel to M/m.)
-  const CartPendulumParams p{1e4, 1e-6, 0.3, 9.81};
-  const auto tfs = transfer_functions(linearize(CartPendulum<>(p), CartPendulum<>::State::Zero(), CartPendulum<>::Input::Zero()));
-  check_poly(tfs[1].den, (VectorXd(3) << 1, 0, 0).finished(), 0.0);
-  check_poly(tfs[1].num, VectorXd::Constant(1, 1 / p.M), 1e-12);
-  check_same_roots(tfs[1].cancelled, {std::sqrt(p.g / p.l), -std::sqrt(p.g / p.l)}, 1e-8);
+  // m/(2M) from the poles +-sqrt((M + m) g/(M l)). At m/M = 1e-14 the pendulum's coupling to the
+  // cart is below Tolerances::rank and the pair is cancelled: x/u = 1/(M s^2), the pendulum's
+  // modes reported as cancelled. At m/M = 1e-10 it is kept. Either way, whatever the units of the
+  // cart's and the pendulum's states: the decision is taken on the balanced model, whose starting
+  // point does not depend on them. (Before the balancing started from the Curtis-Reid scaling,
+  // the pair at m/M = 1e-10 was cancelled in some units and kept in others.)
+  for (const double m : {1e-6, 1e-10}) {
+    const CartPendulumParams p{1e4, m, 0.3, 9.81};
+    const StateSpace sys(linearize(CartPendulum<>(p), CartPendulum<>::State::Zero(), CartPendulum<>::Input::Zero()));
+    const bool cancelled = m < 1e-8;
+    for (const double position : {1e-6, 1.0, 1e6})
+      for (const double angle : {1e-9, 1e-3, 1.0, 1e3, 1e9}) {
+        INFO("m/M = " << m / p.M << ", cart's states in units of " << position << ", the pendulum's in " << angle);
+        const Eigen::Vector4d t(position, position, angle, angle);
+        const StateSpace scaled(t.cwiseInverse().asDiagonal() * sys.A() * t.asDiagonal(), t.cwiseInverse().asDiagonal() * sys.B(),
+                                sys.C() * t.asDiagonal(), sys.D());
+        const TransferFunction tf = transfer_function(scaled, 1, 0);
+        if (cancelled) {
+          check_poly(tf.den, (VectorXd(3) << 1, 0, 0).finished(), 1e-12);
+          check_poly(tf.num, VectorXd::Constant(1, 1 / p.M), 1e-12);
+          check_same_roots(tf.cancelled, {std::sqrt(p.g / p.l), -std::sqrt(p.g / p.l)}, 1e-8);
+        } else {
+          CHECK(tf.cancelled.size() == 0);
+          check_same_roots(tf.zeros, {std::sqrt(p.g / p.l), -std::sqrt(p.g / p.l)}, 1e-10);
+        }
+      }
+  }
 }
 
 TEST_CASE("transfer functions: eigenvalues from 1e-6 to 1e10 in one model", "[transfer_function][wide]") {
@@ -360,5 +378,57 @@ TEST_CASE("transfer functions: eigenvalues from 1e-6 to 1e10 in one model", "[tr
     const cd direct = diag.frequency_response(s)(0, 0);
     INFO("w = " << w << ": direct " << direct << ", from the factors " << td(s));
     CHECK(std::abs(td(s) - direct) <= 1e-6 * std::abs(direct));
+  }
+}
+
+TEST_CASE("transfer functions: a chain of integrators keeps its zeros whatever the units of its states and of time", "[transfer_function][units]") {
+  // G(s) = (0.3 s + 1) / s^2: a double integrator read through position and velocity. A alone
+  // says nothing about the time unit (it is nilpotent, and its one entry is whatever the units of
+  // the two states make it), so the balancing must not take it from A: with the velocity in units
+  // of 1e-8, it once did, and the zero at -1/0.3 fell below the rank tolerance.
+  for (const double velocity : {1e-12, 1e-8, 1e-3, 1.0, 1e3, 1e8, 1e12})
+    for (const double time : {1e-6, 1.0, 1e6}) {  // s in units of `time`: every root times time
+      INFO("velocity in units of " << velocity << ", frequency in units of " << time);
+      const MatrixXd A = (MatrixXd(2, 2) << 0, velocity * time, 0, 0).finished();
+      const MatrixXd B = (MatrixXd(2, 1) << 0, time / velocity).finished();
+      const MatrixXd C = (MatrixXd(1, 2) << 1, 0.3 * velocity).finished();
+      const TransferFunction tf = transfer_function(StateSpace(A, B, C, MatrixXd::Zero(1, 1)), 0, 0);
+      CHECK(tf.relative_degree == 1);
+      CHECK(tf.cancelled.size() == 0);
+      check_same_roots(tf.zeros, {-time / 0.3}, 1e-12, 0.0);
+      check_same_roots(tf.poles, {0.0, 0.0}, 0.0);
+      CHECK(tf.gain == Approx(0.3 * time).epsilon(1e-14));
+    }
+  // Random chains and sparse models, each in random units of its states (up to 1e+-9) and of
+  // time (up to 1e+-3): the same orders, cancellations, poles and zeros.
+  Random rng(2026);
+  for (int k = 0; k < 300; ++k) {
+    const auto n = static_cast<Eigen::Index>(2 + k % 5);
+    MatrixXd A = MatrixXd::Zero(n, n), B = MatrixXd::Zero(n, 1), C = MatrixXd::Zero(1, n);
+    for (Eigen::Index i = 0; i + 1 < n; ++i) A(i, i + 1) = rng.uniform(0.5, 2);  // a chain
+    for (Eigen::Index i = 0; i < n; ++i)
+      for (Eigen::Index j = 0; j < n; ++j)
+        if (j != i + 1 && rng.uniform(0, 1) < 0.15) A(i, j) = rng.uniform(-2, 2);
+    B(n - 1, 0) = rng.uniform(0.5, 2);
+    for (Eigen::Index j = 0; j < n; ++j)
+      if (j == 0 || rng.uniform(0, 1) < 0.4) C(0, j) = rng.uniform(-2, 2);
+    const StateSpace sys(A, B, C, MatrixXd::Zero(1, 1));
+    const TransferFunction ref = transfer_function(sys, 0, 0);
+    VectorXd t(n);
+    for (Eigen::Index i = 0; i < n; ++i) t(i) = std::pow(10.0, rng.uniform(-9, 9));
+    const double w = std::pow(10.0, rng.uniform(-3, 3));
+    const StateSpace scaled(w * (t.cwiseInverse().asDiagonal() * A * t.asDiagonal()), w * (t.cwiseInverse().asDiagonal() * B),
+                            C * t.asDiagonal(), MatrixXd::Zero(1, 1));
+    const TransferFunction tf = transfer_function(scaled, 0, 0);
+    INFO("case " << k << ": A\n" << A << "\nC " << C << "\nstate units " << t.transpose() << ", frequency unit " << w);
+    REQUIRE(tf.zeros.size() == ref.zeros.size());
+    REQUIRE(tf.poles.size() == ref.poles.size());
+    CHECK(tf.cancelled.size() == ref.cancelled.size());
+    std::vector<cd> zeros, poles;
+    for (const cd& z : ref.zeros) zeros.push_back(z * w);
+    for (const cd& p : ref.poles) poles.push_back(p * w);
+    // (To 1e-4 of the frequency unit: a multiple pole of the chain is only that well determined.)
+    check_same_roots(tf.zeros, zeros, 1e-4, w);
+    check_same_roots(tf.poles, poles, 1e-4, w);
   }
 }
