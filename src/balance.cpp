@@ -81,9 +81,10 @@ bool balance_states(MatrixXd& A, MatrixXd& B, MatrixXd& C, Eigen::VectorXd& tx, 
 // Tu = 2^u, Ty = 2^w and the frequency exponent e (none for a discrete model), the balanced
 // entries are
 //   A_ij 2^(s_j - s_i - e), B_ij 2^(u_j - s_i - e), C_ki 2^(s_i - w_k), D_kj 2^(u_j - w_k),
-// and (s, u, w, e) minimises the sum of the squares of their log2 over the nonzero entries: a linear
-// least-squares problem, solved on its normal equations. A change of units shifts the solution by exactly that change, so the scaled
-// model is the same whatever the units, up to the rounding to powers of 2. Without it, the
+// and (s, u, w, e) minimises the sum of the squares of their log2 over the nonzero entries: a
+// linear least-squares problem, solved on its normal equations. A change of units shifts the
+// solution by exactly that change, so the scaled model is the same whatever the units, up to the
+// rounding to powers of 2. Without it, the
 // balancing below can stop anywhere on a family of equally balanced models when A alone does
 // not fix the time unit (a chain of integrators), and end at one where an exact coefficient of
 // the transfer function is below the rank tolerance: G(s) = (0.3 s + 1) / s^2 with the velocity
@@ -165,11 +166,10 @@ void log_balance(MatrixXd& A, MatrixXd& B, MatrixXd& C, MatrixXd& D, SystemScali
     for (Index l = i + 1; l < q; ++l) v -= N(l, i) * x(l);
     x(i) = v / N(i, i);
   }
-  if (!x.allFinite()) return;
   detail::SmallVector<int, 32> shift(static_cast<std::size_t>(q));
   const auto k = [&](Index i) { return shift[static_cast<std::size_t>(i)]; };
-  for (Index i = 0; i < q; ++i) {
-    if (std::abs(x(i)) > 2000.0) return;
+  for (Index i = 0; i < q; ++i) {  // every factor 2^k a normal double
+    if (!(std::abs(x(i)) <= 1000.0)) return;
     shift[static_cast<std::size_t>(i)] = static_cast<int>(std::lround(x(i)));
   }
   // Every scaled entry must stay a normal double: its exponent moves by the sum of its shifts.
