@@ -23,11 +23,11 @@ bool balance_states(MatrixXd& A, MatrixXd& B, MatrixXd& C, Eigen::VectorXd& tx, 
   for (Index i = 0; i < n; ++i) {
     const double aii = A(i, i);
     A(i, i) = 0.0;
-    using detail::scaled_norm;
+    using detail::frobenius_norm;
     // (No block is taken of an empty B or C: its data pointer is null.)
     const bool use_b = with_b && B.cols() > 0, use_c = with_c && C.rows() > 0;
-    double c = use_c ? detail::hypot(scaled_norm(A.col(i)), scaled_norm(C.col(i))) : scaled_norm(A.col(i));
-    double r = use_b ? detail::hypot(scaled_norm(A.row(i)), scaled_norm(B.row(i))) : scaled_norm(A.row(i));
+    double c = use_c ? detail::hypot(frobenius_norm(A.col(i)), frobenius_norm(C.col(i))) : frobenius_norm(A.col(i));
+    double r = use_b ? detail::hypot(frobenius_norm(A.row(i)), frobenius_norm(B.row(i))) : frobenius_norm(A.row(i));
     A(i, i) = aii;
     if (!std::isfinite(c) || !std::isfinite(r) || (c == 0.0 && r == 0.0)) continue;
     int k = 0;  // the factor d_i = 2^k

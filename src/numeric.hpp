@@ -51,36 +51,28 @@ void ldexp_in_place(Eigen::MatrixBase<Derived>& M, int e) {
     for (Eigen::Index i = 0; i < M.rows(); ++i) M(i, j) = std::ldexp(M(i, j), e);
 }
 
-/// The 2-norm of a vector, scaled by its largest |entry| so that it neither overflows nor
-/// underflows: Eigen's stableNorm without the temporaries it makes for a strided block (a row).
+/// The Frobenius norm of M (the 2-norm of a vector): the plain sum of squares where it is safely
+/// inside the normal doubles (the common case, within rounding of Eigen's stableNorm at a fraction
+/// of its work), else the sum scaled by the largest |entry|, so that it neither overflows nor
+/// underflows (stableNorm's answer without the temporaries it makes for a strided block, a row).
 /// A NaN entry gives NaN.
-template <class Derived>
-double scaled_norm(const Eigen::MatrixBase<Derived>& v) {
-  // The plain sum of squares where it is safely inside the normal doubles (the common case).
-  double plain = 0.0;
-  for (Eigen::Index k = 0; k < v.size(); ++k) plain += v(k) * v(k);
-  if (plain >= 0x1p-900 && plain <= 0x1p+900) return std::sqrt(plain);
-  double big = 0.0;
-  for (Eigen::Index k = 0; k < v.size(); ++k) big = std::max(big, std::abs(v(k)));
-  if (!(big > 0.0) || !std::isfinite(big)) return v.hasNaN() ? std::numeric_limits<double>::quiet_NaN() : big;
-  double s = 0.0;
-  for (Eigen::Index k = 0; k < v.size(); ++k) {
-    const double x = v(k) / big;
-    s += x * x;
-  }
-  return big * std::sqrt(s);
-}
-
-/// The Frobenius norm of M: the plain sum of squares where it is safely inside the normal doubles
-/// (the common case, within rounding of Eigen's stableNorm at a fraction of its work), Eigen's
-/// stableNorm where it might overflow or underflow. A NaN entry gives NaN.
 template <class Derived>
 double frobenius_norm(const Eigen::MatrixBase<Derived>& M) {
   double plain = 0.0;
   for (Eigen::Index j = 0; j < M.cols(); ++j)
     for (Eigen::Index i = 0; i < M.rows(); ++i) plain += M(i, j) * M(i, j);
   if (plain >= 0x1p-900 && plain <= 0x1p+900) return std::sqrt(plain);
-  return M.stableNorm();
+  double big = 0.0;
+  for (Eigen::Index j = 0; j < M.cols(); ++j)
+    for (Eigen::Index i = 0; i < M.rows(); ++i) big = std::max(big, std::abs(M(i, j)));
+  if (!(big > 0.0) || !std::isfinite(big)) return M.hasNaN() ? std::numeric_limits<double>::quiet_NaN() : big;
+  double sum = 0.0;
+  for (Eigen::Index j = 0; j < M.cols(); ++j)
+    for (Eigen::Index i = 0; i < M.rows(); ++i) {
+      const double x = M(i, j) / big;
+      sum += x * x;
+    }
+  return big * std::sqrt(sum);
 }
 
 /// sqrt(x^2 + y^2) without overflow or underflow: the plain formula where the sum of squares is

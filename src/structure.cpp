@@ -318,9 +318,9 @@ detail::PairStructure decide(const MatrixXd& A, const MatrixXd& B, int e, const 
     // exactly 0, or on the unit circle, can come out a rounding error inside. Within that floor of
     // the boundary it is not taken as asymptotically stable.
     const double floor = 16.0 * static_cast<double>(n) * detail::eps * detail::hypot(detail::frobenius_norm(A), detail::frobenius_norm(B));
-    const bool clear = (cp.uncontrollable.array().real() < -floor).all();
-    const bool clear_discrete = (cp.uncontrollable.array().abs() < 1.0 - floor).all();
-    stab.holds = (discrete ? clear_discrete : clear) &&
+    const bool clear = discrete ? (cp.uncontrollable.array().abs() < 1.0 - floor).all()
+                                : (cp.uncontrollable.array().real() < -floor).all();
+    stab.holds = clear &&
                  (discrete ? discrete_stability(hidden, tol) : stability(hidden, tol)).verdict == Stability::asymptotically_stable;
     full.reason = "the " + space + " subspace has dimension " + std::to_string(st.order) + " of " + std::to_string(n) +
                   "; the modes not " + verb + " are " + list_modes(full.hidden_modes);
