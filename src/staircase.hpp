@@ -27,8 +27,8 @@ struct Staircase {
   /// the order only (the structure tests, a minimal realisation that removes nothing). The same
   /// products in the same order as forming it along the way, so the same Q bit for bit.
   Eigen::MatrixXd Q() const;
-  /// Each step's rotation U of the trailing rows (r x r, r = the rows not yet in a block), at
-  /// offsets that keep each 16-byte aligned as a MatrixXd's storage.
+  /// Each step's rotation U of the trailing rows (r x r, r = the rows not yet in a block), one
+  /// after the other, column-major.
   std::vector<double> rotations;
   Eigen::Index steps = 0;
 };

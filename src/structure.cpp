@@ -3,9 +3,11 @@
 #include <algorithm>
 #include <cassert>
 #include <cmath>
+#include <limits>
 #include <utility>
 
 #include "jacobi_svd.hpp"
+#include "small_blas.hpp"
 #include "small_vector.hpp"
 #include "numeric.hpp"
 #include "plantkit/balance.hpp"
@@ -24,55 +26,60 @@ using cd = std::complex<double>;
 namespace detail {
 
 Index compress_rows(const Eigen::Ref<const MatrixXd>& M, double threshold, Eigen::Ref<MatrixXd> U) {
-  const Index r = M.rows();
+  const Index r = M.rows(), c = M.cols(), ldm = M.outerStride(), ldu = U.outerStride();
   assert(U.rows() == r && U.cols() == r);
-  U.setZero();
-  Index rank = 0;
+  const double* m = M.data();
+  double* u = U.data();
+  for (Index j = 0; j < r; ++j)
+    for (Index i = 0; i < r; ++i) u[i + j * ldu] = 0.0;
   // The rows with a nonzero entry, in order, then the zero rows, which go to the bottom as they are.
-  SmallVector<Index, 16> rows;
-  rows.reserve(static_cast<std::size_t>(r));
-  const auto nonzero = [&](Index i) { return M.cols() > 0 && (M.row(i).array() != 0.0).any(); };
-  for (Index i = 0; i < r; ++i)
-    if (nonzero(i)) rows.push_back(i);
-  const auto k = static_cast<Index>(rows.size());
-  for (Index i = 0; i < r; ++i)
-    if (!nonzero(i)) rows.push_back(i);
-  for (Index j = k; j < r; ++j) U(rows[static_cast<std::size_t>(j)], j) = 1.0;
-  if (k == 0) return rank;
-  const auto place = [&](const auto& Us) {  // the rotation of the nonzero rows, into their rows of U
-    for (Index i = 0; i < k; ++i) U.row(rows[static_cast<std::size_t>(i)]).head(k) = Us.row(i);
-  };
-  // Small work arrays on the stack, each aligned as a MatrixXd's storage so that Eigen's kernels
-  // (and so the rounding) are those of the MatrixXd they replace.
-  using AlignedVector = Eigen::Map<Eigen::VectorXd, Eigen::Aligned16>;
-  if (k == 1) {  // one row: no rotation at all
-    SmallVector<double, 16> work(static_cast<std::size_t>(M.cols()));
-    AlignedVector row(work.begin(), M.cols());
-    row = M.row(rows[0]).transpose();
-    U(rows[0], 0) = 1.0;
-    rank = row.norm() > threshold ? 1 : 0;
-  } else if (M.cols() == 1) {
-    // One column (every step of a single-input staircase): the Householder reflection that maps
-    // it onto the first axis; its one singular value is its norm.
-    const Index even = aligned_size(k);  // offsets that keep the alignment
-    SmallVector<double, 16 * 16 + 3 * 16> work(static_cast<std::size_t>(3 * even + k * k));
-    AlignedVector column(work.begin(), k), essential(work.begin() + even, k - 1), scratch(work.begin() + 2 * even, k);
-    Eigen::Map<MatrixXd, Eigen::Aligned16> Us(work.begin() + 3 * even, k, k);
-    for (Index i = 0; i < k; ++i) column(i) = M(rows[static_cast<std::size_t>(i)], 0);
-    double tau = 0.0, beta = 0.0;
-    column.makeHouseholder(essential, tau, beta);
-    Us.setIdentity();
-    Us.applyHouseholderOnTheLeft(essential, tau, scratch.data());
-    rank = std::abs(beta) > threshold ? 1 : 0;
-    place(Us);
-  } else {
-    MatrixXd sub(k, M.cols());
-    for (Index i = 0; i < k; ++i) sub.row(i) = M.row(rows[static_cast<std::size_t>(i)]);
-    const LeftSvd svd = left_svd(sub);
-    rank = (svd.s.array() > threshold).count();
-    place(svd.U);
+  SmallVector<Index, 16> rows(static_cast<std::size_t>(r));
+  Index k = 0, z = r;
+  for (Index i = 0; i < r; ++i) {
+    bool nonzero = false;
+    for (Index j = 0; j < c && !nonzero; ++j) nonzero = m[i + j * ldm] != 0.0;
+    if (nonzero) rows[static_cast<std::size_t>(k++)] = i;
+    else rows[static_cast<std::size_t>(--z)] = i;
   }
-  return rank;
+  std::reverse(rows.begin() + k, rows.end());  // the zero rows in their order
+  for (Index j = k; j < r; ++j) u[rows[static_cast<std::size_t>(j)] + j * ldu] = 1.0;
+  if (k == 0) return 0;
+  const auto row = [&](Index i) { return rows[static_cast<std::size_t>(i)]; };
+  if (k == 1) {  // one row: no rotation at all
+    u[row(0)] = 1.0;
+    double sum = 0.0;
+    for (Index j = 0; j < c; ++j) sum += m[row(0) + j * ldm] * m[row(0) + j * ldm];
+    return std::sqrt(sum) > threshold ? 1 : 0;
+  }
+  if (c == 1) {
+    // One column (every step of a single-input staircase): the Householder reflection
+    // H = I - tau v v^T, v = (1, essential), that maps it onto the first axis (Eigen's
+    // makeHouseholder); its one singular value is its norm |beta|.
+    SmallVector<double, 16> v(static_cast<std::size_t>(k));
+    const double c0 = m[row(0)];
+    double tail = 0.0;
+    for (Index i = 1; i < k; ++i) tail += m[row(i)] * m[row(i)];
+    double tau = 0.0, beta = c0;
+    v[0] = 1.0;
+    if (tail <= std::numeric_limits<double>::min()) {
+      for (Index i = 1; i < k; ++i) v[static_cast<std::size_t>(i)] = 0.0;
+    } else {
+      beta = std::sqrt(c0 * c0 + tail);
+      if (c0 >= 0.0) beta = -beta;
+      for (Index i = 1; i < k; ++i) v[static_cast<std::size_t>(i)] = m[row(i)] / (c0 - beta);
+      tau = (beta - c0) / beta;
+    }
+    for (Index j = 0; j < k; ++j)
+      for (Index i = 0; i < k; ++i)
+        u[row(i) + j * ldu] = (i == j ? 1.0 : 0.0) - tau * v[static_cast<std::size_t>(i)] * v[static_cast<std::size_t>(j)];
+    return std::abs(beta) > threshold ? 1 : 0;
+  }
+  MatrixXd sub(k, c);
+  for (Index i = 0; i < k; ++i) sub.row(i) = M.row(row(i));
+  const LeftSvd svd = left_svd(sub);
+  for (Index j = 0; j < k; ++j)
+    for (Index i = 0; i < k; ++i) u[row(i) + j * ldu] = svd.U(i, j);
+  return (svd.s.array() > threshold).count();
 }
 
 Staircase staircase(const MatrixXd& A, const MatrixXd& B, const Tolerances& tol) {
@@ -81,39 +88,35 @@ Staircase staircase(const MatrixXd& A, const MatrixXd& B, const Tolerances& tol)
   Staircase s{A, B, 0, {}, {}, 0};
   s.blocks.reserve(static_cast<std::size_t>(n));
   Index stored = 0;  // every step's U fits: r = n, n - 1, ..., 1 at most
-  for (Index r = 1; r <= n; ++r) stored += aligned_size(r * r);
+  for (Index r = 1; r <= n; ++r) stored += r * r;
   s.rotations.resize(static_cast<std::size_t>(stored));
-  Index at = 0;
-  // Work storage, on the stack for small systems and aligned as a MatrixXd's (so that Eigen's
-  // kernels, and the rounding, are those of the MatrixXd temporaries it replaces): [A B], then
-  // each product before it is copied into place, as an assignment of a product does.
-  // U's storage follows, at an offset that keeps it aligned.
-  const Index u_at = aligned_size(n * (n + m));
-  SmallVector<double, 16 * 17 + 16 * 16> work(static_cast<std::size_t>(u_at + n * n));
-  using Work = Eigen::Map<MatrixXd, Eigen::Aligned16>;
-  Work AB(work.begin(), n, n + m);
-  AB << A, B;
-  const double noise = 16.0 * static_cast<double>(n) * eps * detail::frobenius_norm(AB);
-  const auto assign = [&](auto&& dst, const auto& product) {
-    Work tmp(work.begin(), dst.rows(), dst.cols());
-    tmp.noalias() = product;
-    dst = tmp;
-  };
-  Index k = 0, pk = 0;
+  const double noise = 16.0 * static_cast<double>(n) * eps * detail::hypot(frobenius_norm(A), frobenius_norm(B));
+  // Work storage on the stack for small systems: the step's U, its transpose, and the block a
+  // product overwrites.
+  SmallVector<double, 2 * 16 * 16 + 16 * 24> work(static_cast<std::size_t>(2 * n * n + n * std::max(n, m)));
+  double* const u = work.begin();
+  double* const ut = u + n * n;
+  double* const tmp = ut + n * n;
+  double* const at = s.At.data();
+  double* const bt = s.Bt.data();
+  Index k = 0, pk = 0, at_rotation = 0;
   bool first = true;
   while (k < n) {
-    const Index w = first ? B.cols() : k - pk;
+    const Index w = first ? m : k - pk;
     if (w == 0) break;
-    const double scale = first ? frobenius_norm(s.Bt) : frobenius_norm(s.At.block(k, pk, n - k, n - pk));
-    const double threshold = std::max(tol.rank * scale, noise);
     const Index r = n - k;
-    Work U(work.begin() + u_at, r, r);
+    const double scale = first ? frobenius_norm(s.Bt) : frobenius_norm(s.At.block(k, pk, r, n - pk));
+    const double threshold = std::max(tol.rank * scale, noise);
+    Eigen::Map<MatrixXd> U(u, r, r);
     const Index rank = first ? compress_rows(s.Bt, threshold, U) : compress_rows(s.At.block(k, pk, r, w), threshold, U);
-    assign(s.At.bottomRows(r), U.transpose() * s.At.bottomRows(r));
-    assign(s.At.rightCols(r), s.At.rightCols(r) * U);
-    assign(s.Bt.bottomRows(r), U.transpose() * s.Bt.bottomRows(r));
-    Work{s.rotations.data() + at, r, r} = U;
-    at += aligned_size(r * r);
+    // At's rows k.. <- U^T At's rows (their first pk columns are zero already, and stay so),
+    // At's columns k.. <- At's columns U, Bt's rows k.. <- U^T Bt's rows.
+    blas::transpose(r, r, u, r, ut, r);
+    blas::multiply_left(r, n - pk, ut, at + k + pk * n, n, tmp);
+    blas::multiply_right(n, r, u, at + k * n, n, tmp);
+    blas::multiply_left(r, m, ut, bt + k, n, tmp);
+    std::copy(u, u + r * r, s.rotations.data() + at_rotation);
+    at_rotation += r * r;
     ++s.steps;
     // What the compression left below the significant rows is zero to the tolerance: make it exact.
     if (first) s.Bt.bottomRows(r - rank).setZero();
@@ -131,18 +134,13 @@ Staircase staircase(const MatrixXd& A, const MatrixXd& B, const Tolerances& tol)
 MatrixXd Staircase::Q() const {
   const Index n = At.rows();
   MatrixXd q = MatrixXd::Identity(n, n);
-  // Q.rightCols(r) <- Q.rightCols(r) U for each step, through an aligned temporary as staircase()
-  // assigns its products (the same kernels).
+  // Q's columns k.. <- those columns times each step's U.
   SmallVector<double, 16 * 16> work(static_cast<std::size_t>(n * n));
-  using Work = Eigen::Map<MatrixXd, Eigen::Aligned16>;
-  using Rotation = Eigen::Map<const MatrixXd, Eigen::Aligned16>;
   Index k = 0, at = 0;
   for (Index j = 0; j < steps; ++j) {
     const Index r = n - k;
-    Work tmp(work.begin(), n, r);
-    tmp.noalias() = q.rightCols(r) * Rotation(rotations.data() + at, r, r);
-    q.rightCols(r) = tmp;
-    at += aligned_size(r * r);
+    blas::multiply_right(n, r, rotations.data() + at, q.data() + k * n, n, work.begin());
+    at += r * r;
     if (j < static_cast<Index>(blocks.size())) k += blocks[static_cast<std::size_t>(j)];
   }
   return q;

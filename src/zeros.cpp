@@ -7,6 +7,7 @@
 #include <Eigen/LU>
 
 #include "numeric.hpp"
+#include "small_blas.hpp"
 #include "small_vector.hpp"
 #include "plantkit/balance.hpp"
 #include "plantkit/eigenvalues.hpp"
@@ -41,7 +42,7 @@ Reduced reduce(const MatrixXd& A0, const MatrixXd& B0, const MatrixXd& C0, const
   // temporaries. The order shrinks and the rows never grow, so the first sizes bound every step.
   const Index nn = aligned_size(n * n), nm = aligned_size(n * m), pn = aligned_size(p * n), pm = aligned_size(p * m);
   const Index pp = aligned_size(p * p), cd = aligned_size(p * (n + m));
-  SmallVector<double, 1024> store(static_cast<std::size_t>(2 * (nn + nm + pn + pm) + cd + 5 * pn + pm + 4 * nn + nm + pp));
+  SmallVector<double, 1024> store(static_cast<std::size_t>(2 * (nn + nm + pn + pm) + cd + 5 * pn + pm + 5 * nn + nm + 2 * pp));
   double* next_free = store.begin();
   const auto carve = [&](Index size) {
     double* q = next_free;
@@ -51,9 +52,9 @@ Reduced reduce(const MatrixXd& A0, const MatrixXd& B0, const MatrixXd& C0, const
   double* cur[4] = {carve(nn), carve(nm), carve(pn), carve(pm)};  // A, B, C, D
   double* nxt[4] = {carve(nn), carve(nm), carve(pn), carve(pm)};
   double* const w_cd = carve(cd);  // [C D]
-  double *const w_ud = carve(pp), *const w_cu = carve(pn), *const w_du = carve(pm);  // U^T [C D] with U^T D = [D1; 0]
+  double *const w_ud = carve(pp), *const w_udt = carve(pp), *const w_cu = carve(pn), *const w_du = carve(pm);  // U^T [C D] with U^T D = [D1; 0]
   double *const w_c2 = carve(pn), *const w_c2t = carve(pn), *const w_ctop = carve(pn);  // Cu's two parts, C2^T
-  double *const w_uc = carve(nn), *const w_v = carve(nn);  // C2^T's compression and V
+  double *const w_uc = carve(nn), *const w_v = carve(nn), *const w_vt = carve(nn);  // C2^T's compression, V and V^T
   double *const w_t1 = carve(nn), *const w_at = carve(nn), *const w_bt = carve(nm), *const w_c1 = carve(pn);  // the products
   Work{cur[0], n, n} = A0;
   Work{cur[1], n, m} = B0;
@@ -82,8 +83,9 @@ Reduced reduce(const MatrixXd& A0, const MatrixXd& B0, const MatrixXd& C0, const
     Work Ud{w_ud, p, p};
     const Index sigma = compress_rows(D, threshold, Ud);
     Work Cu{w_cu, p, n}, Du{w_du, p, m};
-    Cu.noalias() = Ud.transpose() * C;
-    Du.noalias() = Ud.transpose() * D;
+    blas::transpose(p, p, w_ud, p, w_udt, p);
+    blas::gemm(p, n, p, w_udt, p, C.data(), p, w_cu, p);
+    blas::gemm(p, m, p, w_udt, p, D.data(), p, w_du, p);
     Du.bottomRows(p - sigma).setZero();
     // Every row has feedthrough, or there are no states: the rows without feedthrough are zero
     // (and Cu has no columns to take a block of).
@@ -108,10 +110,11 @@ Reduced reduce(const MatrixXd& A0, const MatrixXd& B0, const MatrixXd& C0, const
     // At a zero the tau states that C22 sees vanish, and so does their derivative: its rows
     // [A21 B2] are new output rows, whose feedthrough B2 the next step examines.
     Work T1{w_t1, n, n}, At{w_at, n, n}, Bt{w_bt, n, m}, C1{w_c1, sigma, n};
-    T1.noalias() = V.transpose() * A;
-    At.noalias() = T1 * V;
-    Bt.noalias() = V.transpose() * B;
-    C1.noalias() = Ctop * V;
+    blas::transpose(n, n, w_v, n, w_vt, n);
+    blas::gemm(n, n, n, w_vt, n, A.data(), n, w_t1, n);
+    blas::gemm(n, n, n, w_t1, n, w_v, n, w_at, n);
+    blas::gemm(n, m, n, w_vt, n, B.data(), n, w_bt, n);
+    blas::gemm(sigma, n, n, w_ctop, sigma, w_v, n, w_c1, sigma);
     const Index n1 = n - tau, p1 = sigma + tau;
     Work An{nxt[0], n1, n1}, Bn{nxt[1], n1, m}, Cn{nxt[2], p1, n1}, Dn{nxt[3], p1, m};
     if (n1 > 0) Cn << C1.leftCols(n1), At.bottomLeftCorner(tau, n1);  // (no block of an empty matrix)
