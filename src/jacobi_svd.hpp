@@ -21,6 +21,7 @@
 #include <Eigen/Core>
 
 #include "numeric.hpp"
+#include "small_vector.hpp"
 
 namespace plantkit::detail {
 
@@ -32,25 +33,36 @@ inline double conj(double x) { return x; }
 inline std::complex<double> conj(std::complex<double> z) { return std::conj(z); }
 
 // Orthogonalises the columns of X (p x k, entries of modest size: the caller scales by a power of
-// 2) by rotations X <- X G, applying the same G to the columns of V when V is not null.
+// 2) by rotations X <- X G, applying the same G to the columns of V when V is not null. The
+// squared column norms are kept up to date through the rotations, as dgesvj does (a rotation of
+// x_i and x_j by t moves t |x_i^H x_j| from the one to the other), and recomputed when one falls
+// below 1e-4 of what it was, where that update would lose more than a few digits: so a pair costs
+// one inner product, not three.
 template <class MatX, class MatV>
 void orthogonalize_columns(MatX& X, MatV* V) {
   using Scalar = typename MatX::Scalar;
-  const Eigen::Index p = X.rows(), k = X.cols();
+  const Eigen::Index p = X.rows(), k = X.cols(), ldx = X.outerStride();
+  Scalar* const x = X.data();
   const double tol = std::sqrt(static_cast<double>(std::max<Eigen::Index>(p, 1))) * std::numeric_limits<double>::epsilon();
   const double tol2 = tol * tol;
+  const auto squared_norm = [&](Eigen::Index j) {
+    double sum = 0.0;
+    for (Eigen::Index r = 0; r < p; ++r) sum += abs2(x[r + j * ldx]);
+    return sum;
+  };
+  SmallVector<double, 16> norm2(static_cast<std::size_t>(k));
+  for (Eigen::Index j = 0; j < k; ++j) norm2[static_cast<std::size_t>(j)] = squared_norm(j);
   constexpr int max_sweeps = 40;  // quadratic convergence: 5 to 10 sweeps are usual
   for (int sweep = 0; sweep < max_sweeps; ++sweep) {
     bool rotated = false;
     for (Eigen::Index i = 0; i + 1 < k; ++i) {
+      Scalar* const xi = x + i * ldx;
       for (Eigen::Index j = i + 1; j < k; ++j) {
-        double a = 0.0, b = 0.0;
+        Scalar* const xj = x + j * ldx;
+        double& a = norm2[static_cast<std::size_t>(i)];
+        double& b = norm2[static_cast<std::size_t>(j)];
         Scalar g(0);
-        for (Eigen::Index r = 0; r < p; ++r) {
-          a += abs2(X(r, i));
-          b += abs2(X(r, j));
-          g += conj(X(r, i)) * X(r, j);
-        }
+        for (Eigen::Index r = 0; r < p; ++r) g += conj(xi[r]) * xj[r];
         // Orthogonal already (or a zero column) when |g| <= tol |x_i| |x_j|: compared in squares
         // where a b is safely normal (no square root), as the norms themselves elsewhere.
         const double ab = a * b, g2 = abs2(g);
@@ -61,15 +73,18 @@ void orthogonalize_columns(MatX& X, MatV* V) {
         const double zeta = (b - a) / (2.0 * ag);
         const double t = std::copysign(1.0, zeta) / (std::abs(zeta) + std::sqrt(1.0 + zeta * zeta));
         const double c = 1.0 / std::sqrt(1.0 + t * t), s = c * t;
-        const auto rotate = [&](auto& M) {
-          for (Eigen::Index r = 0; r < M.rows(); ++r) {
-            const Scalar xi = M(r, i), xj = M(r, j) * conj(phase);
-            M(r, i) = c * xi - s * xj;
-            M(r, j) = s * xi + c * xj;
+        const auto rotate = [&](Scalar* ci, Scalar* cj, Eigen::Index rows) {
+          for (Eigen::Index r = 0; r < rows; ++r) {
+            const Scalar ui = ci[r], uj = cj[r] * conj(phase);
+            ci[r] = c * ui - s * uj;
+            cj[r] = s * ui + c * uj;
           }
         };
-        rotate(X);
-        if (V) rotate(*V);
+        rotate(xi, xj, p);
+        if (V) rotate(V->data() + i * V->outerStride(), V->data() + j * V->outerStride(), V->rows());
+        const double ai = a - t * ag, bj = b + t * ag;
+        a = ai < 1e-4 * a ? squared_norm(i) : ai;
+        b = bj < 1e-4 * b ? squared_norm(j) : bj;
       }
     }
     if (!rotated) return;
@@ -136,28 +151,33 @@ double largest_singular_value(const Eigen::MatrixBase<Derived>& M) {
   return singular_values(M)(0);
 }
 
-/// A real M (k x p, finite): an orthogonal U (k x k) and the singular values s (k of them, zeros
-/// included when k > p), largest first, with U^T M having orthogonal rows of norms s.
-struct LeftSvd {
-  Eigen::MatrixXd U;
-  Eigen::VectorXd s;
-};
-inline LeftSvd left_svd(const Eigen::MatrixXd& M) {
+/// A real M (k x p, finite): an orthogonal U (k x k) and the number of singular values above
+/// `threshold`, with U^T M having orthogonal rows of decreasing norms (the singular values, zeros
+/// included when k > p). `place(i, j, u)` receives each entry U(i, j). No heap storage when M has
+/// at most 16 rows and 16 columns.
+template <class Derived, class Place>
+Eigen::Index left_svd(const Eigen::MatrixBase<Derived>& M, double threshold, Place&& place) {
   // One-sided Jacobi on the columns of X = M^T: X G has orthogonal columns, so G^T M has
   // orthogonal rows, and U = G.
   const Eigen::Index k = M.rows();
-  Eigen::MatrixXd X = M.transpose();
-  Eigen::MatrixXd G = Eigen::MatrixXd::Identity(k, k);
-  const Eigen::VectorXd norms = jacobi::orthogonal_column_norms(X, &G);
-  std::vector<Eigen::Index> order(static_cast<std::size_t>(k));
-  std::iota(order.begin(), order.end(), Eigen::Index{0});
-  std::stable_sort(order.begin(), order.end(), [&](Eigen::Index x, Eigen::Index y) { return norms(x) > norms(y); });
-  LeftSvd out{Eigen::MatrixXd(k, k), Eigen::VectorXd(k)};
-  for (Eigen::Index j = 0; j < k; ++j) {
-    out.U.col(j) = G.col(order[static_cast<std::size_t>(j)]);
-    out.s(j) = norms(order[static_cast<std::size_t>(j)]);
+  const auto run = [&]<class Values>(Values*, auto X, auto G) {
+    G.setIdentity();
+    const Values norms = jacobi::orthogonal_column_norms<Values>(X, &G);
+    SmallVector<Eigen::Index, 16> order(static_cast<std::size_t>(k));
+    std::iota(order.begin(), order.end(), Eigen::Index{0});
+    std::stable_sort(order.begin(), order.end(), [&](Eigen::Index x, Eigen::Index y) { return norms(x) > norms(y); });
+    Eigen::Index rank = 0;
+    for (Eigen::Index j = 0; j < k; ++j) {
+      const Eigen::Index from = order[static_cast<std::size_t>(j)];
+      for (Eigen::Index i = 0; i < k; ++i) place(i, j, G(i, from));
+      if (norms(from) > threshold) ++rank;
+    }
+    return rank;
+  };
+  if (M.rows() <= 16 && M.cols() <= 16) {
+    return run(static_cast<SmallValues*>(nullptr), jacobi::Work<double>(M.transpose()), jacobi::Work<double>(k, k));
   }
-  return out;
+  return run(static_cast<Eigen::VectorXd*>(nullptr), Eigen::MatrixXd(M.transpose()), Eigen::MatrixXd(k, k));
 }
 
 }  // namespace plantkit::detail

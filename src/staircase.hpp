@@ -32,7 +32,8 @@ struct Staircase {
   std::vector<double> rotations;
   Eigen::Index steps = 0;
 };
-Staircase staircase(const Eigen::MatrixXd& A, const Eigen::MatrixXd& B, const Tolerances& tol);
+/// (A and B by value: they become At and Bt, so that a transpose passed in is formed once.)
+Staircase staircase(Eigen::MatrixXd A, Eigen::MatrixXd B, const Tolerances& tol);
 
 /// The staircase of (A, B) and the eigenvalues of the part it cannot reach: the first half of the
 /// minimal realisation, which depends on the inputs only (every output of one input shares it).

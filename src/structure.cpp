@@ -74,23 +74,22 @@ Index compress_rows(const Eigen::Ref<const MatrixXd>& M, double threshold, Eigen
         u[row(i) + j * ldu] = (i == j ? 1.0 : 0.0) - tau * v[static_cast<std::size_t>(i)] * v[static_cast<std::size_t>(j)];
     return std::abs(beta) > threshold ? 1 : 0;
   }
-  MatrixXd sub(k, c);
+  // The nonzero rows' SVD, its U into their rows of U.
+  SmallVector<double, 16 * 16> store(static_cast<std::size_t>(k * c));
+  Eigen::Map<MatrixXd> sub(store.begin(), k, c);
   for (Index i = 0; i < k; ++i) sub.row(i) = M.row(row(i));
-  const LeftSvd svd = left_svd(sub);
-  for (Index j = 0; j < k; ++j)
-    for (Index i = 0; i < k; ++i) u[row(i) + j * ldu] = svd.U(i, j);
-  return (svd.s.array() > threshold).count();
+  return left_svd(sub, threshold, [&](Index i, Index j, double value) { u[row(i) + j * ldu] = value; });
 }
 
-Staircase staircase(const MatrixXd& A, const MatrixXd& B, const Tolerances& tol) {
+Staircase staircase(MatrixXd A, MatrixXd B, const Tolerances& tol) {
   const Index n = A.rows();
   const Index m = B.cols();
-  Staircase s{A, B, 0, {}, {}, 0};
+  const double noise = 16.0 * static_cast<double>(n) * eps * detail::hypot(frobenius_norm(A), frobenius_norm(B));
+  Staircase s{std::move(A), std::move(B), 0, {}, {}, 0};
   s.blocks.reserve(static_cast<std::size_t>(n));
   Index stored = 0;  // every step's U fits: r = n, n - 1, ..., 1 at most
   for (Index r = 1; r <= n; ++r) stored += r * r;
   s.rotations.resize(static_cast<std::size_t>(stored));
-  const double noise = 16.0 * static_cast<double>(n) * eps * detail::hypot(frobenius_norm(A), frobenius_norm(B));
   // Work storage on the stack for small systems: the step's U, its transpose, and the block a
   // product overwrites.
   SmallVector<double, 2 * 16 * 16 + 16 * 24> work(static_cast<std::size_t>(2 * n * n + n * std::max(n, m)));

@@ -195,24 +195,26 @@ TEST_CASE("structure: left_svd gives an orthogonal U with U^T M of orthogonal ro
     const auto rows = static_cast<Eigen::Index>(1 + trial % 7), cols = static_cast<Eigen::Index>(1 + (trial / 7) % 6);
     MatrixXd M = MatrixXd::Random(rows, cols);
     if (trial % 2 == 1 && rows > 2) M.row(1) = M.row(0) - 0.5 * M.row(2);  // rank deficient
-    const detail::LeftSvd s = detail::left_svd(M);
     INFO("M =\n" << M);
-    REQUIRE(s.U.rows() == rows);
-    REQUIRE(s.s.size() == rows);
-    CHECK((s.U.transpose() * s.U - MatrixXd::Identity(rows, rows)).norm() <= 1e-14 * static_cast<double>(rows));
-    const MatrixXd W = s.U.transpose() * M;
+    MatrixXd U = MatrixXd::Constant(rows, rows, std::nan(""));
+    const double threshold = 1e-8 * M.norm();
+    const Eigen::Index rank = detail::left_svd(M, threshold, [&](Eigen::Index i, Eigen::Index j, double u) { U(i, j) = u; });
+    REQUIRE(U.allFinite());  // every entry placed
+    CHECK((U.transpose() * U - MatrixXd::Identity(rows, rows)).norm() <= 1e-14 * static_cast<double>(rows));
+    const MatrixXd W = U.transpose() * M;
     const MatrixXd gram = W * W.transpose();
-    const double top = s.s(0);
+    const Eigen::VectorXd s = W.rowwise().norm();
+    const double top = s(0);
     for (Eigen::Index i = 0; i < rows; ++i) {
-      CHECK(std::abs(W.row(i).norm() - s.s(i)) <= 1e-14 * static_cast<double>(rows + cols) * top);
       for (Eigen::Index j = 0; j < i; ++j) CHECK(std::abs(gram(i, j)) <= 1e-14 * static_cast<double>(rows + cols) * top * top);
-      if (i > 0) CHECK(s.s(i) <= s.s(i - 1));
+      if (i > 0) CHECK(s(i) <= s(i - 1) + 1e-14 * static_cast<double>(rows + cols) * top);  // (to rounding)
     }
-    // The singular values are Eigen's (and zeros beyond min(rows, cols)).
+    // The singular values are Eigen's (and zeros beyond min(rows, cols)); the rank counts those above the threshold.
     const Eigen::VectorXd ref = Eigen::JacobiSVD<MatrixXd>(M).singularValues();
     for (Eigen::Index i = 0; i < rows; ++i) {
-      CHECK(std::abs(s.s(i) - (i < ref.size() ? ref(i) : 0.0)) <= 1e-14 * static_cast<double>(rows + cols) * top);
+      CHECK(std::abs(s(i) - (i < ref.size() ? ref(i) : 0.0)) <= 1e-14 * static_cast<double>(rows + cols) * top);
     }
+    CHECK(rank == (ref.array() > threshold).count());
   }
 }
 
