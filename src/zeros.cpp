@@ -144,6 +144,10 @@ Reduced reduce_both(const MatrixXd& A, const MatrixXd& B, const MatrixXd& C, con
 Eigen::VectorXcd reduced_zeros(const Reduced& r) {
   if (r.A.rows() == 0) return {};
   if (r.D.size() == 0) return eigenvalues(r.A);
+  if (r.D.size() == 1 && r.D(0, 0) != 0.0) {  // one input and one output (every channel of a transfer function): D^-1 C is C / d
+    const MatrixXd Z = r.A - r.B * (r.C / r.D(0, 0));
+    return eigenvalues(Z);
+  }
   const MatrixXd Z = r.A - r.B * Eigen::FullPivLU<MatrixXd>(r.D).solve(r.C);
   return eigenvalues(Z);
 }
