@@ -36,10 +36,10 @@ Reduced reduce(const MatrixXd& A0, const MatrixXd& B0, const MatrixXd& C0, const
                double noise) {
   const Index m = B0.cols();
   Index n = A0.rows(), p = C0.rows();
-  // Storage for the whole pass, on the stack for small systems and aligned as a MatrixXd's (so
-  // that Eigen's kernels, and the rounding, are those of the MatrixXd temporaries it replaces): the
-  // current system, the next one (each step writes it from the current), and the step's
-  // temporaries. The order shrinks and the rows never grow, so the first sizes bound every step.
+  // Storage for the whole pass, on the stack for small systems: the current system, the next one
+  // (each step writes it from the current), and the step's temporaries (the products are
+  // src/small_blas.hpp's loops). The order shrinks and the rows never grow, so the first sizes
+  // bound every step.
   const Index nn = aligned_size(n * n), nm = aligned_size(n * m), pn = aligned_size(p * n), pm = aligned_size(p * m);
   const Index pp = aligned_size(p * p), cd = aligned_size(p * (n + m));
   SmallVector<double, 1024> store(static_cast<std::size_t>(2 * (nn + nm + pn + pm) + cd + 5 * pn + pm + 5 * nn + nm + 2 * pp));
@@ -109,7 +109,7 @@ Reduced reduce(const MatrixXd& A0, const MatrixXd& B0, const MatrixXd& C0, const
     if (p - sigma == 1 && tau == 1) gain *= (C2 * V.col(n - 1))(0, 0);
     // At a zero the tau states that C22 sees vanish, and so does their derivative: its rows
     // [A21 B2] are new output rows, whose feedthrough B2 the next step examines.
-    Work T1{w_t1, n, n}, At{w_at, n, n}, Bt{w_bt, n, m}, C1{w_c1, sigma, n};
+    Work At{w_at, n, n}, Bt{w_bt, n, m}, C1{w_c1, sigma, n};
     blas::transpose(n, n, w_v, n, w_vt, n);
     blas::gemm(n, n, n, w_vt, n, A.data(), n, w_t1, n);
     blas::gemm(n, n, n, w_t1, n, w_v, n, w_at, n);
