@@ -3,8 +3,9 @@
 #include <algorithm>
 #include <cassert>
 #include <cmath>
-#include <limits>
 #include <utility>
+
+#include <Eigen/Householder>
 
 #include "jacobi_svd.hpp"
 #include "small_blas.hpp"
@@ -30,8 +31,7 @@ Index compress_rows(const Eigen::Ref<const MatrixXd>& M, double threshold, Eigen
   assert(U.rows() == r && U.cols() == r);
   const double* m = M.data();
   double* u = U.data();
-  for (Index j = 0; j < r; ++j)
-    for (Index i = 0; i < r; ++i) u[i + j * ldu] = 0.0;
+  U.setZero();
   // The rows with a nonzero entry, in order, then the zero rows, which go to the bottom as they are.
   SmallVector<Index, 16> rows(static_cast<std::size_t>(r));
   Index k = 0, z = r;
@@ -47,31 +47,21 @@ Index compress_rows(const Eigen::Ref<const MatrixXd>& M, double threshold, Eigen
   const auto row = [&](Index i) { return rows[static_cast<std::size_t>(i)]; };
   if (k == 1) {  // one row: no rotation at all
     u[row(0)] = 1.0;
-    double sum = 0.0;
-    for (Index j = 0; j < c; ++j) sum += m[row(0) + j * ldm] * m[row(0) + j * ldm];
-    return std::sqrt(sum) > threshold ? 1 : 0;
+    return M.row(row(0)).norm() > threshold ? 1 : 0;
   }
   if (c == 1) {
-    // One column (every step of a single-input staircase): the Householder reflection
-    // H = I - tau v v^T, v = (1, essential), that maps it onto the first axis (Eigen's
-    // makeHouseholder); its one singular value is its norm |beta|.
-    SmallVector<double, 16> v(static_cast<std::size_t>(k));
-    const double c0 = m[row(0)];
-    double tail = 0.0;
-    for (Index i = 1; i < k; ++i) tail += m[row(i)] * m[row(i)];
-    double tau = 0.0, beta = c0;
-    v[0] = 1.0;
-    if (tail <= std::numeric_limits<double>::min()) {
-      for (Index i = 1; i < k; ++i) v[static_cast<std::size_t>(i)] = 0.0;
-    } else {
-      beta = std::sqrt(c0 * c0 + tail);
-      if (c0 >= 0.0) beta = -beta;
-      for (Index i = 1; i < k; ++i) v[static_cast<std::size_t>(i)] = m[row(i)] / (c0 - beta);
-      tau = (beta - c0) / beta;
-    }
+    // One column (every step of a single-input staircase): Eigen's Householder reflection
+    // H = I - tau v v^T, v = (1, essential), that maps it onto the first axis, formed entry by
+    // entry; its one singular value is its norm |beta|.
+    SmallVector<double, 2 * 16> work(static_cast<std::size_t>(2 * k));
+    Eigen::Map<Eigen::VectorXd> column(work.begin(), k), v(work.begin() + k, k);
+    for (Index i = 0; i < k; ++i) column(i) = m[row(i)];
+    auto essential = v.tail(k - 1);
+    double tau = 0.0, beta = 0.0;
+    column.makeHouseholder(essential, tau, beta);
+    v(0) = 1.0;
     for (Index j = 0; j < k; ++j)
-      for (Index i = 0; i < k; ++i)
-        u[row(i) + j * ldu] = (i == j ? 1.0 : 0.0) - tau * v[static_cast<std::size_t>(i)] * v[static_cast<std::size_t>(j)];
+      for (Index i = 0; i < k; ++i) u[row(i) + j * ldu] = (i == j ? 1.0 : 0.0) - tau * v(i) * v(j);
     return std::abs(beta) > threshold ? 1 : 0;
   }
   // The nonzero rows' SVD, its U into their rows of U.
