@@ -6,6 +6,7 @@
 #include <optional>
 
 #include "analysis_parts.hpp"
+#include "bidiagonal_svd.hpp"
 #include "jacobi_svd.hpp"
 #include "numeric.hpp"
 #include "plantkit/format.hpp"
@@ -28,7 +29,7 @@ int geometric_multiplicity(const BalancedMatrix& bal, const EigenvalueCluster& c
   if (lambda.imag() == 0.0) {
     Eigen::MatrixXd shifted = bal.matrix;
     shifted.diagonal().array() -= lambda.real();
-    return std::clamp(detail::with_singular_values(shifted, zero), 1, c.multiplicity);
+    return std::clamp(detail::with_singular_values_absolute(shifted, zero), 1, c.multiplicity);
   }
   const Eigen::MatrixXcd shifted = bal.matrix.cast<cd>() - lambda * Eigen::MatrixXcd::Identity(n, n);
   return std::clamp(detail::with_singular_values(shifted, zero), 1, c.multiplicity);

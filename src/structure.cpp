@@ -7,6 +7,7 @@
 
 #include <Eigen/Householder>
 
+#include "bidiagonal_svd.hpp"
 #include "jacobi_svd.hpp"
 #include "small_blas.hpp"
 #include "small_vector.hpp"
@@ -240,7 +241,7 @@ std::vector<PbhPoint> pbh_points(const MatrixXd& A, const MatrixXd& B, const Spe
     if (c.value.imag() == 0.0) {
       R.leftCols(n) = A;
       R.leftCols(n).diagonal().array() -= c.value.real();
-      detail::with_singular_values(R, [&](const auto& sv) { add(c, sv); });
+      detail::with_singular_values_absolute(R, [&](const auto& sv) { add(c, sv); });
     } else {
       if (M.size() == 0) {
         M.resize(n, n + m);

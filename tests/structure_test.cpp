@@ -144,9 +144,12 @@ TEST_CASE("structure: matrices that do not fit together are refused with their s
 }
 
 // The singular values behind the PBH and Kalman tests and the staircase's compressions
-// (src/jacobi_svd.hpp, internal): one-sided Jacobi, against Eigen's two-sided JacobiSVD.
+// (src/jacobi_svd.hpp, internal): one-sided Jacobi, against Eigen's two-sided JacobiSVD; and the
+// bidiagonal QR of the PBH pencils (src/bidiagonal_svd.hpp), to absolute accuracy.
+#include <Eigen/Eigenvalues>
 #include <Eigen/SVD>
 
+#include "../src/bidiagonal_svd.hpp"
 #include "../src/jacobi_svd.hpp"
 
 namespace {
@@ -187,6 +190,81 @@ TEST_CASE("structure: one-sided Jacobi singular values agree with Eigen's SVD, r
   CHECK(r1(0) == Approx(15.0).epsilon(1e-15));
   CHECK(std::abs(r1(1)) <= 1e-14);
   CHECK(std::isnan(detail::singular_values(MatrixXd::Constant(2, 2, std::nan("")))(0)));
+}
+
+namespace {
+
+Eigen::VectorXd absolute_values(const MatrixXd& M) {
+  Eigen::VectorXd out;
+  detail::with_singular_values_absolute(M, [&](const auto& sv) { out = sv; });
+  return out;
+}
+
+// Within a small multiple of eps |M|_F of Eigen's values (absolute accuracy), largest first.
+void check_absolute(const MatrixXd& M) {
+  const Eigen::VectorXd ours = absolute_values(M);
+  const Eigen::VectorXd ref = Eigen::JacobiSVD<MatrixXd>(M).singularValues();
+  INFO("M =\n" << M << "\nours " << ours.transpose() << "\nEigen " << ref.transpose());
+  REQUIRE(ours.size() == ref.size());
+  for (Eigen::Index i = 0; i < ref.size(); ++i) {
+    CHECK(std::abs(ours(i) - ref(i)) <= 1e-15 * static_cast<double>(M.rows() + M.cols()) * M.stableNorm());
+    if (i > 0) CHECK(ours(i) <= ours(i - 1));
+  }
+}
+
+}  // namespace
+
+TEST_CASE("structure: bidiagonal QR singular values are within eps |M| of Eigen's, whatever the shape or structure", "[structure][svd]") {
+  std::mt19937 g(5);
+  std::uniform_int_distribution<int> entry(-2, 2), size(1, 9);
+  for (int trial = 0; trial < 600; ++trial) {
+    const Eigen::Index rows = size(g), cols = size(g);
+    MatrixXd M = MatrixXd::Random(rows, cols);
+    switch (trial % 5) {
+      case 1:  // small integers: exact zeros, repeated values, exact rank deficiency
+        for (Eigen::Index i = 0; i < M.size(); ++i) M.data()[i] = entry(g);
+        break;
+      case 2:  // rank deficient
+        if (rows > 1) M.row(rows - 1) = 2.0 * M.row(0);
+        break;
+      case 3:  // a shifted Jordan block and a zero column: zeros on the bidiagonal's diagonal
+        M.setZero();
+        for (Eigen::Index i = 0; i + 1 < std::min(rows, cols); ++i) M(i, i + 1) = 1.0;
+        if (cols > 2) M.col(cols / 2).setZero();
+        break;
+      case 4:  // graded: columns over 12 orders of magnitude
+        for (Eigen::Index j = 0; j < cols; ++j) M.col(j) *= std::pow(10.0, -12.0 * static_cast<double>(j) / static_cast<double>(cols));
+        break;
+      default: break;
+    }
+    check_absolute(M);
+  }
+  // A - lambda I at the cart pendulum's eigenvalues, as the PBH test forms it.
+  const StateSpace cart = cart_upright();
+  const Eigen::VectorXcd lambdas = Eigen::EigenSolver<MatrixXd>(cart.A()).eigenvalues();
+  for (const auto& lambda : lambdas) {
+    MatrixXd R(4, 5);
+    R << cart.A() - lambda.real() * MatrixXd::Identity(4, 4), cart.B();
+    check_absolute(R);
+    check_absolute(MatrixXd(R.transpose()));
+  }
+  // Exact structure: zero, rank one, a nilpotent Jordan block (one exact zero value), and scaled
+  // far from 1 (the power-of-2 scaling is exact).
+  CHECK(absolute_values(MatrixXd::Zero(3, 4)).isZero(0.0));
+  const Eigen::VectorXd r1 = absolute_values(MatrixXd(Eigen::Vector3d(1, 2, 2) * Eigen::RowVector2d(3, 4)));
+  CHECK(r1(0) == Approx(15.0).epsilon(1e-15));
+  CHECK(std::abs(r1(1)) <= 1e-14);
+  MatrixXd J = MatrixXd::Zero(4, 4);
+  J(0, 1) = J(1, 2) = J(2, 3) = 1.0;
+  const Eigen::VectorXd j = absolute_values(J);
+  CHECK(j.head(3).isOnes(1e-15));
+  CHECK(j(3) == 0.0);
+  check_absolute(MatrixXd(1e200 * MatrixXd::Random(5, 7)));
+  check_absolute(MatrixXd(1e-200 * MatrixXd::Random(7, 5)));
+  // Larger than the stack path: Jacobi's values.
+  check_absolute(MatrixXd::Random(20, 17));
+  CHECK(std::isnan(absolute_values(MatrixXd::Constant(2, 3, std::nan("")))(0)));
+  CHECK(std::isnan(absolute_values(MatrixXd::Constant(2, 3, HUGE_VAL))(1)));
 }
 
 TEST_CASE("structure: left_svd gives an orthogonal U with U^T M of orthogonal rows, their norms the singular values", "[structure][svd]") {
