@@ -1,19 +1,23 @@
 #pragma once
-// Singular values of a small real matrix to absolute accuracy: Householder reduction to upper
-// bidiagonal form, then the implicit-shift QR of Golub and Kahan on the bidiagonal, values only
-// (Golub and Van Loan, "Matrix Computations", 4th ed., algorithms 5.4.2 and 8.6.2). Internal to
-// src/.
+// Singular values of a small real or complex matrix to absolute accuracy: Householder reduction to
+// a real upper bidiagonal form, then the implicit-shift QR of Golub and Kahan on the bidiagonal,
+// values only (Golub and Van Loan, "Matrix Computations", 4th ed., algorithms 5.4.2 and 8.6.2;
+// LAPACK's zgebd2 for the complex reflections). Internal to src/.
 //
 // Every value comes out within a small multiple of eps |M|_F of the exact one (the method is
-// backward stable), not to the high relative accuracy of jacobi_svd.hpp's one-sided Jacobi, and it
-// takes about a third of Jacobi's work on the few-row matrices of the analysis. It is for the
-// matrices that are known only to that absolute accuracy: A - lambda I at a computed eigenvalue
-// lambda, whose own error is of order eps |A|, as in the PBH pencils and the geometric
+// backward stable), not to the high relative accuracy of jacobi_svd.hpp's one-sided Jacobi. It is
+// for the matrices that are known only to that absolute accuracy: A - lambda I at a computed
+// eigenvalue lambda, whose own error is of order eps |A|, as in the PBH pencils and the geometric
 // multiplicities, where what is decided is whether a value is below a threshold relative to |M|.
+// There it takes less work than Jacobi: for a 4 x 5 pencil about 3.4k instructions against 4.0k
+// real, and against about 25k complex, where Jacobi's rotations are complex and it needs more
+// sweeps.
 
 #include <algorithm>
 #include <cmath>
+#include <complex>
 #include <limits>
+#include <type_traits>
 
 #include <Eigen/Core>
 
@@ -24,53 +28,76 @@ namespace plantkit::detail {
 
 namespace golub_kahan {
 
-// The Householder reflection H = I - tau v v^T (v(0) = 1) with H x = beta e_1, for x = (x[0],
-// x[stride], ..., x[(len - 1) stride]): x[0] becomes beta and the rest of x becomes v's tail.
-// Returns tau (0 when x's tail is zero: then H = I and beta = x[0]).
-inline double reflect(double* x, Eigen::Index len, Eigen::Index stride) {
+// The Householder reflection H = I - tau v v^H (v(0) = 1, beta real) with H^H x = beta e_1, for
+// x = (x[0], x[stride], ..., x[(len - 1) stride]), as LAPACK's dlarfg and zlarfg: x[0] becomes
+// beta and the rest of x becomes v's tail. Returns tau (0 when H = I: x's tail is zero and x[0]
+// real).
+template <class Scalar>
+[[gnu::always_inline]] inline Scalar reflect(Scalar* x, Eigen::Index len, Eigen::Index stride) {
   double tail = 0.0;
-  for (Eigen::Index i = 1; i < len; ++i) tail += x[i * stride] * x[i * stride];
-  const double alpha = x[0];
-  if (tail == 0.0) return 0.0;
-  const double beta = -std::copysign(std::sqrt(alpha * alpha + tail), alpha);
-  const double inv = 1.0 / (alpha - beta);
-  for (Eigen::Index i = 1; i < len; ++i) x[i * stride] *= inv;
-  x[0] = beta;
-  return (beta - alpha) / beta;
+  for (Eigen::Index i = 1; i < len; ++i) tail += jacobi::abs2(x[i * stride]);
+  if constexpr (std::is_same_v<Scalar, double>) {
+    const double alpha = x[0];
+    if (tail == 0.0) return 0.0;
+    const double beta = -std::copysign(std::sqrt(alpha * alpha + tail), alpha);
+    x[0] = beta;
+    const double inv = 1.0 / (alpha - beta);
+    for (Eigen::Index i = 1; i < len; ++i) x[i * stride] *= inv;
+    return (beta - alpha) / beta;
+  } else {
+    const double ar = std::real(x[0]), ai = std::imag(x[0]);
+    if (tail == 0.0 && ai == 0.0) return Scalar(0);
+    const double beta = -std::copysign(std::sqrt(ar * ar + ai * ai + tail), ar);
+    x[0] = beta;
+    // 1 / z for z = alpha - beta, as (1 - i t) / (zr (1 + t^2)) with t = ai / zr: |zr| = |ar| +
+    // |beta| >= |ai|, so |t| <= 1 and nothing overflows or underflows (and no library call).
+    const double zr = ar - beta, t = ai / zr, q = 1.0 / (zr * (1.0 + t * t));
+    const Scalar inv(q, -t * q);
+    for (Eigen::Index i = 1; i < len; ++i) x[i * stride] *= inv;
+    return Scalar((beta - ar) / beta, -ai / beta);
+  }
 }
 
-// Reduces X (p x k, column-major with leading dimension ld, p >= k, entries of modest size) to
-// upper bidiagonal form by reflections from both sides: d (k) the diagonal, e (k - 1) the
-// superdiagonal. X is overwritten.
-inline void bidiagonalize(double* X, Eigen::Index p, Eigen::Index k, Eigen::Index ld, double* d, double* e) {
+// Reduces X (p x k, column-major with leading dimension ld, p >= k, entries of modest size, real
+// or complex) to a real upper bidiagonal form by unitary reflections from both sides, as LAPACK's
+// dgebd2 and zgebd2: d (k) the diagonal, e (k - 1) the superdiagonal. X is overwritten.
+template <class Scalar>
+void bidiagonalize(Scalar* X, Eigen::Index p, Eigen::Index k, Eigen::Index ld, double* d, double* e) {
+  using jacobi::conj;
   for (Eigen::Index j = 0; j < k; ++j) {
-    double* const xj = X + j + j * ld;  // X(j, j)
+    // From the left: X(j:, j) to beta e_1, and X(j:, j+1:) <- H^H X(j:, j+1:).
+    Scalar* const xj = X + j + j * ld;
     const Eigen::Index rows = p - j;
-    double tau = reflect(xj, rows, 1);
-    d[j] = xj[0];
-    if (tau != 0.0) {
+    Scalar tau = reflect(xj, rows, 1);
+    d[j] = std::real(xj[0]);
+    if (tau != Scalar(0)) {
       for (Eigen::Index c = j + 1; c < k; ++c) {
-        double* const xc = X + j + c * ld;
-        double w = xc[0];
-        for (Eigen::Index i = 1; i < rows; ++i) w += xj[i] * xc[i];
-        w *= tau;
+        Scalar* const xc = X + j + c * ld;
+        Scalar w = xc[0];
+        for (Eigen::Index i = 1; i < rows; ++i) w += conj(xj[i]) * xc[i];
+        w *= conj(tau);
         xc[0] -= w;
         for (Eigen::Index i = 1; i < rows; ++i) xc[i] -= w * xj[i];
       }
     }
     if (j + 1 >= k) break;
-    double* const row = X + j + (j + 1) * ld;  // X(j, j + 1), along the row with stride ld
+    // From the right: the row X(j, j+1:) (stride ld) to beta e_1^T, by the H with H^H taking its
+    // conjugate to beta e_1; X(j+1:, j+1:) <- X(j+1:, j+1:) H.
+    Scalar* const row = X + j + (j + 1) * ld;
     const Eigen::Index cols = k - j - 1;
+    if constexpr (!std::is_same_v<Scalar, double>) {
+      for (Eigen::Index c = 0; c < cols; ++c) row[c * ld] = conj(row[c * ld]);
+    }
     tau = reflect(row, cols, ld);
-    e[j] = row[0];
-    if (tau == 0.0) continue;
+    e[j] = std::real(row[0]);
+    if (tau == Scalar(0)) continue;
     for (Eigen::Index r = j + 1; r < p; ++r) {
-      double* const xr = X + r + (j + 1) * ld;
-      double w = xr[0];
+      Scalar* const xr = X + r + (j + 1) * ld;
+      Scalar w = xr[0];
       for (Eigen::Index c = 1; c < cols; ++c) w += row[c * ld] * xr[c * ld];
       w *= tau;
       xr[0] -= w;
-      for (Eigen::Index c = 1; c < cols; ++c) xr[c * ld] -= w * row[c * ld];
+      for (Eigen::Index c = 1; c < cols; ++c) xr[c * ld] -= w * conj(row[c * ld]);
     }
   }
 }
@@ -168,24 +195,27 @@ inline bool bidiagonal_values(double* d, double* e, Eigen::Index k) {
 
 }  // namespace golub_kahan
 
-/// f(the min(rows, cols) singular values of a real M, largest first), each value within a small
-/// multiple of eps |M|_F of the exact one (see above); NaN if M is not finite. On the stack when M
-/// has at most 16 rows and 16 columns; larger matrices go to with_singular_values (jacobi_svd.hpp).
+/// f(the min(rows, cols) singular values of M (real or complex), largest first), each value within
+/// a small multiple of eps |M|_F of the exact one (see above); NaN if M is not finite. On the stack
+/// when M has at most 16 rows and 16 columns; larger matrices go to with_singular_values
+/// (jacobi_svd.hpp).
 template <class Derived, class F>
 decltype(auto) with_singular_values_absolute(const Eigen::MatrixBase<Derived>& M, F&& f) {
+  using Scalar = typename Derived::Scalar;
   const Eigen::Index k = std::min(M.rows(), M.cols()), p = std::max(M.rows(), M.cols());
   if (p > 16) return with_singular_values(M, f);
-  // X = M or M^T (p x k, at least as many rows as columns), in one pass that also finds the
-  // largest |entry| (NaN if there is a NaN), then scaled so that it is in [1, 2) (exact): no sum
-  // of squares overflows or underflows.
-  double X[16 * 16];
+  // X = M or M^T (p x k, at least as many rows as columns: the same singular values), in one pass
+  // that also finds the largest |entry| (NaN if there is a NaN), then scaled so that it is in
+  // [1, 2) (exact): no sum of squares overflows or underflows.
+  Scalar X[16 * 16];
   const bool wide = M.rows() < M.cols();
   double top = 0.0;
   for (Eigen::Index j = 0; j < M.cols(); ++j)
     for (Eigen::Index i = 0; i < M.rows(); ++i) {
-      const double x = M(i, j);
+      const Scalar x = M(i, j);
       X[wide ? j + i * p : i + j * p] = x;
-      const double a = std::abs(x);
+      double a = std::abs(std::real(x));
+      if constexpr (!std::is_same_v<Scalar, double>) a = std::max(a, std::abs(std::imag(x)));
       if (!(a <= top)) top = a;
     }
   if (!std::isfinite(top)) return f(SmallValues::Constant(k, std::numeric_limits<double>::quiet_NaN()));

@@ -24,15 +24,16 @@ int geometric_multiplicity(const BalancedMatrix& bal, const EigenvalueCluster& c
                            tol.eigenvalue_margin * static_cast<double>(n) *
                                std::numeric_limits<double>::epsilon() * bal.matrix.norm();
   const auto zero = [&](const auto& sv) { return static_cast<int>((sv.array() <= threshold).count()); };
-  // At a real eigenvalue (s = 0, z = 1) the shifted matrix is real, and the real SVD gives the
-  // complex one's values exactly (every imaginary part it would carry is zero): a quarter of the work.
+  // The singular values to absolute accuracy (bidiagonal_svd.hpp), all that a threshold of order
+  // eps |A| asks. At a real eigenvalue (s = 0, z = 1) the shifted matrix is real, and the real SVD
+  // gives the complex one's values (every imaginary part it would carry is zero) for less work.
   if (lambda.imag() == 0.0) {
     Eigen::MatrixXd shifted = bal.matrix;
     shifted.diagonal().array() -= lambda.real();
     return std::clamp(detail::with_singular_values_absolute(shifted, zero), 1, c.multiplicity);
   }
   const Eigen::MatrixXcd shifted = bal.matrix.cast<cd>() - lambda * Eigen::MatrixXcd::Identity(n, n);
-  return std::clamp(detail::with_singular_values(shifted, zero), 1, c.multiplicity);
+  return std::clamp(detail::with_singular_values_absolute(shifted, zero), 1, c.multiplicity);
 }
 
 }  // namespace

@@ -230,7 +230,8 @@ std::vector<PbhPoint> pbh_points(const MatrixXd& A, const MatrixXd& B, const Spe
   AB << A, B;
   const double scale = detail::frobenius_norm(AB);
   if (scale == 0.0) return out;
-  // At a real eigenvalue the pencil is real: a real SVD, a quarter of the work.
+  // At a real eigenvalue the pencil is real: a real SVD, a third of the work. The singular values
+  // are computed to absolute accuracy (bidiagonal_svd.hpp): the pencil is known to no better.
   Work R(work.begin() + detail::aligned_size(size), n, n + m);
   R.rightCols(m) = B;
   Eigen::MatrixXcd M;
@@ -243,13 +244,20 @@ std::vector<PbhPoint> pbh_points(const MatrixXd& A, const MatrixXd& B, const Spe
       R.leftCols(n).diagonal().array() -= c.value.real();
       detail::with_singular_values_absolute(R, [&](const auto& sv) { add(c, sv); });
     } else {
+      // [A - conj(lambda) I, B] is the conjugate of [A - lambda I, B] (A, B real): the same
+      // singular values, so a conjugate pair takes one SVD.
+      const auto twin = std::find_if(out.begin(), out.end(), [&](const PbhPoint& q) { return q.cluster.value == std::conj(c.value); });
+      if (twin != out.end()) {
+        out.push_back({c, twin->smallest, twin->rank});
+        continue;
+      }
       if (M.size() == 0) {
         M.resize(n, n + m);
         M.rightCols(m) = B.cast<cd>();
       }
       M.leftCols(n) = A.cast<cd>();
       M.leftCols(n).diagonal().array() -= c.value;
-      detail::with_singular_values(M, [&](const auto& sv) { add(c, sv); });
+      detail::with_singular_values_absolute(M, [&](const auto& sv) { add(c, sv); });
     }
   }
   return out;

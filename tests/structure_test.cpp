@@ -194,16 +194,18 @@ TEST_CASE("structure: one-sided Jacobi singular values agree with Eigen's SVD, r
 
 namespace {
 
-Eigen::VectorXd absolute_values(const MatrixXd& M) {
+template <class Mat>
+Eigen::VectorXd absolute_values(const Mat& M) {
   Eigen::VectorXd out;
   detail::with_singular_values_absolute(M, [&](const auto& sv) { out = sv; });
   return out;
 }
 
 // Within a small multiple of eps |M|_F of Eigen's values (absolute accuracy), largest first.
-void check_absolute(const MatrixXd& M) {
+template <class Mat>
+void check_absolute(const Mat& M) {
   const Eigen::VectorXd ours = absolute_values(M);
-  const Eigen::VectorXd ref = Eigen::JacobiSVD<MatrixXd>(M).singularValues();
+  const Eigen::VectorXd ref = Eigen::JacobiSVD<Mat>(M).singularValues();
   INFO("M =\n" << M << "\nours " << ours.transpose() << "\nEigen " << ref.transpose());
   REQUIRE(ours.size() == ref.size());
   for (Eigen::Index i = 0; i < ref.size(); ++i) {
@@ -238,8 +240,13 @@ TEST_CASE("structure: bidiagonal QR singular values are within eps |M| of Eigen'
       default: break;
     }
     check_absolute(M);
+    // Complex, and a real matrix times a phase (its complex reflections must still give its values).
+    const std::complex<double> phase(0.6, 0.8);
+    check_absolute(Eigen::MatrixXcd(M.cast<std::complex<double>>() + std::complex<double>(0, 1) * MatrixXd::Random(rows, cols)));
+    check_absolute(Eigen::MatrixXcd(phase * M.cast<std::complex<double>>()));
   }
-  // A - lambda I at the cart pendulum's eigenvalues, as the PBH test forms it.
+  // A - lambda I at the cart pendulum's eigenvalues, as the PBH test forms it, and at a complex
+  // eigenvalue of two masses on springs.
   const StateSpace cart = cart_upright();
   const Eigen::VectorXcd lambdas = Eigen::EigenSolver<MatrixXd>(cart.A()).eigenvalues();
   for (const auto& lambda : lambdas) {
@@ -247,6 +254,15 @@ TEST_CASE("structure: bidiagonal QR singular values are within eps |M| of Eigen'
     R << cart.A() - lambda.real() * MatrixXd::Identity(4, 4), cart.B();
     check_absolute(R);
     check_absolute(MatrixXd(R.transpose()));
+  }
+  MatrixXd S(4, 4);
+  S << 0, 1, 0, 0, -3, -0.2, 3, 0.2, 0, 0, 0, 1, 6, 0.4, -12, -0.8;
+  const Eigen::VectorXcd modes = Eigen::EigenSolver<MatrixXd>(S).eigenvalues();
+  for (const auto& lambda : modes) {
+    Eigen::MatrixXcd P(4, 5);
+    P << S.cast<std::complex<double>>() - lambda * Eigen::MatrixXcd::Identity(4, 4), Eigen::Vector4cd(0, 1, 0, 0);
+    check_absolute(P);
+    CHECK(absolute_values(P)(3) > 1e-3);  // controllable from the first mass's force
   }
   // Exact structure: zero, rank one, a nilpotent Jordan block (one exact zero value), and scaled
   // far from 1 (the power-of-2 scaling is exact).
@@ -262,7 +278,7 @@ TEST_CASE("structure: bidiagonal QR singular values are within eps |M| of Eigen'
   check_absolute(MatrixXd(1e200 * MatrixXd::Random(5, 7)));
   check_absolute(MatrixXd(1e-200 * MatrixXd::Random(7, 5)));
   // Larger than the stack path: Jacobi's values.
-  check_absolute(MatrixXd::Random(20, 17));
+  check_absolute(MatrixXd(MatrixXd::Random(20, 17)));
   CHECK(std::isnan(absolute_values(MatrixXd::Constant(2, 3, std::nan("")))(0)));
   CHECK(std::isnan(absolute_values(MatrixXd::Constant(2, 3, HUGE_VAL))(1)));
 }
