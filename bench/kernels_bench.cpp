@@ -158,6 +158,23 @@ void baseline_cart_analysis(benchmark::State& st) {
     benchmark::DoNotOptimize(a);
   });
 }
+// The same at the hanging equilibrium: a complex pair of modes on the axis and a double zero.
+plantkit::StateSpace hanging_cart() {
+  return plantkit::StateSpace(plantkit::linearize(Cart{}, Cart::State(std::numbers::pi, 0, 0, 0), Cart::Input::Zero()));
+}
+void plantkit_hanging_cart_analysis(benchmark::State& st) {
+  const plantkit::StateSpace sys = hanging_cart();
+  bench::with_allocation_counter(st, [&] { benchmark::DoNotOptimize(plantkit::analyze(sys)); });
+}
+void baseline_hanging_cart_analysis(benchmark::State& st) {
+  const plantkit::StateSpace sys = hanging_cart();
+  bench::with_allocation_counter(st, [&] {
+    plantkit::Analysis a{plantkit::stability(sys),       plantkit::controllability(sys), plantkit::observability(sys),
+                         plantkit::stabilizability(sys), plantkit::detectability(sys),   plantkit::transfer_functions(sys),
+                         plantkit::balance(sys).scaling};
+    benchmark::DoNotOptimize(a);
+  });
+}
 void plantkit_cart_check_jacobians(benchmark::State& st) {
   const Cart plant;
   Cart::State x(0.3, -1.0, 0.2, 0.5);
@@ -176,4 +193,6 @@ BENCHMARK(plantkit_cart_eigenvalues);
 BENCHMARK(baseline_cart_eigenvalues);
 BENCHMARK(plantkit_cart_analysis);
 BENCHMARK(baseline_cart_analysis);
+BENCHMARK(plantkit_hanging_cart_analysis);
+BENCHMARK(baseline_hanging_cart_analysis);
 BENCHMARK(plantkit_cart_check_jacobians);

@@ -3,7 +3,7 @@
 // problem, `reps` times, in functions of their own (count_<case>_plantkit, count_<case>_baseline;
 // the hand-written baselines in kernel_counts_baseline.cpp), so that callgrind's inclusive counts
 // per function divided by reps are the instructions per call.
-//   plantkit_callgrind CASE REPS     CASE: linearize, analyze, dopri5_motor, dopri5_arm, dopri5_cart, dopri5_swing
+//   plantkit_callgrind CASE REPS     CASE: linearize, analyze, analyze_hanging, dopri5_motor, dopri5_arm, dopri5_cart, dopri5_swing
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
@@ -59,6 +59,24 @@ template <class T>
     sink(a);
   }
 }
+// --- analyze_hanging: the same at the hanging equilibrium, whose modes are a complex pair on the
+// axis and a double zero (the PBH pencils at the pair are complex)
+plantkit::StateSpace hanging_cart() {
+  return plantkit::StateSpace(plantkit::linearize(Cart{}, Cart::State(std::numbers::pi, 0, 0, 0), Cart::Input::Zero()));
+}
+[[gnu::noinline]] void count_analyze_hanging_plantkit(long reps) {
+  const plantkit::StateSpace sys = hanging_cart();
+  for (long i = 0; i < reps; ++i) sink(plantkit::analyze(sys));
+}
+[[gnu::noinline]] void count_analyze_hanging_baseline(long reps) {
+  const plantkit::StateSpace sys = hanging_cart();
+  for (long i = 0; i < reps; ++i) {
+    const plantkit::Analysis a{plantkit::stability(sys),       plantkit::controllability(sys), plantkit::observability(sys),
+                               plantkit::stabilizability(sys), plantkit::detectability(sys),   plantkit::transfer_functions(sys),
+                               plantkit::balance(sys).scaling};
+    sink(a);
+  }
+}
 
 #if PLANTKIT_HAS_ODEINT
 // --- Dormand-Prince: as bench/simulate_bench.cpp's plantkit_dopri5_* and baseline_dopri5_* ----
@@ -99,6 +117,9 @@ int main(int argc, char** argv) {
   } else if (c == "analyze") {
     count_analyze_plantkit(reps);
     count_analyze_baseline(reps);
+  } else if (c == "analyze_hanging") {
+    count_analyze_hanging_plantkit(reps);
+    count_analyze_hanging_baseline(reps);
 #if PLANTKIT_HAS_ODEINT
   } else if (c == "dopri5_motor") {
     s = count_dopri5_motor_plantkit(reps) - kernel_baseline::count_dopri5_motor_baseline(reps, plantkit::output_times(0.0, 5.0, 0.01));
