@@ -202,6 +202,12 @@ Eigen::Matrix<double, 1, 1> largest(const X& x, const Y& y) {
 
 }  // namespace
 
+void detail::curtis_reid(MatrixXd& M) {
+  MatrixXd none_b(M.rows(), 0), none_c(0, M.cols()), none_d(0, 0);
+  SystemScaling sc{Eigen::VectorXd::Ones(M.rows()), Eigen::VectorXd(0), Eigen::VectorXd(0), 0};
+  log_balance(M, none_b, none_c, none_d, sc, true);  // "discrete": no time unit, the states only
+}
+
 void detail::balance_matrix(MatrixXd& M) {
   MatrixXd none_b(M.rows(), 0), none_c(0, M.cols());
   Eigen::VectorXd t = Eigen::VectorXd::Ones(M.rows());

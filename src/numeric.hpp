@@ -87,6 +87,13 @@ inline double hypot(double x, double y) {
 /// so that its eigenvalues are the same. Defined in balance.cpp.
 void balance_matrix(Eigen::MatrixXd& M);
 
+/// M scaled in place by the diagonal similarity of powers of 2 nearest Curtis and Reid's: the one
+/// that minimises the sum of the squared log2 of M's nonzero off-diagonal entries (balance.cpp's
+/// starting point, for the states alone). A diagonal similarity of M given to it shifts that
+/// solution by exactly its own logarithms, so the result does not depend on the units M's states
+/// are given in, up to the rounding to powers of 2 (none for units that are powers of 2).
+void curtis_reid(Eigen::MatrixXd& M);
+
 inline bool is_finite(std::complex<double> z) { return std::isfinite(z.real()) && std::isfinite(z.imag()); }
 
 /// Roots of a balanced model back in the original frequency unit: v 2^e.

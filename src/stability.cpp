@@ -69,7 +69,15 @@ StabilityReport detail::stability_of(const Eigen::Ref<const Eigen::MatrixXd>& A,
     if (out > c.uncertainty) {
       rep.right_half_plane.push_back(c.value);
     } else if (out >= -c.uncertainty) {
-      if (!bal) bal = plantkit::balance_matrix(A);
+      if (!bal) {
+        // dgebal alone can leave a coupling as small as the units made it, when the row and column
+        // it is in have no other entries to balance it against (a Jordan block at 0 whose states
+        // are scaled by 2^30 reads as semisimple): it starts from Curtis and Reid's scaling,
+        // which does not depend on the units.
+        Eigen::MatrixXd start = A;
+        detail::curtis_reid(start);
+        bal = plantkit::balance_matrix(start);
+      }
       const cd on_boundary = discrete ? (c.value == cd(0.0, 0.0) ? cd(1.0, 0.0) : c.value / std::abs(c.value))
                                       : cd(0.0, c.value.imag());
       rep.imaginary_axis.push_back({on_boundary, c.multiplicity, geometric_multiplicity(*bal, c, on_boundary, tol), c.uncertainty});

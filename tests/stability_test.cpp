@@ -273,3 +273,62 @@ TEST_CASE("stability: huge (1e300) and tiny (1e-300) entries give the verdict of
   CHECK(stability(MatrixXd(0, 0)).verdict == Stability::asymptotically_stable);
   CHECK(stability(MatrixXd::Zero(3, 3)).verdict == Stability::marginally_stable);
 }
+
+TEST_CASE("stability: Jordan blocks on the axis keep their verdict in any state units, however extreme", "[stability][units]") {
+  // Sparse models with known structure: Jordan blocks at 0 and at +-i, semisimple 0s and +-1.5i,
+  // stable modes, under a sparse integer similarity, then with every state in a random unit: powers
+  // of 2 up to 2^+-150 and decimal ones up to 10^+-30. A coupling the units make tiny must not read
+  // as semisimple (dgebal alone left some at 2^-60 beside entries of 1: 29 of 3000 such models at
+  // 2^+-30 changed their verdict, 443 at 2^+-150).
+  std::mt19937 g(23);
+  std::uniform_int_distribution<int> small(-2, 2), kind(0, 5), size(2, 6);
+  int checked = 0;
+  for (int trial = 0; trial < 400; ++trial) {
+    const int n = size(g);
+    MatrixXd J = MatrixXd::Zero(n, n);
+    bool jordan = false, axis = false;
+    for (int i = 0; i < n;) {
+      const int k = kind(g);
+      if (k == 0 && i + 1 < n) {  // Jordan block at 0
+        J(i, i + 1) = 1;
+        i += 2;
+        jordan = true;
+      } else if (k == 1 && i + 1 < n) {  // +-1.5i, semisimple
+        J(i, i + 1) = 1.5;
+        J(i + 1, i) = -1.5;
+        i += 2;
+        axis = true;
+      } else if (k == 2) {  // stable
+        J(i, i) = -1.0 - trial % 3;
+        i += 1;
+      } else if (k == 3 && i + 3 < n) {  // Jordan block at +-i
+        J(i, i + 1) = J(i + 2, i + 3) = J(i, i + 2) = J(i + 1, i + 3) = 1;
+        J(i + 1, i) = J(i + 3, i + 2) = -1;
+        i += 4;
+        jordan = true;
+      } else {  // a zero eigenvalue
+        i += 1;
+        axis = true;
+      }
+    }
+    MatrixXd P = MatrixXd::Identity(n, n);  // unit upper triangular: exactly invertible
+    for (int r = 0; r < n; ++r)
+      for (int c = r + 1; c < n; ++c)
+        if (g() % 3 == 0) P(r, c) = small(g);
+    const MatrixXd A = P * J * P.inverse();
+    const Stability truth = jordan ? Stability::unstable : axis ? Stability::marginally_stable : Stability::asymptotically_stable;
+    INFO("A =\n" << A);
+    CHECK_VERDICT(A, truth);
+    for (const bool decimal : {false, true}) {
+      Eigen::VectorXd d(n);
+      for (int r = 0; r < n; ++r) {
+        d(r) = decimal ? std::pow(10.0, std::uniform_real_distribution<double>(-30, 30)(g))
+                       : std::ldexp(1.0, std::uniform_int_distribution<int>(-150, 150)(g));
+      }
+      INFO("states in units " << d.transpose());
+      CHECK_VERDICT(MatrixXd(d.cwiseInverse().asDiagonal() * A * d.asDiagonal()), truth);
+      ++checked;
+    }
+  }
+  CHECK(checked == 800);
+}
