@@ -1,6 +1,8 @@
 #include "plantkit/balance.hpp"
 
+#include <bit>
 #include <cmath>
+#include <cstdint>
 #include <initializer_list>
 #include <utility>
 
@@ -264,6 +266,20 @@ BalancedSystem balance(const StateSpace& sys) {
     return changed;
   };
   log_balance(A, B, C, D, sc, sys.is_discrete());
+  // The binary orders between the smallest and the largest nonzero entry of the system matrix.
+  const auto spread = [&] {
+    int lo = 100000, hi = -100000;
+    for (const MatrixXd* M : {&A, &B, &C, &D})
+      for (Index i = 0; i < M->size(); ++i) {
+        const double v = M->data()[i];
+        if (v == 0.0) continue;
+        const int e = static_cast<int>((std::bit_cast<std::uint64_t>(v) >> 52) & 0x7ff);  // biased exponent
+        lo = std::min(lo, e);
+        hi = std::max(hi, e);
+      }
+    return hi - lo;
+  };
+  const int start_spread = spread();
   // First A alone (LAPACK dgebal's balancing): its couplings, not the sizes of B and C, say how
   // fast the states interact, and so what the time unit is. Then the whole system matrix.
   for (int sweep = 0; sweep < 20; ++sweep) {
@@ -279,6 +295,20 @@ BalancedSystem balance(const StateSpace& sys) {
     time_unit();
     input_units();
     output_units();
+  }
+  // The sweeps refine the conditioning of Curtis and Reid's start. Where a state's row or column
+  // is nearly empty, their criterion is flat along its unit, and from a start that differs only by
+  // the rounding to powers of 2 (the model in other units) they can drift to an end point whose
+  // entries spread over 2^20 more than the start's: a coupling of 2^-40 beside entries of 1, which
+  // the rank tests then read as zero (a nilpotent chain observed in decimal units up to 10^+-9 lost
+  // an observable state). Such an end point is not a refinement: the start is kept.
+  if (spread() > start_spread + 20) {
+    A = sys.A();
+    B = sys.B();
+    C = sys.C();
+    D = sys.D();
+    sc = {Eigen::VectorXd::Ones(n), Eigen::VectorXd::Ones(m), Eigen::VectorXd::Ones(p), 0};
+    log_balance(A, B, C, D, sc, sys.is_discrete());
   }
   return {StateSpace(std::move(A), std::move(B), std::move(C), std::move(D), sys.sample_time()), sc};
 }

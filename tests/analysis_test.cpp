@@ -339,3 +339,75 @@ TEST_CASE("analysis: analyze, which shares one balancing and one spectrum, says 
     }
   }
 }
+
+TEST_CASE("analysis: a nilpotent chain keeps its observable order in decimal state units (the balancing's flat direction)", "[analysis][invariance]") {
+  // x3 is a constant that drives x1 and, through x4, x2; the output reads x1, x2 and x3: the
+  // observable subspace has dimension 3 (C, CA, CA^2 independent, CA^3 = 0). With these decimal
+  // state units, the balancing's sweeps once drifted from Curtis and Reid's start to a model
+  // with a coupling of 2^-40 beside entries of 1, and the staircase found dimension 2.
+  MatrixXd A(4, 4), B(4, 2), C(1, 4);
+  A << 0, 0, 1, 0, 0, 0, 0, -2, 0, 0, 0, 0, 0, 0, -2, 0;
+  B << 0, 0, 0, 0, 0, 0, -1, -2;
+  C << 1, -2, -1, 0;
+  const MatrixXd D = MatrixXd::Zero(1, 2);
+  VectorXd d(4);
+  d << 70.315994212117928, 14724513.128730102, 0.007302842837202725, 67459.150793385299;
+  const Analysis own = analyze(StateSpace(A, B, C, D));
+  const Analysis other = analyze(StateSpace(d.cwiseInverse().asDiagonal() * A * d.asDiagonal(), d.cwiseInverse().asDiagonal() * B,
+                                            C * d.asDiagonal(), D));
+  CHECK(own.observability.order == 3);
+  CHECK(other.observability.order == 3);
+  CHECK(own.controllability.order == other.controllability.order);
+  // The balanced model's entries stay within the binary orders of Curtis and Reid's start.
+  const BalancedSystem b = balance(StateSpace(d.cwiseInverse().asDiagonal() * A * d.asDiagonal(), d.cwiseInverse().asDiagonal() * B,
+                                              C * d.asDiagonal(), D));
+  double lo = std::numeric_limits<double>::infinity(), hi = 0.0;
+  for (const MatrixXd& M : {b.system.A(), b.system.B(), b.system.C()})
+    for (Eigen::Index i = 0; i < M.size(); ++i)
+      if (M.data()[i] != 0.0) {
+        lo = std::min(lo, std::abs(M.data()[i]));
+        hi = std::max(hi, std::abs(M.data()[i]));
+      }
+  CHECK(hi / lo < 1e6);
+}
+
+TEST_CASE("analysis: sparse models keep their structure in random decimal and binary state units", "[analysis][invariance]") {
+  // Sparse integer models, some with a block that B does not reach, states in units up to
+  // 10^+-18 or 2^+-150: the same orders and verdicts.
+  std::mt19937 g(5);
+  std::uniform_int_distribution<int> small(-2, 2), size(2, 7), coin(0, 3);
+  for (int trial = 0; trial < 600; ++trial) {
+    const int n = size(g), m = 1 + static_cast<int>(g() % 2), p = 1 + static_cast<int>(g() % 2);
+    MatrixXd A = MatrixXd::Zero(n, n), B = MatrixXd::Zero(n, m), C = MatrixXd::Zero(p, n);
+    const int reached = trial % 3 == 0 ? 1 + static_cast<int>(g() % static_cast<unsigned>(n)) : n;
+    for (int i = 0; i < n; ++i)
+      for (int j = 0; j < n; ++j)
+        if (coin(g) == 0 && !(i >= reached && j < reached)) A(i, j) = small(g);
+    for (int i = 0; i < reached; ++i)
+      for (int j = 0; j < m; ++j)
+        if (coin(g) <= 1) B(i, j) = small(g);
+    for (int i = 0; i < p; ++i)
+      for (int j = 0; j < n; ++j)
+        if (coin(g) <= 1) C(i, j) = small(g);
+    const MatrixXd D = MatrixXd::Zero(p, m);
+    const Analysis own = analyze(StateSpace(A, B, C, D));
+    VectorXd d(n);
+    for (int i = 0; i < n; ++i) {
+      d(i) = trial % 2 ? std::pow(10.0, std::uniform_real_distribution<double>(-18, 18)(g))
+                       : std::ldexp(1.0, std::uniform_int_distribution<int>(-150, 150)(g));
+    }
+    INFO("A =\n" << A << "\nB =\n" << B << "\nC =\n" << C << "\nstate units " << d.transpose());
+    const Analysis other = analyze(StateSpace(d.cwiseInverse().asDiagonal() * A * d.asDiagonal(), d.cwiseInverse().asDiagonal() * B,
+                                              C * d.asDiagonal(), D));
+    CHECK(own.stability.verdict == other.stability.verdict);
+    CHECK(own.controllability.order == other.controllability.order);
+    CHECK(own.observability.order == other.observability.order);
+    CHECK(own.stabilizability.holds == other.stabilizability.holds);
+    CHECK(own.detectability.holds == other.detectability.holds);
+    REQUIRE(own.transfer_functions.size() == other.transfer_functions.size());
+    for (std::size_t c = 0; c < own.transfer_functions.size(); ++c) {
+      CHECK(own.transfer_functions[c].poles.size() == other.transfer_functions[c].poles.size());
+      CHECK(own.transfer_functions[c].zeros.size() == other.transfer_functions[c].zeros.size());
+    }
+  }
+}
