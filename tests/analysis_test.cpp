@@ -34,9 +34,8 @@ struct Change {
   VectorXd du, dy;
 };
 
-// analyze(b) says what analyze(a) says, transformed by `ch`: the same verdicts, orders and
-// cancellations; poles, zeros and cancelled modes times alpha; gains times dy du alpha^r.
-void check_same_analysis(const Analysis& a, const Analysis& b, const Change& ch, double tol) {
+// The same verdicts, orders and number of channels.
+void check_same_structure(const Analysis& a, const Analysis& b) {
   CHECK(a.stability.verdict == b.stability.verdict);
   CHECK(a.controllability.holds == b.controllability.holds);
   CHECK(a.observability.holds == b.observability.holds);
@@ -45,6 +44,12 @@ void check_same_analysis(const Analysis& a, const Analysis& b, const Change& ch,
   CHECK(a.controllability.order == b.controllability.order);
   CHECK(a.observability.order == b.observability.order);
   REQUIRE(a.transfer_functions.size() == b.transfer_functions.size());
+}
+
+// analyze(b) says what analyze(a) says, transformed by `ch`: the same verdicts, orders and
+// cancellations; poles, zeros and cancelled modes times alpha; gains times dy du alpha^r.
+void check_same_analysis(const Analysis& a, const Analysis& b, const Change& ch, double tol) {
+  check_same_structure(a, b);
   const auto scaled = [&](const Eigen::VectorXcd& v) { return to_vector(v * ch.alpha); };
   const double floor = ch.alpha;  // roots are compared relative to max(alpha, |root|)
   for (std::size_t k = 0; k < a.transfer_functions.size(); ++k) {
@@ -399,12 +404,7 @@ TEST_CASE("analysis: sparse models keep their structure in random decimal and bi
     INFO("A =\n" << A << "\nB =\n" << B << "\nC =\n" << C << "\nstate units " << d.transpose());
     const Analysis other = analyze(StateSpace(d.cwiseInverse().asDiagonal() * A * d.asDiagonal(), d.cwiseInverse().asDiagonal() * B,
                                               C * d.asDiagonal(), D));
-    CHECK(own.stability.verdict == other.stability.verdict);
-    CHECK(own.controllability.order == other.controllability.order);
-    CHECK(own.observability.order == other.observability.order);
-    CHECK(own.stabilizability.holds == other.stabilizability.holds);
-    CHECK(own.detectability.holds == other.detectability.holds);
-    REQUIRE(own.transfer_functions.size() == other.transfer_functions.size());
+    check_same_structure(own, other);  // (not the roots: a multiple root is only known to eps^(1/k))
     for (std::size_t c = 0; c < own.transfer_functions.size(); ++c) {
       CHECK(own.transfer_functions[c].poles.size() == other.transfer_functions[c].poles.size());
       CHECK(own.transfer_functions[c].zeros.size() == other.transfer_functions[c].zeros.size());
