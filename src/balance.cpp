@@ -301,7 +301,8 @@ BalancedSystem balance(const StateSpace& sys) {
   // the rounding to powers of 2 (the model in other units) they can drift to an end point whose
   // entries spread over 2^20 more than the start's: a coupling of 2^-40 beside entries of 1, which
   // the rank tests then read as zero (a nilpotent chain observed in decimal units up to 10^+-9 lost
-  // an observable state). Such an end point is not a refinement: the start is kept.
+  // an observable state). Such an end point is not a refinement: the start is kept, with its time,
+  // input and output units normalised as above.
   if (spread() > start_spread + 20) {
     A = sys.A();
     B = sys.B();
@@ -309,6 +310,9 @@ BalancedSystem balance(const StateSpace& sys) {
     D = sys.D();
     sc = {Eigen::VectorXd::Ones(n), Eigen::VectorXd::Ones(m), Eigen::VectorXd::Ones(p), 0};
     log_balance(A, B, C, D, sc, sys.is_discrete());
+    time_unit();
+    input_units();
+    output_units();
   }
   return {StateSpace(std::move(A), std::move(B), std::move(C), std::move(D), sys.sample_time()), sc};
 }

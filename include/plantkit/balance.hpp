@@ -32,8 +32,10 @@ struct BalancedSystem {
 /// equilibrated by a diagonal similarity, the diagonal of A excluded), each input column of
 /// [B; D] and output row of [C D] brought to a largest entry in [1, 2), and the time unit chosen
 /// so that the largest entry of A is in [1, 2) (continuous time only: a discrete model keeps
-/// e = 0 and its sample time); repeated until nothing changes (at most 20 sweeps). Exact: every
-/// factor is a power of 2.
+/// e = 0 and its sample time); repeated until nothing changes (at most 20 sweeps), from Curtis
+/// and Reid's scaling of the system matrix (which does not depend on the units given), kept
+/// instead where the sweeps would spread the entries over 2^20 more (docs/transfer-functions.md,
+/// section 1). Exact: every factor is a power of 2.
 BalancedSystem balance(const StateSpace& sys);
 
 }  // namespace plantkit
