@@ -9,9 +9,9 @@
 // for the matrices that are known only to that absolute accuracy: A - lambda I at a computed
 // eigenvalue lambda, whose own error is of order eps |A|, as in the PBH pencils and the geometric
 // multiplicities, where what is decided is whether a value is below a threshold relative to |M|.
-// There it takes less work than Jacobi: for a 4 x 5 pencil about 3.4k instructions against 4.0k
-// real, and against about 25k complex, where Jacobi's rotations are complex and it needs more
-// sweeps.
+// There it takes less work than Jacobi: for a 4 x 5 pencil about 3.3k instructions against
+// Jacobi's 4.0k real, and 7.0k against 22.8k complex, where Jacobi's rotations are complex and it
+// needs more sweeps.
 
 #include <algorithm>
 #include <cmath>

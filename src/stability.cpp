@@ -7,7 +7,6 @@
 
 #include "analysis_parts.hpp"
 #include "bidiagonal_svd.hpp"
-#include "jacobi_svd.hpp"
 #include "numeric.hpp"
 #include "plantkit/format.hpp"
 

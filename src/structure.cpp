@@ -230,8 +230,9 @@ std::vector<PbhPoint> pbh_points(const MatrixXd& A, const MatrixXd& B, const Spe
   AB << A, B;
   const double scale = detail::frobenius_norm(AB);
   if (scale == 0.0) return out;
-  // At a real eigenvalue the pencil is real: a real SVD, a third of the work. The singular values
-  // are computed to absolute accuracy (bidiagonal_svd.hpp): the pencil is known to no better.
+  // At a real eigenvalue the pencil is real: a real SVD, about half the work of a complex one. The
+  // singular values are computed to absolute accuracy (bidiagonal_svd.hpp): the pencil is known to
+  // no better.
   Work R(work.begin() + detail::aligned_size(size), n, n + m);
   R.rightCols(m) = B;
   Eigen::MatrixXcd M;
