@@ -8,7 +8,9 @@
 #include <complex>
 #include <limits>
 #include <stdexcept>
+#include <initializer_list>
 #include <string>
+#include <string_view>
 
 #include <Eigen/Core>
 
@@ -24,6 +26,16 @@ int exponent_of(const Eigen::MatrixBase<Derived>& M) {
   int e = 0;
   std::frexp(top, &e);
   return e - 1;
+}
+
+/// The concatenation of `parts`, in one allocation (a chain of + allocates as the string grows).
+inline std::string cat(std::initializer_list<std::string_view> parts) {
+  std::size_t size = 0;
+  for (std::string_view p : parts) size += p.size();
+  std::string out;
+  out.reserve(size);
+  for (std::string_view p : parts) out += p;
+  return out;
 }
 
 /// 2^e as a double, for e in [-1022, 1023] (the normal powers of two).

@@ -4,6 +4,9 @@
 #include <cmath>
 #include <limits>
 #include <stdexcept>
+#include <string>
+
+#include "small_vector.hpp"
 
 namespace plantkit {
 
@@ -15,25 +18,29 @@ void sort_roots(Eigen::VectorXcd& v) {
 
 Eigen::VectorXd poly_from_roots(const Eigen::Ref<const Eigen::VectorXcd>& roots, double leading) {
   const Eigen::Index n = roots.size();
-  Eigen::VectorXcd c = Eigen::VectorXcd::Zero(n + 1);
-  Eigen::VectorXd a = Eigen::VectorXd::Zero(n + 1);  // prod (s + |root|): the size of each sum
-  c(0) = leading;
-  a(0) = std::abs(leading);
-  for (Eigen::Index k = 0; k < n; ++k) {  // multiply by (s - root_k)
-    const double mag = std::abs(roots(k));
-    for (Eigen::Index j = k + 1; j >= 1; --j) {
-      c(j) -= roots(k) * c(j - 1);
-      a(j) += mag * a(j - 1);
+  const auto size = static_cast<std::size_t>(n + 1);
+  // The complex coefficients and prod (s + |root|), the size of each sum: on the stack up to
+  // degree 31.
+  detail::SmallVector<std::complex<double>, 32> c(size, 0.0);
+  detail::SmallVector<double, 32> a(size, 0.0);
+  c[0] = leading;
+  a[0] = std::abs(leading);
+  for (std::size_t k = 0; k + 1 < size; ++k) {  // multiply by (s - root_k)
+    const std::complex<double> root = roots(static_cast<Eigen::Index>(k));
+    const double mag = std::abs(root);
+    for (std::size_t j = k + 1; j >= 1; --j) {
+      c[j] -= root * c[j - 1];
+      a[j] += mag * a[j - 1];
     }
   }
   const double floor = 4.0 * static_cast<double>(n + 1) * std::numeric_limits<double>::epsilon();
   Eigen::VectorXd r(n + 1);
-  for (Eigen::Index j = 0; j <= n; ++j) {
-    if (!std::isfinite(c(j).real()) || !std::isfinite(a(j))) {
-      throw std::overflow_error("poly_from_roots: the coefficient of s^" + std::to_string(n - j) +
+  for (std::size_t j = 0; j < size; ++j) {
+    if (!std::isfinite(c[j].real()) || !std::isfinite(a[j])) {
+      throw std::overflow_error("poly_from_roots: the coefficient of s^" + std::to_string(size - 1 - j) +
                                 " overflows the double range");
     }
-    r(j) = std::abs(c(j).real()) <= floor * a(j) ? 0.0 : c(j).real();
+    r(static_cast<Eigen::Index>(j)) = std::abs(c[j].real()) <= floor * a[j] ? 0.0 : c[j].real();
   }
   return r;
 }

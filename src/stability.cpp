@@ -3,7 +3,10 @@
 #include <cmath>
 #include <algorithm>
 #include <limits>
+#include <initializer_list>
 #include <optional>
+#include <string>
+#include <string_view>
 
 #include "analysis_parts.hpp"
 #include "bidiagonal_svd.hpp"
@@ -83,34 +86,48 @@ StabilityReport detail::stability_of(const Eigen::Ref<const Eigen::MatrixXd>& A,
     }
   }
 
-  const std::string boundary = discrete ? "on the unit circle" : "on the imaginary axis";
-  std::vector<std::string> why;
+  // The reason, written into one buffer: the clauses of an unstable verdict, or the list of the
+  // semisimple eigenvalues on the boundary.
+  const std::string_view boundary = discrete ? "on the unit circle" : "on the imaginary axis";
+  std::string& why = rep.reason;
+  why.reserve(160);
+  const auto clause = [&why](std::initializer_list<std::string_view> parts) {
+    if (!why.empty()) why += "; ";
+    for (std::string_view p : parts) why += p;
+  };
   if (!rep.right_half_plane.empty()) {
-    why.push_back("eigenvalue " + format_short(rep.right_half_plane.front()) +
-                  (discrete ? " lies outside the unit circle" : " has positive real part"));
+    clause({"eigenvalue ", format_short(rep.right_half_plane.front()),
+            discrete ? " lies outside the unit circle" : " has positive real part"});
   }
   for (const auto& c : rep.imaginary_axis) {
     if (!c.semisimple()) {
-      why.push_back("eigenvalue " + format_short(c.value) + " " + boundary + " has algebraic multiplicity " +
-                    std::to_string(c.algebraic) + " but geometric multiplicity " + std::to_string(c.geometric) +
-                    (discrete ? " (a Jordan block: solutions grow polynomially in k)"
-                              : " (a Jordan block: solutions grow polynomially in t)"));
+      clause({"eigenvalue ", format_short(c.value), " ", boundary, " has algebraic multiplicity ", std::to_string(c.algebraic),
+              " but geometric multiplicity ", std::to_string(c.geometric),
+              discrete ? " (a Jordan block: solutions grow polynomially in k)"
+                       : " (a Jordan block: solutions grow polynomially in t)"});
     }
   }
   if (!why.empty()) {
     rep.verdict = Stability::unstable;
-    for (const auto& w : why) rep.reason += (rep.reason.empty() ? "" : "; ") + w;
     return rep;
   }
   if (!rep.imaginary_axis.empty()) {
-    std::string values;
-    for (const auto& c : rep.imaginary_axis) {
-      values += (values.empty() ? "" : ", ") + format_short(c.value);
-      if (c.algebraic > 1) values += " (x" + std::to_string(c.algebraic) + ")";
+    why = discrete ? "no eigenvalue outside the unit circle" : "no eigenvalue in the right half-plane";
+    why += "; those ";
+    why += boundary;
+    why += " (";
+    for (std::size_t k = 0; k < rep.imaginary_axis.size(); ++k) {
+      const AxisEigenvalue& c = rep.imaginary_axis[k];
+      if (k > 0) why += ", ";
+      why += format_short(c.value);
+      if (c.algebraic > 1) {
+        why += " (x";
+        why += std::to_string(c.algebraic);
+        why += ")";
+      }
     }
+    why += ", to within their uncertainty) are semisimple";
     rep.verdict = Stability::marginally_stable;
-    rep.reason = std::string(discrete ? "no eigenvalue outside the unit circle" : "no eigenvalue in the right half-plane") +
-                 "; those " + boundary + " (" + values + ", to within their uncertainty) are semisimple";
     return rep;
   }
   rep.verdict = Stability::asymptotically_stable;

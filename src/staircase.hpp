@@ -51,7 +51,9 @@ struct Minimal {
 Minimal minimal(const Eigen::MatrixXd& A, const Eigen::MatrixXd& B, const Eigen::MatrixXd& C,
                 const Eigen::MatrixXd& D, const Tolerances& tol);
 /// The same from the controllable part `c` of (A, B), as controllable_part(A, B, tol) gives it.
-Minimal minimal(const ControllablePart& c, const Eigen::MatrixXd& A, const Eigen::MatrixXd& B, const Eigen::MatrixXd& C,
-                const Eigen::MatrixXd& D, const Tolerances& tol);
+/// (B, C and D by value: they become the result's when nothing is removed, so that a channel's
+/// column, row and entry passed in are formed once.)
+Minimal minimal(const ControllablePart& c, const Eigen::MatrixXd& A, Eigen::MatrixXd B, Eigen::MatrixXd C,
+                Eigen::MatrixXd D, const Tolerances& tol);
 
 }  // namespace plantkit::detail

@@ -147,10 +147,9 @@ Minimal minimal(const MatrixXd& A, const MatrixXd& B, const MatrixXd& C, const M
   return minimal(controllable_part(A, B, tol), A, B, C, D, tol);
 }
 
-Minimal minimal(const ControllablePart& cp, const MatrixXd& A, const MatrixXd& B, const MatrixXd& C, const MatrixXd& D,
-                const Tolerances& tol) {
+Minimal minimal(const ControllablePart& cp, const MatrixXd& A, MatrixXd B, MatrixXd C, MatrixXd D, const Tolerances& tol) {
   const Index n = A.rows();
-  Minimal m{A, B, C, D, {}, {}};
+  Minimal m{A, std::move(B), std::move(C), std::move(D), {}, {}};
   const Staircase& c = cp.stair;
   const Index nc = c.order;
   if (nc < n) {  // when nothing is removed the coordinates are kept
@@ -285,7 +284,10 @@ RankTest pbh_test(const std::vector<PbhPoint>& points, Index n, int e, const Tol
 
 std::string list_modes(const Eigen::VectorXcd& v) {
   std::string out;
-  for (const auto& z : v) out += (out.empty() ? "" : ", ") + format_short(z);
+  for (const auto& z : v) {
+    if (!out.empty()) out += ", ";
+    out += format_short(z);
+  }
   return out;
 }
 
@@ -304,7 +306,7 @@ detail::PairStructure decide(const MatrixXd& A, const MatrixXd& B, int e, const 
   full.order = stab.order = st.order;
   full.required = stab.required = n;
   const char* verb = dual ? "observable from the outputs" : "reachable from the inputs";
-  const std::string space = dual ? "observable" : "controllable";
+  const std::string_view space = dual ? "observable" : "controllable";
   if (st.order < n) {
     const MatrixXd hidden = st.At.bottomRightCorner(n - st.order, n - st.order);
     full.hidden_modes = detail::unscaled(cp.uncontrollable, e, "structure: a mode");
@@ -319,11 +321,12 @@ detail::PairStructure decide(const MatrixXd& A, const MatrixXd& B, int e, const 
                                 : (cp.uncontrollable.array().real() < -floor).all();
     stab.holds = clear &&
                  (discrete ? discrete_stability(hidden, tol) : stability(hidden, tol)).verdict == Stability::asymptotically_stable;
-    full.reason = "the " + space + " subspace has dimension " + std::to_string(st.order) + " of " + std::to_string(n) +
-                  "; the modes not " + verb + " are " + list_modes(full.hidden_modes);
-    stab.reason = full.reason + (stab.holds ? ", all asymptotically stable" : ", not all asymptotically stable");
+    full.reason = detail::cat({"the ", space, " subspace has dimension ", std::to_string(st.order), " of ", std::to_string(n),
+                               "; the modes not ", verb, " are ", list_modes(full.hidden_modes)});
+    stab.reason = detail::cat({full.reason, stab.holds ? ", all asymptotically stable" : ", not all asymptotically stable"});
   } else {
-    full.reason = stab.reason = n == 0 ? std::string("no states") : "all " + std::to_string(n) + " states are " + verb;
+    full.reason = n == 0 ? std::string("no states") : detail::cat({"all ", std::to_string(n), " states are ", verb});
+    stab.reason = full.reason;
   }
   full.kalman = kalman_test(A, B, tol, dual ? "Kalman rank of [C; CA; ...; CA^(n-1)]" : "Kalman rank of [B AB ... A^(n-1) B]");
   const std::vector<PbhPoint> points = pbh_points(A, B, sp, tol);

@@ -66,8 +66,8 @@ TransferFunction channel_tf(const BalancedSystem& b, Index output, Index input, 
   const int e = b.scaling.frequency_exponent;
   // The channel's B, C and D; A is the model's own (no StateSpace of the channel: its copy of A
   // and its checks of entries that the balanced model has already passed).
-  const MatrixXd bj = sys.B().col(input), ci = sys.C().row(output), dij = sys.D().block(output, input, 1, 1);
-  const detail::Minimal m = detail::minimal(reach, sys.A(), bj, ci, dij, tol);
+  const detail::Minimal m =
+      detail::minimal(reach, sys.A(), sys.B().col(input), sys.C().row(output), sys.D().block(output, input, 1, 1), tol);
   TransferFunction tf;
   tf.output = output;
   tf.input = input;
@@ -95,6 +95,7 @@ TransferFunction channel_tf(const BalancedSystem& b, Index output, Index input, 
   tf.num = poly_from_roots(tf.zeros, tf.gain);
   tf.den = poly_from_roots(tf.poles);
   tf.dc_gain = dc_gain(tf.gain, tf.zeros, tf.poles, sys.is_discrete());
+  tf.pole_info.reserve(static_cast<std::size_t>(tf.poles.size()));
   for (const auto& p : tf.poles) {
     if (sys.is_discrete() && p == cd(0.0, 0.0)) {
       tf.pole_info.push_back({p, std::nullopt, 1.0});
