@@ -153,7 +153,11 @@ Spectrum spectrum(const Eigen::Ref<const MatrixXd>& A, const Tolerances& tol) {
     const Index* comp = comps.vertices.begin() + comps.starts[g];
     const auto k = static_cast<Index>(comps.starts[g + 1] - comps.starts[g]);
     if (k == 1) {
-      copies.push_back({cd(A(comp[0], comp[0]), 0.0), 0.0, no_block});
+      // The entry itself, with the first-order bound of every other block, eps |A_k| / s, which
+      // for a 1 x 1 block (s = 1) is the entry's own rounding: the same model in other units, whose
+      // entry rounds differently, must find the same cluster.
+      const double a = A(comp[0], comp[0]);
+      copies.push_back({cd(a, 0.0), eps * std::abs(a), no_block});
       continue;
     }
     const std::size_t b = blocks.size();
@@ -216,6 +220,10 @@ Spectrum spectrum(const Eigen::Ref<const MatrixXd>& A, const Tolerances& tol) {
     } else {
       for (std::size_t i : group) c.radius = std::max(c.radius, std::abs(copies[i].value - c.value));
       c.radius += margin * worst;
+      // The mean of 1 x 1 blocks' entries is as uncertain as they are; a block's copies give the
+      // mean's own condition below.
+      for (std::size_t i : group)
+        if (copies[i].block == no_block) c.uncertainty = std::max(c.uncertainty, margin * copies[i].error);
       // The mean is far better determined than the copies: its condition number per block.
       seen.assign(blocks.size(), 0);
       for (std::size_t i : group) {

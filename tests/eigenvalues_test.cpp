@@ -414,3 +414,33 @@ TEST_CASE("eigenvalues: balance_matrix is LAPACK's dgebal ('S') bit for bit, bel
   }
   CHECK(scaled > 1000);
 }
+
+TEST_CASE("eigenvalues: a 1x1 block's uncertainty is its entry's rounding, so entries a few ulps apart are one cluster", "[eigenvalues][units]") {
+  // eps |A_k| / s for a 1x1 block is eps |entry|, times the margin.
+  const Tolerances tol;
+  for (const double a : {-2.5, 1e-300, 7e250, 0.0}) {
+    const Spectrum sp = spectrum(MatrixXd::Constant(1, 1, a), tol);
+    INFO("a = " << a);
+    CHECK(sp.values(0) == cd(a, 0.0));
+    CHECK(sp.uncertainty(0) == tol.eigenvalue_margin * (std::numeric_limits<double>::epsilon() * std::abs(a)));
+  }
+  // A Jordan block at -1 whose diagonal a decimal unit has rounded: one cluster of two, on the
+  // unit circle, whatever the rounding did to its copies.
+  for (int ulps = 0; ulps <= 4; ++ulps) {
+    double z = -1.0;
+    for (int k = 0; k < ulps; ++k) z = std::nextafter(z, 0.0);
+    MatrixXd A(2, 2);
+    A << z, 3.7e4, 0.0, -1.0;
+    const Spectrum sp = spectrum(A, tol);
+    INFO(ulps << " ulps: values " << sp.values.transpose() << ", uncertainty " << sp.uncertainty.transpose());
+    REQUIRE(sp.clusters.size() == 1);
+    CHECK(sp.clusters[0].multiplicity == 2);
+    CHECK(std::abs(std::abs(sp.clusters[0].value) - 1.0) <= sp.clusters[0].uncertainty);
+  }
+  // Entries well apart stay apart, with the exact entries as the values.
+  MatrixXd B(2, 2);
+  B << -1.0, 1.0, 0.0, -1.0 + 1e-12;
+  const Spectrum sp = spectrum(B, tol);
+  CHECK(sp.clusters.size() == 2);
+  CHECK(sp.values(0) == cd(-1.0 + 1e-12, 0.0));
+}

@@ -332,3 +332,71 @@ TEST_CASE("stability: Jordan blocks on the axis keep their verdict in any state 
   }
   CHECK(checked == 800);
 }
+
+TEST_CASE("stability: discrete Jordan blocks on the unit circle keep their verdict in decimal state units", "[stability][units][discrete]") {
+  // Jordan blocks at z = 1 or -1 and at 0.6 +- 0.8i, semisimple ones, stable modes, under a sparse
+  // integer similarity, then every state in a random unit. A decimal unit rounds the diagonal of a
+  // triangular model (1 becomes 0.99999999999999989): the eigenvalue of such a 1x1 block must
+  // carry that rounding as its uncertainty, or the copies of a Jordan block at -1 split into a
+  // stable one and one on the circle (309 of 3000 such models in units up to 10^+-20 read as
+  // marginally stable, or as stable, when each isolated entry was taken as exact).
+  std::mt19937 g(5);
+  std::uniform_int_distribution<int> small(-2, 2), kind(0, 5), size(2, 7);
+  const double c = 0.6, s = 0.8;
+  int checked = 0;
+  for (int trial = 0; trial < 300; ++trial) {
+    const int n = size(g);
+    MatrixXd J = MatrixXd::Zero(n, n);
+    bool jordan = false, circle = false;
+    for (int i = 0; i < n;) {
+      const int k = kind(g);
+      if (k == 0 && i + 1 < n) {  // Jordan block at 1 or -1
+        J(i, i) = J(i + 1, i + 1) = trial % 2 ? 1.0 : -1.0;
+        J(i, i + 1) = 1;
+        i += 2;
+        jordan = true;
+      } else if (k == 1 && i + 1 < n) {  // 0.6 +- 0.8i, semisimple
+        J(i, i) = J(i + 1, i + 1) = c;
+        J(i, i + 1) = s;
+        J(i + 1, i) = -s;
+        i += 2;
+        circle = true;
+      } else if (k == 2) {  // stable
+        J(i, i) = 0.5 - 0.2 * (trial % 3);
+        i += 1;
+      } else if (k == 3 && i + 3 < n) {  // Jordan block at 0.6 +- 0.8i
+        for (const int b : {0, 2}) {
+          J(i + b, i + b) = J(i + b + 1, i + b + 1) = c;
+          J(i + b, i + b + 1) = s;
+          J(i + b + 1, i + b) = -s;
+        }
+        J(i, i + 2) = J(i + 1, i + 3) = 1;
+        i += 4;
+        jordan = true;
+      } else {  // z = 1, semisimple
+        J(i, i) = 1.0;
+        i += 1;
+        circle = true;
+      }
+    }
+    MatrixXd P = MatrixXd::Identity(n, n);  // unit upper triangular: exactly invertible
+    for (int r = 0; r < n; ++r)
+      for (int q = r + 1; q < n; ++q)
+        if (g() % 3 == 0) P(r, q) = small(g);
+    const MatrixXd A = P * J * P.inverse();
+    const Stability truth = jordan ? Stability::unstable : circle ? Stability::marginally_stable : Stability::asymptotically_stable;
+    for (const bool decimal : {false, true}) {
+      Eigen::VectorXd d(n);
+      for (int r = 0; r < n; ++r) {
+        d(r) = decimal ? std::pow(10.0, std::uniform_real_distribution<double>(-20, 20)(g))
+                       : std::ldexp(1.0, std::uniform_int_distribution<int>(-150, 150)(g));
+      }
+      const MatrixXd As = d.cwiseInverse().asDiagonal() * A * d.asDiagonal();
+      const StabilityReport r = discrete_stability(As);
+      INFO("trial " << trial << ", A =\n" << A << "\nstates in units " << d.transpose() << "\n" << describe(r));
+      CHECK(r.verdict == truth);
+      ++checked;
+    }
+  }
+  CHECK(checked == 600);
+}

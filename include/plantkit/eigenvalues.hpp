@@ -31,7 +31,8 @@ struct EigenvalueCluster {
 /// The eigenvalues of a real square matrix, computed the careful way:
 /// 1. A is permuted to block upper-triangular form (the strongly connected components of its
 ///    pattern: exact, and blind to units); the eigenvalue of a 1x1 diagonal block is its entry,
-///    exactly;
+///    with the first-order error bound of every other block, eps |A_k| / s, which for a 1x1
+///    block is eps |entry| (its own rounding: in other units the entry rounds differently);
 /// 2. each larger diagonal block is balanced (LAPACK dgebal) and scaled by a power of 2, and its
 ///    eigenvalues and their condition numbers come from LAPACK dgeevx;
 /// 3. eigenvalues whose uncertainty discs overlap form a cluster; each copy is replaced by the
