@@ -411,3 +411,34 @@ TEST_CASE("analysis: sparse models keep their structure in random decimal and bi
     }
   }
 }
+
+TEST_CASE("analysis: sparse discrete models with modes on the unit circle keep their structure in decimal state units",
+          "[analysis][invariance][discrete]") {
+  // Sparse half-integer models, sampled (h = 0.1), a quarter of them with every diagonal entry
+  // +-1; states in decimal units up to 10^+-30, which round the diagonal. Before the 1x1 blocks'
+  // eigenvalues carried their rounding as uncertainty, 77 of 3000 such models changed a verdict,
+  // an order or a channel's degree.
+  std::mt19937_64 g(11);
+  std::uniform_int_distribution<int> size(1, 7), inputs(1, 2), coin(0, 2), value(-4, 4);
+  for (int trial = 0; trial < 1000; ++trial) {
+    const int n = size(g), m = inputs(g), p = inputs(g);
+    MatrixXd A(n, n), B(n, m), C(p, n);
+    for (MatrixXd* M : {&A, &B, &C})
+      for (Eigen::Index i = 0; i < M->size(); ++i) M->data()[i] = coin(g) ? 0.0 : value(g) / 2.0;
+    if (trial % 4 == 0)
+      for (int i = 0; i < n; ++i) A(i, i) = g() % 2 ? 1.0 : -1.0;
+    VectorXd d(n);
+    for (int i = 0; i < n; ++i) d(i) = std::pow(10.0, std::uniform_real_distribution<double>(-30, 30)(g));
+    const MatrixXd D = MatrixXd::Zero(p, m);
+    INFO("A =\n" << A << "\nB =\n" << B << "\nC =\n" << C << "\nstate units " << d.transpose());
+    const Analysis own = analyze(StateSpace(A, B, C, D, 0.1));
+    const Analysis other = analyze(StateSpace(d.cwiseInverse().asDiagonal() * A * d.asDiagonal(), d.cwiseInverse().asDiagonal() * B,
+                                              C * d.asDiagonal(), D, 0.1));
+    check_same_structure(own, other);
+    for (std::size_t c = 0; c < own.transfer_functions.size(); ++c) {
+      CHECK(own.transfer_functions[c].den.size() == other.transfer_functions[c].den.size());
+      CHECK(own.transfer_functions[c].num.size() == other.transfer_functions[c].num.size());
+      CHECK(own.transfer_functions[c].cancelled.size() == other.transfer_functions[c].cancelled.size());
+    }
+  }
+}
