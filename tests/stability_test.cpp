@@ -274,6 +274,28 @@ TEST_CASE("stability: huge (1e300) and tiny (1e-300) entries give the verdict of
   CHECK(stability(MatrixXd::Zero(3, 3)).verdict == Stability::marginally_stable);
 }
 
+// P J P^-1 with P unit upper triangular, a third of its entries above the diagonal small integers:
+// exactly invertible, so that J's Jordan structure is kept, but hidden.
+MatrixXd hidden_by_similarity(const MatrixXd& J, std::mt19937& g) {
+  std::uniform_int_distribution<int> small(-2, 2);
+  const Eigen::Index n = J.rows();
+  MatrixXd P = MatrixXd::Identity(n, n);
+  for (Eigen::Index r = 0; r < n; ++r)
+    for (Eigen::Index c = r + 1; c < n; ++c)
+      if (g() % 3 == 0) P(r, c) = small(g);
+  return P * J * P.inverse();
+}
+
+// Random units of n states: decimal ones up to 10^+-decimal_range, or powers of 2 up to 2^+-150.
+Eigen::VectorXd random_units(Eigen::Index n, bool decimal, double decimal_range, std::mt19937& g) {
+  Eigen::VectorXd d(n);
+  for (Eigen::Index r = 0; r < n; ++r) {
+    d(r) = decimal ? std::pow(10.0, std::uniform_real_distribution<double>(-decimal_range, decimal_range)(g))
+                   : std::ldexp(1.0, std::uniform_int_distribution<int>(-150, 150)(g));
+  }
+  return d;
+}
+
 TEST_CASE("stability: Jordan blocks on the axis keep their verdict in any state units, however extreme", "[stability][units]") {
   // Sparse models with known structure: Jordan blocks at 0 and at +-i, semisimple 0s and +-1.5i,
   // stable modes, under a sparse integer similarity, then with every state in a random unit: powers
@@ -281,7 +303,7 @@ TEST_CASE("stability: Jordan blocks on the axis keep their verdict in any state 
   // as semisimple (dgebal alone left some at 2^-60 beside entries of 1: 29 of 3000 such models at
   // 2^+-30 changed their verdict, 443 at 2^+-150).
   std::mt19937 g(23);
-  std::uniform_int_distribution<int> small(-2, 2), kind(0, 5), size(2, 6);
+  std::uniform_int_distribution<int> kind(0, 5), size(2, 6);
   int checked = 0;
   for (int trial = 0; trial < 400; ++trial) {
     const int n = size(g);
@@ -311,20 +333,12 @@ TEST_CASE("stability: Jordan blocks on the axis keep their verdict in any state 
         axis = true;
       }
     }
-    MatrixXd P = MatrixXd::Identity(n, n);  // unit upper triangular: exactly invertible
-    for (int r = 0; r < n; ++r)
-      for (int c = r + 1; c < n; ++c)
-        if (g() % 3 == 0) P(r, c) = small(g);
-    const MatrixXd A = P * J * P.inverse();
+    const MatrixXd A = hidden_by_similarity(J, g);
     const Stability truth = jordan ? Stability::unstable : axis ? Stability::marginally_stable : Stability::asymptotically_stable;
     INFO("A =\n" << A);
     CHECK_VERDICT(A, truth);
     for (const bool decimal : {false, true}) {
-      Eigen::VectorXd d(n);
-      for (int r = 0; r < n; ++r) {
-        d(r) = decimal ? std::pow(10.0, std::uniform_real_distribution<double>(-30, 30)(g))
-                       : std::ldexp(1.0, std::uniform_int_distribution<int>(-150, 150)(g));
-      }
+      const Eigen::VectorXd d = random_units(n, decimal, 30, g);
       INFO("states in units " << d.transpose());
       CHECK_VERDICT(MatrixXd(d.cwiseInverse().asDiagonal() * A * d.asDiagonal()), truth);
       ++checked;
@@ -341,7 +355,7 @@ TEST_CASE("stability: discrete Jordan blocks on the unit circle keep their verdi
   // stable one and one on the circle (309 of 3000 such models in units up to 10^+-20 read as
   // marginally stable, or as stable, when each isolated entry was taken as exact).
   std::mt19937 g(5);
-  std::uniform_int_distribution<int> small(-2, 2), kind(0, 5), size(2, 7);
+  std::uniform_int_distribution<int> kind(0, 5), size(2, 7);
   const double c = 0.6, s = 0.8;
   int checked = 0;
   for (int trial = 0; trial < 300; ++trial) {
@@ -379,18 +393,10 @@ TEST_CASE("stability: discrete Jordan blocks on the unit circle keep their verdi
         circle = true;
       }
     }
-    MatrixXd P = MatrixXd::Identity(n, n);  // unit upper triangular: exactly invertible
-    for (int r = 0; r < n; ++r)
-      for (int q = r + 1; q < n; ++q)
-        if (g() % 3 == 0) P(r, q) = small(g);
-    const MatrixXd A = P * J * P.inverse();
+    const MatrixXd A = hidden_by_similarity(J, g);
     const Stability truth = jordan ? Stability::unstable : circle ? Stability::marginally_stable : Stability::asymptotically_stable;
     for (const bool decimal : {false, true}) {
-      Eigen::VectorXd d(n);
-      for (int r = 0; r < n; ++r) {
-        d(r) = decimal ? std::pow(10.0, std::uniform_real_distribution<double>(-20, 20)(g))
-                       : std::ldexp(1.0, std::uniform_int_distribution<int>(-150, 150)(g));
-      }
+      const Eigen::VectorXd d = random_units(n, decimal, 20, g);
       const MatrixXd As = d.cwiseInverse().asDiagonal() * A * d.asDiagonal();
       const StabilityReport r = discrete_stability(As);
       INFO("trial " << trial << ", A =\n" << A << "\nstates in units " << d.transpose() << "\n" << describe(r));
