@@ -126,6 +126,34 @@ TEST_CASE("structure: the staircase is orthogonal and exposes the uncontrollable
   CHECK(Bt.bottomRows(2).cwiseAbs().maxCoeff() <= 1e-15);
 }
 
+TEST_CASE("structure: SLICOT's AB01ND example: a controllable part of order 2 with one block, and the mode -2 left out", "[structure][reference]") {
+  // TAB01ND.dat (B read by columns, as its program reads it). SLICOT gives the order 2, one block
+  // of 2, and the controllable realisation [-3 2.2361; 0 -1] (so the uncontrollable mode is the
+  // trace's remainder, -2).
+  MatrixXd A(3, 3), B(3, 2);
+  A << -1, 0, 0, -2, -2, -2, -1, 0, -3;
+  B << 1, 0, 0, 2, 0, 1;
+  const ControllabilityStaircase st = controllability_staircase(A, B);
+  CHECK(st.controllable == 2);
+  REQUIRE(st.blocks.size() == 1);
+  CHECK(st.blocks[0] == 2);
+  const MatrixXd At = st.Q.transpose() * A * st.Q, Bt = st.Q.transpose() * B;
+  CHECK(At.bottomLeftCorner(1, 2).norm() <= 1e-14);
+  CHECK(Bt.bottomRows(1).norm() <= 1e-14);
+  // The controllable block is SLICOT's up to an orthogonal change of its basis: the same
+  // eigenvalues -3 and -1 and the same Frobenius norm, sqrt(9 + 5 + 1).
+  const Eigen::Matrix2d Ac = At.topLeftCorner(2, 2);
+  CHECK(std::abs(Ac.trace() + 4.0) <= 1e-14);
+  CHECK(std::abs(Ac.determinant() - 3.0) <= 1e-13);
+  CHECK(std::abs(Ac.norm() - std::sqrt(15.0)) <= 1e-13);
+  CHECK(std::abs(At(2, 2) + 2.0) <= 1e-14);
+  const Structure c = controllability(StateSpace(A, B, MatrixXd::Identity(3, 3), MatrixXd::Zero(3, 2)));
+  CHECK_FALSE(c.holds);
+  CHECK(c.order == 2);
+  REQUIRE(c.hidden_modes.size() == 1);
+  CHECK(std::abs(c.hidden_modes(0) - std::complex<double>(-2.0, 0.0)) <= 1e-14);
+}
+
 TEST_CASE("structure: matrices that do not fit together are refused with their shapes", "[structure][state_space]") {
   CHECK_THROWS_WITH(StateSpace(MatrixXd::Zero(2, 2), MatrixXd::Zero(3, 1), MatrixXd::Zero(1, 2), MatrixXd::Zero(1, 1)),
                     Catch::Contains("B must have as many rows as A") && Catch::Contains("B 3x1"));

@@ -373,3 +373,27 @@ TEST_CASE("zeros: systems found by fuzzing get an answer or a documented error, 
   C2 << 1, 0, 0, 0, 1, 0;
   CHECK_NOTHROW(zeros(StateSpace(A2, B2, C2, D2)));
 }
+
+TEST_CASE("zeros: SLICOT's AB08ND example gives SLICOT's zeros, decoupling zeros and ranks, in any orthogonal basis", "[zeros][reference]") {
+  // The data of SLICOT's TAB08ND.dat (6 states, 2 inputs, 3 outputs, D = 0) and the results its
+  // documentation gives: finite invariant zeros 2 and -1, the input-decoupling zero -4 (the
+  // controllable subspace has dimension 5), the output-decoupling zero -1 (the observable one 5),
+  // and so the transmission zero 2; normal rank 2.
+  MatrixXd A = VectorXd((VectorXd(6) << 1, 1, 3, -4, -1, 3).finished()).asDiagonal();
+  MatrixXd B(6, 2), C(3, 6);
+  B << 0, -1, -1, 0, 1, -1, 0, 0, 0, 1, -1, -1;
+  C << 1, 0, 0, 1, 0, 0, 0, 1, 0, 1, 0, 1, 0, 0, 1, 0, 0, 1;
+  const StateSpace sys(A, B, C, MatrixXd::Zero(3, 2));
+  Random rng(8);
+  for (int basis = 0; basis < 6; ++basis) {
+    INFO("basis " << basis);
+    const StateSpace s = basis == 0 ? sys : in_basis(sys, plantkit::test::random_orthogonal(rng, 6));
+    const SystemZeros z = zeros(s);
+    check_roots(z.invariant, {2.0, -1.0}, 1e-10);
+    check_roots(z.transmission, {2.0}, 1e-10);
+    check_roots(z.input_decoupling, {-4.0}, 1e-10);
+    check_roots(z.output_decoupling, {-1.0}, 1e-10);
+    CHECK(z.normal_rank == 2);
+    CHECK_FALSE(z.singular);
+  }
+}
