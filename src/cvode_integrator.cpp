@@ -280,7 +280,9 @@ void validate_system(const OdeSystem& sys, const SimulationOptions& opt) {
 
 }  // namespace
 
-Integrator::Integrator() : impl_(std::make_unique<Impl>()) {}
+// The CVODE memory is made by the first run, so that a Simulator that runs only Dormand-Prince
+// (or never runs) allocates none.
+Integrator::Integrator() = default;
 Integrator::~Integrator() = default;
 Integrator::Integrator(Integrator&&) noexcept = default;
 Integrator& Integrator::operator=(Integrator&&) noexcept = default;
@@ -289,6 +291,7 @@ Trajectory Integrator::run(const OdeSystem& sys, const double* x0, const std::ve
                            const SimulationOptions& opt) {
   validate_system(sys, opt);
   validate_simulation(sys.nx, x0, times, opt, sys.event_directions.size());
+  if (!impl_) impl_ = std::make_unique<Impl>();
   Impl& im = *impl_;
   const double t0 = times.front();
 
@@ -320,7 +323,7 @@ Trajectory Integrator::run(const OdeSystem& sys, const double* x0, const std::ve
   if (!directions.empty()) im.check(CVodeSetRootDirection(mem, directions.data()), "CVodeSetRootDirection");
   im.set_stop_time(segments.end());
 
-  Recorder rec(sys.nx, sys.nu, times.size());
+  Recorder rec(sys.nx, sys.nu, times);
   rec.start_at(t0);
   rec.on_finish(&Impl::add_stats_to, &im);
   const auto fail = [&](int flag, double t) {

@@ -6,15 +6,46 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstring>
 #include <limits>
 #include <stdexcept>
 #include <string>
+#include <string_view>
 #include <utility>
 
 #include "plantkit/detail/integrator.hpp"
 #include "plantkit/format.hpp"
 
 namespace plantkit::detail {
+
+namespace {
+
+// t[k] > t[k - 1] for every k, on pairs of doubles at a time where the compiler has vector types:
+// every run checks its output times, and a scalar loop was 5.5 instructions per time.
+bool strictly_increasing(const double* t, std::size_t n) {
+  std::size_t k = 1;
+  bool ok = true;
+#if defined(__GNUC__) || defined(__clang__)
+  using Pair = double __attribute__((vector_size(16)));
+  using Mask = decltype(Pair{} > Pair{});
+  Mask ok0 = {-1, -1}, ok1 = {-1, -1};
+  for (; k + 3 < n; k += 4) {
+    Pair a0, b0, a1, b1;
+    std::memcpy(&a0, t + k, sizeof a0);
+    std::memcpy(&b0, t + k - 1, sizeof b0);
+    std::memcpy(&a1, t + k + 2, sizeof a1);
+    std::memcpy(&b1, t + k + 1, sizeof b1);
+    ok0 &= a0 > b0;
+    ok1 &= a1 > b1;
+  }
+  ok0 &= ok1;
+  ok = (ok0[0] & ok0[1]) != 0;
+#endif
+  for (; k < n; ++k) ok &= t[k] > t[k - 1];
+  return ok;
+}
+
+}  // namespace
 
 void validate_simulation(int nx, const double* x0, const std::vector<double>& times, const SimulationOptions& opt,
                          std::size_t n_events) {
@@ -28,8 +59,8 @@ void validate_simulation(int nx, const double* x0, const std::vector<double>& ti
   if (times.empty()) bad("times must hold at least the start time");
   // Strictly increasing from a finite first to a finite last time means all finite (a NaN fails
   // every comparison): one comparison per time, and the exact search for the message only on failure.
-  bool increasing = std::isfinite(times.front()) && std::isfinite(times.back());
-  for (std::size_t k = 1; k < times.size(); ++k) increasing &= times[k] > times[k - 1];
+  const bool increasing = strictly_increasing(times.data(), times.size()) && std::isfinite(times.front()) &&
+                          std::isfinite(times.back());
   for (std::size_t k = 0; !increasing && k < times.size(); ++k) {
     if (!std::isfinite(times[k])) bad("times[" + std::to_string(k) + "] = " + format_double(times[k]) + " is not finite");
     if (k > 0 && !(times[k] > times[k - 1])) {
@@ -40,8 +71,8 @@ void validate_simulation(int nx, const double* x0, const std::vector<double>& ti
   for (int i = 0; i < nx; ++i) {
     if (!std::isfinite(x0[i])) bad("x0[" + std::to_string(i) + "] = " + format_double(x0[i]) + " is not finite");
   }
-  const auto positive = [&](double v, const std::string& name) {
-    if (!(v > 0.0) || !std::isfinite(v)) bad(name + " = " + format_double(v) + " must be finite and > 0");
+  const auto positive = [&](double v, std::string_view name) {
+    if (!(v > 0.0) || !std::isfinite(v)) bad(std::string(name) + " = " + format_double(v) + " must be finite and > 0");
   };
   positive(opt.rtol, "rtol");
   if (opt.atol_per_state.empty()) {
@@ -131,31 +162,35 @@ RunBudget::RunBudget(const SimulationOptions& opt, double t_start, double t_end)
     : opt_(&opt), t_start_(t_start), t_end_(t_end),
       max_evals_(opt.max_rhs_evals > 0 ? opt.max_rhs_evals : std::numeric_limits<long>::max()),
       check_at_(std::min(4096L, max_evals_ == std::numeric_limits<long>::max() ? max_evals_ : max_evals_ + 1)),
-      started_(seconds_now()) {}
+      left_(check_at_),
+      timed_(opt.time_limit > 0.0 || static_cast<bool>(opt.progress)),
+      started_(timed_ ? seconds_now() : 0.0) {}
 
 bool RunBudget::slow_tick(double t) {
   if (reason_) return false;
+  const long count = evals();
   if (!(std::abs(t) <= std::numeric_limits<double>::max())) {
     reason_ = {"TIME_NOT_FINITE", "the integrator's time became " + format_double(t) + " (the step size overflowed)"};
     return false;
   }
-  if (evals_ > max_evals_) {
+  if (count > max_evals_) {
     reason_ = {"MAX_RHS_EVALS", "the run's limit of " + std::to_string(opt_->max_rhs_evals) +
                                     " evaluations of f and the event functions (max_rhs_evals) is spent"};
     return false;
   }
-  const double elapsed = seconds_now() - started_;
+  const double elapsed = timed_ ? seconds_now() - started_ : 0.0;
   if (opt_->time_limit > 0.0 && elapsed > opt_->time_limit) {
     reason_ = {"TIME_LIMIT", "the run's wall-clock limit of " + format_double(opt_->time_limit) +
                                  " s (time_limit) is spent"};
     return false;
   }
-  if (opt_->progress && !opt_->progress(SimulationProgress{t, t_start_, t_end_, evals_, elapsed})) {
+  if (opt_->progress && !opt_->progress(SimulationProgress{t, t_start_, t_end_, count, elapsed})) {
     reason_ = {"CANCELLED", "cancelled by the progress callback"};
     return false;
   }
-  check_at_ = (evals_ / 4096 + 1) * 4096;
+  check_at_ = (count / 4096 + 1) * 4096;
   if (max_evals_ < check_at_) check_at_ = max_evals_ + 1;  // max_evals_ < LONG_MAX here
+  left_ = check_at_ - count;
   return true;
 }
 

@@ -3,6 +3,8 @@
 #include <cmath>
 #include <limits>
 #include <numbers>
+#include <string>
+#include <vector>
 
 #include <catch2/catch.hpp>
 #include <unsupported/Eigen/MatrixFunctions>
@@ -324,3 +326,74 @@ TEST_CASE("simulate: Dormand-Prince reports NaN and too much work as SimulationE
                   SimulationError);
 }
 #endif
+
+TEST_CASE("simulate: a constant input gives what the same value through a lambda gives, results and errors",
+          "[simulate][input]") {
+  // constant_input's value is screened once, when the run starts, instead of at every evaluation.
+  const auto times = output_times(0.0, 2.0, 0.05);
+  std::vector<Method> methods{Method::bdf, Method::adams};
+  if (PLANTKIT_HAS_ODEINT) methods.push_back(Method::dopri5);
+  for (const Method m : methods) {
+    INFO("method " << static_cast<int>(m));
+    SimulationOptions o;
+    o.method = m;
+    for (const double u : {0.0, 1.5, -3.0}) {
+      const Trajectory a = simulate(Cart{}, Cart::State(0.1, 0, 0, 0), constant_input<Cart>(Cart::Input(u)), times, o);
+      const Trajectory b = simulate(
+          Cart{}, Cart::State(0.1, 0, 0, 0), [u](double, const Cart::State&) { return Cart::Input(u); }, times, o);
+      CHECK(a.t == b.t);
+      CHECK(a.x == b.x);
+      CHECK(a.u == b.u);
+      CHECK(a.stats.steps == b.stats.steps);
+      CHECK(a.stats.rhs_evals == b.stats.rhs_evals);
+    }
+    for (const double bad : {std::numeric_limits<double>::quiet_NaN(), std::numeric_limits<double>::infinity()}) {
+      const auto outcome = [&](const auto& input) {
+        try {
+          simulate(Cart{}, Cart::State(0.1, 0, 0, 0), input, times, o);
+        } catch (const SimulationError& e) {
+          return std::string(e.what()) + " | " + e.flag() + " | " + std::to_string(e.time()) + " | " +
+                 std::to_string(e.trajectory().t.size()) + " | " + std::to_string(e.trajectory().stats.rhs_evals);
+        }
+        return std::string("no SimulationError");
+      };
+      const std::string constant = outcome(constant_input<Cart>(Cart::Input(bad)));
+      INFO(constant);
+      CHECK_THAT(constant, Catch::Contains("INPUT_NOT_FINITE") && Catch::Contains("t = 0"));
+      CHECK(constant == outcome([bad](double, const Cart::State&) { return Cart::Input(bad); }));
+    }
+  }
+}
+
+TEST_CASE("simulate: a run that stops keeps the output times it reached, the first of the given times",
+          "[simulate][errors]") {
+  // The recorder copies the times once, when the run ends; the partial trajectory of a failure
+  // must still hold exactly the output times before the failure, with their states and inputs.
+  const std::vector<double> times{0.0, 0.05, 0.125, 0.3, 0.31, 0.45, 0.7, 0.9, 1.0};
+  std::vector<Method> methods{Method::bdf, Method::adams};
+  if (PLANTKIT_HAS_ODEINT) methods.push_back(Method::dopri5);
+  for (const Method m : methods) {
+    INFO("method " << static_cast<int>(m));
+    SimulationOptions o;
+    o.method = m;
+    const auto poisoned = [](double t, const Cart::State&) {
+      return Cart::Input(t < 0.5 ? 0.25 : std::numeric_limits<double>::quiet_NaN());
+    };
+    try {
+      simulate(Cart{}, Cart::State(0.1, 0, 0, 0), poisoned, times, o);
+      FAIL("no SimulationError");
+    } catch (const SimulationError& e) {
+      const Trajectory& tr = e.trajectory();
+      REQUIRE(tr.t.size() == 6);  // 0 .. 0.45: the input is NaN from 0.5 on
+      CHECK(std::vector<double>(times.begin(), times.begin() + 6) == tr.t);
+      CHECK(tr.x.cols() == 6);
+      CHECK(tr.u.cols() == 6);
+      CHECK(tr.x.allFinite());
+      CHECK((tr.u.array() == 0.25).all());
+      CHECK(e.time() >= 0.45);
+      CHECK(e.time() <= 0.5);
+    }
+    const Trajectory full = simulate(Cart{}, Cart::State(0.1, 0, 0, 0), constant_input<Cart>(Cart::Input(0.25)), times, o);
+    CHECK(full.t == times);
+  }
+}

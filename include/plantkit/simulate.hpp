@@ -114,11 +114,26 @@ PiecewiseConstantInput<P> step_input(double t_step, const typename P::Input& bef
   return PiecewiseConstantInput<P>({t_step}, {before, after});
 }
 
+/// An input that is the same at every time and state. Its value is checked finite once, when a
+/// run starts, instead of at every evaluation of f (as for an input known at compile time).
+template <Plant P>
+struct ConstantInput {
+  typename P::Input value;
+  typename P::Input operator()(double, const typename P::State&) const { return value; }
+};
+
 /// A constant input.
 template <Plant P>
-auto constant_input(const typename P::Input& u) {
-  return [u](double, const typename P::State&) { return u; };
+ConstantInput<P> constant_input(const typename P::Input& u) {
+  return {u};
 }
+
+namespace detail {
+template <class InputFn>
+inline constexpr bool is_constant_input = false;
+template <Plant P>
+inline constexpr bool is_constant_input<ConstantInput<P>> = true;
+}  // namespace detail
 
 /// An input that declares its Jacobian du/dx (StateFeedback does): simulate() then gives BDF the
 /// exact closed-loop Jacobian df/dx + df/du du/dx instead of df/dx.
@@ -134,6 +149,7 @@ template <DoublePlant P, class InputFn>
 struct PlantSystem {
   using State = typename P::State;
   using Input = typename P::Input;
+  using InputType = InputFn;
   const P* plant;
   const InputFn* input;
   const std::vector<Event<P>>* events;
@@ -248,7 +264,8 @@ class Simulator {
     const auto rhs = [&glue](const State& x, const typename P::Input& u) PLANTKIT_ALWAYS_INLINE_LAMBDA {
       return glue.plant->f(x, u);
     };
-    return detail::run_dopri5<State, typename P::Input>(rhs, input, x0, times, opt, events.size());
+    return detail::run_dopri5<State, typename P::Input, detail::is_constant_input<typename Glue::InputType>>(rhs, input, x0, times,
+                                                                                                          opt, events.size());
 #else
     (void)glue;
     detail::validate_simulation(P::nx, x0.data(), times, opt, events.size());  // refuses dopri5

@@ -43,7 +43,8 @@ namespace plantkit::detail {
 /// Integrates x' = f(x, input(t, x)) through `times` with breakpoints (f: (const State&, const
 /// Input&) -> State; input: (double, const State&) -> Input), recording x and u at each output time.
 /// The checks, limits, segments and recording are those of the CVODE path (detail/integrator.hpp).
-template <class State, class Input, class Rhs, class InputFn>
+/// With ConstantInput, the input's value is screened once, at the first evaluation, and not again.
+template <class State, class Input, bool ConstantInput, class Rhs, class InputFn>
 [[gnu::flatten]] Trajectory run_dopri5(const Rhs& f, const InputFn& input, const State& x0, const std::vector<double>& times,
                       const SimulationOptions& opt, std::size_t n_events) {
   namespace odeint = boost::numeric::odeint;
@@ -56,7 +57,7 @@ template <class State, class Input, class Rhs, class InputFn>
   // The segments of the CVODE path; the last ends at the last output time (an explicit method
   // never steps past it).
   Segments segments(opt.breakpoints, times, t_last);
-  Recorder rec(nx, nu, times.size());
+  Recorder rec(nx, nu, times);
   rec.start_at(t0);
   SimulationStats& stats = rec.stats();
   const auto fail = [&](const std::string& flag, const std::string& why) {
@@ -71,14 +72,14 @@ template <class State, class Input, class Rhs, class InputFn>
   double* u_slot = tr.u.data();
   const auto record = [&](double t, const State& x) PLANTKIT_ALWAYS_INLINE_LAMBDA {
     if (screen_fails(entry_sum(x))) [[unlikely]] rec.reach(t, x.data());
-    rec.reached(t);
     const Input u = input(t, x);
     Eigen::Map<Input>{u_slot} = u;
-    if (screen_fails(entry_sum(u))) [[unlikely]] {
+    if (!ConstantInput && screen_fails(entry_sum(u))) [[unlikely]] {
+      rec.reached(t);
       rec.record(t, x.data());
     } else {
       Eigen::Map<State>{x_slot} = x;
-      tr.t.push_back(t);
+      rec.recorded();
     }
     x_slot += nx;
     u_slot += nu;
@@ -91,9 +92,16 @@ template <class State, class Input, class Rhs, class InputFn>
   const auto system = [&](const State& x, State& dxdt, double t) PLANTKIT_ALWAYS_INLINE_LAMBDA {
     if (!budget.tick_at_finite_time(t)) [[unlikely]] dopri5_out_of_budget(rec, budget);
     const Input u = input(segments.input_time(t), x);
-    if (screen_fails(entry_sum(u))) [[unlikely]] dopri5_check_input(rec, t, u.data(), nu, x.data(), nx);
+    if (!ConstantInput && screen_fails(entry_sum(u))) [[unlikely]] dopri5_check_input(rec, t, u.data(), nu, x.data(), nx);
     dxdt = f(x, u);
   };
+  if constexpr (ConstantInput) {  // the screen of every evaluation, once (x0 is finite: validated)
+    const Input u = input(t0, x0);
+    if (screen_fails(entry_sum(u))) [[unlikely]] {
+      if (!budget.tick_at_finite_time(t0)) [[unlikely]] dopri5_out_of_budget(rec, budget);  // as the first evaluation would
+      dopri5_check_input(rec, t0, u.data(), nu, x0.data(), nx);
+    }
+  }
 
   auto controlled = opt.max_step > 0.0 ? odeint::make_controlled(opt.atol, opt.rtol, opt.max_step, Stepper())
                                        : odeint::make_controlled(opt.atol, opt.rtol, Stepper());
@@ -125,8 +133,11 @@ template <class State, class Input, class Rhs, class InputFn>
   const auto too_small = [&](double h) {
     return !(h >= 16 * std::numeric_limits<double>::epsilon() * std::max(1.0, std::abs(t)));
   };
+  // The output times through a pointer: stores into the trajectory cannot change them.
+  const double* const out_time = times.data();
+  const std::size_t n_times = times.size();
   std::size_t next = 0;
-  if (times[0] == t0) record(t0, x), ++next;
+  if (out_time[0] == t0) record(t0, x), ++next;
   long attempts_since_output = 0, attempts = 0;
   for (std::size_t seg = 0; seg < segments.count() && t < t_last; ++seg) {
     segments.enter(seg);
@@ -167,12 +178,12 @@ template <class State, class Input, class Rhs, class InputFn>
       if (!last || h > dt) dt = h;  // keep the controller's proposal unless the step was truncated
       if (too_small(dt)) fail("DOPRI5_STEP_TOO_SMALL", "the proposed step size " + format_double(dt) + " fell below rounding");
       // Every output time passed by this step, by the method's dense output.
-      while (next < times.size() && times[next] <= t) {
-        if (times[next] == t) {
+      while (next < n_times && out_time[next] <= t) {
+        if (out_time[next] == t) {
           record(t, x_new);
         } else {
-          controlled.stepper().calc_state(times[next], x_out, x, dxdt, t_old, x_new, dxdt_new, t);
-          record(times[next], x_out);
+          controlled.stepper().calc_state(out_time[next], x_out, x, dxdt, t_old, x_new, dxdt_new, t);
+          record(out_time[next], x_out);
         }
         ++next;
         attempts_since_output = 0;

@@ -61,16 +61,16 @@ class RunBudget {
   /// Counts one evaluation of f at time t: true while the run may go on. Cheap: the clock and the
   /// progress callback are consulted every 4096 evaluations only.
   bool tick(double t) {
-    if (++evals_ >= check_at_ || !(std::abs(t) <= std::numeric_limits<double>::max())) [[unlikely]] return slow_tick(t);
+    if (--left_ <= 0 || !(std::abs(t) <= std::numeric_limits<double>::max())) [[unlikely]] return slow_tick(t);
     return true;
   }
   /// tick(t) for a method whose times are finite by construction (an explicit method's stages lie
-  /// within a step that ends at or before a finite output time): one comparison.
+  /// within a step that ends at or before a finite output time): one decrement and its branch.
   bool tick_at_finite_time(double t) {
-    if (++evals_ >= check_at_) [[unlikely]] return slow_tick(t);
+    if (--left_ <= 0) [[unlikely]] return slow_tick(t);
     return true;
   }
-  long evals() const { return evals_; }
+  long evals() const { return check_at_ - left_; }
   const StopReason& reason() const { return reason_; }
 
  private:
@@ -78,10 +78,11 @@ class RunBudget {
 
   const SimulationOptions* opt_;
   double t_start_, t_end_;
-  long evals_ = 0;
   long max_evals_;
   long check_at_;  // the next count at which slow_tick runs: a multiple of 4096, or max_evals_ + 1
-  double started_;  // steady clock, seconds
+  long left_;      // check_at_ minus the evaluations counted so far: a countdown, so that a tick is one decrement
+  bool timed_;      // a time limit or a progress callback: the clock is read (at the start and every 4096 evaluations)
+  double started_;  // steady clock, seconds (0 when not timed_)
   StopReason reason_;
 };
 
@@ -154,36 +155,41 @@ class Segments {
 /// The trajectory of a run, recorded the same way by every method: at each output time the state
 /// and the input there (right-continuous at a breakpoint), both checked finite; the last time
 /// with a finite state; and the end of a run that cannot go on (SimulationError with the
-/// trajectory recorded so far).
+/// trajectory recorded so far). Every method records the output times in order, so the times of
+/// the trajectory are the first n of them, copied once when the run ends rather than one by one.
 class Recorder {
  public:
-  Recorder(int nx, int nu, std::size_t n_times) : nx_(nx), nu_(nu) {
-    tr_.t.reserve(n_times);
-    tr_.x.resize(nx, static_cast<Eigen::Index>(n_times));
-    tr_.u.resize(nu, static_cast<Eigen::Index>(n_times));
+  Recorder(int nx, int nu, const std::vector<double>& times) : nx_(nx), nu_(nu), times_(&times) {
+    tr_.x.resize(nx, static_cast<Eigen::Index>(times.size()));
+    tr_.u.resize(nu, static_cast<Eigen::Index>(times.size()));
   }
   /// Where the input at the next output time is to be written before record().
-  double* next_input() { return tr_.u.col(static_cast<Eigen::Index>(tr_.t.size())).data(); }
-  /// A state the method reached at t: finite, or the run stops with STATE_NOT_FINITE.
+  double* next_input() { return tr_.u.col(static_cast<Eigen::Index>(n_)).data(); }
+  /// A state the method reached at t: finite, or the run stops with STATE_NOT_FINITE (at the
+  /// time reached: the later of the last noted and the last recorded).
   void reach(double t, const double* x) {
     if (first_non_finite(x, nx_) >= 0 || !std::isfinite(t)) [[unlikely]] {
       finish();
+      if (!tr_.t.empty() && tr_.t.back() > t_reached_) t_reached_ = tr_.t.back();
       throw_not_finite("stopped", "STATE_NOT_FINITE", "state", t, x, nx_, nullptr, 0, t_reached_, tr_);
     }
     t_reached_ = t;
   }
-  /// Records the state x at the output time t, already checked by reach(t, x) (before the input
-  /// is evaluated there), with the input written to next_input().
+  /// Records the state x at the next output time t, already checked by reach(t, x) (before the
+  /// input is evaluated there), with the input written to next_input().
   void record(double t, const double* x) {
-    const auto k = static_cast<Eigen::Index>(tr_.t.size());
+    const auto k = static_cast<Eigen::Index>(n_);
     const double* u = tr_.u.col(k).data();
     if (first_non_finite(u, nu_) >= 0) [[unlikely]] {
       finish();
       throw_not_finite("stopped", "INPUT_NOT_FINITE", "input", t, u, nu_, nullptr, 0, t_reached_, tr_);
     }
-    tr_.t.push_back(t);
+    ++n_;
     std::copy(x, x + nx_, tr_.x.col(k).data());
   }
+  /// Counts the next output time as recorded: the method has written (and checked) its state and
+  /// input into the next columns of trajectory().x and .u itself.
+  void recorded() { ++n_; }
   /// Notes a time reached without a state to check (a failed call's last time), if finite.
   void reached_at_least(double t) {
     if (std::isfinite(t) && t > t_reached_) t_reached_ = t;
@@ -215,7 +221,7 @@ class Recorder {
   /// The trajectory, trimmed to the times recorded.
   Trajectory take() {
     finish();
-    const auto n = static_cast<Eigen::Index>(tr_.t.size());
+    const auto n = static_cast<Eigen::Index>(n_);
     tr_.x.conservativeResize(Eigen::NoChange, n);
     tr_.u.conservativeResize(Eigen::NoChange, n);
     return std::move(tr_);
@@ -223,11 +229,14 @@ class Recorder {
 
  private:
   void finish() {
+    tr_.t.assign(times_->begin(), times_->begin() + static_cast<std::ptrdiff_t>(n_));
     if (finish_) finish_(finish_context_, tr_.stats);
     finish_ = nullptr;
   }
 
   int nx_, nu_;
+  const std::vector<double>* times_;
+  std::size_t n_ = 0;  // the output times recorded
   Trajectory tr_;
   double t_reached_ = 0.0;
   void (*finish_)(void*, SimulationStats&) = nullptr;
