@@ -14,3 +14,7 @@ target_link_libraries(plantkit_work_precision PRIVATE plantkit::plantkit)
 add_executable(plantkit_callgrind callgrind/kernel_counts.cpp callgrind/kernel_counts_baseline.cpp)
 target_link_libraries(plantkit_callgrind PRIVATE plantkit::plantkit SUNDIALS::cvodes SUNDIALS::nvecserial SUNDIALS::sunmatrixdense
                       SUNDIALS::sunlinsoldense)
+# Every symbol bound at load time: with lazy binding, the first call of pow, malloc, ... in a
+# counted function ran the dynamic linker (about 23k instructions), charged to whichever side of a
+# case ran first (plantkit's).
+target_link_options(plantkit_callgrind PRIVATE LINKER:-z,now)

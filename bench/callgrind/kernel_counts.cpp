@@ -81,9 +81,8 @@ plantkit::StateSpace hanging_cart() {
 #if PLANTKIT_HAS_ODEINT
 // --- Dormand-Prince: as bench/simulate_bench.cpp's plantkit_dopri5_* and baseline_dopri5_* ----
 template <class Plant>
-double dopri5_plantkit(const typename Plant::State& x0, double u, double t_end, long reps) {
+double dopri5_plantkit(const typename Plant::State& x0, double u, const std::vector<double>& times, long reps) {
   const Plant plant;
-  const auto times = plantkit::output_times(0.0, t_end, 0.01);
   const auto input = plantkit::constant_input<Plant>(typename Plant::Input(u));
   plantkit::SimulationOptions o;
   o.method = plantkit::Method::dopri5;
@@ -93,11 +92,18 @@ double dopri5_plantkit(const typename Plant::State& x0, double u, double t_end, 
   for (long r = 0; r < reps; ++r) s += plantkit::simulate(plant, x0, input, times, o).x(0, 100);
   return s;
 }
-[[gnu::noinline]] double count_dopri5_motor_plantkit(long n) { return dopri5_plantkit<Motor>({0, 0, 0}, 1.0, 5.0, n); }
-[[gnu::noinline]] double count_dopri5_arm_plantkit(long n) { return dopri5_plantkit<Arm>({std::numbers::pi - 0.5, 0}, 0.0, 10.0, n); }
-[[gnu::noinline]] double count_dopri5_cart_plantkit(long n) { return dopri5_plantkit<Cart>({0.1, 0, 0, 0}, 0.0, 10.0, n); }
-[[gnu::noinline]] double count_dopri5_swing_plantkit(long n) {
-  return dopri5_plantkit<Cart>({std::numbers::pi - 0.5, 0, 0, 0}, 0.0, 10.0, n);
+// The output times are made outside the counted functions, as for the baselines.
+[[gnu::noinline]] double count_dopri5_motor_plantkit(long n, const std::vector<double>& times) {
+  return dopri5_plantkit<Motor>({0, 0, 0}, 1.0, times, n);
+}
+[[gnu::noinline]] double count_dopri5_arm_plantkit(long n, const std::vector<double>& times) {
+  return dopri5_plantkit<Arm>({std::numbers::pi - 0.5, 0}, 0.0, times, n);
+}
+[[gnu::noinline]] double count_dopri5_cart_plantkit(long n, const std::vector<double>& times) {
+  return dopri5_plantkit<Cart>({0.1, 0, 0, 0}, 0.0, times, n);
+}
+[[gnu::noinline]] double count_dopri5_swing_plantkit(long n, const std::vector<double>& times) {
+  return dopri5_plantkit<Cart>({std::numbers::pi - 0.5, 0, 0, 0}, 0.0, times, n);
 }
 #endif
 
@@ -122,13 +128,17 @@ int main(int argc, char** argv) {
     count_analyze_hanging_baseline(reps);
 #if PLANTKIT_HAS_ODEINT
   } else if (c == "dopri5_motor") {
-    s = count_dopri5_motor_plantkit(reps) - kernel_baseline::count_dopri5_motor_baseline(reps, plantkit::output_times(0.0, 5.0, 0.01));
+    const auto times = plantkit::output_times(0.0, 5.0, 0.01);
+    s = count_dopri5_motor_plantkit(reps, times) - kernel_baseline::count_dopri5_motor_baseline(reps, times);
   } else if (c == "dopri5_arm") {
-    s = count_dopri5_arm_plantkit(reps) - kernel_baseline::count_dopri5_arm_baseline(reps, plantkit::output_times(0.0, 10.0, 0.01));
+    const auto times = plantkit::output_times(0.0, 10.0, 0.01);
+    s = count_dopri5_arm_plantkit(reps, times) - kernel_baseline::count_dopri5_arm_baseline(reps, times);
   } else if (c == "dopri5_cart") {
-    s = count_dopri5_cart_plantkit(reps) - kernel_baseline::count_dopri5_cart_baseline(reps, plantkit::output_times(0.0, 10.0, 0.01));
+    const auto times = plantkit::output_times(0.0, 10.0, 0.01);
+    s = count_dopri5_cart_plantkit(reps, times) - kernel_baseline::count_dopri5_cart_baseline(reps, times);
   } else if (c == "dopri5_swing") {
-    s = count_dopri5_swing_plantkit(reps) - kernel_baseline::count_dopri5_swing_baseline(reps, plantkit::output_times(0.0, 10.0, 0.01));
+    const auto times = plantkit::output_times(0.0, 10.0, 0.01);
+    s = count_dopri5_swing_plantkit(reps, times) - kernel_baseline::count_dopri5_swing_baseline(reps, times);
 #endif
   } else {
     std::fprintf(stderr, "unknown case %s\n", c.c_str());
