@@ -132,13 +132,13 @@ class CartPendulum {
     const T N4 = u(0) + p_.m * p_.l * s * w2 - p_.m * p_.g * s * c;
     const T dN2 = (p_.M + p_.m) * p_.g * c + u(0) * s - p_.m * p_.l * c2 * w2;
     const T dN4 = p_.m * p_.l * c * w2 - p_.m * p_.g * c2;
-    Eigen::Matrix<T, nx, nx> A = Eigen::Matrix<T, nx, nx>::Zero();
-    A(0, 1) = T(1);
-    A(1, 0) = (dN2 * D - N2 * dD) / (p_.l * D * D);
-    A(1, 1) = -2 * p_.m * s * c * w / D;
-    A(2, 3) = T(1);
-    A(3, 0) = (dN4 * D - N4 * dD) / (D * D);
-    A(3, 1) = 2 * p_.m * p_.l * s * w / D;
+    // Every entry written once (a Zero() and then the entries made GCC clear the matrix with
+    // `rep stos`, slow to start for 128 bytes).
+    Eigen::Matrix<T, nx, nx> A;
+    A << T(0), T(1), T(0), T(0),
+         (dN2 * D - N2 * dD) / (p_.l * D * D), -2 * p_.m * s * c * w / D, T(0), T(0),
+         T(0), T(0), T(0), T(1),
+         (dN4 * D - N4 * dD) / (D * D), 2 * p_.m * p_.l * s * w / D, T(0), T(0);
     return A;
   }
 
