@@ -3,7 +3,7 @@
 // problem, `reps` times, in functions of their own (count_<case>_plantkit, count_<case>_baseline;
 // the hand-written baselines in kernel_counts_baseline.cpp), so that callgrind's inclusive counts
 // per function divided by reps are the instructions per call.
-//   plantkit_callgrind CASE REPS     CASE: linearize, analyze, analyze_hanging, dopri5_motor, dopri5_arm, dopri5_cart, dopri5_swing
+//   plantkit_callgrind CASE REPS     CASE: linearize, linearize_call, analyze, analyze_hanging, dopri5_motor, dopri5_arm, dopri5_cart, dopri5_swing
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
@@ -15,6 +15,7 @@
 // The baselines, in a file of their own (bench/callgrind/kernel_counts_baseline.cpp).
 namespace kernel_baseline {
 void count_linearize_baseline(long reps);
+void count_linearize_call_baseline(long reps);
 double count_dopri5_motor_baseline(long n, const std::vector<double>& times);
 double count_dopri5_arm_baseline(long n, const std::vector<double>& times);
 double count_dopri5_cart_baseline(long n, const std::vector<double>& times);
@@ -43,6 +44,21 @@ template <class T>
     asm volatile("" : : "r"(x.data()) : "memory");
     const auto m = plantkit::linearize(plant, x, u);
     sink(m);
+  }
+}
+// --- linearize_call: the same as a call the compiler cannot look into, on both sides (as
+// bench/kernels_bench.cpp's *_cart_linearize_call): nothing of it is hoisted out of the loop.
+[[gnu::noipa]] plantkit::LinearModelOf<Cart> linearize_call(const Cart& plant, const Cart::State& x, const Cart::Input& u) {
+  return plantkit::linearize(plant, x, u);
+}
+[[gnu::noinline]] void count_linearize_call_plantkit(long reps) {
+  const Cart plant;
+  Cart::State x(0.3, -1.0, 0.2, 0.5);
+  const Cart::Input u(1.5);
+  for (long i = 0; i < reps; ++i) {
+    x(0) += 1e-9;
+    asm volatile("" : : "r"(x.data()) : "memory");
+    sink(linearize_call(plant, x, u));
   }
 }
 // --- analyze: as bench/kernels_bench.cpp's plantkit_cart_analysis; the baseline is the separate calls
@@ -120,6 +136,9 @@ int main(int argc, char** argv) {
   if (c == "linearize") {
     count_linearize_plantkit(reps);
     kernel_baseline::count_linearize_baseline(reps);
+  } else if (c == "linearize_call") {
+    count_linearize_call_plantkit(reps);
+    kernel_baseline::count_linearize_call_baseline(reps);
   } else if (c == "analyze") {
     count_analyze_plantkit(reps);
     count_analyze_baseline(reps);
