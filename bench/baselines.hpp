@@ -44,6 +44,27 @@ struct Cart {
   }
 };
 
+// The cart pendulum's linearisation by hand (f, the Jacobians, h, C and D), as a call the
+// compiler cannot look into (noipa: no inlining, no cloning for a constant input), for the
+// call-for-call comparison with plantkit's linearize.
+struct HandModel {
+  Eigen::Matrix4d A;
+  Eigen::Vector4d B, f;
+  Eigen::Matrix<double, 2, 4> C;
+  Eigen::Vector2d y, D;
+};
+[[gnu::noipa]] inline void hand_linearize_call(const Eigen::Vector4d& x_in, double u, HandModel& m) {
+  const Eigen::Vector4d x = x_in;  // a local copy, which m cannot alias: one sincos for all (as linearize)
+  Cart::jac(x.data(), u, m.A.data());
+  Cart::f(x.data(), u, m.f.data());
+  const double s = std::sin(x(0)), c = std::cos(x(0)), D = Cart::M + Cart::m * s * s;
+  m.B = Eigen::Vector4d(0.0, -c / (Cart::l * D), 0.0, 1.0 / D);
+  m.C.setZero();
+  m.C(0, 0) = m.C(1, 2) = 1.0;
+  m.y = Eigen::Vector2d(x(0), x(2));
+  m.D.setZero();
+}
+
 // The DC motor, J = 0.02, b = 0.05, K = 0.02, R = 1, L = 0.03.
 struct Motor {
   static constexpr int nx = 3;

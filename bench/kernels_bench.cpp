@@ -135,25 +135,8 @@ void baseline_cart_linearize(benchmark::State& st) {  // the four Jacobians, f a
 // compile-time parameters, C, D and the terms of u = 1.5) can be hoisted and successive iterations
 // overlapped, and how much the processor overlaps differs between machines; call for call, both
 // compute everything.
-struct HandModel {
-  Eigen::Matrix4d A;
-  Eigen::Vector4d B, f;
-  Eigen::Matrix<double, 2, 4> C;
-  Eigen::Vector2d y, D;
-};
 [[gnu::noipa]] plantkit::LinearModelOf<Cart> linearize_call(const Cart& plant, const Cart::State& x, const Cart::Input& u) {
   return plantkit::linearize(plant, x, u);
-}
-[[gnu::noipa]] void hand_linearize_call(const Eigen::Vector4d& x_in, double u, HandModel& m) {
-  const Eigen::Vector4d x = x_in;  // a local copy, which m cannot alias: one sincos for all (as linearize)
-  baseline::Cart::jac(x.data(), u, m.A.data());
-  baseline::Cart::f(x.data(), u, m.f.data());
-  const double s = std::sin(x(0)), c = std::cos(x(0)), D = baseline::Cart::M + baseline::Cart::m * s * s;
-  m.B = Eigen::Vector4d(0.0, -c / (baseline::Cart::l * D), 0.0, 1.0 / D);
-  m.C.setZero();
-  m.C(0, 0) = m.C(1, 2) = 1.0;
-  m.y = Eigen::Vector2d(x(0), x(2));
-  m.D.setZero();
 }
 void plantkit_cart_linearize_call(benchmark::State& st) {
   const Cart plant;
@@ -166,10 +149,10 @@ void plantkit_cart_linearize_call(benchmark::State& st) {
 }
 void baseline_cart_linearize_call(benchmark::State& st) {
   Eigen::Vector4d x(0.3, -1.0, 0.2, 0.5);
-  HandModel m;
+  baseline::HandModel m;
   for (auto _ : st) {
     perturb(x);
-    hand_linearize_call(x, 1.5, m);
+    baseline::hand_linearize_call(x, 1.5, m);
     benchmark::DoNotOptimize(m);
   }
 }

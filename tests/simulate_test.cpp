@@ -23,6 +23,13 @@ using Motor = DcMotor<>;
 using Cart = CartPendulum<>;
 using Arm = Manipulator<>;
 
+// Every method of this build: BDF, Adams, and Dormand-Prince when Boost.Odeint is present.
+std::vector<Method> built_methods() {
+  std::vector<Method> m{Method::bdf, Method::adams};
+  if (PLANTKIT_HAS_ODEINT) m.push_back(Method::dopri5);
+  return m;
+}
+
 SimulationOptions tight(Method method = Method::bdf) {
   SimulationOptions o;
   o.method = method;
@@ -331,9 +338,7 @@ TEST_CASE("simulate: a constant input gives what the same value through a lambda
           "[simulate][input]") {
   // constant_input's value is screened once, when the run starts, instead of at every evaluation.
   const auto times = output_times(0.0, 2.0, 0.05);
-  std::vector<Method> methods{Method::bdf, Method::adams};
-  if (PLANTKIT_HAS_ODEINT) methods.push_back(Method::dopri5);
-  for (const Method m : methods) {
+  for (const Method m : built_methods()) {
     INFO("method " << static_cast<int>(m));
     SimulationOptions o;
     o.method = m;
@@ -370,9 +375,7 @@ TEST_CASE("simulate: a run that stops keeps the output times it reached, the fir
   // The recorder copies the times once, when the run ends; the partial trajectory of a failure
   // must still hold exactly the output times before the failure, with their states and inputs.
   const std::vector<double> times{0.0, 0.05, 0.125, 0.3, 0.31, 0.45, 0.7, 0.9, 1.0};
-  std::vector<Method> methods{Method::bdf, Method::adams};
-  if (PLANTKIT_HAS_ODEINT) methods.push_back(Method::dopri5);
-  for (const Method m : methods) {
+  for (const Method m : built_methods()) {
     INFO("method " << static_cast<int>(m));
     SimulationOptions o;
     o.method = m;

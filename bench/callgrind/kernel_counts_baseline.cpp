@@ -65,30 +65,13 @@ double dopri5_odeint(const Vec& x0, double u, const std::vector<double>& times, 
 }
 
 // linearize_call's baseline: the same by hand as a call the compiler cannot look into.
-struct HandModel {
-  Eigen::Matrix4d A;
-  Eigen::Vector4d B, f;
-  Eigen::Matrix<double, 2, 4> C;
-  Eigen::Vector2d y, D;
-};
-[[gnu::noipa]] void hand_linearize_call(const Eigen::Vector4d& x_in, double u, HandModel& m) {
-  const Eigen::Vector4d x = x_in;  // a local copy, which m cannot alias: one sincos for all (as linearize)
-  baseline::Cart::jac(x.data(), u, m.A.data());
-  baseline::Cart::f(x.data(), u, m.f.data());
-  const double s = std::sin(x(0)), c = std::cos(x(0)), D = baseline::Cart::M + baseline::Cart::m * s * s;
-  m.B = Eigen::Vector4d(0.0, -c / (baseline::Cart::l * D), 0.0, 1.0 / D);
-  m.C.setZero();
-  m.C(0, 0) = m.C(1, 2) = 1.0;
-  m.y = Eigen::Vector2d(x(0), x(2));
-  m.D.setZero();
-}
 [[gnu::noinline]] void count_linearize_call_baseline(long reps) {
   Eigen::Vector4d x(0.3, -1.0, 0.2, 0.5);
-  HandModel m;
+  baseline::HandModel m;
   for (long i = 0; i < reps; ++i) {
     x(0) += 1e-9;
     asm volatile("" : : "r"(x.data()) : "memory");
-    hand_linearize_call(x, 1.5, m);
+    baseline::hand_linearize_call(x, 1.5, m);
     sink(m);
   }
 }

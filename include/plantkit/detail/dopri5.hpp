@@ -43,8 +43,8 @@ namespace plantkit::detail {
 /// Integrates x' = f(x, input(t, x)) through `times` with breakpoints (f: (const State&, const
 /// Input&) -> State; input: (double, const State&) -> Input), recording x and u at each output time.
 /// The checks, limits, segments and recording are those of the CVODE path (detail/integrator.hpp).
-/// With ConstantInput, the input's value is screened once, at the first evaluation, and not again.
-template <class State, class Input, bool ConstantInput, class Rhs, class InputFn>
+/// With InputIsConstant (a ConstantInput), the input is screened once, when the run starts, and not again.
+template <class State, class Input, bool InputIsConstant, class Rhs, class InputFn>
 [[gnu::flatten]] Trajectory run_dopri5(const Rhs& f, const InputFn& input, const State& x0, const std::vector<double>& times,
                       const SimulationOptions& opt, std::size_t n_events) {
   namespace odeint = boost::numeric::odeint;
@@ -74,7 +74,7 @@ template <class State, class Input, bool ConstantInput, class Rhs, class InputFn
     if (screen_fails(entry_sum(x))) [[unlikely]] rec.reach(t, x.data());
     const Input u = input(t, x);
     Eigen::Map<Input>{u_slot} = u;
-    if (!ConstantInput && screen_fails(entry_sum(u))) [[unlikely]] {
+    if (!InputIsConstant && screen_fails(entry_sum(u))) [[unlikely]] {
       rec.reached(t);
       rec.record(t, x.data());
     } else {
@@ -92,10 +92,10 @@ template <class State, class Input, bool ConstantInput, class Rhs, class InputFn
   const auto system = [&](const State& x, State& dxdt, double t) PLANTKIT_ALWAYS_INLINE_LAMBDA {
     if (!budget.tick_at_finite_time(t)) [[unlikely]] dopri5_out_of_budget(rec, budget);
     const Input u = input(segments.input_time(t), x);
-    if (!ConstantInput && screen_fails(entry_sum(u))) [[unlikely]] dopri5_check_input(rec, t, u.data(), nu, x.data(), nx);
+    if (!InputIsConstant && screen_fails(entry_sum(u))) [[unlikely]] dopri5_check_input(rec, t, u.data(), nu, x.data(), nx);
     dxdt = f(x, u);
   };
-  if constexpr (ConstantInput) {  // the screen of every evaluation, once (x0 is finite: validated)
+  if constexpr (InputIsConstant) {  // the screen of every evaluation, once, when the run starts (x0 is finite: validated)
     const Input u = input(t0, x0);
     if (screen_fails(entry_sum(u))) [[unlikely]] {
       if (!budget.tick_at_finite_time(t0)) [[unlikely]] dopri5_out_of_budget(rec, budget);  // as the first evaluation would
