@@ -175,6 +175,12 @@ void plantkit_cart_analysis(benchmark::State& st) {  // stability, structure, ev
   const plantkit::StateSpace sys(plantkit::linearize(Cart{}, Cart::State::Zero(), Cart::Input::Zero()));
   bench::with_allocation_counter(st, [&] { benchmark::DoNotOptimize(plantkit::analyze(sys)); });
 }
+// The same without the Kalman and PBH evidence (AnalysisOptions::evidence = false): the verdicts,
+// the reasons and the transfer functions, as a tuning loop or a parameter sweep needs them.
+void plantkit_cart_analysis_no_evidence(benchmark::State& st) {
+  const plantkit::StateSpace sys(plantkit::linearize(Cart{}, Cart::State::Zero(), Cart::Input::Zero()));
+  bench::with_allocation_counter(st, [&] { benchmark::DoNotOptimize(plantkit::analyze(sys, {}, {.evidence = false})); });
+}
 void baseline_cart_analysis(benchmark::State& st) {
   const plantkit::StateSpace sys(plantkit::linearize(Cart{}, Cart::State::Zero(), Cart::Input::Zero()));
   bench::with_allocation_counter(st, [&] {
@@ -221,6 +227,7 @@ BENCHMARK(plantkit_cart_eigenvalues);
 BENCHMARK(baseline_cart_eigenvalues);
 BENCHMARK(plantkit_cart_analysis);
 BENCHMARK(baseline_cart_analysis);
+BENCHMARK(plantkit_cart_analysis_no_evidence);
 BENCHMARK(plantkit_hanging_cart_analysis);
 BENCHMARK(baseline_hanging_cart_analysis);
 BENCHMARK(plantkit_cart_check_jacobians);

@@ -11,16 +11,21 @@ namespace plantkit {
 // stability verdict, the poles of every channel of full order and, in the balanced units, the
 // four PBH tests; each pair's staircase and PBH figures serve both of its properties, and with
 // one input the staircase of (A, B) is also the first half of every channel's minimal realisation.
-Analysis analyze(const StateSpace& sys, const Tolerances& tol) {
+//
+// Without evidence (options.evidence false), the Kalman and PBH figures are not computed: the
+// spectrum in the balanced units is their only use.
+Analysis analyze(const StateSpace& sys, const Tolerances& tol, const AnalysisOptions& options) {
   validate(tol);
   const BalancedSystem b = balance(sys);
   const Spectrum sp = spectrum(sys.A(), tol);
-  const Spectrum balanced = detail::scaled_spectrum(sp, -b.scaling.frequency_exponent);
+  const std::optional<Spectrum> balanced =
+      options.evidence ? std::optional(detail::scaled_spectrum(sp, -b.scaling.frequency_exponent)) : std::nullopt;
+  const Spectrum* evidence = balanced ? &*balanced : nullptr;
   const std::optional<detail::ControllablePart> reach =
       sys.nu() == 1 ? std::optional(detail::controllable_part(b.system.A(), b.system.B(), tol)) : std::nullopt;
   const detail::ControllablePart* shared = reach ? &*reach : nullptr;
-  detail::PairStructure c = detail::structure_pair(b, balanced, false, tol, shared);
-  detail::PairStructure o = detail::structure_pair(b, balanced, true, tol);
+  detail::PairStructure c = detail::structure_pair(b, evidence, false, tol, shared);
+  detail::PairStructure o = detail::structure_pair(b, evidence, true, tol);
   detail::ModelPoles poles{sys.A(), &sp.values, {}};
   return {detail::stability_of(sys.A(), sp, tol, sys.is_discrete()),
           std::move(c.full),

@@ -29,9 +29,10 @@ struct PairStructure {
   Structure stabilizable;  ///< stabilizability (detectability)
 };
 /// The structure of (A, B) of the balanced model `b` (of (A^T, C^T) when dual), with `sp` the
-/// spectrum of its A in the balanced units. `controllable`, when given, is controllable_part(A, B)
-/// of the balanced model (not used for the dual pair).
-PairStructure structure_pair(const BalancedSystem& b, const Spectrum& sp, bool dual, const Tolerances& tol,
+/// spectrum of its A in the balanced units, for the Kalman and PBH evidence: without it (null),
+/// the verdicts only (Structure::kalman and ::pbh absent). `controllable`, when given, is
+/// controllable_part(A, B) of the balanced model (not used for the dual pair).
+PairStructure structure_pair(const BalancedSystem& b, const Spectrum* sp, bool dual, const Tolerances& tol,
                              const ControllablePart* controllable = nullptr);
 
 /// The eigenvalues of a model's A as spectrum(A).values gives them (in the model's units): `known`

@@ -296,8 +296,9 @@ std::string list_modes(const Eigen::VectorXcd& v) {
 // share the staircase and the PBH figures. `sp` is A's spectrum in the balanced units.
 // `discrete`: the unstable modes are those on or outside the unit circle, not in the closed
 // right half-plane.
+// `sp` (the spectrum) is used only for the evidence, which is computed only when `evidence`.
 detail::PairStructure decide(const MatrixXd& A, const MatrixXd& B, int e, const Tolerances& tol, bool dual, bool discrete,
-                             const Spectrum& sp, const detail::ControllablePart& cp) {
+                             const Spectrum* sp, const detail::ControllablePart& cp) {
   const Index n = A.rows();
   const detail::Staircase& st = cp.stair;
   detail::PairStructure out;
@@ -328,8 +329,9 @@ detail::PairStructure decide(const MatrixXd& A, const MatrixXd& B, int e, const 
     full.reason = n == 0 ? std::string("no states") : detail::cat({"all ", std::to_string(n), " states are ", verb});
     stab.reason = full.reason;
   }
+  if (sp == nullptr) return out;
   full.kalman = kalman_test(A, B, tol, dual ? "Kalman rank of [C; CA; ...; CA^(n-1)]" : "Kalman rank of [B AB ... A^(n-1) B]");
-  const std::vector<PbhPoint> points = pbh_points(A, B, sp, tol);
+  const std::vector<PbhPoint> points = pbh_points(A, B, *sp, tol);
   full.pbh = pbh_test(points, n, e, tol, [](const EigenvalueCluster&) { return true; },
                       dual ? "PBH: rank [A - lambda I; C] at every eigenvalue" : "PBH: rank [A - lambda I, B] at every eigenvalue");
   stab.pbh = pbh_test(points, n, e, tol,
@@ -347,18 +349,20 @@ detail::PairStructure test_pair(const StateSpace& sys, bool dual, const Toleranc
   validate(tol);
   const BalancedSystem b = balance(sys);
   const MatrixXd A = dual ? MatrixXd(b.system.A().transpose()) : b.system.A();
-  return detail::structure_pair(b, spectrum(A, tol), dual, tol);
+  const Spectrum sp = spectrum(A, tol);
+  return detail::structure_pair(b, &sp, dual, tol);
 }
 
 }  // namespace
 
 bool Structure::tests_agree() const {
-  const bool pbh_says = pbh.rank == pbh.required;
+  if (!pbh) return true;
+  const bool pbh_says = pbh->rank == pbh->required;
   if (kalman) return pbh_says == holds && (kalman->rank == order);
   return pbh_says == holds;
 }
 
-detail::PairStructure detail::structure_pair(const BalancedSystem& b, const Spectrum& sp, bool dual, const Tolerances& tol,
+detail::PairStructure detail::structure_pair(const BalancedSystem& b, const Spectrum* sp, bool dual, const Tolerances& tol,
                                              const ControllablePart* controllable) {
   const StateSpace& s = b.system;
   const int e = b.scaling.frequency_exponent;

@@ -299,7 +299,8 @@ void check_same_structure(const Structure& a, const Structure& b) {
   check_same_roots(a.hidden_modes, to_vector(b.hidden_modes), 1e-9, 1.0);
   CHECK(a.kalman.has_value() == b.kalman.has_value());
   if (a.kalman && b.kalman) check_same_rank_test(*a.kalman, *b.kalman);
-  check_same_rank_test(a.pbh, b.pbh);
+  REQUIRE(a.pbh.has_value() == b.pbh.has_value());
+  if (a.pbh && b.pbh) check_same_rank_test(*a.pbh, *b.pbh);
 }
 
 }  // namespace
@@ -342,6 +343,64 @@ TEST_CASE("analysis: analyze, which shares one balancing and one spectrum, says 
       CHECK(one.den == tfs[c].den);
       CHECK(one.cancelled == tfs[c].cancelled);
     }
+  }
+}
+
+TEST_CASE("analysis: without evidence, analyze gives every other result bit for bit, and no Kalman or PBH figures", "[analysis]") {
+  Random rng(20261222);
+  std::vector<StateSpace> systems;
+  for (int kind = 0; kind < 36; ++kind) {
+    const Eigen::Index n = 1 + kind % 7, m = 1 + kind % 2, p = 1 + (kind / 2) % 3;
+    systems.push_back(random_model(rng, n, m, p, kind).ss());
+  }
+  systems.emplace_back(linearize(plantkit::CartPendulum<>{}, plantkit::CartPendulum<>::State::Zero(), plantkit::CartPendulum<>::Input::Zero()));
+  plantkit::CartPendulum<>::State hanging = plantkit::CartPendulum<>::State::Zero();
+  hanging(2) = std::numbers::pi;
+  systems.emplace_back(linearize(plantkit::CartPendulum<>{}, hanging, plantkit::CartPendulum<>::Input::Zero()));
+  // A double integrator with a hidden stable mode, a discrete model, and no states.
+  systems.emplace_back((MatrixXd(3, 3) << 0, 1, 0, 0, 0, 0, 0, 0, -2).finished(), (MatrixXd(3, 1) << 0, 1, 0).finished(),
+                       (MatrixXd(1, 3) << 1, 0, 1).finished(), MatrixXd::Zero(1, 1));
+  systems.emplace_back((MatrixXd(2, 2) << 1, 0.1, 0, 1).finished(), (MatrixXd(2, 1) << 0.005, 0.1).finished(),
+                       (MatrixXd(1, 2) << 1, 0).finished(), MatrixXd::Zero(1, 1), 0.1);
+  systems.emplace_back(MatrixXd(0, 0), MatrixXd(0, 1), MatrixXd(1, 0), MatrixXd::Ones(1, 1));
+  const auto same_structure = [](const Structure& lean, const Structure& full) {
+    CHECK(lean.holds == full.holds);
+    CHECK(lean.order == full.order);
+    CHECK(lean.required == full.required);
+    CHECK(lean.hidden_modes == full.hidden_modes);
+    CHECK(lean.reason == full.reason);
+    CHECK_FALSE(lean.kalman);
+    CHECK_FALSE(lean.pbh);
+    CHECK(lean.tests_agree());
+    CHECK(full.pbh);
+  };
+  for (std::size_t k = 0; k < systems.size(); ++k) {
+    INFO("system " << k);
+    const Analysis full = analyze(systems[k]);
+    const Analysis lean = analyze(systems[k], {}, AnalysisOptions{.evidence = false});
+    CHECK(lean.stability.verdict == full.stability.verdict);
+    CHECK(lean.stability.reason == full.stability.reason);
+    CHECK(lean.stability.eigenvalues == full.stability.eigenvalues);
+    CHECK(lean.stability.uncertainty == full.stability.uncertainty);
+    CHECK(lean.stability.right_half_plane == full.stability.right_half_plane);
+    CHECK(lean.stability.imaginary_axis.size() == full.stability.imaginary_axis.size());
+    same_structure(lean.controllability, full.controllability);
+    same_structure(lean.observability, full.observability);
+    same_structure(lean.stabilizability, full.stabilizability);
+    same_structure(lean.detectability, full.detectability);
+    REQUIRE(lean.transfer_functions.size() == full.transfer_functions.size());
+    for (std::size_t c = 0; c < full.transfer_functions.size(); ++c) {
+      const TransferFunction &a = lean.transfer_functions[c], &b = full.transfer_functions[c];
+      CHECK(a.num == b.num);
+      CHECK(a.den == b.den);
+      CHECK(a.gain == b.gain);
+      CHECK(a.zeros == b.zeros);
+      CHECK(a.poles == b.poles);
+      CHECK(a.cancelled == b.cancelled);
+      CHECK(a.dc_gain == b.dc_gain);
+    }
+    CHECK(lean.scaling.state == full.scaling.state);
+    CHECK(lean.scaling.frequency_exponent == full.scaling.frequency_exponent);
   }
 }
 

@@ -44,8 +44,9 @@ TEST_CASE("structure: every exercise is controllable and observable from its out
       CHECK(s.tests_agree());
       REQUIRE(s.kalman);
       CHECK(s.kalman->rank == sys.nx());
-      CHECK(s.pbh.rank == sys.nx());
-      CHECK(s.pbh.smallest_singular_value > 1e-4);
+      REQUIRE(s.pbh);
+      CHECK(s.pbh->rank == sys.nx());
+      CHECK(s.pbh->smallest_singular_value > 1e-4);
     }
     CHECK(stabilizability(sys).holds);
     CHECK(detectability(sys).holds);
@@ -60,11 +61,12 @@ TEST_CASE("structure: the cart pendulum observed from theta alone is not observa
   REQUIRE(o.kalman);
   CHECK(o.order == 2);
   CHECK(o.kalman->rank == 2);  // x and x_dot are invisible in theta
-  CHECK(o.pbh.rank < 4);
+  REQUIRE(o.pbh);
+  CHECK(o.pbh->rank < 4);
   CHECK(o.tests_agree());
   check_modes(o.hidden_modes, 2);
-  REQUIRE(o.pbh.weakest_mode);
-  CHECK(std::abs(*o.pbh.weakest_mode) <= 1e-12);  // the cart's mode at 0
+  REQUIRE(o.pbh->weakest_mode);
+  CHECK(std::abs(*o.pbh->weakest_mode) <= 1e-12);  // the cart's mode at 0
   // The unobservable mode 0 is not asymptotically stable: not detectable either.
   CHECK_FALSE(detectability(from_theta).holds);
 

@@ -142,7 +142,7 @@ Json structure_json(const Structure& s) {
   j["reason"] = s.reason;
   j["evidence_agrees"] = s.tests_agree();
   if (s.kalman) j["kalman"] = rank_test_json(*s.kalman);
-  j["pbh"] = rank_test_json(s.pbh);
+  if (s.pbh) j["pbh"] = rank_test_json(*s.pbh);
   return j;
 }
 
@@ -204,9 +204,9 @@ std::string text_structure(const Analysis& a) {
                                                           {"detectable", &a.detectability}};
   for (const auto& [name, s] : all) {
     out += std::string(name) + ": " + yes_no(s->holds) + " (staircase: " + s->reason + ")\n";
-    if (s->kalman) {
-      out += "    evidence: " + rank_test_text(*s->kalman) + "\n";
-      out += "    evidence: " + rank_test_text(s->pbh) + (s->tests_agree() ? "" : "  (DISAGREES with the staircase)") + "\n";
+    if (s->kalman) out += "    evidence: " + rank_test_text(*s->kalman) + "\n";
+    if (s->kalman && s->pbh) {
+      out += "    evidence: " + rank_test_text(*s->pbh) + (s->tests_agree() ? "" : "  (DISAGREES with the staircase)") + "\n";
     }
   }
   return out;

@@ -3,7 +3,7 @@
 // problem, `reps` times, in functions of their own (count_<case>_plantkit, count_<case>_baseline;
 // the hand-written baselines in kernel_counts_baseline.cpp), so that callgrind's inclusive counts
 // per function divided by reps are the instructions per call.
-//   plantkit_callgrind CASE REPS     CASE: linearize, linearize_call, analyze, analyze_hanging, dopri5_motor, dopri5_arm, dopri5_cart, dopri5_swing
+//   plantkit_callgrind CASE REPS     CASE: linearize, linearize_call, analyze, analyze_no_evidence, analyze_hanging, dopri5_motor, dopri5_arm, dopri5_cart, dopri5_swing
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
@@ -75,6 +75,12 @@ template <class T>
     sink(a);
   }
 }
+// --- analyze_no_evidence: analyze without the Kalman and PBH figures (AnalysisOptions::evidence
+// = false); the baseline is still the separate calls, which compute them
+[[gnu::noinline]] void count_analyze_no_evidence_plantkit(long reps) {
+  const plantkit::StateSpace sys(plantkit::linearize(Cart{}, Cart::State::Zero(), Cart::Input::Zero()));
+  for (long i = 0; i < reps; ++i) sink(plantkit::analyze(sys, {}, {.evidence = false}));
+}
 // --- analyze_hanging: the same at the hanging equilibrium, whose modes are a complex pair on the
 // axis and a double zero (the PBH pencils at the pair are complex)
 plantkit::StateSpace hanging_cart() {
@@ -141,6 +147,9 @@ int main(int argc, char** argv) {
     kernel_baseline::count_linearize_call_baseline(reps);
   } else if (c == "analyze") {
     count_analyze_plantkit(reps);
+    count_analyze_baseline(reps);
+  } else if (c == "analyze_no_evidence") {
+    count_analyze_no_evidence_plantkit(reps);
     count_analyze_baseline(reps);
   } else if (c == "analyze_hanging") {
     count_analyze_hanging_plantkit(reps);

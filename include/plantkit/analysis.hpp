@@ -26,8 +26,18 @@ struct Analysis {
   SystemScaling scaling;  ///< the balancing the decisions were taken on (for the curious)
 };
 
+/// What analyze() computes beyond the verdicts, the transfer functions and their reasons.
+struct AnalysisOptions {
+  /// The Kalman and PBH rank figures beside each structural verdict (Structure::kalman and
+  /// Structure::pbh). They are evidence, never the verdict, and about a quarter of the work: for
+  /// a loop that needs the verdicts and the transfer functions only (a tuning loop, a parameter
+  /// sweep), `false` leaves them out, as an SVD routine leaves out the singular vectors when
+  /// asked for the values only. Every other result is the same, bit for bit.
+  bool evidence = true;
+};
+
 /// Stability, the four structural properties and every minimal transfer function of `sys`
 /// (a LinearModel converts).
-Analysis analyze(const StateSpace& sys, const Tolerances& tol = {});
+Analysis analyze(const StateSpace& sys, const Tolerances& tol = {}, const AnalysisOptions& options = {});
 
 }  // namespace plantkit

@@ -40,10 +40,12 @@ struct Structure {
   /// outputs cannot see). Stabilizable (detectable) means all of them are asymptotically stable.
   Eigen::VectorXcd hidden_modes;
   std::string reason;              ///< one sentence: why
-  std::optional<RankTest> kalman;  ///< evidence (controllability and observability only)
-  RankTest pbh;                    ///< evidence
+  /// Evidence (controllability and observability only). Like `pbh`, absent when analyze() was
+  /// asked not to compute evidence (AnalysisOptions::evidence).
+  std::optional<RankTest> kalman;
+  std::optional<RankTest> pbh;  ///< evidence: always there from the functions below
   /// true if the evidence says the same as the verdict (it can differ near the tolerance, or for
-  /// larger n, where the Kalman matrix is ill-conditioned)
+  /// larger n, where the Kalman matrix is ill-conditioned); true when no evidence was computed
   bool tests_agree() const;
 };
 

@@ -93,7 +93,8 @@ inline void check(const plantkit::Analysis& a) {
   for (const auto& e : a.stability.imaginary_axis) require_finite(e.value, "axis eigenvalue");
   for (const auto* s : {&a.controllability, &a.observability, &a.stabilizability, &a.detectability}) {
     require_finite(s->hidden_modes, "hidden modes");
-    require_finite(s->pbh.smallest_singular_value, "PBH singular value");
+    if (!s->pbh) fail("no PBH evidence");
+    require_finite(s->pbh->smallest_singular_value, "PBH singular value");
     if (s->order < 0 || s->order > s->required) fail("structure order out of range");
   }
   for (const auto& tf : a.transfer_functions) {
