@@ -305,20 +305,34 @@ void check_same_structure(const Structure& a, const Structure& b) {
 
 }  // namespace
 
-TEST_CASE("analysis: analyze, which shares one balancing and one spectrum, says what each function says alone", "[analysis]") {
-  Random rng(20261217);
+namespace {
+
+// `count` seeded random models of order 1 to 7 (one or two inputs, one to three outputs, some
+// with hidden modes or feedthrough), then the cart at both equilibria, the DC motor, a double
+// integrator with a hidden stable mode, a discrete model, and a model with no states.
+std::vector<StateSpace> mixed_systems(unsigned seed, int count) {
+  Random rng(seed);
   std::vector<StateSpace> systems;
-  for (int kind = 0; kind < 24; ++kind) {
-    const Eigen::Index n = 1 + kind % 6, m = 1 + kind % 2, p = 1 + (kind / 2) % 3;
+  for (int kind = 0; kind < count; ++kind) {
+    const Eigen::Index n = 1 + kind % 7, m = 1 + kind % 2, p = 1 + (kind / 2) % 3;
     systems.push_back(random_model(rng, n, m, p, kind).ss());
   }
-  systems.emplace_back(linearize(plantkit::CartPendulum<>{}, plantkit::CartPendulum<>::State::Zero(), plantkit::CartPendulum<>::Input::Zero()));
+  using Cart = plantkit::CartPendulum<>;
+  systems.emplace_back(linearize(Cart{}, Cart::State::Zero(), Cart::Input::Zero()));
+  systems.emplace_back(linearize(Cart{}, Cart::State(std::numbers::pi, 0, 0, 0), Cart::Input::Zero()));
   systems.emplace_back(linearize(plantkit::DcMotor<>{}, plantkit::DcMotor<>::State::Zero(), plantkit::DcMotor<>::Input::Zero()));
-  // A double integrator with a hidden stable mode, and a discrete model.
   systems.emplace_back((MatrixXd(3, 3) << 0, 1, 0, 0, 0, 0, 0, 0, -2).finished(), (MatrixXd(3, 1) << 0, 1, 0).finished(),
                        (MatrixXd(1, 3) << 1, 0, 1).finished(), MatrixXd::Zero(1, 1));
   systems.emplace_back((MatrixXd(2, 2) << 1, 0.1, 0, 1).finished(), (MatrixXd(2, 1) << 0.005, 0.1).finished(),
                        (MatrixXd(1, 2) << 1, 0).finished(), MatrixXd::Zero(1, 1), 0.1);
+  systems.emplace_back(MatrixXd(0, 0), MatrixXd(0, 1), MatrixXd(1, 0), MatrixXd::Ones(1, 1));
+  return systems;
+}
+
+}  // namespace
+
+TEST_CASE("analysis: analyze, which shares one balancing and one spectrum, says what each function says alone", "[analysis]") {
+  const std::vector<StateSpace> systems = mixed_systems(20261217, 24);
   for (std::size_t k = 0; k < systems.size(); ++k) {
     INFO("system " << k);
     const StateSpace& sys = systems[k];
@@ -347,22 +361,7 @@ TEST_CASE("analysis: analyze, which shares one balancing and one spectrum, says 
 }
 
 TEST_CASE("analysis: without evidence, analyze gives every other result bit for bit, and no Kalman or PBH figures", "[analysis]") {
-  Random rng(20261222);
-  std::vector<StateSpace> systems;
-  for (int kind = 0; kind < 36; ++kind) {
-    const Eigen::Index n = 1 + kind % 7, m = 1 + kind % 2, p = 1 + (kind / 2) % 3;
-    systems.push_back(random_model(rng, n, m, p, kind).ss());
-  }
-  systems.emplace_back(linearize(plantkit::CartPendulum<>{}, plantkit::CartPendulum<>::State::Zero(), plantkit::CartPendulum<>::Input::Zero()));
-  plantkit::CartPendulum<>::State hanging = plantkit::CartPendulum<>::State::Zero();
-  hanging(2) = std::numbers::pi;
-  systems.emplace_back(linearize(plantkit::CartPendulum<>{}, hanging, plantkit::CartPendulum<>::Input::Zero()));
-  // A double integrator with a hidden stable mode, a discrete model, and no states.
-  systems.emplace_back((MatrixXd(3, 3) << 0, 1, 0, 0, 0, 0, 0, 0, -2).finished(), (MatrixXd(3, 1) << 0, 1, 0).finished(),
-                       (MatrixXd(1, 3) << 1, 0, 1).finished(), MatrixXd::Zero(1, 1));
-  systems.emplace_back((MatrixXd(2, 2) << 1, 0.1, 0, 1).finished(), (MatrixXd(2, 1) << 0.005, 0.1).finished(),
-                       (MatrixXd(1, 2) << 1, 0).finished(), MatrixXd::Zero(1, 1), 0.1);
-  systems.emplace_back(MatrixXd(0, 0), MatrixXd(0, 1), MatrixXd(1, 0), MatrixXd::Ones(1, 1));
+  const std::vector<StateSpace> systems = mixed_systems(20261222, 36);
   const auto same_structure = [](const Structure& lean, const Structure& full) {
     CHECK(lean.holds == full.holds);
     CHECK(lean.order == full.order);
