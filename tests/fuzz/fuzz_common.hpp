@@ -111,6 +111,32 @@ inline void check(const plantkit::Analysis& a) {
   }
 }
 
+/// analyze of `sys` without evidence says what `full` (its analyze with evidence) says, bit for
+/// bit, and has no Kalman or PBH figures.
+inline void check_same_without_evidence(const plantkit::StateSpace& sys, const plantkit::Analysis& full) {
+  const plantkit::Analysis lean = plantkit::analyze(sys, {}, {.evidence = false});
+  if (lean.stability.verdict != full.stability.verdict || lean.stability.reason != full.stability.reason ||
+      lean.stability.eigenvalues != full.stability.eigenvalues) {
+    fail("analyze without evidence: another stability verdict");
+  }
+  const plantkit::Structure* a[] = {&lean.controllability, &lean.observability, &lean.stabilizability, &lean.detectability};
+  const plantkit::Structure* b[] = {&full.controllability, &full.observability, &full.stabilizability, &full.detectability};
+  for (int k = 0; k < 4; ++k) {
+    if (a[k]->holds != b[k]->holds || a[k]->order != b[k]->order || a[k]->reason != b[k]->reason ||
+        a[k]->hidden_modes != b[k]->hidden_modes) {
+      fail("analyze without evidence: another structural verdict");
+    }
+    if (a[k]->kalman || a[k]->pbh) fail("analyze without evidence: evidence computed");
+  }
+  if (lean.transfer_functions.size() != full.transfer_functions.size()) fail("analyze without evidence: other channels");
+  for (std::size_t c = 0; c < full.transfer_functions.size(); ++c) {
+    const auto &x = lean.transfer_functions[c], &y = full.transfer_functions[c];
+    if (x.num != y.num || x.den != y.den || x.gain != y.gain || x.cancelled != y.cancelled) {
+      fail("analyze without evidence: another transfer function");
+    }
+  }
+}
+
 /// A trajectory, returned or partial, is finite and consistent.
 inline void check(const plantkit::Trajectory& tr) {
   require_finite(tr.x, "trajectory x");

@@ -3,7 +3,8 @@
 // dlqr, place, lyap, dlyap), its discretisation (c2d by every method, the analysis of the discrete
 // model, d2c back), the frequency domain (response on the automatic grid, the H-infinity and H2
 // norms, the margins of the first channel, bode with every channel's margins) and the exact step response with its characteristics.
-// Oracle: finite results, documented exceptions only.
+// Oracle: finite results, documented exceptions only; analyze without evidence says the same as
+// with it.
 
 #include <cstddef>
 #include <complex>
@@ -32,7 +33,9 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   if (in.byte() % 2) fill(D); else D.setZero();
   fuzz::documented_errors_only([&] {
     const plantkit::StateSpace sys(A, B, C, D);
-    fuzz::check(plantkit::analyze(sys));
+    const plantkit::Analysis full = plantkit::analyze(sys);
+    fuzz::check(full);
+    fuzz::check_same_without_evidence(sys, full);
     const auto z = plantkit::zeros(sys);
     fuzz::require_finite(z.invariant, "invariant zeros");
     fuzz::require_finite(z.transmission, "transmission zeros");
