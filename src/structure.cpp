@@ -293,10 +293,10 @@ std::string list_modes(const Eigen::VectorXcd& v) {
 
 // The staircase verdicts on (A, B) (balanced, frequency exponent e), with their evidence: the
 // pair's controllability (observability when `dual`) and stabilizability (detectability), which
-// share the staircase and the PBH figures. `sp` is A's spectrum in the balanced units.
+// share the staircase and the PBH figures. `sp` is A's spectrum in the balanced units, used for
+// the Kalman and PBH evidence only: without it (null), none is computed.
 // `discrete`: the unstable modes are those on or outside the unit circle, not in the closed
 // right half-plane.
-// `sp` (the spectrum) is used only for the evidence, which is computed only when `evidence`.
 detail::PairStructure decide(const MatrixXd& A, const MatrixXd& B, int e, const Tolerances& tol, bool dual, bool discrete,
                              const Spectrum* sp, const detail::ControllablePart& cp) {
   const Index n = A.rows();

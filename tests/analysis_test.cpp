@@ -361,7 +361,15 @@ TEST_CASE("analysis: analyze, which shares one balancing and one spectrum, says 
 }
 
 TEST_CASE("analysis: without evidence, analyze gives every other result bit for bit, and no Kalman or PBH figures", "[analysis]") {
-  const std::vector<StateSpace> systems = mixed_systems(20261222, 36);
+  std::vector<StateSpace> systems = mixed_systems(20261222, 36);
+  // Each also in badly scaled decimal state units, 10^-6 to 10^6.
+  for (std::size_t k = 0, count = systems.size(); k < count; ++k) {
+    const StateSpace& s = systems[k];
+    Eigen::VectorXd t(s.nx());
+    for (Eigen::Index i = 0; i < s.nx(); ++i) t(i) = std::pow(10.0, static_cast<double>((static_cast<Eigen::Index>(k) * 5 + i * 7) % 13 - 6));
+    systems.emplace_back(MatrixXd(t.cwiseInverse().asDiagonal() * s.A() * t.asDiagonal()), MatrixXd(t.cwiseInverse().asDiagonal() * s.B()),
+                         MatrixXd(s.C() * t.asDiagonal()), s.D(), s.sample_time());
+  }
   const auto same_structure = [](const Structure& lean, const Structure& full) {
     CHECK(lean.holds == full.holds);
     CHECK(lean.order == full.order);
