@@ -100,6 +100,12 @@ void dgebal_scaling(Eigen::Ref<Eigen::MatrixXd> A, double* scale) {
 }
 }  // namespace
 
+Eigen::VectorXd balance_by_loop(Eigen::MatrixXd& A) {
+  Eigen::VectorXd scale = Eigen::VectorXd::Ones(A.rows());
+  if (A.rows() > 0) small_dgebal(A, scale.data());
+  return scale;
+}
+
 Eigen::VectorXd lapack_balance(Eigen::MatrixXd& A) {
   Eigen::VectorXd scale = Eigen::VectorXd::Ones(A.rows());
   if (A.rows() > 0) dgebal_scaling(A, scale.data());

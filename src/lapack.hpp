@@ -14,6 +14,9 @@ namespace plantkit::detail {
 Eigen::VectorXd lapack_balance(Eigen::MatrixXd& A);
 /// The same without D (kept on the stack for small A).
 void lapack_balance_in_place(Eigen::Ref<Eigen::MatrixXd> A);
+/// The same scaling by the loop used below order 8, whatever the order: for the Riccati solvers'
+/// pencils of order 2n + m (9 for the cart pendulum), where LAPACK's call costs more than the loop.
+Eigen::VectorXd balance_by_loop(Eigen::MatrixXd& A);
 
 /// What dgeevx gives without balancing (the caller balances): the eigenvalues wr + i wi, their
 /// reciprocal condition numbers rconde and the 1-norm of A. For order 2, LAPACK's own deflation

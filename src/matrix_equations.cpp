@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <limits>
+#include <optional>
 #include <cmath>
 #include <complex>
 #include <string>
@@ -158,6 +159,45 @@ double fro(const MatrixXd& M) { return M.size() ? M.norm() : 0.0; }
                      std::string(fn) + ": the problem overflows in double precision (an entry of its balanced pencil is beyond 1.8e308)");
 }
 
+// The state units of Benner's symplectic balancing of the Riccati pencil (P. Benner, "Symplectic
+// balancing of Hamiltonian matrices", SIAM J. Sci. Comput. 22(5), 2000), the scaling scipy's
+// solve_continuous_are and solve_discrete_are apply: the extended pencil's |H| + |J| without its
+// diagonal, balanced by dgebal (D^-1 M D, D = diag(D1, D2, D3)), then made symplectic:
+// diag(2^a, 2^-a) with a = (log2 D1 - log2 D2) / 2 rounded, which is the change of state units
+// x = 2^a x'. The balancing of (A, B) alone leaves Q as the units make it: with Q = I in units
+// that differ by 10^5, its entries differ by 10^10 in the balanced units, the stable subspace of
+// the pencil is computed to no accuracy, and its graph is a solution that does not stabilise.
+// Returns the exponents a (all 0: nothing to do).
+Eigen::VectorXi symplectic_units(const MatrixXd& A, const MatrixXd& B, const MatrixXd& Q, const MatrixXd& R,
+                                 const MatrixXd& N, bool discrete) {
+  const Index n = A.rows(), m = B.cols(), s = 2 * n + m;
+  MatrixXd M = MatrixXd::Zero(s, s);
+  M.topLeftCorner(n, n) = A.cwiseAbs();
+  M.topRightCorner(n, m) = B.cwiseAbs();
+  M.block(n, 0, n, n) = Q.cwiseAbs();
+  M.block(n, 2 * n, n, m) = N.cwiseAbs();
+  M.block(2 * n, 0, m, n) = N.transpose().cwiseAbs();
+  M.bottomRightCorner(m, m) = R.cwiseAbs();
+  if (discrete) {
+    M.block(n, n, n, n) = MatrixXd::Identity(n, n);
+    M.block(n, n, n, n) += A.transpose().cwiseAbs();  // J's A'
+    M.block(2 * n, n, m, n) = B.transpose().cwiseAbs();  // J's -B'
+  } else {
+    M.block(n, n, n, n) = A.transpose().cwiseAbs();
+    M.block(2 * n, n, m, n) = B.transpose().cwiseAbs();
+  }
+  M.diagonal().setZero();
+  const Eigen::VectorXd d = detail::balance_by_loop(M);
+  Eigen::VectorXi a(n);
+  for (Index i = 0; i < n; ++i) {
+    int e1 = 0, e2 = 0;
+    std::frexp(d(i), &e1);  // d is a power of 2: d(i) = 2^(e1 - 1)
+    std::frexp(d(n + i), &e2);
+    a(i) = static_cast<int>(std::lround(0.5 * (e1 - e2)));
+  }
+  return a;
+}
+
 // The Riccati problem of care() and dare(): the checks, the balancing, the pencil and the
 // diagnosis of a failure are the same, the pencil's second matrix and the region differ.
 RiccatiSolution solve_riccati(const char* fn, bool discrete, const Eigen::Ref<const MatrixXd>& A,
@@ -177,190 +217,261 @@ RiccatiSolution solve_riccati(const char* fn, bool discrete, const Eigen::Ref<co
 
   // Units: the states and inputs balanced by powers of 2 (x = Tx xb, u = Tu ub), the cost by a
   // power of 2 (c): exact, and the solution back is X = Tx^-1 Xb Tx^-1 / c, K = Tu Kb Tx^-1.
+  // Then the states' units once more, by the symplectic balancing of the whole pencil, which
+  // weighs Q and R against A and B (symplectic_units).
   const BalancedSystem bal = balance(StateSpace(A, B, MatrixXd::Zero(0, n), MatrixXd::Zero(0, m)));
-  const Eigen::VectorXd& tx = bal.scaling.state;
+  Eigen::VectorXd tx = bal.scaling.state;
   const Eigen::VectorXd& tu = bal.scaling.input;
-  const MatrixXd Ab = tx.cwiseInverse().asDiagonal() * A * tx.asDiagonal();
-  const MatrixXd Bb = tx.cwiseInverse().asDiagonal() * B * tu.asDiagonal();
-  MatrixXd Qb = tx.asDiagonal() * (0.5 * (Q + Q.transpose())) * tx.asDiagonal();
   MatrixXd Rb = tu.asDiagonal() * (0.5 * (R + R.transpose())) * tu.asDiagonal();
-  MatrixXd Nb = tx.asDiagonal() * N * tu.asDiagonal();
   const int ce = -detail::exponent_of(Rb);
-  detail::ldexp_in_place(Qb, ce);
   detail::ldexp_in_place(Rb, ce);
-  detail::ldexp_in_place(Nb, ce);
-
-  // The stable invariant (deflating) subspace, 2n x n, and the 2n eigenvalues in the order of
-  // the Schur form, the selected (stable) ones first.
-  MatrixXd Z;
-  VectorXcd lambda(2 * n);
-  int selected = 0;
-  bool reordering_failed = false;
-  const Eigen::LDLT<MatrixXd> rfac(Rb);
-  const Eigen::VectorXd rd = rfac.vectorD().cwiseAbs();
-  if (!discrete && rd.minCoeff() >= 1e-6 * rd.maxCoeff()) {
-    // R well conditioned: the Hamiltonian [A^ -G; -Q^ -A^'] with A^ = A - B R^-1 N', G = B R^-1 B',
-    // Q^ = Q - N R^-1 N' (Laub's Schur method), ordered real Schur form (dgees): a third of the
-    // work of QZ on the pencil, and as accurate when R is well conditioned.
-    const MatrixXd RiBt = rfac.solve(Bb.transpose()), RiNt = rfac.solve(Nb.transpose());
-    MatrixXd H(2 * n, 2 * n);
-    H.topLeftCorner(n, n) = Ab - Bb * RiNt;
-    H.topRightCorner(n, n) = -(Bb * RiBt);
-    H.bottomLeftCorner(n, n) = -(Qb - Nb * RiNt);
-    H.bottomRightCorner(n, n) = -H.topLeftCorner(n, n).transpose();
-    if (!H.allFinite()) throw_overflow(fn);
-    const detail::LapackOrderedSchur sch = detail::lapack_ordered_schur(std::move(H));
-    Z = sch.U;
-    for (Index i = 0; i < 2 * n; ++i) lambda(i) = cd(sch.wr(i), sch.wi(i));
-    selected = sch.selected;
-    reordering_failed = sch.reordering_failed;
-  } else {
-    // The extended pencil (H, J) of order 2n + m, compressed to order 2n by the orthogonal
-    // complement of its last block column [B; -N; R] (which removes the m infinite eigenvalues):
-    // no inverse of R is formed.
-    const Index s = 2 * n + m;
-    MatrixXd H = MatrixXd::Zero(s, s), J = MatrixXd::Zero(s, s);
-    H.topLeftCorner(n, n) = Ab;
-    H.topRightCorner(n, m) = Bb;
-    H.block(n, 0, n, n) = -Qb;
-    H.block(n, 2 * n, n, m) = -Nb;
-    H.block(2 * n, 0, m, n) = Nb.transpose();
-    H.bottomRightCorner(m, m) = Rb;
-    J.topLeftCorner(n, n).setIdentity();
-    if (discrete) {
-      H.block(n, n, n, n).setIdentity();
-      J.block(n, n, n, n) = Ab.transpose();
-      J.block(2 * n, n, m, n) = -Bb.transpose();
-    } else {
-      H.block(n, n, n, n) = -Ab.transpose();
-      H.block(2 * n, n, m, n) = Bb.transpose();
-      J.block(n, n, n, n).setIdentity();
-    }
-    const Eigen::HouseholderQR<MatrixXd> qr(H.rightCols(m));
-    const MatrixXd W = (qr.householderQ() * MatrixXd::Identity(s, s)).rightCols(2 * n);
-    MatrixXd Hc = W.transpose() * H.leftCols(2 * n), Jc = W.transpose() * J.leftCols(2 * n);
-    if (!Hc.allFinite() || !Jc.allFinite()) throw_overflow(fn);
-    const detail::LapackOrderedQz qz = detail::lapack_ordered_qz(
-        std::move(Hc), std::move(Jc), discrete ? detail::Region::open_unit_disc : detail::Region::open_left_half_plane);
-    Z = qz.Z;
-    for (Index i = 0; i < 2 * n; ++i) {
-      const double b = qz.beta(i);
-      lambda(i) = b == 0.0 ? cd(std::numeric_limits<double>::infinity(), 0.0) : cd(qz.alphar(i) / b, qz.alphai(i) / b);
-    }
-    selected = qz.selected;
-    reordering_failed = qz.reordering_failed;
-  }
-
-  // The stable subspace [U1; U2] gives Xb = U2 U1^-1.
-  const double scale = Ab.norm();
-  const auto on_boundary = [&](cd z) {
-    if (!detail::is_finite(z)) return false;
-    return discrete ? std::abs(std::abs(z) - 1.0) <= 1e-7 * std::max(1.0, std::abs(z))
-                    : std::abs(z.real()) <= 1e-7 * (std::abs(z) + scale);
+  MatrixXd Ab, Bb, Qb, Nb;
+  const auto to_balanced_units = [&] {
+    Ab = tx.cwiseInverse().asDiagonal() * A * tx.asDiagonal();
+    Bb = tx.cwiseInverse().asDiagonal() * B * tu.asDiagonal();
+    Qb = tx.asDiagonal() * (0.5 * (Q + Q.transpose())) * tx.asDiagonal();
+    Nb = tx.asDiagonal() * N * tu.asDiagonal();
+    detail::ldexp_in_place(Qb, ce);
+    detail::ldexp_in_place(Nb, ce);
   };
-  const auto fail = [&](const std::string& why) -> ControlError {
-    // Stabilizable about the unit circle for the discrete equation (any Ts > 0 says discrete).
-    const Structure st = stabilizability(StateSpace(A, B, MatrixXd::Zero(0, n), MatrixXd::Zero(0, m), discrete ? 1.0 : 0.0));
-    if (!st.holds) return ControlError(ControlFailure::not_stabilizable, std::string(fn) + ": (A, B) is not stabilizable: " + st.reason);
-    // A generalised eigenvalue on the boundary: a mode that the weight does not see.
-    for (Index i = 0; i < 2 * n; ++i) {
-      if (on_boundary(lambda(i))) {
-        return ControlError(ControlFailure::mode_on_boundary,
-                            std::string(fn) + ": the Hamiltonian pencil has the eigenvalue " + format_short(lambda(i)) +
-                                (discrete ? " on the unit circle" : " on the imaginary axis") +
-                                ": a mode of A there is not weighted by Q (an unobservable mode of (Q, A)), so no stabilising solution exists");
+  to_balanced_units();
+  const auto finite = [&] { return Ab.allFinite() && Bb.allFinite() && Qb.allFinite() && Nb.allFinite(); };
+  if (finite() && Rb.allFinite()) {
+    const Eigen::VectorXi a = symplectic_units(Ab, Bb, Qb, Rb, Nb, discrete);
+    if ((a.array() != 0).any()) {
+      const Eigen::VectorXd before = tx;
+      for (Index i = 0; i < n; ++i) tx(i) = detail::ldexp(tx(i), a(i));
+      to_balanced_units();
+      if (!finite() || !tx.array().isFinite().all() || (tx.array() == 0.0).any()) {  // units beyond the double range: kept
+        tx = before;
+        to_balanced_units();
       }
     }
-    return ControlError(ControlFailure::no_stabilizing_solution, std::string(fn) + ": no stabilising solution: " + why);
-  };
-  if (reordering_failed) {
-    throw fail("the stable and unstable eigenvalues of the pencil are too close to be separated to working accuracy");
   }
-  if (selected != n) {
-    throw fail("the pencil has " + std::to_string(selected) + " stable eigenvalues, not " + std::to_string(n));
-  }
-  // A boundary eigenvalue counted as stable by rounding is no better.
-  for (Index i = 0; i < 2 * n; ++i)
-    if (on_boundary(lambda(i))) throw fail("an eigenvalue of the pencil is on the boundary");
-  const MatrixXd U1 = Z.topLeftCorner(n, n), U2 = Z.block(n, 0, n, n);
-  const Eigen::PartialPivLU<MatrixXd> lu(U1.transpose());
-  if (!(lu.rcond() > 1e2 * eps)) {
-    throw fail("the stable deflating subspace is not a graph (U1 singular, rcond " + format_short(lu.rcond()) + ")");
-  }
-  MatrixXd Xb = lu.solve(U2.transpose()).transpose();
-  Xb = (0.5 * (Xb + Xb.transpose())).eval();
 
-  // The gain and the residual in balanced units; where the residual is above the rounding of
-  // the terms, Newton steps (Kleinman; Hewer for the discrete equation) refine X: each solves the
-  // Lyapunov equation of the closed loop for the correction.
-  struct Balanced {
-    MatrixXd K, res;
-    double relative = 0.0;
-  };
-  const auto evaluate = [&](const MatrixXd& Xc) {
-    Balanced b;
-    const MatrixXd G = discrete ? MatrixXd(Rb + Bb.transpose() * Xc * Bb) : Rb;
-    const MatrixXd F = discrete ? MatrixXd(Bb.transpose() * Xc * Ab + Nb.transpose()) : MatrixXd(Bb.transpose() * Xc + Nb.transpose());
-    b.K = Eigen::LDLT<MatrixXd>(G).solve(F);
-    const MatrixXd cross = F.transpose() * b.K;
+  const Eigen::LDLT<MatrixXd> rfac(Rb);
+  const Eigen::VectorXd rd = rfac.vectorD().cwiseAbs();
+  // With R well conditioned, Laub's Schur method on the Hamiltonian first (hamiltonian = true);
+  // where it fails, such as a stable subspace lost to rounding in a badly scaled problem, QZ on
+  // the extended pencil, which does not form R^-1 (and is scipy's method): on random badly scaled
+  // problems it solves some that the Schur method does not.
+  const auto solve = [&](bool hamiltonian) -> RiccatiSolution {
+    // The stable invariant (deflating) subspace, 2n x n, and the 2n eigenvalues in the order of
+    // the Schur form, the selected (stable) ones first.
+    MatrixXd Z;
+    VectorXcd lambda(2 * n);
+    int selected = 0;
+    bool reordering_failed = false;
+    if (hamiltonian) {
+      // R well conditioned: the Hamiltonian [A^ -G; -Q^ -A^'] with A^ = A - B R^-1 N', G = B R^-1 B',
+      // Q^ = Q - N R^-1 N' (Laub's Schur method), ordered real Schur form (dgees): a third of the
+      // work of QZ on the pencil, and as accurate when R is well conditioned (but see above).
+      const MatrixXd RiBt = rfac.solve(Bb.transpose()), RiNt = rfac.solve(Nb.transpose());
+      MatrixXd H(2 * n, 2 * n);
+      H.topLeftCorner(n, n) = Ab - Bb * RiNt;
+      H.topRightCorner(n, n) = -(Bb * RiBt);
+      H.bottomLeftCorner(n, n) = -(Qb - Nb * RiNt);
+      H.bottomRightCorner(n, n) = -H.topLeftCorner(n, n).transpose();
+      if (!H.allFinite()) throw_overflow(fn);
+      const detail::LapackOrderedSchur sch = detail::lapack_ordered_schur(std::move(H));
+      Z = sch.U;
+      for (Index i = 0; i < 2 * n; ++i) lambda(i) = cd(sch.wr(i), sch.wi(i));
+      selected = sch.selected;
+      reordering_failed = sch.reordering_failed;
+    } else {
+      // The extended pencil (H, J) of order 2n + m, compressed to order 2n by the orthogonal
+      // complement of its last block column [B; -N; R] (which removes the m infinite eigenvalues):
+      // no inverse of R is formed.
+      const Index s = 2 * n + m;
+      MatrixXd H = MatrixXd::Zero(s, s), J = MatrixXd::Zero(s, s);
+      H.topLeftCorner(n, n) = Ab;
+      H.topRightCorner(n, m) = Bb;
+      H.block(n, 0, n, n) = -Qb;
+      H.block(n, 2 * n, n, m) = -Nb;
+      H.block(2 * n, 0, m, n) = Nb.transpose();
+      H.bottomRightCorner(m, m) = Rb;
+      J.topLeftCorner(n, n).setIdentity();
+      if (discrete) {
+        H.block(n, n, n, n).setIdentity();
+        J.block(n, n, n, n) = Ab.transpose();
+        J.block(2 * n, n, m, n) = -Bb.transpose();
+      } else {
+        H.block(n, n, n, n) = -Ab.transpose();
+        H.block(2 * n, n, m, n) = Bb.transpose();
+        J.block(n, n, n, n).setIdentity();
+      }
+      const Eigen::HouseholderQR<MatrixXd> qr(H.rightCols(m));
+      const MatrixXd W = (qr.householderQ() * MatrixXd::Identity(s, s)).rightCols(2 * n);
+      MatrixXd Hc = W.transpose() * H.leftCols(2 * n), Jc = W.transpose() * J.leftCols(2 * n);
+      if (!Hc.allFinite() || !Jc.allFinite()) throw_overflow(fn);
+      const detail::LapackOrderedQz qz = detail::lapack_ordered_qz(
+          std::move(Hc), std::move(Jc), discrete ? detail::Region::open_unit_disc : detail::Region::open_left_half_plane);
+      Z = qz.Z;
+      for (Index i = 0; i < 2 * n; ++i) {
+        const double b = qz.beta(i);
+        lambda(i) = b == 0.0 ? cd(std::numeric_limits<double>::infinity(), 0.0) : cd(qz.alphar(i) / b, qz.alphai(i) / b);
+      }
+      selected = qz.selected;
+      reordering_failed = qz.reordering_failed;
+    }
+
+    // The stable subspace [U1; U2] gives Xb = U2 U1^-1.
+    const double scale = Ab.norm();
+    const auto on_boundary = [&](cd z) {
+      if (!detail::is_finite(z)) return false;
+      return discrete ? std::abs(std::abs(z) - 1.0) <= 1e-7 * std::max(1.0, std::abs(z))
+                      : std::abs(z.real()) <= 1e-7 * (std::abs(z) + scale);
+    };
+    const auto fail = [&](const std::string& why) -> ControlError {
+      // Stabilizable about the unit circle for the discrete equation (any Ts > 0 says discrete).
+      const Structure st = stabilizability(StateSpace(A, B, MatrixXd::Zero(0, n), MatrixXd::Zero(0, m), discrete ? 1.0 : 0.0));
+      if (!st.holds) return ControlError(ControlFailure::not_stabilizable, std::string(fn) + ": (A, B) is not stabilizable: " + st.reason);
+      // A generalised eigenvalue on the boundary: a mode that the weight does not see.
+      for (Index i = 0; i < 2 * n; ++i) {
+        if (on_boundary(lambda(i))) {
+          return ControlError(ControlFailure::mode_on_boundary,
+                              std::string(fn) + ": the Hamiltonian pencil has the eigenvalue " + format_short(lambda(i)) +
+                                  (discrete ? " on the unit circle" : " on the imaginary axis") +
+                                  ": a mode of A there is not weighted by Q (an unobservable mode of (Q, A)), so no stabilising solution exists");
+        }
+      }
+      return ControlError(ControlFailure::no_stabilizing_solution, std::string(fn) + ": no stabilising solution: " + why);
+    };
+    if (reordering_failed) {
+      throw fail("the stable and unstable eigenvalues of the pencil are too close to be separated to working accuracy");
+    }
+    if (selected != n) {
+      throw fail("the pencil has " + std::to_string(selected) + " stable eigenvalues, not " + std::to_string(n));
+    }
+    // A boundary eigenvalue counted as stable by rounding is no better.
+    for (Index i = 0; i < 2 * n; ++i)
+      if (on_boundary(lambda(i))) throw fail("an eigenvalue of the pencil is on the boundary");
+    const MatrixXd U1 = Z.topLeftCorner(n, n), U2 = Z.block(n, 0, n, n);
+    const Eigen::PartialPivLU<MatrixXd> lu(U1.transpose());
+    if (!(lu.rcond() > 1e2 * eps)) {
+      throw fail("the stable deflating subspace is not a graph (U1 singular, rcond " + format_short(lu.rcond()) + ")");
+    }
+    MatrixXd Xb = lu.solve(U2.transpose()).transpose();
+    Xb = (0.5 * (Xb + Xb.transpose())).eval();
+
+    // The gain and the residual in balanced units; where the residual is above the rounding of
+    // the terms, Newton steps (Kleinman; Hewer for the discrete equation) refine X: each solves the
+    // Lyapunov equation of the closed loop for the correction.
+    struct Balanced {
+      MatrixXd K, res;
+      double relative = 0.0;
+    };
+    const auto evaluate = [&](const MatrixXd& Xc) {
+      Balanced b;
+      const MatrixXd G = discrete ? MatrixXd(Rb + Bb.transpose() * Xc * Bb) : Rb;
+      const MatrixXd F = discrete ? MatrixXd(Bb.transpose() * Xc * Ab + Nb.transpose()) : MatrixXd(Bb.transpose() * Xc + Nb.transpose());
+      b.K = Eigen::LDLT<MatrixXd>(G).solve(F);
+      const MatrixXd cross = F.transpose() * b.K;
+      double terms = 0.0;
+      if (discrete) {
+        const MatrixXd AXA = Ab.transpose() * Xc * Ab;
+        b.res = AXA - Xc - cross + Qb;
+        terms = fro(AXA) + fro(Xc) + fro(cross) + fro(Qb);
+      } else {
+        const MatrixXd AX = Ab.transpose() * Xc;
+        b.res = AX + AX.transpose() - cross + Qb;
+        terms = 2.0 * fro(AX) + fro(cross) + fro(Qb);
+      }
+      b.res = (0.5 * (b.res + b.res.transpose())).eval();
+      b.relative = terms > 0.0 ? fro(b.res) / terms : 0.0;
+      return b;
+    };
+    // The graph of the computed subspace is the stabilising solution only if A - B K is stable: where
+    // the subspace is lost to rounding it is another solution, or none. The first eigenvalue of the
+    // closed loop on the wrong side of the boundary, if any (Ab - Bb Kb is similar to A - B K).
+    // (Its eigenvalues only, balanced by dgebal, then Eigen's Francis QR without vectors: for the
+    // cart pendulum 18k instructions, against spectrum()'s 48k with its uncertainties and LAPACK
+    // dgees's 34k.)
+    const auto unstable_mode = [&](const MatrixXd& K) -> std::optional<cd> {
+      MatrixXd Acl = Ab - Bb * K;
+      if (!Acl.allFinite()) return cd(std::numeric_limits<double>::infinity(), 0.0);
+      detail::lapack_balance_in_place(Acl);
+      const Eigen::EigenSolver<MatrixXd> es(Acl, false);
+      if (es.info() != Eigen::Success) return cd(std::numeric_limits<double>::quiet_NaN(), 0.0);
+      for (const cd& z : es.eigenvalues())
+        if (!(discrete ? std::abs(z) < 1.0 : z.real() < 0.0)) return z;
+      return std::nullopt;
+    };
+    // A start whose residual is at the rounding of the terms is the graph of the stable subspace
+    // computed to working accuracy: the stabilising solution (of 2084 solves, lqr and dlqr of 1200
+    // random models, a quarter of them in badly scaled units, none of the 1440 such starts had an
+    // unstable closed loop; 8 of the others did). Above that rounding, its closed loop is checked,
+    // and so is every Newton step's.
+    const double rounding = 16.0 * static_cast<double>(n) * eps;
+    Balanced cur = evaluate(Xb);
+    std::optional<cd> unstable = cur.relative > rounding ? unstable_mode(cur.K) : std::nullopt;
+    const bool stabilising_start = !unstable;
+    for (int step = 0; step < 3 && cur.relative > rounding; ++step) {
+      const MatrixXd Acl = Ab - Bb * cur.K;
+      MatrixXd dX;
+      try {
+        dX = discrete ? dlyap(Acl.transpose(), cur.res).X : lyap(Acl.transpose(), cur.res).X;
+      } catch (const ControlError&) {
+        break;
+      }
+      const MatrixXd Xn = Xb + dX;
+      Balanced next = evaluate(Xn);
+      if (!(next.relative < 0.5 * cur.relative)) break;
+      const std::optional<cd> next_unstable = unstable_mode(next.K);
+      if (stabilising_start && next_unstable) break;  // (Kleinman's steps keep it so, up to rounding)
+      Xb = Xn;
+      cur = std::move(next);
+      unstable = next_unstable;
+    }
+    const MatrixXd& Kb = cur.K;
+    if (unstable) {
+      throw fail("the solution computed in double precision does not stabilise the closed loop (A - B K has the eigenvalue " +
+                 format_short(*unstable) + "): the stable subspace of the pencil is lost to rounding");
+    }
+
+    RiccatiSolution sol;
+    sol.X = tx.cwiseInverse().asDiagonal() * Xb * tx.cwiseInverse().asDiagonal();
+    detail::ldexp_in_place(sol.X, -ce);
+    sol.K = tu.asDiagonal() * Kb * tx.cwiseInverse().asDiagonal();
+    if (!sol.X.allFinite() || !sol.K.allFinite()) throw fail("the solution overflows");
+
+    // The closed-loop eigenvalues: the stable eigenvalues of the pencil (those of A - B K, computed
+    // in balanced units, so that units do not move them), checked above to be off the boundary.
+    sol.closed_loop_eigenvalues = detail::sorted(lambda.head(n));
+
+    // The residual, relative to the terms of the equation, in the original units.
+    const MatrixXd& X = sol.X;
+    const MatrixXd XB = discrete ? MatrixXd(A.transpose() * X * B + N) : MatrixXd(X * B + N);
+    const MatrixXd cross = XB * sol.K;
+    MatrixXd res;
     double terms = 0.0;
     if (discrete) {
-      const MatrixXd AXA = Ab.transpose() * Xc * Ab;
-      b.res = AXA - Xc - cross + Qb;
-      terms = fro(AXA) + fro(Xc) + fro(cross) + fro(Qb);
+      const MatrixXd AXA = A.transpose() * X * A;
+      res = AXA - X - cross + Q;
+      terms = fro(AXA) + fro(X) + fro(cross) + fro(Q);
     } else {
-      const MatrixXd AX = Ab.transpose() * Xc;
-      b.res = AX + AX.transpose() - cross + Qb;
-      terms = 2.0 * fro(AX) + fro(cross) + fro(Qb);
+      const MatrixXd AX = A.transpose() * X;
+      res = AX + AX.transpose() - cross + Q;
+      terms = 2.0 * fro(AX) + fro(cross) + fro(Q);
     }
-    b.res = (0.5 * (b.res + b.res.transpose())).eval();
-    b.relative = terms > 0.0 ? fro(b.res) / terms : 0.0;
-    return b;
+    sol.residual = terms > 0.0 ? fro(res) / terms : 0.0;
+    return sol;
   };
-  Balanced cur = evaluate(Xb);
-  for (int step = 0; step < 3 && cur.relative > 16.0 * static_cast<double>(n) * eps; ++step) {
-    const MatrixXd Acl = Ab - Bb * cur.K;
-    MatrixXd dX;
+  if (!discrete && rd.minCoeff() >= 1e-6 * rd.maxCoeff()) {
     try {
-      dX = discrete ? dlyap(Acl.transpose(), cur.res).X : lyap(Acl.transpose(), cur.res).X;
-    } catch (const ControlError&) {
-      break;
+      return solve(true);
+    } catch (const ControlError& first) {
+      // Not for what the problem itself lacks (stabilizability, a weight on a boundary mode),
+      // which QZ finds as well; where both fail, the Schur method's reason is the one given.
+      if (first.reason() != ControlFailure::no_stabilizing_solution) throw;
+      try {
+        return solve(false);
+      } catch (const ControlError&) {
+        throw first;
+      }
     }
-    const MatrixXd Xn = Xb + dX;
-    Balanced next = evaluate(Xn);
-    if (!(next.relative < 0.5 * cur.relative)) break;
-    Xb = Xn;
-    cur = std::move(next);
   }
-  const MatrixXd& Kb = cur.K;
-
-  RiccatiSolution sol;
-  sol.X = tx.cwiseInverse().asDiagonal() * Xb * tx.cwiseInverse().asDiagonal();
-  detail::ldexp_in_place(sol.X, -ce);
-  sol.K = tu.asDiagonal() * Kb * tx.cwiseInverse().asDiagonal();
-  if (!sol.X.allFinite() || !sol.K.allFinite()) throw fail("the solution overflows");
-
-  // The closed-loop eigenvalues: the stable eigenvalues of the pencil (those of A - B K, computed
-  // in balanced units, so that units do not move them), checked above to be off the boundary.
-  sol.closed_loop_eigenvalues = detail::sorted(lambda.head(n));
-
-  // The residual, relative to the terms of the equation, in the original units.
-  const MatrixXd& X = sol.X;
-  const MatrixXd XB = discrete ? MatrixXd(A.transpose() * X * B + N) : MatrixXd(X * B + N);
-  const MatrixXd cross = XB * sol.K;
-  MatrixXd res;
-  double terms = 0.0;
-  if (discrete) {
-    const MatrixXd AXA = A.transpose() * X * A;
-    res = AXA - X - cross + Q;
-    terms = fro(AXA) + fro(X) + fro(cross) + fro(Q);
-  } else {
-    const MatrixXd AX = A.transpose() * X;
-    res = AX + AX.transpose() - cross + Q;
-    terms = 2.0 * fro(AX) + fro(cross) + fro(Q);
-  }
-  sol.residual = terms > 0.0 ? fro(res) / terms : 0.0;
-  return sol;
+  return solve(false);
 }
 
 // Lyapunov and Sylvester: the singular cases, named.

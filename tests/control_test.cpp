@@ -12,6 +12,7 @@
 #include <Eigen/SVD>
 #include <unsupported/Eigen/MatrixFunctions>
 
+#include "plantkit/eigenvalues.hpp"
 #include "plantkit/matrix_equations.hpp"
 #include "plantkit/structure.hpp"
 
@@ -211,6 +212,72 @@ TEST_CASE("lqr and place: units in powers of 2 change nothing but the units", "[
   const std::vector<cd> poles{-2.0, -3.0, {-1.0, 2.0}, {-1.0, -2.0}};
   const PlacementResult p = place(with_states(A, B), poles), q = place(with_states(As, Bs), poles);
   CHECK(rel(q.K, p.K * d.asDiagonal() / du) <= 1e-12);
+}
+
+TEST_CASE("lqr: Q = I in states of units 1e-5 to 1e5 gets the gain of the 80-digit solution", "[control][riccati][regression]") {
+  // Found by comparing with scipy on random problems: balanced as (A, B) alone, Q's entries
+  // spread over 10^10, the Hamiltonian's stable subspace came out to no accuracy, and its graph
+  // was a solution with A - B K unstable (an eigenvalue 4.67): |K - K_ref| / |K_ref| = 1.
+  // K_ref: the matrix sign function of the Hamiltonian in 80 digits (mpmath).
+  MatrixXd A(5, 5), B(5, 1), K_ref(1, 5);
+  A << -0.9844778526689465, -117.92676528930258, -5.290696787152417e-08, 6.253682032386474e-05, 113.28344828483303,
+      -0.0018458663780217433, -0.7518957435991875, 3.557406382625784e-10, 2.2281004555374167e-07, -0.16554493622638947,
+      23874350.262948252, 1264233398.2522316, 0.9354602752552993, 39.145155329845046, 55371604.58044844, 17744.606742430416,
+      -2990326.4527884237, -0.001187418054134522, 0.08546798405284294, -958121.0061175027, 0.046090843565422854,
+      -2.048494930566018, -9.67465094234271e-10, 4.960751286240171e-07, 1.5087488433376894;
+  B << -0.022143738386562657, -0.0002304765640245143, 83752.4166387261, -306.065457131899, 0.0019200425040221997;
+  K_ref << 6893766.0605156495, 248535435.88189602, 1.2661382436428001, 80.996937337106634, 110647297.8638905;
+  const LqrResult r = lqr(with_states(A, B), MatrixXd::Identity(5, 5), MatrixXd::Identity(1, 1));
+  CHECK(rel(r.K, K_ref) <= 1e-9);
+  CHECK(stable(eigenvalues(A - B * r.K)));
+  INFO("residual " << r.residual);
+  CHECK(r.residual <= 1e-10);
+}
+
+TEST_CASE("lqr and dlqr: with Q = I and R = I in badly scaled units the gain stabilises, or the call says it cannot", "[control][riccati]") {
+  // States in units 10^-5 .. 10^5 and inputs in 10^-3 .. 10^3 of a random model's, the weights
+  // I in those units: the weights that the units make badly scaled (not a change of units of a
+  // fixed problem). Before the symplectic balancing, 40 of 1121 such problems got a gain whose
+  // closed loop was unstable, or a refusal where scipy found the solution.
+  Random rnd(20261222);
+  std::uniform_real_distribution<double> expo(-5.0, 5.0);
+  int refused_c = 0, refused_d = 0, trials = 0;
+  for (int trial = 0; trial < 120; ++trial) {
+    const Eigen::Index n = 1 + trial % 7, m = 1 + (trial / 7) % 2;
+    const MatrixXd A0 = rnd.matrix(n, n), B0 = rnd.matrix(n, m);
+    VectorXd t(n), tu(m);
+    for (Eigen::Index i = 0; i < n; ++i) t(i) = std::pow(10.0, expo(rnd.gen));
+    for (Eigen::Index j = 0; j < m; ++j) tu(j) = std::pow(10.0, 0.6 * expo(rnd.gen));
+    const auto in_units = [&](const MatrixXd& M) { return MatrixXd(t.cwiseInverse().asDiagonal() * M * t.asDiagonal()); };
+    const MatrixXd A = in_units(A0), B = t.cwiseInverse().asDiagonal() * B0 * tu.asDiagonal();
+    const MatrixXd Ad = in_units(A0 / (0.5 * A0.eigenvalues().cwiseAbs().maxCoeff() + 0.1));
+    const MatrixXd Q = MatrixXd::Identity(n, n), R = MatrixXd::Identity(m, m);
+    INFO("trial " << trial << " n = " << n << " m = " << m);
+    ++trials;
+    try {
+      const LqrResult r = lqr(with_states(A, B), Q, R);
+      const Eigen::VectorXcd cl = eigenvalues(A - B * r.K);
+      INFO("closed loop " << cl.transpose());
+      CHECK(stable(cl));
+    } catch (const ControlError& e) {
+      INFO(e.what());
+      CHECK(e.reason() == ControlFailure::no_stabilizing_solution);
+      ++refused_c;
+    }
+    try {
+      const LqrResult r = dlqr(Ad, B, Q, R);
+      const Eigen::VectorXcd cl = eigenvalues(Ad - B * r.K);
+      INFO("closed loop " << cl.transpose());
+      CHECK(cl.cwiseAbs().maxCoeff() < 1.0);
+    } catch (const ControlError& e) {
+      INFO(e.what());
+      CHECK(e.reason() == ControlFailure::no_stabilizing_solution);
+      ++refused_d;
+    }
+  }
+  INFO("refused: lqr " << refused_c << ", dlqr " << refused_d << " of " << trials);
+  CHECK(refused_c <= 2);
+  CHECK(refused_d <= 6);
 }
 
 TEST_CASE("care and dare: every refusal names its reason", "[control][riccati]") {
