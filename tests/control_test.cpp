@@ -280,6 +280,31 @@ TEST_CASE("lqr and dlqr: with Q = I and R = I in badly scaled units the gain sta
   CHECK(refused_d <= 6);
 }
 
+TEST_CASE("lqr and dlqr: random models in decimal units 1e-6 .. 1e6 give K in those units, whatever the weights", "[control][riccati][units]") {
+  // x = D xs, u = Du us: As = D^-1 A D, Bs = D^-1 B Du, Qs = D Q D, Rs = Du R Du, and Ks = Du^-1 K D.
+  // Decimal factors are not powers of 2, so the two balanced problems differ by a factor of at
+  // most 2 per unit: K agrees to the problem's conditioning, not bit for bit.
+  Random rnd(622);
+  std::uniform_real_distribution<double> expo(-6.0, 6.0);
+  for (int trial = 0; trial < 40; ++trial) {
+    const Eigen::Index n = 1 + trial % 6, m = 1 + trial % 2;
+    const MatrixXd A = rnd.matrix(n, n), B = rnd.matrix(n, m), Q = rnd.spd(n), R = rnd.spd(m);
+    VectorXd d(n), du(m);
+    for (Eigen::Index i = 0; i < n; ++i) d(i) = std::pow(10.0, std::round(expo(rnd.gen)));
+    for (Eigen::Index j = 0; j < m; ++j) du(j) = std::pow(10.0, std::round(0.5 * expo(rnd.gen)));
+    const MatrixXd As = d.cwiseInverse().asDiagonal() * A * d.asDiagonal();
+    const MatrixXd Bs = d.cwiseInverse().asDiagonal() * B * du.asDiagonal();
+    const MatrixXd Qs = d.asDiagonal() * Q * d.asDiagonal(), Rs = du.asDiagonal() * R * du.asDiagonal();
+    INFO("trial " << trial << " n = " << n << " m = " << m << " units " << d.transpose() << " / " << du.transpose());
+    const LqrResult a = lqr(with_states(A, B), Q, R), b = lqr(with_states(As, Bs), Qs, Rs);
+    CHECK(rel(b.K, du.cwiseInverse().asDiagonal() * a.K * d.asDiagonal()) <= 1e-9);
+    const MatrixXd Ad = A / (0.5 * A.eigenvalues().cwiseAbs().maxCoeff() + 0.1);
+    const MatrixXd Ads = d.cwiseInverse().asDiagonal() * Ad * d.asDiagonal();
+    const LqrResult c = dlqr(Ad, B, Q, R), e = dlqr(Ads, Bs, Qs, Rs);
+    CHECK(rel(e.K, du.cwiseInverse().asDiagonal() * c.K * d.asDiagonal()) <= 1e-9);
+  }
+}
+
 TEST_CASE("care and dare: every refusal names its reason", "[control][riccati]") {
   const MatrixXd A = cart_A(), B = cart_B(), Q = MatrixXd::Identity(4, 4), R = MatrixXd::Ones(1, 1);
   CHECK(failure_of([&] { care(A, B, MatrixXd::Identity(3, 3), R); }) == ControlFailure::mis_sized);
