@@ -6,6 +6,7 @@
 #include <cmath>
 #include <complex>
 #include <string>
+#include <utility>
 
 #include <Eigen/Cholesky>
 #include <Eigen/Eigenvalues>
@@ -481,6 +482,81 @@ RiccatiSolution solve_riccati(const char* fn, bool discrete, const Eigen::Ref<co
 
 double lyapunov_residual(const MatrixXd& res, double terms) { return terms > 0.0 ? fro(res) / terms : 0.0; }
 
+// The Sylvester and Lyapunov equations are solved in balanced units: A X + X B = C is, with
+// A = Dl Ab Dl^-1, B = Dr Bb Dr^-1, X = Dl Xb Dr^-1 and C = Dl Cb Dr^-1, the same equation for Xb,
+// and every factor is a power of 2 (exact). In badly scaled units the entries of A, and so of its
+// Schur form, can be 10^10 apart: dtrsyl's test for a near-singular equation compares each
+// diagonal entry with eps times the largest entry, and so does the eigenvalue test below, and a
+// well-posed equation was refused or solved to a few digits. The units are dgebal's scaling of
+// [|A| |C|; 0 |B|] (diagonal left out), whose diagonal similarity by diag(Dl, Dr) is exactly that
+// change, so that C is weighed against A and B. For a Lyapunov equation (B = A', C = Q symmetric)
+// Dr = Dl^-1, so that Xb stays symmetric: Dl = (D1 / D2)^(1/2) rounded to a power of 2, as
+// Benner's symplectic balancing does (see symplectic_units); for the Stein equation
+// A X A' - X + Q = 0 the same scaling of [A Q; 0 A'].
+// Balancing is not always better: for a nearly triangular A it spreads the entries of Q and X,
+// and a well-conditioned equation lost six digits. So in_best_units() below solves in the model's
+// units as well whenever the balanced solution's residual is above the rounding level.
+struct EquationUnits {
+  Eigen::VectorXd left, right;  // Dl, Dr
+};
+EquationUnits equation_units(const MatrixXd& A, const MatrixXd& B, const MatrixXd& C, bool lyapunov) {
+  const Index n = A.rows(), m = B.rows();
+  EquationUnits u{Eigen::VectorXd::Ones(n), Eigen::VectorXd::Ones(m)};
+  if (n == 0 || m == 0) return u;
+  MatrixXd M = MatrixXd::Zero(n + m, n + m);
+  M.topLeftCorner(n, n) = A.cwiseAbs();
+  M.topRightCorner(n, m) = C.cwiseAbs();
+  M.bottomRightCorner(m, m) = B.cwiseAbs();
+  M.diagonal().setZero();
+  if (!M.allFinite()) return u;  // B B' of lyap_cholesky beyond the doubles
+  const Eigen::VectorXd d = detail::balance_by_loop(M);
+  if (lyapunov) {
+    for (Index i = 0; i < n; ++i) {
+      int e1 = 0, e2 = 0;
+      std::frexp(d(i), &e1);  // d is a power of 2
+      std::frexp(d(n + i), &e2);
+      u.left(i) = detail::ldexp(1.0, static_cast<int>(std::lround(0.5 * (e1 - e2))));
+    }
+    u.right = u.left.cwiseInverse();
+  } else {
+    u.left = d.head(n);
+    u.right = d.tail(m);
+  }
+  return u;
+}
+
+// Dl^-1 M Dr. Far outside the normal range the balanced equation could overflow: then it is
+// refused (as singular_equation), and in_best_units() solves it in the model's units.
+MatrixXd in_units(const char* fn, const MatrixXd& M, const Eigen::VectorXd& left, const Eigen::VectorXd& right) {
+  MatrixXd S = left.cwiseInverse().asDiagonal() * M * right.asDiagonal();
+  if (!S.allFinite()) throw_singular(fn, "the balanced equation overflows");
+  return S;
+}
+
+// solve(u), the equation solved in the units u; where its residual is above 100 n eps (or it
+// throws) and u is not the identity, solve in the model's units too and keep the smaller residual
+// (the error of the balanced attempt if both fail).
+template <class Solve>
+auto in_best_units(const EquationUnits& u, Index n, Solve&& solve) -> decltype(solve(u)) {
+  const EquationUnits none{Eigen::VectorXd::Ones(u.left.size()), Eigen::VectorXd::Ones(u.right.size())};
+  if ((u.left.array() == 1.0).all() && (u.right.array() == 1.0).all()) return solve(none);
+  std::optional<decltype(solve(u))> balanced;
+  std::optional<ControlError> failure;
+  try {
+    balanced = solve(u);
+  } catch (const ControlError& e) {
+    failure = e;
+  }
+  if (balanced && balanced->residual <= 100.0 * static_cast<double>(std::max<Index>(n, 1)) * eps) return std::move(*balanced);
+  try {
+    auto plain = solve(none);
+    if (!balanced || plain.residual < balanced->residual) return plain;
+  } catch (const ControlError&) {
+    if (!balanced) throw *failure;
+  }
+  return std::move(*balanced);
+}
+
 }  // namespace
 
 RiccatiSolution care(const Eigen::Ref<const MatrixXd>& A, const Eigen::Ref<const MatrixXd>& B,
@@ -501,25 +577,28 @@ MatrixEquationSolution sylvester(const Eigen::Ref<const MatrixXd>& A, const Eige
   detail::require_shape(fn, "A", A, A.rows(), A.rows());
   detail::require_shape(fn, "B", B, B.rows(), B.rows());
   detail::require_shape(fn, "C", C, A.rows(), B.rows());
-  const detail::LapackRealSchur sa = detail::lapack_real_schur(A), sb = detail::lapack_real_schur(B);
-  const double scale = std::max(fro(A), fro(B));
-  for (Index i = 0; i < A.rows(); ++i)
-    for (Index j = 0; j < B.rows(); ++j) {
-      const cd s = cd(sa.wr(i), sa.wi(i)) + cd(sb.wr(j), sb.wi(j));
-      if (std::abs(s) <= 1e2 * eps * static_cast<double>(A.rows() + B.rows()) * scale) {
-        throw_singular(fn, "A and -B share the eigenvalue " + format_short(cd(sa.wr(i), sa.wi(i))));
+  return in_best_units(equation_units(A, B, C, false), std::max(A.rows(), B.rows()), [&](const EquationUnits& u) {
+    const MatrixXd Ab = in_units(fn, A, u.left, u.left), Bb = in_units(fn, B, u.right, u.right);
+    const detail::LapackRealSchur sa = detail::lapack_real_schur(Ab), sb = detail::lapack_real_schur(Bb);
+    const double scale = std::max(fro(Ab), fro(Bb));
+    for (Index i = 0; i < A.rows(); ++i)
+      for (Index j = 0; j < B.rows(); ++j) {
+        const cd s = cd(sa.wr(i), sa.wi(i)) + cd(sb.wr(j), sb.wi(j));
+        if (std::abs(s) <= 1e2 * eps * static_cast<double>(A.rows() + B.rows()) * scale) {
+          throw_singular(fn, "A and -B share the eigenvalue " + format_short(cd(sa.wr(i), sa.wi(i))));
+        }
       }
-    }
-  MatrixXd Y = sa.U.transpose() * C * sb.U;
-  if (!Y.allFinite()) throw_singular(fn, "the transformed right-hand side overflows");
-  const detail::TrsylResult t = detail::lapack_trsyl('N', 'N', 1, sa.T, sb.T, Y);
-  if (t.perturbed) throw_singular(fn, "A and -B have nearly equal eigenvalues");
-  MatrixEquationSolution sol;
-  sol.X = sa.U * Y * sb.U.transpose() / t.scale;
-  if (!sol.X.allFinite()) throw_singular(fn, "the solution overflows");
-  const MatrixXd AX = A * sol.X, XB = sol.X * B;
-  sol.residual = lyapunov_residual(AX + XB - C, fro(AX) + fro(XB) + fro(C));
-  return sol;
+    MatrixXd Y = sa.U.transpose() * in_units(fn, C, u.left, u.right) * sb.U;
+    if (!Y.allFinite()) throw_singular(fn, "the transformed right-hand side overflows");
+    const detail::TrsylResult t = detail::lapack_trsyl('N', 'N', 1, sa.T, sb.T, Y);
+    if (t.perturbed) throw_singular(fn, "A and -B have nearly equal eigenvalues");
+    MatrixEquationSolution sol;
+    sol.X = u.left.asDiagonal() * (sa.U * Y * sb.U.transpose() / t.scale) * u.right.cwiseInverse().asDiagonal();
+    if (!sol.X.allFinite()) throw_singular(fn, "the solution overflows");
+    const MatrixXd AX = A * sol.X, XB = sol.X * B;
+    sol.residual = lyapunov_residual(AX + XB - C, fro(AX) + fro(XB) + fro(C));
+    return sol;
+  });
 }
 
 LyapunovSolution lyap(const Eigen::Ref<const MatrixXd>& A, const Eigen::Ref<const MatrixXd>& Q) {
@@ -528,28 +607,33 @@ LyapunovSolution lyap(const Eigen::Ref<const MatrixXd>& A, const Eigen::Ref<cons
   detail::require_shape(fn, "A", A, n, n);
   detail::require_shape(fn, "Q", Q, n, n);
   detail::require_symmetric(fn, "Q", Q);
-  const detail::LapackRealSchur s = detail::lapack_real_schur(A);
-  LyapunovSolution sol;
-  sol.eigenvalues = detail::eigenvalues_of_schur(s.wr, s.wi);
-  const double scale = fro(A);
-  for (Index i = 0; i < n; ++i)
-    for (Index j = i; j < n; ++j) {
-      const cd sum = cd(s.wr(i), s.wi(i)) + cd(s.wr(j), s.wi(j));
-      if (std::abs(sum) <= 1e2 * eps * static_cast<double>(n) * scale) {
-        throw_singular(fn, "the eigenvalues " + format_short(cd(s.wr(i), s.wi(i))) + " and " +
-                               format_short(cd(s.wr(j), s.wi(j))) + " of A add up to 0");
+  // A = D Ab D^-1: Ab Xb + Xb Ab' + D^-1 Q D^-1 = 0, X = D Xb D.
+  return in_best_units(equation_units(A, A.transpose(), Q, true), n, [&](const EquationUnits& u) {
+    const Eigen::VectorXd& d = u.left;
+    const MatrixXd Ab = in_units(fn, A, d, d);
+    const detail::LapackRealSchur s = detail::lapack_real_schur(Ab);
+    LyapunovSolution sol;
+    sol.eigenvalues = detail::eigenvalues_of_schur(s.wr, s.wi);
+    const double scale = fro(Ab);
+    for (Index i = 0; i < n; ++i)
+      for (Index j = i; j < n; ++j) {
+        const cd sum = cd(s.wr(i), s.wi(i)) + cd(s.wr(j), s.wi(j));
+        if (std::abs(sum) <= 1e2 * eps * static_cast<double>(n) * scale) {
+          throw_singular(fn, "the eigenvalues " + format_short(cd(s.wr(i), s.wi(i))) + " and " +
+                                 format_short(cd(s.wr(j), s.wi(j))) + " of A add up to 0");
+        }
       }
-    }
-  MatrixXd Y = -(s.U.transpose() * Q * s.U);
-  if (!Y.allFinite()) throw_singular(fn, "the transformed right-hand side overflows");
-  const detail::TrsylResult t = detail::lapack_trsyl('N', 'T', 1, s.T, s.T, Y);
-  if (t.perturbed) throw_singular(fn, "two eigenvalues of A nearly add up to 0");
-  MatrixXd X = s.U * Y * s.U.transpose() / t.scale;
-  sol.X = 0.5 * (X + X.transpose());
-  if (!sol.X.allFinite()) throw_singular(fn, "the solution overflows");
-  const MatrixXd AX = A * sol.X;
-  sol.residual = lyapunov_residual(AX + AX.transpose() + Q, 2.0 * fro(AX) + fro(Q));
-  return sol;
+    MatrixXd Y = -(s.U.transpose() * in_units(fn, Q, d, u.right) * s.U);
+    if (!Y.allFinite()) throw_singular(fn, "the transformed right-hand side overflows");
+    const detail::TrsylResult t = detail::lapack_trsyl('N', 'T', 1, s.T, s.T, Y);
+    if (t.perturbed) throw_singular(fn, "two eigenvalues of A nearly add up to 0");
+    MatrixXd X = d.asDiagonal() * (s.U * Y * s.U.transpose() / t.scale) * d.asDiagonal();
+    sol.X = 0.5 * (X + X.transpose());
+    if (!sol.X.allFinite()) throw_singular(fn, "the solution overflows");
+    const MatrixXd AX = A * sol.X;
+    sol.residual = lyapunov_residual(AX + AX.transpose() + Q, 2.0 * fro(AX) + fro(Q));
+    return sol;
+  });
 }
 
 LyapunovFactor lyap_cholesky(const Eigen::Ref<const MatrixXd>& A, const Eigen::Ref<const MatrixXd>& B) {
@@ -557,47 +641,52 @@ LyapunovFactor lyap_cholesky(const Eigen::Ref<const MatrixXd>& A, const Eigen::R
   const Index n = A.rows();
   detail::require_shape(fn, "A", A, n, n);
   detail::require_shape(fn, "B", B, n, B.cols());
-  const detail::LapackComplexSchur s = detail::lapack_complex_schur(A);
-  for (Index k = 0; k < n; ++k) {
-    if (!(s.T(k, k).real() < 0.0)) {
-      throw ControlError(ControlFailure::not_stable, std::string(fn) + ": A has the eigenvalue " + format_short(s.T(k, k)) +
-                                                         ", not in the open left half-plane: the solution has no Cholesky factor");
+  // A = D Ab D^-1: Ab Xb + Xb Ab' + (D^-1 B)(D^-1 B)' = 0, and L = D Lb (lower triangular).
+  return in_best_units(equation_units(A, A.transpose(), B * B.transpose(), true), n, [&](const EquationUnits& u) {
+    const Eigen::VectorXd& d = u.left;
+    const MatrixXd Ab = in_units(fn, A, d, d);
+    const detail::LapackComplexSchur s = detail::lapack_complex_schur(Ab);
+    for (Index k = 0; k < n; ++k) {
+      if (!(s.T(k, k).real() < 0.0)) {
+        throw ControlError(ControlFailure::not_stable, std::string(fn) + ": A has the eigenvalue " + format_short(s.T(k, k)) +
+                                                           ", not in the open left half-plane: the solution has no Cholesky factor");
+      }
     }
-  }
-  // T Y + Y T^H + C C^H = 0 with Y = U U^H, C = Q^H B. With T = [T1 t; 0 tau], U = [U1 u; 0 nu],
-  // C = [C1; beta]: nu = |beta| / sqrt(-2 Re tau), (T1 + conj(tau) I) u = -t nu - C1 beta^H / nu,
-  // and the leading part is the same equation with C1 - u beta / nu.
-  MatrixXcd C = s.U.adjoint() * B.cast<cd>();
-  MatrixXcd U = MatrixXcd::Zero(n, n);
-  for (Index k = n - 1; k >= 0; --k) {
-    const cd tau = s.T(k, k);
-    const Eigen::RowVectorXcd beta = C.row(k);
-    const double alpha = beta.norm();
-    const double nu = alpha / std::sqrt(-2.0 * tau.real());
-    U(k, k) = nu;
-    if (k == 0 || nu == 0.0) continue;
-    MatrixXcd M = s.T.topLeftCorner(k, k);
-    M.diagonal().array() += std::conj(tau);
-    const Eigen::VectorXcd rhs = -s.T.col(k).head(k) * nu - C.topRows(k) * beta.adjoint() / nu;
-    const Eigen::VectorXcd u = M.triangularView<Eigen::Upper>().solve(rhs);
-    U.col(k).head(k) = u;
-    C.topRows(k) -= u * beta / nu;
-  }
-  // X = (Q U)(Q U)^H = R^H R with (Q U)^H = Z R: R is the real Cholesky factor up to the phases of
-  // its rows (X is real), which are removed.
-  const MatrixXcd W = (s.U * U).adjoint();
-  const Eigen::HouseholderQR<MatrixXcd> qr(W);
-  MatrixXcd R = qr.matrixQR().triangularView<Eigen::Upper>();
-  for (Index i = 0; i < n; ++i) {
-    const cd d = R(i, i);
-    if (std::abs(d) > 0.0) R.row(i) *= std::conj(d) / std::abs(d);
-  }
-  LyapunovFactor f;
-  f.L = R.real().transpose();
-  if (!f.L.allFinite()) throw_singular(fn, "the factor overflows");
-  const MatrixXd X = f.L * f.L.transpose(), AX = A * X, BB = B * B.transpose();
-  f.residual = lyapunov_residual(AX + AX.transpose() + BB, 2.0 * fro(AX) + fro(BB));
-  return f;
+    // T Y + Y T^H + C C^H = 0 with Y = U U^H, C = Q^H B. With T = [T1 t; 0 tau], U = [U1 u; 0 nu],
+    // C = [C1; beta]: nu = |beta| / sqrt(-2 Re tau), (T1 + conj(tau) I) u = -t nu - C1 beta^H / nu,
+    // and the leading part is the same equation with C1 - u beta / nu.
+    MatrixXcd C = s.U.adjoint() * in_units(fn, B, d, Eigen::VectorXd::Ones(B.cols())).cast<cd>();
+    MatrixXcd U = MatrixXcd::Zero(n, n);
+    for (Index k = n - 1; k >= 0; --k) {
+      const cd tau = s.T(k, k);
+      const Eigen::RowVectorXcd beta = C.row(k);
+      const double alpha = beta.norm();
+      const double nu = alpha / std::sqrt(-2.0 * tau.real());
+      U(k, k) = nu;
+      if (k == 0 || nu == 0.0) continue;
+      MatrixXcd M = s.T.topLeftCorner(k, k);
+      M.diagonal().array() += std::conj(tau);
+      const Eigen::VectorXcd rhs = -s.T.col(k).head(k) * nu - C.topRows(k) * beta.adjoint() / nu;
+      const Eigen::VectorXcd uk = M.triangularView<Eigen::Upper>().solve(rhs);
+      U.col(k).head(k) = uk;
+      C.topRows(k) -= uk * beta / nu;
+    }
+    // X = (Q U)(Q U)^H = R^H R with (Q U)^H = Z R: R is the real Cholesky factor up to the phases of
+    // its rows (X is real), which are removed.
+    const MatrixXcd W = (s.U * U).adjoint();
+    const Eigen::HouseholderQR<MatrixXcd> qr(W);
+    MatrixXcd R = qr.matrixQR().triangularView<Eigen::Upper>();
+    for (Index i = 0; i < n; ++i) {
+      const cd r = R(i, i);
+      if (std::abs(r) > 0.0) R.row(i) *= std::conj(r) / std::abs(r);
+    }
+    LyapunovFactor f;
+    f.L = d.asDiagonal() * R.real().transpose();
+    if (!f.L.allFinite()) throw_singular(fn, "the factor overflows");
+    const MatrixXd X = f.L * f.L.transpose(), AX = A * X, BB = B * B.transpose();
+    f.residual = lyapunov_residual(AX + AX.transpose() + BB, 2.0 * fro(AX) + fro(BB));
+    return f;
+  });
 }
 
 LyapunovSolution dlyap(const Eigen::Ref<const MatrixXd>& A, const Eigen::Ref<const MatrixXd>& Q) {
@@ -606,35 +695,40 @@ LyapunovSolution dlyap(const Eigen::Ref<const MatrixXd>& A, const Eigen::Ref<con
   detail::require_shape(fn, "A", A, n, n);
   detail::require_shape(fn, "Q", Q, n, n);
   detail::require_symmetric(fn, "Q", Q);
-  const detail::LapackComplexSchur s = detail::lapack_complex_schur(A);
-  LyapunovSolution sol;
-  sol.eigenvalues = detail::sorted(s.T.diagonal());
-  const double scale = std::max(1.0, A.size() ? A.cwiseAbs().maxCoeff() : 0.0);
-  for (Index i = 0; i < n; ++i)
-    for (Index j = i; j < n; ++j) {
-      if (std::abs(1.0 - s.T(i, i) * std::conj(s.T(j, j))) <= 1e2 * eps * static_cast<double>(n) * scale * scale) {
-        throw_singular(fn, "the eigenvalues " + format_short(s.T(i, i)) + " and " + format_short(s.T(j, j)) +
-                               " of A have lambda_i conj(lambda_j) = 1");
+  // A = D Ab D^-1: Ab Xb Ab' - Xb + D^-1 Q D^-1 = 0, X = D Xb D.
+  return in_best_units(equation_units(A, A.transpose(), Q, true), n, [&](const EquationUnits& u) {
+    const Eigen::VectorXd& d = u.left;
+    const MatrixXd Ab = in_units(fn, A, d, d);
+    const detail::LapackComplexSchur s = detail::lapack_complex_schur(Ab);
+    LyapunovSolution sol;
+    sol.eigenvalues = detail::sorted(s.T.diagonal());
+    const double scale = std::max(1.0, Ab.size() ? Ab.cwiseAbs().maxCoeff() : 0.0);
+    for (Index i = 0; i < n; ++i)
+      for (Index j = i; j < n; ++j) {
+        if (std::abs(1.0 - s.T(i, i) * std::conj(s.T(j, j))) <= 1e2 * eps * static_cast<double>(n) * scale * scale) {
+          throw_singular(fn, "the eigenvalues " + format_short(s.T(i, i)) + " and " + format_short(s.T(j, j)) +
+                                 " of A have lambda_i conj(lambda_j) = 1");
+        }
       }
+    // T Y T^H - Y = -C column by column from the last: with r = sum_{l > j} y_l conj(T_jl),
+    // (conj(T_jj) T - I) y_j = -c_j - T r, an upper triangular system.
+    const MatrixXcd C = s.U.adjoint() * in_units(fn, Q, d, u.right).cast<cd>() * s.U;
+    MatrixXcd Y = MatrixXcd::Zero(n, n);
+    for (Index j = n - 1; j >= 0; --j) {
+      Eigen::VectorXcd r = Eigen::VectorXcd::Zero(n);
+      for (Index l = j + 1; l < n; ++l) r += Y.col(l) * std::conj(s.T(j, l));
+      Eigen::VectorXcd rhs = -C.col(j) - s.T * r;
+      MatrixXcd M = std::conj(s.T(j, j)) * s.T;
+      M.diagonal().array() -= 1.0;
+      Y.col(j) = M.triangularView<Eigen::Upper>().solve(rhs);
     }
-  // T Y T^H - Y = -C column by column from the last: with r = sum_{l > j} y_l conj(T_jl),
-  // (conj(T_jj) T - I) y_j = -c_j - T r, an upper triangular system.
-  const MatrixXcd C = s.U.adjoint() * Q.cast<cd>() * s.U;
-  MatrixXcd Y = MatrixXcd::Zero(n, n);
-  for (Index j = n - 1; j >= 0; --j) {
-    Eigen::VectorXcd r = Eigen::VectorXcd::Zero(n);
-    for (Index l = j + 1; l < n; ++l) r += Y.col(l) * std::conj(s.T(j, l));
-    Eigen::VectorXcd rhs = -C.col(j) - s.T * r;
-    MatrixXcd M = std::conj(s.T(j, j)) * s.T;
-    M.diagonal().array() -= 1.0;
-    Y.col(j) = M.triangularView<Eigen::Upper>().solve(rhs);
-  }
-  const MatrixXd X = (s.U * Y * s.U.adjoint()).real();
-  sol.X = 0.5 * (X + X.transpose());
-  if (!sol.X.allFinite()) throw_singular(fn, "the solution overflows");
-  const MatrixXd AXA = A * sol.X * A.transpose();
-  sol.residual = lyapunov_residual(AXA - sol.X + Q, fro(AXA) + fro(sol.X) + fro(Q));
-  return sol;
+    const MatrixXd X = d.asDiagonal() * (s.U * Y * s.U.adjoint()).real() * d.asDiagonal();
+    sol.X = 0.5 * (X + X.transpose());
+    if (!sol.X.allFinite()) throw_singular(fn, "the solution overflows");
+    const MatrixXd AXA = A * sol.X * A.transpose();
+    sol.residual = lyapunov_residual(AXA - sol.X + Q, fro(AXA) + fro(sol.X) + fro(Q));
+    return sol;
+  });
 }
 
 }  // namespace plantkit

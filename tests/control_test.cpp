@@ -387,6 +387,68 @@ TEST_CASE("lyap, dlyap, sylvester: closed forms, residuals and singular equation
   CHECK(failure_of([&] { lyap(MatrixXd::Identity(2, 3), MatrixXd::Identity(2, 2)); }) == ControlFailure::mis_sized);
 }
 
+// The solution of a Lyapunov or Sylvester equation by Kronecker products (n^2 unknowns, full
+// pivoting): the reference for small, well-conditioned equations.
+static MatrixXd kronecker_solution(const MatrixXd& A, const MatrixXd& B, const MatrixXd& C, bool stein) {
+  const Eigen::Index m = A.rows(), n = B.rows();
+  MatrixXd K = MatrixXd::Zero(m * n, m * n);
+  for (Eigen::Index j = 0; j < n; ++j)
+    for (Eigen::Index i = 0; i < m; ++i) {
+      const Eigen::Index r = i + j * m;
+      if (stein) {  // A X B - X = C (B = A')
+        K(r, r) -= 1.0;
+        for (Eigen::Index k = 0; k < m; ++k)
+          for (Eigen::Index l = 0; l < n; ++l) K(r, k + l * m) += A(i, k) * B(l, j);
+      } else {  // A X + X B = C
+        for (Eigen::Index k = 0; k < m; ++k) K(r, k + j * m) += A(i, k);
+        for (Eigen::Index k = 0; k < n; ++k) K(r, i + k * m) += B(k, j);
+      }
+    }
+  const Eigen::VectorXd x = K.fullPivLu().solve(Eigen::Map<const Eigen::VectorXd>(C.data(), m * n));
+  return Eigen::Map<const MatrixXd>(x.data(), m, n);
+}
+
+TEST_CASE("lyap, dlyap, sylvester, lyap_cholesky: the states' units change neither the answer nor whether there is one",
+          "[control][lyapunov][units]") {
+  // Units 10^-5..10^5 (decimal, so the balancing's powers of 2 do not undo them exactly) made A's
+  // entries 10^10 apart: dlyap refused 14 of 200 such well-posed equations (|lambda_i conj(lambda_j)
+  // - 1| compared with eps |A|^2), lyap and sylvester refused some (dtrsyl's near-singularity test
+  // against the largest entry of the Schur form), and the solutions lost up to 15 digits. And the
+  // balancing that fixes this must not cost digits where it is not needed: a nearly triangular A
+  // in good units, which balancing spreads.
+  Random rnd(23);
+  std::uniform_real_distribution<double> exponent(-5.0, 5.0);
+  for (int trial = 0; trial < 60; ++trial) {
+    const Eigen::Index n = 1 + trial % 6, m = 1 + trial % 4;
+    const bool triangular = trial % 3 == 2;
+    MatrixXd A0 = rnd.matrix(n, n);
+    if (triangular) A0 = MatrixXd(A0.triangularView<Eigen::Upper>()) + 1e-6 * rnd.matrix(n, n);
+    A0 -= (A0.eigenvalues().real().maxCoeff() + 0.3) * MatrixXd::Identity(n, n);  // stable
+    const MatrixXd Ad0 = A0 / (1.2 * A0.eigenvalues().cwiseAbs().maxCoeff());     // inside the unit circle
+    const MatrixXd Q0 = rnd.spd(n), G0 = rnd.matrix(n, m);
+    MatrixXd B0 = rnd.matrix(m, m);
+    B0 += (B0.eigenvalues().real().cwiseAbs().maxCoeff() + 0.5) * MatrixXd::Identity(m, m);  // A and -B apart
+    const MatrixXd C0 = rnd.matrix(n, m);
+    Eigen::VectorXd t(n), s(m);  // the units: x = T x0, and for Sylvester's columns S
+    for (Eigen::Index i = 0; i < n; ++i) t(i) = triangular ? 1.0 : std::pow(10.0, exponent(rnd.gen));
+    for (Eigen::Index i = 0; i < m; ++i) s(i) = triangular ? 1.0 : std::pow(10.0, exponent(rnd.gen));
+    const auto T = t.asDiagonal();
+    const auto Ti = t.cwiseInverse().asDiagonal();
+    const auto S = s.asDiagonal();
+    const auto Si = s.cwiseInverse().asDiagonal();
+    INFO("trial " << trial << ", n = " << n << (triangular ? ", nearly triangular" : ", badly scaled units"));
+    // Each answer, back in the reference units, against the Kronecker solution there.
+    const MatrixXd X0 = kronecker_solution(A0, A0.transpose(), -Q0, false);
+    CHECK(rel(Ti * lyap(T * A0 * Ti, T * Q0 * T).X * Ti, X0) <= 1e-11);
+    const MatrixXd Xd0 = kronecker_solution(Ad0, Ad0.transpose(), -Q0, true);
+    CHECK(rel(Ti * dlyap(T * Ad0 * Ti, T * Q0 * T).X * Ti, Xd0) <= 1e-11);
+    const MatrixXd Y0 = kronecker_solution(A0, B0, C0, false);
+    CHECK(rel(Ti * sylvester(T * A0 * Ti, Si * B0 * S, T * C0 * S).X * Si, Y0) <= 1e-11);
+    const MatrixXd L = Ti * lyap_cholesky(T * A0 * Ti, T * G0).L;
+    CHECK(rel(L * L.transpose(), kronecker_solution(A0, A0.transpose(), -G0 * G0.transpose(), false)) <= 1e-11);
+  }
+}
+
 TEST_CASE("lyap_cholesky: Hammarling's factor is the Cholesky factor of lyap's solution", "[control][lyapunov]") {
   // Scalar: 2 a x + b^2 = 0, x = b^2 / (-2 a), L = |b| / sqrt(-2 a).
   CHECK(lyap_cholesky(MatrixXd::Constant(1, 1, -2.0), MatrixXd::Constant(1, 1, 3.0)).L(0, 0) == Approx(1.5).epsilon(1e-15));
