@@ -191,6 +191,29 @@ Eigen::VectorXcd hessenberg_eigenvector(const MatrixXd& At, cd lambda) {
 
 double abs_det(const MatrixXcd& X) { return std::abs(X.partialPivLu().determinant()); }
 
+// The direction for the eigenvector x of a conjugate pair (i, partner): its partner's is conj(x),
+// so the pair is updated as one. The other columns of X are closed under conjugation, so the
+// complement of their span has a real orthonormal basis; with n1, n2 the last two of it,
+// x = (n1 + i n2) / sqrt(2) makes x and conj(x) orthogonal to each other and to the rest. (The
+// normal of the other n - 1 columns, which a real pole takes, can come out real for a complex
+// pole, and then x = conj(x): with B of full rank, every allowed space is all of C^n, and 3 x 3
+// problems with a pair and a real pole ended with dependent eigenvectors and were refused.)
+Eigen::VectorXcd pair_direction(const MatrixXcd& X, Index i, Index partner) {
+  const Index n = X.rows();
+  MatrixXd others(n, 2 * (n - 2));
+  for (Index j = 0, k = 0; j < n; ++j) {
+    if (j == i || j == partner) continue;
+    others.col(k++) = X.col(j).real();
+    others.col(k++) = X.col(j).imag();
+  }
+  MatrixXd Q = MatrixXd::Identity(n, n);
+  if (others.cols() > 0) {
+    Eigen::ColPivHouseholderQR<MatrixXd> qr(others);
+    Q = qr.householderQ() * MatrixXd::Identity(n, n);
+  }
+  return (Q.col(n - 2).cast<cd>() + cd(0.0, 1.0) * Q.col(n - 1).cast<cd>()) / std::sqrt(2.0);
+}
+
 // Kautsky-Nichols-Van Dooren method 0 for the balanced pair (A, B) with B = U0 Z, U = [U0 U1]
 // orthogonal and r = rank B: the eigenvector of each pole lies in the null space of
 // U1' (A - lambda I); each eigenvector in turn is replaced by the allowed direction closest to
@@ -249,6 +272,8 @@ int robust_eigenvectors(const MatrixXd& A, const MatrixXd& U1, Index r, const st
         const Eigen::VectorXcd a = s.S * (s.S.adjoint() * Eigen::VectorXcd(y.real().cast<cd>()));
         const Eigen::VectorXcd b = s.S * (s.S.adjoint() * Eigen::VectorXcd(y.imag().cast<cd>()));
         x = a.norm() >= b.norm() ? a : b;
+      } else if (s.partner >= 0) {
+        x = s.S * (s.S.adjoint() * pair_direction(X, i, s.partner));
       } else {
         x = s.S * (s.S.adjoint() * y);
       }

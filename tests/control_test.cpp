@@ -559,6 +559,35 @@ TEST_CASE("place: single- and multi-input, complex pairs, repeated poles, within
   CHECK(placed == 80);
 }
 
+TEST_CASE("place: as many independent inputs as states, with conjugate pairs", "[control][place]") {
+  // With B of full row rank every eigenvector is allowed (A - B K is any matrix), and the robust
+  // method must keep a pair's vectors x and conj(x) apart: it used to take the normal of the
+  // others for x, which can be real, and refused 3 x 3 problems with a pair and a real pole
+  // ("the closed-loop eigenvectors are linearly dependent"). The best choice is orthonormal.
+  Random rnd(41);
+  std::uniform_real_distribution<double> u(0.2, 3.0);
+  for (int trial = 0; trial < 40; ++trial) {
+    const Eigen::Index n = 2 + trial % 4;
+    const MatrixXd A = rnd.matrix(n, n);
+    const MatrixXd B = trial % 2 ? rnd.matrix(n, n) : MatrixXd(MatrixXd::Identity(n, n));
+    std::vector<cd> poles;
+    while (static_cast<Eigen::Index>(poles.size()) < n) {
+      if (n - static_cast<Eigen::Index>(poles.size()) >= 2 && (poles.empty() || trial % 3)) {
+        const cd z(-u(rnd.gen), u(rnd.gen));
+        poles.push_back(z);
+        poles.push_back(std::conj(z));
+      } else {
+        poles.push_back(-u(rnd.gen));
+      }
+    }
+    INFO("trial " << trial << " n = " << n);
+    const PlacementResult p = place(with_states(A, B), poles);
+    CHECK(p.max_error <= 1e-12 * (A.norm() + (B * p.K).norm()));
+    if (trial % 2 == 0) CHECK(p.eigenvector_condition <= 1.0 + 1e-9);  // B = I: orthonormal eigenvectors
+    CHECK(p.eigenvector_condition <= 1e3);
+  }
+}
+
 TEST_CASE("place: one input gives Ackermann's gain (an identity between two methods)", "[control][place]") {
   // K = e_n' C^-1 p(A), C = [B AB ... A^(n-1) B], p the monic polynomial with the poles as roots:
   // exact in exact arithmetic; compared where C is well conditioned.
