@@ -191,14 +191,16 @@ Eigen::VectorXcd hessenberg_eigenvector(const MatrixXd& At, cd lambda) {
 
 double abs_det(const MatrixXcd& X) { return std::abs(X.partialPivLu().determinant()); }
 
-// The direction for the eigenvector x of a conjugate pair (i, partner): its partner's is conj(x),
-// so the pair is updated as one. The other columns of X are closed under conjugation, so the
-// complement of their span has a real orthonormal basis; with n1, n2 the last two of it,
-// x = (n1 + i n2) / sqrt(2) makes x and conj(x) orthogonal to each other and to the rest. (The
-// normal of the other n - 1 columns, which a real pole takes, can come out real for a complex
-// pole, and then x = conj(x): with B of full rank, every allowed space is all of C^n, and 3 x 3
-// problems with a pair and a real pole ended with dependent eigenvectors and were refused.)
-Eigen::VectorXcd pair_direction(const MatrixXcd& X, Index i, Index partner) {
+// The eigenvector x = S c (|c| = 1) of a conjugate pair (i, partner), whose partner's is conj(x),
+// chosen as one: the x that maximises |det X| with the other columns fixed. They are closed under
+// conjugation, so the complement of their span has a real orthonormal basis N = [n1 n2] (the last
+// two of it), and |det X| is proportional to |det [N'x, N'conj(x)]| = 2 |Im(w1 conj(w2))| with
+// w = N'x = G c, G = N'S: a Hermitian form c^H G^H H G c (H = [0 i/2; -i/2 0]), largest in
+// modulus at an eigenvector of G^H H G. (The normal of the other n - 1 columns, which a real pole
+// takes, can come out real for a complex pole, and then x = conj(x): with B of full row rank,
+// where S is all of C^n, 3 x 3 problems with a pair and a real pole ended with dependent
+// eigenvectors and were refused.)
+Eigen::VectorXcd pair_vector(const MatrixXcd& X, Index i, Index partner, const MatrixXcd& S) {
   const Index n = X.rows();
   MatrixXd others(n, 2 * (n - 2));
   for (Index j = 0, k = 0; j < n; ++j) {
@@ -211,7 +213,14 @@ Eigen::VectorXcd pair_direction(const MatrixXcd& X, Index i, Index partner) {
     Eigen::ColPivHouseholderQR<MatrixXd> qr(others);
     Q = qr.householderQ() * MatrixXd::Identity(n, n);
   }
-  return (Q.col(n - 2).cast<cd>() + cd(0.0, 1.0) * Q.col(n - 1).cast<cd>()) / std::sqrt(2.0);
+  const MatrixXcd G = Q.rightCols(2).transpose().cast<cd>() * S;
+  MatrixXcd H = MatrixXcd::Zero(2, 2);
+  H(0, 1) = cd(0.0, 0.5);
+  H(1, 0) = cd(0.0, -0.5);
+  const Eigen::SelfAdjointEigenSolver<MatrixXcd> es(MatrixXcd(G.adjoint() * H * G));
+  const Eigen::Index last = es.eigenvalues().size() - 1;
+  const Eigen::Index best = std::abs(es.eigenvalues()(0)) >= std::abs(es.eigenvalues()(last)) ? 0 : last;
+  return S * es.eigenvectors().col(best);
 }
 
 // Kautsky-Nichols-Van Dooren method 0 for the balanced pair (A, B) with B = U0 Z, U = [U0 U1]
@@ -273,7 +282,7 @@ int robust_eigenvectors(const MatrixXd& A, const MatrixXd& U1, Index r, const st
         const Eigen::VectorXcd b = s.S * (s.S.adjoint() * Eigen::VectorXcd(y.imag().cast<cd>()));
         x = a.norm() >= b.norm() ? a : b;
       } else if (s.partner >= 0) {
-        x = s.S * (s.S.adjoint() * pair_direction(X, i, s.partner));
+        x = pair_vector(X, i, s.partner, s.S);
       } else {
         x = s.S * (s.S.adjoint() * y);
       }
