@@ -533,7 +533,7 @@ MatrixXd in_units(const char* fn, const MatrixXd& M, const Eigen::VectorXd& left
   return S;
 }
 
-// solve(u), the equation solved in the units u; where its residual is above 100 n eps (or it
+// solve(u), the equation solved in the units u; where its residual is above 16 n eps (or it
 // throws) and u is not the identity, solve in the model's units too and keep the smaller residual
 // (the error of the balanced attempt if both fail).
 template <class Solve>
@@ -547,7 +547,7 @@ auto in_best_units(const EquationUnits& u, Index n, Solve&& solve) -> decltype(s
   } catch (const ControlError& e) {
     failure = e;
   }
-  if (balanced && balanced->residual <= 100.0 * static_cast<double>(std::max<Index>(n, 1)) * eps) return std::move(*balanced);
+  if (balanced && balanced->residual <= 16.0 * static_cast<double>(std::max<Index>(n, 1)) * eps) return std::move(*balanced);
   try {
     auto plain = solve(none);
     if (!balanced || plain.residual < balanced->residual) return plain;
