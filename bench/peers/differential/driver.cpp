@@ -1,0 +1,55 @@
+#include <iostream>
+#include <string>
+#include <nlohmann/json.hpp>
+#include "plantkit/plantkit.hpp"
+using json = nlohmann::json;
+using Eigen::MatrixXd;
+MatrixXd mat(const json& j) {
+  if (j.is_null() || j.empty()) return MatrixXd(0, 0);
+  MatrixXd M(j.size(), j[0].size());
+  for (size_t i = 0; i < j.size(); ++i) for (size_t k = 0; k < j[i].size(); ++k) M(i, k) = j[i][k].get<double>();
+  return M;
+}
+json out(const MatrixXd& M) {
+  json j = json::array();
+  for (int i = 0; i < M.rows(); ++i) { json r = json::array(); for (int k = 0; k < M.cols(); ++k) r.push_back(M(i, k)); j.push_back(r); }
+  return j;
+}
+json cvec(const Eigen::VectorXcd& v) { json j = json::array(); for (auto z : v) j.push_back({z.real(), z.imag()}); return j; }
+int main() {
+  std::string line;
+  std::cout.precision(17);
+  while (std::getline(std::cin, line)) {
+    json in = json::parse(line), r;
+    const std::string op = in["op"];
+    try {
+      if (op == "lyap") { auto s = plantkit::lyap(mat(in["A"]), mat(in["Q"])); r = {{"ok", true}, {"X", out(s.X)}, {"res", s.residual}}; }
+      else if (op == "dlyap") { auto s = plantkit::dlyap(mat(in["A"]), mat(in["Q"])); r = {{"ok", true}, {"X", out(s.X)}, {"res", s.residual}}; }
+      else if (op == "sylvester") { auto s = plantkit::sylvester(mat(in["A"]), mat(in["B"]), mat(in["C"])); r = {{"ok", true}, {"X", out(s.X)}, {"res", s.residual}}; }
+      else if (op == "lyapchol") { auto s = plantkit::lyap_cholesky(mat(in["A"]), mat(in["B"])); r = {{"ok", true}, {"X", out(s.L)}, {"res", s.residual}}; }
+      else if (op == "place") {
+        MatrixXd A = mat(in["A"]), B = mat(in["B"]);
+        plantkit::StateSpace sys(A, B, MatrixXd::Identity(A.rows(), A.rows()), MatrixXd::Zero(A.rows(), B.cols()));
+        std::vector<std::complex<double>> p;
+        for (auto& z : in["poles"]) p.push_back({z[0].get<double>(), z[1].get<double>()});
+        auto s = plantkit::place(sys, p);
+        r = {{"ok", true}, {"X", out(s.K)}};
+      }
+      else if (op == "c2d" || op == "d2c") {
+        MatrixXd A = mat(in["A"]), B = mat(in["B"]), C = mat(in["C"]), D = mat(in["D"]);
+        auto m = plantkit::discretization_from_string(in["method"].get<std::string>());
+        plantkit::StateSpace sys(A, B, C, D, op == "d2c" ? in["Ts"].get<double>() : 0.0);
+        plantkit::StateSpace d = op == "c2d" ? plantkit::c2d(sys, in["Ts"].get<double>(), m) : plantkit::d2c(sys, m);
+        r = {{"ok", true}, {"A", out(d.A())}, {"B", out(d.B())}, {"C", out(d.C())}, {"D", out(d.D())}};
+      }
+      else if (op == "h2") {
+        MatrixXd A = mat(in["A"]), B = mat(in["B"]), C = mat(in["C"]);
+        plantkit::StateSpace sys(A, B, C, MatrixXd::Zero(C.rows(), B.cols()), in.value("Ts", 0.0));
+        r = {{"ok", true}, {"X", plantkit::h2_norm(sys)}};
+      }
+      else if (op == "care") { auto s = plantkit::care(mat(in["A"]), mat(in["B"]), mat(in["Q"]), mat(in["R"])); r = {{"ok", true}, {"X", out(s.X)}, {"res", s.residual}}; }
+      else if (op == "dare") { auto s = plantkit::dare(mat(in["A"]), mat(in["B"]), mat(in["Q"]), mat(in["R"])); r = {{"ok", true}, {"X", out(s.X)}, {"res", s.residual}}; }
+    } catch (const std::exception& e) { r = {{"ok", false}, {"error", e.what()}}; }
+    std::cout << r.dump() << "\n";
+  }
+}
