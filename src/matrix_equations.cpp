@@ -83,8 +83,9 @@ void require_shape(const char* fn, const char* name, const Eigen::Ref<const Matr
 }
 
 void require_symmetric(const char* fn, const char* name, const Eigen::Ref<const MatrixXd>& M) {
+  if (M.size() == 0) return;  // (maxCoeff of an empty matrix is undefined: lyap of a model without states)
   const double asym = (M - M.transpose()).cwiseAbs().maxCoeff();
-  if (M.size() > 0 && asym > 1e-10 * M.cwiseAbs().maxCoeff()) {
+  if (asym > 1e-10 * M.cwiseAbs().maxCoeff()) {
     Index bi = 0, bj = 0;
     (M - M.transpose()).cwiseAbs().maxCoeff(&bi, &bj);
     throw ControlError(ControlFailure::not_symmetric,
@@ -152,7 +153,14 @@ namespace {
 
 using detail::eps;
 
-double fro(const MatrixXd& M) { return M.size() ? M.norm() : 0.0; }
+// |M|_F: Eigen's norm() where its sum of squares neither overflows nor underflows, stableNorm()
+// beyond (norm() of an entry of 1e300 is Inf, which made every Sylvester equation with such an
+// entry "singular", and every residual NaN).
+double fro(const MatrixXd& M) {
+  if (M.size() == 0) return 0.0;
+  const double v = M.norm();
+  return v >= 0x1p-500 && v <= 0x1p+500 ? v : M.stableNorm();
+}
 
 // The balanced problem does not fit in double precision (LAPACK refuses Inf and NaN).
 [[noreturn]] void throw_overflow(const char* fn) {

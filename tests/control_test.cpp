@@ -385,6 +385,19 @@ TEST_CASE("lyap, dlyap, sylvester: closed forms, residuals and singular equation
         ControlFailure::singular_equation);
   CHECK(failure_of([&] { lyap(MatrixXd::Identity(2, 2), (MatrixXd(2, 2) << 1, 2, 3, 4).finished()); }) == ControlFailure::not_symmetric);
   CHECK(failure_of([&] { lyap(MatrixXd::Identity(2, 3), MatrixXd::Identity(2, 2)); }) == ControlFailure::mis_sized);
+  // No states: empty solutions (Q's symmetry test took the largest entry of an empty matrix).
+  CHECK(lyap(MatrixXd(0, 0), MatrixXd(0, 0)).X.size() == 0);
+  CHECK(dlyap(MatrixXd(0, 0), MatrixXd(0, 0)).X.size() == 0);
+  CHECK(sylvester(MatrixXd(0, 0), MatrixXd(0, 0), MatrixXd(0, 0)).X.size() == 0);
+  CHECK(lyap_cholesky(MatrixXd(0, 0), MatrixXd(0, 1)).L.size() == 0);
+  // Entries beyond 1e154, whose squares overflow: |A|_F was Inf, every eigenvalue sum fell below
+  // eps |A|_F, and the equations were refused as singular.
+  CHECK(lyap(MatrixXd::Constant(1, 1, -1e300), MatrixXd::Constant(1, 1, 1e300)).X(0, 0) == Approx(0.5).epsilon(1e-15));
+  CHECK(sylvester(MatrixXd::Constant(1, 1, 1.0), MatrixXd::Constant(1, 1, 1e300), MatrixXd::Constant(1, 1, 1.0)).X(0, 0) ==
+        Approx(1e-300).epsilon(1e-15));
+  const MatrixEquationSolution big = sylvester(MatrixXd::Constant(1, 1, 1e-200), MatrixXd::Constant(1, 1, 1e200), MatrixXd::Constant(1, 1, 1.0));
+  CHECK(big.X(0, 0) == Approx(1e-200).epsilon(1e-15));
+  CHECK(std::isfinite(big.residual));
 }
 
 // The solution of a Lyapunov or Sylvester equation by Kronecker products (n^2 unknowns, full
