@@ -227,7 +227,8 @@ Eigen::VectorXcd pair_vector(const MatrixXcd& X, Index i, Index partner, const M
 // orthogonal and r = rank B: the eigenvector of each pole lies in the null space of
 // U1' (A - lambda I); each eigenvector in turn is replaced by the allowed direction closest to
 // the normal of the others, which increases |det X| (unit columns). Real poles keep real
-// vectors, a conjugate pair conjugate ones. Writes X, returns the number of sweeps.
+// vectors; a conjugate pair keeps conjugate ones, updated together (pair_vector). Writes X,
+// returns the number of sweeps.
 int robust_eigenvectors(const MatrixXd& A, const MatrixXd& U1, Index r, const std::vector<cd>& lam,
                         const std::vector<bool>& is_real, const std::vector<Index>& partner, double scale,
                         const std::vector<cd>& want, MatrixXcd& X) {
@@ -271,20 +272,19 @@ int robust_eigenvectors(const MatrixXd& A, const MatrixXd& U1, Index r, const st
     for (Index i = 0; i < n; ++i) {
       auto& s = slots[static_cast<std::size_t>(i)];
       if (!s.leader || s.S.cols() == 1) continue;
-      MatrixXcd others(n, n - 1);
-      for (Index j = 0, k = 0; j < n; ++j)
-        if (j != i) others.col(k++) = X.col(j);
-      const Eigen::HouseholderQR<MatrixXcd> qr(others);
-      const Eigen::VectorXcd y = (qr.householderQ() * MatrixXcd::Identity(n, n)).col(n - 1);
       Eigen::VectorXcd x;
       if (s.real) {
+        // The allowed real direction closest to the normal y of the other n - 1 columns.
+        MatrixXcd others(n, n - 1);
+        for (Index j = 0, k = 0; j < n; ++j)
+          if (j != i) others.col(k++) = X.col(j);
+        const Eigen::HouseholderQR<MatrixXcd> qr(others);
+        const Eigen::VectorXcd y = (qr.householderQ() * MatrixXcd::Identity(n, n)).col(n - 1);
         const Eigen::VectorXcd a = s.S * (s.S.adjoint() * Eigen::VectorXcd(y.real().cast<cd>()));
         const Eigen::VectorXcd b = s.S * (s.S.adjoint() * Eigen::VectorXcd(y.imag().cast<cd>()));
         x = a.norm() >= b.norm() ? a : b;
-      } else if (s.partner >= 0) {
-        x = pair_vector(X, i, s.partner, s.S);
       } else {
-        x = s.S * (s.S.adjoint() * y);
+        x = pair_vector(X, i, s.partner, s.S);  // every complex pole has its partner (checked in place())
       }
       if (!(x.norm() > 1e-12)) continue;
       X.col(i) = x / x.norm();
