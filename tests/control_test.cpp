@@ -421,7 +421,7 @@ static MatrixXd kronecker_solution(const MatrixXd& A, const MatrixXd& B, const M
   return Eigen::Map<const MatrixXd>(x.data(), m, n);
 }
 
-TEST_CASE("lyap, dlyap, sylvester, lyap_cholesky: the states' units change neither the answer nor whether there is one",
+TEST_CASE("lyap, dlyap, sylvester, lyap_cholesky: the states' and time units change neither the answer nor whether there is one",
           "[control][lyapunov][units]") {
   // Units 10^-5..10^5 (decimal, so the balancing's powers of 2 do not undo them exactly) made A's
   // entries 10^10 apart: dlyap refused 14 of 200 such well-posed equations (|lambda_i conj(lambda_j)
@@ -459,6 +459,10 @@ TEST_CASE("lyap, dlyap, sylvester, lyap_cholesky: the states' units change neith
     CHECK(rel(Ti * sylvester(T * A0 * Ti, Si * B0 * S, T * C0 * S).X * Si, Y0) <= 1e-11);
     const MatrixXd L = Ti * lyap_cholesky(T * A0 * Ti, T * G0).L;
     CHECK(rel(L * L.transpose(), kronecker_solution(A0, A0.transpose(), -G0 * G0.transpose(), false)) <= 1e-11);
+    // And in another time unit: A and Q (A, B and C) times tau leave X as it is.
+    const double tau = std::pow(10.0, 0.8 * exponent(rnd.gen));
+    CHECK(rel(Ti * lyap(tau * (T * A0 * Ti), tau * (T * Q0 * T)).X * Ti, X0) <= 1e-11);
+    CHECK(rel(Ti * sylvester(tau * (T * A0 * Ti), tau * (Si * B0 * S), tau * (T * C0 * S)).X * Si, Y0) <= 1e-11);
   }
 }
 
