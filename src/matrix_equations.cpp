@@ -168,6 +168,20 @@ double fro(const MatrixXd& M) {
                      std::string(fn) + ": the problem overflows in double precision (an entry of its balanced pencil is beyond 1.8e308)");
 }
 
+// The symplectic part of a balancing D = diag(D1, D2, ...) (powers of 2) of a matrix whose first
+// two blocks of n are the states and their duals: a = (log2 D1 - log2 D2) / 2 rounded, so that
+// diag(2^a, 2^-a) is the nearest scaling that keeps the structure.
+Eigen::VectorXi symplectic_exponents(const Eigen::VectorXd& d, Index n) {
+  Eigen::VectorXi a(n);
+  for (Index i = 0; i < n; ++i) {
+    int e1 = 0, e2 = 0;
+    std::frexp(d(i), &e1);  // d is a power of 2: d(i) = 2^(e1 - 1)
+    std::frexp(d(n + i), &e2);
+    a(i) = static_cast<int>(std::lround(0.5 * (e1 - e2)));
+  }
+  return a;
+}
+
 // The state units of Benner's symplectic balancing of the Riccati pencil (P. Benner, "Symplectic
 // balancing of Hamiltonian matrices", SIAM J. Sci. Comput. 22(5), 2000), the scaling scipy's
 // solve_continuous_are and solve_discrete_are apply: the extended pencil's |H| + |J| without its
@@ -196,15 +210,7 @@ Eigen::VectorXi symplectic_units(const MatrixXd& A, const MatrixXd& B, const Mat
     M.block(2 * n, n, m, n) = B.transpose().cwiseAbs();
   }
   M.diagonal().setZero();
-  const Eigen::VectorXd d = detail::balance_by_loop(M);
-  Eigen::VectorXi a(n);
-  for (Index i = 0; i < n; ++i) {
-    int e1 = 0, e2 = 0;
-    std::frexp(d(i), &e1);  // d is a power of 2: d(i) = 2^(e1 - 1)
-    std::frexp(d(n + i), &e2);
-    a(i) = static_cast<int>(std::lround(0.5 * (e1 - e2)));
-  }
-  return a;
+  return symplectic_exponents(detail::balance_by_loop(M), n);
 }
 
 // The Riccati problem of care() and dare(): the checks, the balancing, the pencil and the
@@ -519,12 +525,8 @@ EquationUnits equation_units(const MatrixXd& A, const MatrixXd& B, const MatrixX
   if (!M.allFinite()) return u;  // B B' of lyap_cholesky beyond the doubles
   const Eigen::VectorXd d = detail::balance_by_loop(M);
   if (lyapunov) {
-    for (Index i = 0; i < n; ++i) {
-      int e1 = 0, e2 = 0;
-      std::frexp(d(i), &e1);  // d is a power of 2
-      std::frexp(d(n + i), &e2);
-      u.left(i) = detail::ldexp(1.0, static_cast<int>(std::lround(0.5 * (e1 - e2))));
-    }
+    const Eigen::VectorXi a = symplectic_exponents(d, n);
+    for (Index i = 0; i < n; ++i) u.left(i) = detail::ldexp(1.0, a(i));
     u.right = u.left.cwiseInverse();
   } else {
     u.left = d.head(n);
