@@ -12,8 +12,9 @@ void require_shape(const char* fn, const char* name, const Eigen::Ref<const Eige
                    Eigen::Index cols);
 /// ControlError not_symmetric unless max |M - M'| <= 1e-10 max |M|, naming the worst pair.
 void require_symmetric(const char* fn, const char* name, const Eigen::Ref<const Eigen::MatrixXd>& M);
-/// Q and R symmetric, R positive definite, [Q N; N' R] positive semidefinite (relative to its
-/// largest eigenvalue, to -1e-10), each failure named with the given names.
+/// Q and R symmetric, R positive definite, [Q N; N' R] positive semidefinite (to -1e-10 relative),
+/// each failure named with the given names. Definiteness is decided on the weights scaled to a
+/// unit diagonal, so that the units of the variables do not change the verdict.
 void require_weights(const char* fn, const char* qname, const char* rname, const char* nname, const Eigen::MatrixXd& Q,
                      const Eigen::MatrixXd& R, const Eigen::MatrixXd& N);
 /// Sorted by decreasing real part, then increasing imaginary part.

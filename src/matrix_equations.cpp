@@ -101,37 +101,59 @@ double smallest_eigenvalue(const MatrixXd& S) {
   return S.size() == 0 ? 0.0 : Eigen::SelfAdjointEigenSolver<MatrixXd>(S, Eigen::EigenvaluesOnly).eigenvalues()(0);
 }
 
+// D W D with D = diag(1 / sqrt(W_ii)) where W_ii > 0 (1 elsewhere), W symmetrised: a unit diagonal.
+// A change of units of the states, inputs or measurements is a diagonal change of variables,
+// W -> T W T, and leaves D W D as it is: the definiteness verdicts are made on it, so that the
+// units do not change them (in units 10^-5 and 10^5, R = diag(1e-10, 1e10) is as definite as I).
+MatrixXd unit_diagonal(const MatrixXd& W) {
+  Eigen::VectorXd d(W.rows());
+  for (Index i = 0; i < W.rows(); ++i) d(i) = W(i, i) > 0.0 ? 1.0 / std::sqrt(W(i, i)) : 1.0;
+  return d.asDiagonal() * (0.5 * (W + W.transpose())) * d.asDiagonal();
+}
+
+// " (its smallest eigenvalue is x)", and when unit_diagonal changed W, the same of D W D, the
+// matrix the verdict was made on.
+std::string smallest_eigenvalues(const MatrixXd& W, const MatrixXd& Wd) {
+  std::string out = " (its smallest eigenvalue is " + format_short(smallest_eigenvalue(0.5 * (W + W.transpose())));
+  if (Wd.allFinite() && !(W.diagonal().array() == 1.0 || W.diagonal().array() <= 0.0).all())
+    out += "; scaled to a unit diagonal, " + format_short(smallest_eigenvalue(Wd));
+  return out + ")";
+}
+
 }  // namespace
 
 void require_weights(const char* fn, const char* qname, const char* rname, const char* nname, const MatrixXd& Q,
                      const MatrixXd& R, const MatrixXd& N) {
   require_symmetric(fn, qname, Q);
   require_symmetric(fn, rname, R);
-  // Definiteness from pivoted LDL' factorisations (cheap; the eigenvalue solve only names a failure):
-  // R > 0 when every pivot exceeds 100 m eps times the largest; [Q N; N' R] >= 0 when none is
-  // below -1e-10 times the largest.
-  const MatrixXd Rs = 0.5 * (R + R.transpose());
-  const Eigen::LDLT<MatrixXd> rl(Rs);
+  // Definiteness from pivoted LDL' factorisations of the weights scaled to a unit diagonal (cheap;
+  // the eigenvalue solves only name a failure): R > 0 when every pivot exceeds 100 m eps times the
+  // largest; [Q N; N' R] >= 0 when none is below -1e-10 times the largest. A scaled matrix that is
+  // not finite has an entry far above sqrt(W_ii W_jj): it is not semidefinite.
+  const MatrixXd Rd = unit_diagonal(R);
+  const Eigen::LDLT<MatrixXd> rl(Rd);
   const Eigen::VectorXd rd = rl.vectorD();
   const double rtop = rd.cwiseAbs().maxCoeff();
-  if (!(rl.info() == Eigen::Success && rd.minCoeff() > 1e2 * eps * static_cast<double>(R.rows()) * rtop)) {
+  if (!(Rd.allFinite() && rl.info() == Eigen::Success && rd.minCoeff() > 1e2 * eps * static_cast<double>(R.rows()) * rtop)) {
     throw ControlError(ControlFailure::not_positive_definite,
-                       std::string(fn) + ": " + rname + " is not symmetric positive definite (its smallest eigenvalue is " +
-                           format_short(smallest_eigenvalue(Rs)) + ")");
+                       std::string(fn) + ": " + rname + " is not symmetric positive definite" + smallest_eigenvalues(R, Rd));
   }
   const Index n = Q.rows(), m = R.rows();
   MatrixXd W(n + m, n + m);
   W << Q, N, N.transpose(), R;
-  W = 0.5 * (W + W.transpose()).eval();
-  const Eigen::LDLT<MatrixXd> wl(W);
+  const MatrixXd Wd = unit_diagonal(W);
+  const Eigen::LDLT<MatrixXd> wl(Wd);
   const Eigen::VectorXd wd = wl.vectorD();
-  if (!(wl.info() == Eigen::Success && wd.minCoeff() >= -1e-10 * wd.cwiseAbs().maxCoeff())) {
-    const double lo = smallest_eigenvalue(W);
-    const double top = std::max(std::abs(lo), Eigen::SelfAdjointEigenSolver<MatrixXd>(W, Eigen::EigenvaluesOnly).eigenvalues().cwiseAbs().maxCoeff());
-    if (lo < -1e-10 * top) {
+  if (!(Wd.allFinite() && wl.info() == Eigen::Success && wd.minCoeff() >= -1e-10 * wd.cwiseAbs().maxCoeff())) {
+    bool fails = !Wd.allFinite();
+    if (!fails) {
+      const Eigen::VectorXd ev = Eigen::SelfAdjointEigenSolver<MatrixXd>(Wd, Eigen::EigenvaluesOnly).eigenvalues();
+      fails = ev(0) < -1e-10 * ev.cwiseAbs().maxCoeff();
+    }
+    if (fails) {
       throw ControlError(ControlFailure::not_positive_semidefinite,
                          std::string(fn) + ": [" + qname + " " + nname + "; " + nname + "' " + rname +
-                             "] is not positive semidefinite (its smallest eigenvalue is " + format_short(lo) + ")");
+                             "] is not positive semidefinite" + smallest_eigenvalues(W, Wd));
     }
   }
 }

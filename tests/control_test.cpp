@@ -305,6 +305,48 @@ TEST_CASE("lqr and dlqr: random models in decimal units 1e-6 .. 1e6 give K in th
   }
 }
 
+TEST_CASE("lqe and dlqe: measurements and noise in units 1e-5 .. 1e5 give L in those units (a definite Rn stays definite)",
+          "[control][kalman][units]") {
+  // w = W ws, y = S ys, x = D xs: Cs = S^-1 C D, Gs = D^-1 G W, Qns = W^-1 Qn W^-1, Rns = S^-1 Rn S^-1,
+  // Nns = W^-1 Nn S^-1, and Ls = D^-1 L S. Rns has eigenvalues 1e-10 and 1e10 apart: its definiteness is decided on the
+  // unit diagonal (the previous library refused 5 of 300 such filters as "not positive definite").
+  Random rnd(1207);
+  std::uniform_real_distribution<double> expo(-5.0, 5.0);
+  for (int trial = 0; trial < 40; ++trial) {
+    const Eigen::Index n = 1 + trial % 5, p = 2, w = 1 + trial % 2;
+    const MatrixXd A = rnd.matrix(n, n), C = rnd.matrix(p, n), G = rnd.matrix(n, w), J = rnd.spd(w + p);
+    const MatrixXd Qn = J.topLeftCorner(w, w), Rn = J.bottomRightCorner(p, p);  // [Qn Nn; Nn' Rn] = J > 0
+    const MatrixXd Nn = trial % 2 ? MatrixXd(J.topRightCorner(w, p)) : MatrixXd::Zero(w, p);
+    VectorXd d(n), sw(w), sy(p);
+    for (Eigen::Index i = 0; i < n; ++i) d(i) = std::pow(10.0, std::round(expo(rnd.gen)));
+    for (Eigen::Index i = 0; i < w; ++i) sw(i) = std::pow(10.0, std::round(expo(rnd.gen)));
+    sy << 1e-5, 1e5;
+    const MatrixXd Cs = sy.cwiseInverse().asDiagonal() * C * d.asDiagonal();
+    const MatrixXd Gs = d.cwiseInverse().asDiagonal() * G * sw.asDiagonal();
+    const MatrixXd Qns = sw.cwiseInverse().asDiagonal() * Qn * sw.cwiseInverse().asDiagonal();
+    const MatrixXd Rns = sy.cwiseInverse().asDiagonal() * Rn * sy.cwiseInverse().asDiagonal();
+    const MatrixXd Nns = sw.cwiseInverse().asDiagonal() * Nn * sy.cwiseInverse().asDiagonal();
+    const MatrixXd As = d.cwiseInverse().asDiagonal() * A * d.asDiagonal();
+    INFO("trial " << trial << " n = " << n << " state units " << d.transpose() << " noise units " << sw.transpose());
+    const EstimatorResult a = lqe(StateSpace(A, MatrixXd::Zero(n, 1), C, MatrixXd::Zero(p, 1)), G, Qn, Rn, Nn);
+    const EstimatorResult b = lqe(StateSpace(As, MatrixXd::Zero(n, 1), Cs, MatrixXd::Zero(p, 1)), Gs, Qns, Rns, Nns);
+    CHECK(rel(b.L, d.cwiseInverse().asDiagonal() * a.L * sy.asDiagonal()) <= 1e-9);
+    const MatrixXd Ad = A / (A.eigenvalues().cwiseAbs().maxCoeff() * 0.8);
+    const MatrixXd Ads = d.cwiseInverse().asDiagonal() * Ad * d.asDiagonal();
+    const EstimatorResult c = dlqe(Ad, C, G, Qn, Rn, Nn), e = dlqe(Ads, Cs, Gs, Qns, Rns, Nns);
+    CHECK(rel(e.L, d.cwiseInverse().asDiagonal() * c.L * sy.asDiagonal()) <= 1e-9);
+  }
+  // The same weights, definite or not in any units: diag(1e-10, 1e10) is definite, and the
+  // singular [1e-10 1; 1 1e10] is not; an indefinite [Q N; N' R] is refused however small its
+  // negative part is beside R (Q = -1e-5, R = 1e10: the previous library solved it).
+  const MatrixXd A1 = MatrixXd::Constant(1, 1, -1.0), B2 = MatrixXd::Ones(1, 2);
+  CHECK_NOTHROW(care(A1, B2, MatrixXd::Ones(1, 1), (MatrixXd(2, 2) << 1e-10, 0, 0, 1e10).finished()));
+  CHECK(failure_of([&] { care(A1, B2, MatrixXd::Ones(1, 1), (MatrixXd(2, 2) << 1e-10, 1, 1, 1e10).finished()); }) ==
+        ControlFailure::not_positive_definite);
+  CHECK(failure_of([&] { care(A1, MatrixXd::Ones(1, 1), MatrixXd::Constant(1, 1, -1e-5), MatrixXd::Constant(1, 1, 1e10)); }) ==
+        ControlFailure::not_positive_semidefinite);
+}
+
 TEST_CASE("care and dare: every refusal names its reason", "[control][riccati]") {
   const MatrixXd A = cart_A(), B = cart_B(), Q = MatrixXd::Identity(4, 4), R = MatrixXd::Ones(1, 1);
   CHECK(failure_of([&] { care(A, B, MatrixXd::Identity(3, 3), R); }) == ControlFailure::mis_sized);

@@ -47,6 +47,12 @@ int main() {
         plantkit::StateSpace sys(A, B, C, MatrixXd::Zero(C.rows(), B.cols()), in.value("Ts", 0.0));
         r = {{"ok", true}, {"X", plantkit::h2_norm(sys)}};
       }
+      else if (op == "lqe" || op == "dlqe") {
+        MatrixXd A = mat(in["A"]), C = mat(in["C"]), G = mat(in["G"]), Qn = mat(in["Qn"]), Rn = mat(in["Rn"]), Nn = mat(in["Nn"]);
+        plantkit::StateSpace sys(A, MatrixXd::Zero(A.rows(), 1), C, MatrixXd::Zero(C.rows(), 1), op == "dlqe" ? 1.0 : 0.0);
+        auto s = op == "lqe" ? plantkit::lqe(sys, G, Qn, Rn, Nn) : plantkit::dlqe(sys, G, Qn, Rn, Nn);
+        r = {{"ok", true}, {"X", out(s.L)}, {"P", out(s.P)}, {"res", s.residual}};
+      }
       else if (op == "care") { auto s = plantkit::care(mat(in["A"]), mat(in["B"]), mat(in["Q"]), mat(in["R"])); r = {{"ok", true}, {"X", out(s.X)}, {"res", s.residual}}; }
       else if (op == "dare") { auto s = plantkit::dare(mat(in["A"]), mat(in["B"]), mat(in["Q"]), mat(in["R"])); r = {{"ok", true}, {"X", out(s.X)}, {"res", s.residual}}; }
     } catch (const std::exception& e) { r = {{"ok", false}, {"error", e.what()}}; }
