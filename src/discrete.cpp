@@ -11,6 +11,7 @@
 #include <unsupported/Eigen/MatrixFunctions>
 
 #include "numeric.hpp"
+#include "matrix_exponential.hpp"
 #include "plantkit/balance.hpp"
 #include "plantkit/eigenvalues.hpp"
 #include "plantkit/format.hpp"
@@ -47,7 +48,7 @@ MatrixXd expm(const MatrixXd& M) {
     throw std::domain_error("c2d: the sample time is far beyond the model's time scales: |A Ts| = " + format_short(norm) +
                             " leaves exp(A Ts) outside the double range");
   }
-  return M.exp();
+  return detail::expm(M);
 }
 
 // The bilinear step h: Ts, or 2 tan(w Ts / 2) / w pre-warped at w.

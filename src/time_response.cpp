@@ -7,8 +7,9 @@
 #include <stdexcept>
 #include <string>
 
-#include <unsupported/Eigen/MatrixFunctions>
 
+#include "matrix_exponential.hpp"
+#include "plantkit/balance.hpp"
 #include "plantkit/eigenvalues.hpp"
 #include "plantkit/format.hpp"
 #include "plantkit/matrix_equations.hpp"
@@ -44,7 +45,10 @@ void check_times(const std::vector<double>& t, const char* who) {
 
 /// x(t_i) for x' = A x + B u with u constant per column (columns of X0 and U side by side), by
 /// exp([A B; 0 0] h) over each interval (cached while h repeats, to the rounding of the times);
-/// x(0) = X0.
+/// x(0) = X0. The exponential is taken in the balanced state units, x = Tx x_b (balance(): powers
+/// of 2, exact), as c2d takes it: the scaling and squaring of a matrix whose entries are 10^10
+/// apart (states in units 10^-5 .. 10^5) squares as often as its largest entry asks, and lost up
+/// to 7 digits of the response.
 std::vector<Eigen::MatrixXd> propagate(const StateSpace& sys, const std::vector<double>& t, const Eigen::MatrixXd& X0,
                                        const Eigen::MatrixXd& U) {
   const Eigen::Index n = sys.nx(), m = sys.nu();
@@ -52,19 +56,29 @@ std::vector<Eigen::MatrixXd> propagate(const StateSpace& sys, const std::vector<
   out.reserve(t.size());
   Eigen::MatrixXd X = X0;
   double now = 0.0, h_cached = -1.0;
-  Eigen::MatrixXd Phi, Gamma;
+  Eigen::MatrixXd Phi, Gamma, M;
+  Eigen::VectorXd tx;
   for (const double ti : t) {
     const double h = ti - now;
     if (h > 0.0 && n > 0) {
       // Steps equal to the rounding of the times themselves (a grid t_k = k T / N) are the same
       // step: one exponential for the whole grid.
       if (!(std::abs(h - h_cached) <= 4.0 * std::numeric_limits<double>::epsilon() * ti)) {
-        Eigen::MatrixXd M = Eigen::MatrixXd::Zero(n + m, n + m);
-        M.topLeftCorner(n, n) = sys.A() * h;
-        M.topRightCorner(n, m) = sys.B() * h;
-        const Eigen::MatrixXd E = M.exp();
-        Phi = E.topLeftCorner(n, n);
-        Gamma = E.topRightCorner(n, m);
+        if (tx.size() == 0) {
+          tx = balance(sys).scaling.state;
+          M = Eigen::MatrixXd::Zero(n + m, n + m);
+        }
+        M.topLeftCorner(n, n) = tx.cwiseInverse().asDiagonal() * sys.A() * tx.asDiagonal() * h;
+        M.topRightCorner(n, m) = tx.cwiseInverse().asDiagonal() * sys.B() * h;
+        const double norm = M.cwiseAbs().colwise().sum().maxCoeff();
+        if (!(norm <= 1e300)) {  // (and Eigen's count of squarings would come from an infinite norm)
+          throw std::domain_error("time response: the step from t = " + format_double(now) + " to " + format_double(ti) +
+                                  " is far beyond the model's time scales: |A h| = " + format_short(norm) +
+                                  " leaves exp(A h) outside the double range");
+        }
+        const Eigen::MatrixXd E = detail::expm(M);
+        Phi = tx.asDiagonal() * E.topLeftCorner(n, n) * tx.cwiseInverse().asDiagonal();
+        Gamma = tx.asDiagonal() * E.topRightCorner(n, m);
         h_cached = h;
       }
       X = Phi * X + Gamma * U;

@@ -133,4 +133,49 @@ TEST_CASE("time responses: refusals", "[time_response]") {
   CHECK_THROWS_AS(step_info(StateSpace(M({{-1, 0}, {0, -2}}), M({{1}, {1}}), M({{1, -2}}), M({{0}}))), std::domain_error);
   CHECK_THROWS_AS(response_times(lag, 1), std::invalid_argument);
   CHECK_THROWS_WITH(step_response(StateSpace(M({{800}}), M({{1}}), M({{1}}), M({{0}})), {0.0, 10.0}), Contains("overflows"));
+  // A stiff lag is still exact: the step of x' = -a x + u is (1 - e^{-a t}) / a (the previous
+  // library's exponential gave 0 for a = 1e20, and 0.78 e-16 for a = 1e16).
+  for (const double a : {1e16, 1e20, 1e200}) {
+    const TimeResponse r = step_response(StateSpace(M({{-a}}), M({{1}}), M({{1}}), M({{0}})), {0.0, 1.0});
+    CHECK(r.y[0](0, 1) == Approx(1.0 / a).epsilon(1e-14));
+  }
+  // |A h| beyond the double range: said, not "the state overflows" (the step response of a = -1e300
+  // is 1e-300, but its exponential over h = 1e10 cannot be formed).
+  CHECK_THROWS_WITH(step_response(StateSpace(M({{-1e300}}), M({{1}}), M({{1}}), M({{0}})), {0.0, 1e10}),
+                    Contains("far beyond the model's time scales"));
+}
+
+TEST_CASE("step, impulse and initial responses: the states' units change the states by those units, and the outputs not at all",
+          "[time_response][units]") {
+  // x = T xs with T = diag(10^-5 .. 10^5): As = T^-1 A T, Bs = T^-1 B, Cs = C T, xs0 = T^-1 x0. The
+  // outputs are the same; the previous library took the exponential in the given units, where A's
+  // entries are 10^10 apart, and lost up to 7 digits of y (7.5e-7 relative on random models).
+  std::mt19937 gen(2312);
+  std::normal_distribution<double> nd;
+  std::uniform_real_distribution<double> expo(-5.0, 5.0);
+  for (int trial = 0; trial < 30; ++trial) {
+    const Eigen::Index n = 2 + trial % 5, m = 1 + trial % 2;
+    Eigen::MatrixXd A(n, n), B(n, m), C(2, n), D = Eigen::MatrixXd::Zero(2, m);
+    for (Eigen::Index i = 0; i < A.size(); ++i) A.data()[i] = nd(gen);
+    for (Eigen::Index i = 0; i < B.size(); ++i) B.data()[i] = nd(gen);
+    for (Eigen::Index i = 0; i < C.size(); ++i) C.data()[i] = nd(gen);
+    A -= (A.eigenvalues().real().maxCoeff() + 0.5) * Eigen::MatrixXd::Identity(n, n);
+    Eigen::VectorXd T(n), x0(n);
+    for (Eigen::Index i = 0; i < n; ++i) T(i) = std::pow(10.0, std::round(expo(gen))), x0(i) = nd(gen);
+    const StateSpace sys(A, B, C, D);
+    const StateSpace scaled(T.cwiseInverse().asDiagonal() * A * T.asDiagonal(), T.cwiseInverse().asDiagonal() * B,
+                            C * T.asDiagonal(), D);
+    const std::vector<double> t = linspace(0.0, 8.0, 9);
+    INFO("trial " << trial << " n = " << n << " units " << T.transpose());
+    const auto same = [&](const TimeResponse& a, const TimeResponse& b) {
+      for (std::size_t j = 0; j < a.y.size(); ++j) {
+        const double top = a.y[j].cwiseAbs().maxCoeff();
+        CHECK((a.y[j] - b.y[j]).cwiseAbs().maxCoeff() <= 1e-12 * top);
+        CHECK((T.asDiagonal() * b.x[j] - a.x[j]).cwiseAbs().maxCoeff() <= 1e-12 * a.x[j].cwiseAbs().maxCoeff());
+      }
+    };
+    same(step_response(sys, t), step_response(scaled, t));
+    same(impulse_response(sys, t), impulse_response(scaled, t));
+    same(initial_response(sys, x0, t), initial_response(scaled, T.cwiseInverse().asDiagonal() * x0, t));
+  }
 }

@@ -53,6 +53,18 @@ int main() {
         auto s = op == "lqe" ? plantkit::lqe(sys, G, Qn, Rn, Nn) : plantkit::dlqe(sys, G, Qn, Rn, Nn);
         r = {{"ok", true}, {"X", out(s.L)}, {"P", out(s.P)}, {"res", s.residual}};
       }
+      else if (op == "hinf" || op == "step") {
+        plantkit::StateSpace sys(mat(in["A"]), mat(in["B"]), mat(in["C"]), mat(in["D"]), in.value("Ts", 0.0));
+        if (op == "hinf") {
+          auto g = plantkit::hinf_norm(sys);
+          r = {{"ok", true}, {"X", g.gain}, {"w", g.frequency ? *g.frequency : -1.0}};
+        } else {
+          auto s = plantkit::step_response(sys, in["t"].get<std::vector<double>>());
+          json ys = json::array();
+          for (const auto& y : s.y) ys.push_back(out(y));
+          r = {{"ok", true}, {"X", ys}};
+        }
+      }
       else if (op == "care") { auto s = plantkit::care(mat(in["A"]), mat(in["B"]), mat(in["Q"]), mat(in["R"])); r = {{"ok", true}, {"X", out(s.X)}, {"res", s.residual}}; }
       else if (op == "dare") { auto s = plantkit::dare(mat(in["A"]), mat(in["B"]), mat(in["Q"]), mat(in["R"])); r = {{"ok", true}, {"X", out(s.X)}, {"res", s.residual}}; }
     } catch (const std::exception& e) { r = {{"ok", false}, {"error", e.what()}}; }

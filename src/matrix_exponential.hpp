@@ -1,0 +1,17 @@
+#pragma once
+// The matrix exponential, accurate for stiff matrices too. Internal to src/ (c2d and the time
+// responses).
+
+#include <Eigen/Core>
+
+namespace plantkit::detail {
+
+/// exp(M) for a real square M of finite 1-norm. Eigen's scaling and squaring (Pade 13, Higham
+/// 2005) where it squares at most 8 times. Beyond, where every squaring doubles the relative error
+/// of the slow components (a mode of rate 1 beside one of 1e12 lost 5 digits, and [-a 1; 0 0]
+/// came out as 0 for a >= 1e20), the same on the complex Schur form T of M with T's diagonal and
+/// first superdiagonal recomputed exactly after every squaring (Al-Mohy and Higham, SIAM J. Matrix
+/// Anal. Appl. 31, 2009, code fragment 2.1), then Q exp(T) Q^H.
+Eigen::MatrixXd expm(const Eigen::MatrixXd& M);
+
+}  // namespace plantkit::detail
