@@ -49,8 +49,10 @@ void check_times(const std::vector<double>& t, const char* who) {
 /// of 2, exact), as c2d takes it: the scaling and squaring of a matrix whose entries are 10^10
 /// apart (states in units 10^-5 .. 10^5) squares as often as its largest entry asks, and lost up
 /// to 7 digits of the response.
+/// `units`: balance(sys).scaling.state when the caller has it (step_info evaluates one time at a
+/// time), else computed here.
 std::vector<Eigen::MatrixXd> propagate(const StateSpace& sys, const std::vector<double>& t, const Eigen::MatrixXd& X0,
-                                       const Eigen::MatrixXd& U) {
+                                       const Eigen::MatrixXd& U, const Eigen::VectorXd* units = nullptr) {
   const Eigen::Index n = sys.nx(), m = sys.nu();
   std::vector<Eigen::MatrixXd> out;
   out.reserve(t.size());
@@ -65,7 +67,7 @@ std::vector<Eigen::MatrixXd> propagate(const StateSpace& sys, const std::vector<
       // step: one exponential for the whole grid.
       if (!(std::abs(h - h_cached) <= 4.0 * std::numeric_limits<double>::epsilon() * ti)) {
         if (tx.size() == 0) {
-          tx = balance(sys).scaling.state;
+          tx = units ? *units : balance(sys).scaling.state;
           M = Eigen::MatrixXd::Zero(n + m, n + m);
         }
         M.topLeftCorner(n, n) = tx.cwiseInverse().asDiagonal() * sys.A() * tx.asDiagonal() * h;
@@ -238,10 +240,13 @@ StepInfo step_info(const StateSpace& sys, double settling, double rise_low, doub
     for (double& ti : t) ti *= 2.0;  // whole samples stay whole samples
   }
   const Eigen::Index N = y.size();
-  // The exact response at any time (continuous): one exponential per evaluation.
+  // The exact response at any time (continuous): one exponential per evaluation, in the state
+  // units of one balancing.
+  const Eigen::VectorXd units = sys.is_discrete() || sys.nx() == 0 ? Eigen::VectorXd() : balance(sys).scaling.state;
   const auto exact = [&](double ti) {
     if (sys.is_discrete()) return std::numeric_limits<double>::quiet_NaN();
-    return step_response(sys, {ti}).y[0](0, 0);
+    const Eigen::MatrixXd x = propagate(sys, {ti}, Eigen::MatrixXd::Zero(sys.nx(), 1), Eigen::MatrixXd::Ones(1, 1), &units).back();
+    return (sys.C() * x)(0, 0) + sys.D()(0, 0);
   };
   const auto refine = [&](Eigen::Index k, auto&& f) {  // a root of f in [t[k-1], t[k]], f(t[k-1]) < 0 <= f(t[k])
     if (sys.is_discrete() || k == 0) return t[static_cast<std::size_t>(k)];
