@@ -11,7 +11,6 @@
 #include <unsupported/Eigen/MatrixFunctions>
 
 #include "numeric.hpp"
-#include "matrix_exponential.hpp"
 #include "plantkit/balance.hpp"
 #include "plantkit/eigenvalues.hpp"
 #include "plantkit/format.hpp"
@@ -48,7 +47,7 @@ MatrixXd expm(const MatrixXd& M) {
     throw std::domain_error("c2d: the sample time is far beyond the model's time scales: |A Ts| = " + format_short(norm) +
                             " leaves exp(A Ts) outside the double range");
   }
-  return detail::expm(M);
+  return M.exp();
 }
 
 // The bilinear step h: Ts, or 2 tan(w Ts / 2) / w pre-warped at w.

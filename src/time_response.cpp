@@ -7,8 +7,8 @@
 #include <stdexcept>
 #include <string>
 
+#include <unsupported/Eigen/MatrixFunctions>
 
-#include "matrix_exponential.hpp"
 #include "plantkit/balance.hpp"
 #include "plantkit/eigenvalues.hpp"
 #include "plantkit/format.hpp"
@@ -78,7 +78,7 @@ std::vector<Eigen::MatrixXd> propagate(const StateSpace& sys, const std::vector<
                                   " is far beyond the model's time scales: |A h| = " + format_short(norm) +
                                   " leaves exp(A h) outside the double range");
         }
-        const Eigen::MatrixXd E = detail::expm(M);
+        const Eigen::MatrixXd E = M.exp();
         Phi = tx.asDiagonal() * E.topLeftCorner(n, n) * tx.cwiseInverse().asDiagonal();
         Gamma = tx.asDiagonal() * E.topRightCorner(n, m);
         h_cached = h;
