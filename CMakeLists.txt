@@ -55,6 +55,7 @@ add_library(plantkit
   src/lapack.cpp
   src/linear_model.cpp
   src/matrix_equations.cpp
+  src/matrix_exponential.cpp
   src/polynomial.cpp
   src/simulation.cpp
   src/stability.cpp

@@ -11,6 +11,7 @@
 #include <unsupported/Eigen/MatrixFunctions>
 
 #include "numeric.hpp"
+#include "matrix_exponential.hpp"
 #include "plantkit/balance.hpp"
 #include "plantkit/eigenvalues.hpp"
 #include "plantkit/format.hpp"
@@ -38,16 +39,10 @@ Eigen::PartialPivLU<MatrixXd> invertible(const MatrixXd& M, const std::string& w
   return lu;
 }
 
-// exp(M), for an M whose 1-norm is representable with room to spare: beyond that the sample time
-// is so long against the model's time scales that the exponential is not representable either
-// (and Eigen's scaling-and-squaring count would come from an infinite norm).
+// exp(M) (matrix_exponential.hpp): refused when the sample time is so long against the model's
+// time scales that the exponential is not representable.
 MatrixXd expm(const MatrixXd& M) {
-  const double norm = M.size() ? M.cwiseAbs().colwise().sum().maxCoeff() : 0.0;
-  if (!(norm <= 1e300)) {
-    throw std::domain_error("c2d: the sample time is far beyond the model's time scales: |A Ts| = " + format_short(norm) +
-                            " leaves exp(A Ts) outside the double range");
-  }
-  return M.exp();
+  return detail::expm(M, [] { return std::string("c2d: the sample time is far beyond the model's time scales"); });
 }
 
 // The bilinear step h: Ts, or 2 tan(w Ts / 2) / w pre-warped at w.

@@ -7,8 +7,7 @@
 #include <stdexcept>
 #include <string>
 
-#include <unsupported/Eigen/MatrixFunctions>
-
+#include "matrix_exponential.hpp"
 #include "plantkit/balance.hpp"
 #include "plantkit/eigenvalues.hpp"
 #include "plantkit/format.hpp"
@@ -72,13 +71,10 @@ std::vector<Eigen::MatrixXd> propagate(const StateSpace& sys, const std::vector<
         }
         M.topLeftCorner(n, n) = tx.cwiseInverse().asDiagonal() * sys.A() * tx.asDiagonal() * h;
         M.topRightCorner(n, m) = tx.cwiseInverse().asDiagonal() * sys.B() * h;
-        const double norm = M.cwiseAbs().colwise().sum().maxCoeff();
-        if (!(norm <= 1e300)) {  // (and Eigen's count of squarings would come from an infinite norm)
-          throw std::domain_error("time response: the step from t = " + format_double(now) + " to " + format_double(ti) +
-                                  " is far beyond the model's time scales: |A h| = " + format_short(norm) +
-                                  " leaves exp(A h) outside the double range");
-        }
-        const Eigen::MatrixXd E = M.exp();
+        const Eigen::MatrixXd E = detail::expm(M, [&] {
+          return "time response: the step from t = " + format_double(now) + " to " + format_double(ti) +
+                 " is far beyond the model's time scales";
+        });
         Phi = tx.asDiagonal() * E.topLeftCorner(n, n) * tx.cwiseInverse().asDiagonal();
         Gamma = tx.asDiagonal() * E.topRightCorner(n, m);
         h_cached = h;

@@ -111,6 +111,24 @@ TEST_CASE("c2d zoh: closed forms", "[discrete][zoh]") {
   }
 }
 
+TEST_CASE("c2d zoh: stiff models keep their slow modes (closed forms)", "[discrete][zoh][stiff]") {
+  // A fast mode of rate a beside a slow one of rate 1 (coupled: not diagonal), Ts = 1. Eigen's
+  // scaling and squaring squares about log2(a) times, and each squaring doubled the relative error
+  // of the slow mode: 5 digits lost at a = 1e12, and the input column came out as 0 for a >= 1e20.
+  for (const double a : {1e4, 1e8, 1e12, 1e16, 1e20, 1e100}) {
+    INFO("a = " << a);
+    // x1' = -a x1 + x2 + u, x2' = -x2 + u: e^{A} = [e^-a, (e^-1 - e^-a) / (a - 1); 0, e^-1].
+    const StateSpace d = c2d(model(mat(2, 2, {-a, 1, 0, -1}), mat(2, 1, {1, 1}), mat(1, 2, {1, 0}), mat(1, 1, {0})), 1.0);
+    const double e1 = std::exp(-1.0), ea = std::exp(-a);
+    CHECK(d.A()(1, 1) == Approx(e1).epsilon(1e-14));
+    CHECK(d.A()(0, 1) == Approx((e1 - ea) / (a - 1)).epsilon(1e-13));
+    CHECK(std::abs(d.A()(0, 0) - ea) <= 1e-15);
+    CHECK(d.B()(1, 0) == Approx(1 - e1).epsilon(1e-14));
+    // Gamma_1 = int_0^1 (e^{-a s} + (e^{-s} - e^{-a s}) / (a - 1)) ds = (1 - e^-a) / a + ((1 - e^-1) - (1 - e^-a) / a) / (a - 1)
+    CHECK(d.B()(0, 0) == Approx((1 - ea) / a + ((1 - e1) - (1 - ea) / a) / (a - 1)).epsilon(1e-13));
+  }
+}
+
 TEST_CASE("c2d zoh: a simulation of the linear plant with the input held over a sample", "[discrete][zoh]") {
   // The DC motor is linear: CVODE over one sample from x0 with u held is Ad x0 + Bd u.
   const DcMotor<> motor;

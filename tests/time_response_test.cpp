@@ -133,6 +133,12 @@ TEST_CASE("time responses: refusals", "[time_response]") {
   CHECK_THROWS_AS(step_info(StateSpace(M({{-1, 0}, {0, -2}}), M({{1}, {1}}), M({{1, -2}}), M({{0}}))), std::domain_error);
   CHECK_THROWS_AS(response_times(lag, 1), std::invalid_argument);
   CHECK_THROWS_WITH(step_response(StateSpace(M({{800}}), M({{1}}), M({{1}}), M({{0}})), {0.0, 10.0}), Contains("overflows"));
+  // A stiff lag is still exact: the step of x' = -a x + u is (1 - e^{-a t}) / a (Eigen's
+  // exponential gave 0 for a = 1e20, and 0.78e-16 for a = 1e16).
+  for (const double a : {1e16, 1e20, 1e200}) {
+    const TimeResponse r = step_response(StateSpace(M({{-a}}), M({{1}}), M({{1}}), M({{0}})), {0.0, 1.0});
+    CHECK(r.y[0](0, 1) == Approx(1.0 / a).epsilon(1e-14));
+  }
   // |A h| beyond the double range: said, not "the state overflows" (the step response of a = -1e300
   // is 1e-300, but its exponential over h = 1e10 cannot be formed).
   CHECK_THROWS_WITH(step_response(StateSpace(M({{-1e300}}), M({{1}}), M({{1}}), M({{0}})), {0.0, 1e10}),
