@@ -2,6 +2,7 @@
 
 #include <cmath>
 #include <complex>
+#include <limits>
 #include <stdexcept>
 
 #include <unsupported/Eigen/MatrixFunctions>
@@ -35,7 +36,8 @@ cd divided_difference_exp(cd a, cd b) {
 Eigen::MatrixXd expm(const Eigen::MatrixXd& M, const std::function<std::string()>& what) {
   const Eigen::Index n = M.rows();
   if (n == 0) return M;
-  const double norm = M.cwiseAbs().colwise().sum().maxCoeff();
+  // (maxCoeff can step over a NaN: allFinite first)
+  const double norm = M.allFinite() ? M.cwiseAbs().colwise().sum().maxCoeff() : std::numeric_limits<double>::quiet_NaN();
   if (!(norm <= 1e300)) {
     throw std::domain_error(what() + ": |A h| = " + format_short(norm) + " leaves exp(A h) outside the double range");
   }
