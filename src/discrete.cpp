@@ -247,6 +247,15 @@ StateSpace d2c(const StateSpace& sys, Discretization method, double prewarp) {
                                   " on the negative real axis: no real continuous model samples to it (no real matrix logarithm)");
         }
       }
+      // A mode whose sample is 1e30 times smaller than the largest eigenvalue of [A B; 0 I] (at
+      // least 1, the inputs') has decayed by e^-69 in one step: the continuous model is then
+      // determined by A's rounding more than by A (the logarithm's derivative at z is 1/z), and
+      // an answer would be numbers without digits. Refused, as beyond the range it is checked in.
+      const double big = std::max(sp.values.cwiseAbs().maxCoeff(), 1.0), small = sp.values.cwiseAbs().minCoeff();
+      if (!(small * 1e30 >= big) || !(big <= 1e30)) {
+        throw std::domain_error("d2c: the eigenvalues of [A B; 0 I] range over " + format_short(small) + " to " +
+                                format_short(big) + ", too far apart for an accurate matrix logarithm");
+      }
     }
     MatrixXd M = MatrixXd::Identity(n + m, n + m);
     M.topLeftCorner(n, n) = Ad;
@@ -258,18 +267,7 @@ StateSpace d2c(const StateSpace& sys, Discretization method, double prewarp) {
       throw std::domain_error("d2c: the model's entries (1-norm " + format_short(norm) +
                               " after balancing) are too large for the matrix logarithm");
     }
-    // Eigen's logarithm takes square roots until M is near I; a spectrum spread over more than
-    // 1e30 (an eigenvalue near 0 beside a large one) would need more roots than doubles carry
-    // and the iteration may not end: refuse it.
-    if (n > 0) {
-      const Eigen::VectorXcd ev = spectrum(Ad).values;
-      const double big = ev.cwiseAbs().maxCoeff(), small = ev.cwiseAbs().minCoeff();
-      if (!(small * 1e30 >= std::max(big, 1.0)) || !(big <= 1e30)) {
-        throw std::domain_error("d2c: the eigenvalues of A range over " + format_short(small) + " to " + format_short(big) +
-                                ", too far apart for the matrix logarithm");
-      }
-    }
-    const MatrixXd L = M.log() / Ts;
+    const MatrixXd L = detail::logm(M, [] { return std::string("d2c: the matrix logarithm"); }) / Ts;
     r = {L.topLeftCorner(n, n), L.topRightCorner(n, m), b.system.C(), b.system.D()};
   } else {
     const double h = bilinear_step("d2c", Ts, prewarp);

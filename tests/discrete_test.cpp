@@ -3,6 +3,7 @@
 // about the unit circle, and every refusal.
 #include "plantkit/discrete.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <complex>
 #include <numbers>
@@ -196,6 +197,36 @@ TEST_CASE("d2c inverts c2d (zoh and tustin, with and without pre-warping)", "[di
       CHECK(rel(back.C(), s.C()) <= 1e-10);
       CHECK(rel(back.D(), s.D()) <= 1e-10);
     }
+  }
+}
+
+TEST_CASE("d2c zoh: the samples of stiff models give the models back", "[discrete][d2c][stiff]") {
+  // Chains of modes (upper triangular, and the same with its states permuted) of rates 10^-2 ..
+  // 10^1.5 per sample: samples e^-30 .. 1 of the modes. c2d is exact on them to ~1e-14 (the test
+  // above). Eigen's log() put every eigenvalue within 0.1 of another in one block and took its
+  // square roots without the exact diagonal: up to 2.7e-8 on such chains.
+  std::mt19937 gen(17);
+  std::uniform_real_distribution<double> exponent(-2.0, 1.5);
+  std::normal_distribution<double> g;
+  for (int trial = 0; trial < 60; ++trial) {
+    const Eigen::Index n = 2 + trial % 4;
+    MatrixXd A = MatrixXd::Zero(n, n);
+    for (Eigen::Index i = 0; i < n; ++i) {
+      A(i, i) = -std::pow(10.0, exponent(gen));
+      for (Eigen::Index j = i + 1; j < n; ++j) A(i, j) = g(gen);
+    }
+    if (trial % 2) {  // the states in another order: A is no longer triangular
+      Eigen::PermutationMatrix<Eigen::Dynamic> P(n);
+      P.setIdentity();
+      std::shuffle(P.indices().data(), P.indices().data() + n, gen);
+      A = (P * A * P.transpose()).eval();
+    }
+    MatrixXd B(n, 1), C(1, n);
+    for (Eigen::Index i = 0; i < n; ++i) B(i, 0) = g(gen), C(0, i) = g(gen);
+    INFO("trial " << trial << ", A =\n" << A);
+    const StateSpace back = d2c(c2d(model(A, B, C, MatrixXd::Zero(1, 1)), 1.0));
+    CHECK(rel(back.A(), A) <= 1e-12);
+    CHECK(rel(back.B(), B) <= 1e-12);
   }
 }
 

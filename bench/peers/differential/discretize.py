@@ -3,7 +3,7 @@ scipy's cont2discrete: order 1 to 5; a third in states of units 10^-5..10^5, a t
 times down to 10^-6 of the modes.
     discretize.py SEED COUNT"""
 import json, sys
-import numpy as np, mpmath as mp, scipy.signal as ss
+import numpy as np, mpmath as mp, scipy.linalg as sl, scipy.signal as ss
 from common import plantkit
 
 mp.mp.dps = 40
@@ -60,4 +60,30 @@ for i, (c, line) in enumerate(zip(cases, res)):
     errs[i % 3].append(max(np.linalg.norm(a - c['A0']) / np.linalg.norm(c['A0']), np.linalg.norm(b - c['B0']) / np.linalg.norm(c['B0'])))
 for k in range(3):
     v = np.array(errs[k]); print(f"kind {k}: median {np.median(v):.1e} max {v.max():.1e} (>1e-8: {(v > 1e-8).sum()} of {len(v)})")
+print('refused', refused)
+print('d2c (zoh) of the exact zoh samples of stiff models (rates 1e-3 .. 10^1.5 per sample), against the model, beside scipy logm:')
+cases = []
+for c in range(COUNT):
+    n = int(rng.integers(1, 6)); m = int(rng.integers(1, 3)); kind = c % 3
+    rates = 10.0 ** rng.uniform(-3, 1.5, n)
+    if kind == 2:
+        V = np.eye(n) + 0.3 * rng.standard_normal((n, n)); A0 = V @ np.diag(-rates) @ np.linalg.inv(V)
+    else:
+        A0 = np.triu(rng.standard_normal((n, n)), 1); A0[np.diag_indices(n)] = -rates
+        if kind == 1: P = np.eye(n)[rng.permutation(n)]; A0 = P @ A0 @ P.T
+    B0 = rng.standard_normal((n, m))
+    M = np.zeros((n + m, n + m)); M[:n, :n] = A0; M[:n, n:] = B0
+    E = mpexpm(M)
+    cases.append(dict(A=E[:n, :n], B=E[:n, n:], C=np.ones((1, n)), D=np.zeros((1, m)), E=E, A0=A0, B0=B0))
+res = plantkit([dict(op='d2c', method='zoh', A=c['A'].tolist(), B=c['B'].tolist(), C=c['C'].tolist(), D=c['D'].tolist(), Ts=1.0) for c in cases])
+errs = [[] for _ in range(3)]; sperr = [[] for _ in range(3)]; refused = 0
+for i, (c, r) in enumerate(zip(cases, res)):
+    n = c['A0'].shape[0]
+    def err(a, b): return max(np.linalg.norm(a - c['A0']) / np.linalg.norm(c['A0']), np.linalg.norm(b - c['B0']) / np.linalg.norm(c['B0']))
+    L = sl.logm(c['E']).real; sperr[i % 3].append(err(L[:n, :n], L[:n, n:]))
+    if not r['ok']: refused += 1; print('REFUSED', i % 3, r['error'][:160]); continue
+    errs[i % 3].append(err(np.array(r['A']), np.array(r['B'])))
+for k, name in enumerate(['triangular', 'permuted', 'dense']):
+    v, s = np.array(errs[k]), np.array(sperr[k])
+    print(f"{name}: pk median {np.median(v):.1e} max {v.max():.1e}; scipy median {np.median(s):.1e} max {s.max():.1e}")
 print('refused', refused)
