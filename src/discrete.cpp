@@ -8,7 +8,6 @@
 #include <string>
 
 #include <Eigen/LU>
-#include <unsupported/Eigen/MatrixFunctions>
 
 #include "numeric.hpp"
 #include "matrix_exponential.hpp"
