@@ -6,6 +6,7 @@
 #include <limits>
 #include <memory>
 #include <numbers>
+#include <optional>
 #include <stdexcept>
 #include <string>
 
@@ -19,6 +20,7 @@
 #include "plantkit/format.hpp"
 #include "plantkit/matrix_equations.hpp"
 #include "numeric.hpp"
+#include "zeros.hpp"
 
 namespace plantkit {
 namespace {
@@ -740,14 +742,17 @@ namespace {
 
 /// gain_crossings, with each crossing refined on `response` (the channel's response in the
 /// original frequencies, from an evaluator the caller already has) or, when it is null, on an
-/// evaluator of the balanced image.
-std::vector<double> level_crossings(const StateSpace& sys, double level, const LoopResponse* response) {
+/// evaluator of the balanced image; `image`, when given, is ContinuousImage(sys).
+std::vector<double> level_crossings(const StateSpace& sys, double level, const LoopResponse* response,
+                                    const ContinuousImage* image = nullptr) {
   require_siso(sys, "gain_crossings");
   if (!(level > 0.0) || !std::isfinite(level)) {
     throw std::invalid_argument("gain_crossings: the level " + format_double(level) + " must be finite and > 0");
   }
   if (sys.nx() == 0) return {};
-  const ContinuousImage im(sys);
+  std::optional<ContinuousImage> own;
+  if (!image) own.emplace(sys);
+  const ContinuousImage& im = image ? *image : *own;
   const double lb = level / im.gain;  // the level in the image's units
   if (!(lb >= std::numeric_limits<double>::min()) || !std::isfinite(lb)) {
     throw std::domain_error("gain_crossings: the level " + format_double(level) +
@@ -804,6 +809,33 @@ std::vector<double> gain_crossings(const StateSpace& sys, double level) { return
 
 namespace {
 
+/// Where Im L(jw) may vanish, w > 0, in the loop's frequencies [rad/s]: with
+/// (jw - A)^-1 = -(jw + A)(w^2 + A^2)^-1, Im L(jw) = w F(-w^2) for F(l) = C (l - A^2)^-1 B, so
+/// the phase crossings are at the real negative zeros l = -w^2 of the model (A^2, B, C, 0), on
+/// the balanced continuous image (the Tustin image of a discrete loop, whose frequency map is
+/// exact). Zeros within 1e-3 of the negative real axis are kept: the caller decides on L itself.
+/// Empty when F = 0 (L real at every frequency: the grid's runs on the axis find those).
+std::vector<double> phase_crossing_candidates(const ContinuousImage& im) {
+  std::vector<double> out;
+  if (im.A.rows() == 0) return out;
+  const Eigen::MatrixXd A2 = im.A * im.A;
+  const Eigen::MatrixXd D = Eigen::MatrixXd::Zero(1, 1);
+  const detail::Reduced r = detail::reduce(A2, im.B, im.C, D, Tolerances{}, detail::rounding_floor(A2, im.B, im.C, D));
+  if (r.C.rows() == 0 || r.A.rows() == 0 || r.D.size() != 1 || r.D(0, 0) == 0.0) return out;
+  // The zeros: the eigenvalues of A - B D^-1 C, without uncertainty (each is refined on L).
+  const Eigen::MatrixXd Z = r.A - r.B * (r.C / r.D(0, 0));
+  for_each_eigenvalue(Z, [&](cd l) {
+    if (!(l.real() < 0.0) || !(std::abs(l.imag()) <= 1e-3 * std::abs(l))) return;
+    const double w = im.frequency(std::sqrt(-l.real()));
+    if (w > 0.0 && std::isfinite(w)) out.push_back(w);
+  });
+  return out;
+}
+
+}  // namespace
+
+namespace {
+
 /// The closed loop u = -y around L = (A, B, C, D), 1 + D != 0.
 StateSpace closed_loop_sensitivity(const StateSpace& L) {
   const double d = 1.0 + L.D()(0, 0);
@@ -847,7 +879,8 @@ LoopMargins margins_from(const StateSpace& loop, bool stable, const LoopResponse
                          const std::vector<cd>& grid_l) {
   LoopMargins r;
   r.closed_loop_stable = stable;
-  for (const double w : level_crossings(loop, 1.0, &L)) {
+  const ContinuousImage image(loop);
+  for (const double w : level_crossings(loop, 1.0, &L, &image)) {
     if (!(w > 0.0)) continue;  // |L(0)| = 1: no phase to speak of at a single point
     const std::optional<cd> l = L(w);
     if (!l) continue;
@@ -948,6 +981,41 @@ LoopMargins margins_from(const StateSpace& loop, bool stable, const LoopResponse
   }
   if (loop.is_discrete() && !wk.empty() && wk.back() == nyquist(loop) && lk.back().real() < 0.0) {
     add_phase(wk.back(), lk.back());
+  }
+  // The crossings the grid cannot see: Im L turning twice between two of its points (a lightly
+  // damped pair of poles beside a pair of zeros). Each zero of F (phase_crossing_candidates) that
+  // no crossover found so far is at is refined on L where Im L changes sign around it.
+  const std::vector<PhaseCrossover> on_grid = r.phase_crossovers;
+  std::vector<PhaseCrossover> found;
+  for (const double c : phase_crossing_candidates(image)) {
+    const bool known = std::any_of(on_grid.begin(), on_grid.end(),
+                                   [&](const PhaseCrossover& p) { return std::abs(p.frequency - c) <= 1e-6 * c; });
+    if (known) continue;
+    // A crossing of the positive real axis (Im L = 0 there too) is not a phase crossover.
+    if (const std::optional<cd> lc = L(c); !lc || lc->real() > 1e-3 * std::abs(*lc)) continue;
+    for (const double d : {1e-10, 1e-8, 1e-6, 1e-4}) {
+      const double a = c * (1 - d), b = c * (1 + d);
+      const double ia = im_of(a), ib = im_of(b);
+      if (std::isnan(ia) || std::isnan(ib)) break;  // at a pole
+      if ((ia < 0.0) == (ib < 0.0)) continue;
+      const double w = bisect(im_of, a, b, ia);
+      const std::optional<cd> l = L(w);
+      if (l && l->real() < 0.0 && std::abs(l->imag()) <= 1e-6 * std::abs(*l)) {
+        const double gm = 1.0 / std::abs(*l);
+        if (std::isfinite(gm) && gm > 0.0 && std::isfinite(std::log10(gm))) found.push_back({w, gm, 20.0 * std::log10(gm)});
+      }
+      break;
+    }
+  }
+  if (!found.empty()) {
+    found.insert(found.end(), on_grid.begin(), on_grid.end());
+    std::sort(found.begin(), found.end(), [](const PhaseCrossover& x, const PhaseCrossover& y) { return x.frequency < y.frequency; });
+    r.phase_crossovers.clear();
+    for (const PhaseCrossover& p : found) {
+      if (r.phase_crossovers.empty() || p.frequency - r.phase_crossovers.back().frequency > 1e-9 * p.frequency) {
+        r.phase_crossovers.push_back(p);
+      }
+    }
   }
 
   for (const PhaseCrossover& p : r.phase_crossovers) {

@@ -307,6 +307,44 @@ TEST_CASE("margins: closed forms, every crossing, and the LQR loop's guarantees"
       CHECK(l.real() < 0);
     }
   }
+  SECTION("a lightly damped pair of poles beside a pair of zeros: two crossings between grid points") {
+    // L = (0.1653 s^2 + 0.0357 s + 31.78) / (s^4 + 2.239 s^3 + 206.4 s^2 + 461.2 s): zeros at
+    // 13.87 rad/s and poles at 14.37 (damping ~1e-3) behind k / (s (s + 2.23)), found by
+    // bench/peers/differential/margins.py. Im L changes sign at 14.42 and 14.52 rad/s, both between
+    // two points of the grid (10 points a decade, and the resonances), and the phase turns by less
+    // than 20 degrees from one of those points to the next: the grid alone missed both.
+    const double a3 = 2.239046522133027, a2 = 206.42038043717665, a1 = 461.18138235331054;
+    const Eigen::MatrixXd A = M({{0, 1, 0, 0}, {0, 0, 1, 0}, {0, 0, 0, 1}, {0, -a1, -a2, -a3}});
+    const Eigen::MatrixXd C = M({{31.78465835719031, 0.03573708109446142, 0.16528656189431046, 0}});
+    for (const double Ts : {0.0, 0.002}) {
+      INFO("Ts = " << Ts);
+      const StateSpace Lc(A, M({{0}, {0}, {0}, {1}}), C, M({{0}}));
+      const StateSpace L = Ts > 0 ? c2d(Lc, Ts) : Lc;
+      const LoopMargins m = margins(L);
+      const FrequencyEvaluator ev(L);
+      // Every sign change of Im L where Re L < 0, on 400000 points over 1 .. 100 rad/s.
+      std::vector<double> brute;
+      double wl = 1.0;
+      cd ll = ev(wl)(0, 0);
+      for (int i = 1; i <= 400000; ++i) {
+        const double w = std::pow(100.0, i / 400000.0);
+        const cd l = ev(w)(0, 0);
+        if ((l.imag() < 0) != (ll.imag() < 0) && l.real() < 0) brute.push_back(0.5 * (w + wl));
+        wl = w, ll = l;
+      }
+      REQUIRE(brute.size() >= 2);
+      std::vector<double> found;
+      for (const PhaseCrossover& p : m.phase_crossovers) {
+        const cd l = ev(p.frequency)(0, 0);
+        CHECK(std::abs(l.imag()) <= 1e-9 * std::abs(l));
+        CHECK(l.real() < 0);
+        CHECK(p.gain_margin == Approx(1.0 / std::abs(l)).epsilon(1e-12));
+        if (p.frequency >= 1.0 && p.frequency <= 100.0) found.push_back(p.frequency);
+      }
+      REQUIRE(found.size() == brute.size());
+      for (std::size_t i = 0; i < found.size(); ++i) CHECK(found[i] == Approx(brute[i]).epsilon(2e-5));
+    }
+  }
   SECTION("the LQR loop of the cart: phase margin >= 60, Ms <= 1 (Kalman's return difference)") {
     using Cart = CartPendulum<>;
     const StateSpace sys = linearize(Cart{}, Cart::State::Zero(), Cart::Input::Zero());

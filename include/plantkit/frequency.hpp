@@ -180,7 +180,9 @@ struct LoopMargins {
 /// Every crossover of a single loop and its margins. Gain crossovers come from the Hamiltonian at
 /// level 1 (every one, exact); phase crossovers from a sign change of Im L on a dense grid
 /// (10 points a decade, refined wherever the phase turns by more than 20 degrees between
-/// neighbours, and the resonances), each refined on L itself.
+/// neighbours, and the resonances), and from the real negative zeros -w^2 of (A^2, B, C, 0)
+/// (Im L(jw) = w C (-w^2 - A^2)^-1 B: the crossings a grid can miss, two between neighbours),
+/// each refined on L itself.
 /// @throws std::invalid_argument if L is not single-input single-output; std::domain_error if
 ///         1 + D = 0 (the loop is not well posed) or as gain_crossings.
 LoopMargins margins(const StateSpace& loop);

@@ -65,6 +65,14 @@ int main() {
           r = {{"ok", true}, {"X", ys}};
         }
       }
+      else if (op == "margins") {
+        plantkit::StateSpace sys(mat(in["A"]), mat(in["B"]), mat(in["C"]), mat(in["D"]), in.value("Ts", 0.0));
+        const auto m = plantkit::margins(sys);
+        json g = json::array(), p = json::array();
+        for (const auto& c : m.gain_crossovers) g.push_back({c.frequency, c.phase_margin_deg});
+        for (const auto& c : m.phase_crossovers) p.push_back({c.frequency, c.gain_margin});
+        r = {{"ok", true}, {"gain", g}, {"phase", p}, {"stable", m.closed_loop_stable}};
+      }
       else if (op == "care") { auto s = plantkit::care(mat(in["A"]), mat(in["B"]), mat(in["Q"]), mat(in["R"])); r = {{"ok", true}, {"X", out(s.X)}, {"res", s.residual}}; }
       else if (op == "dare") { auto s = plantkit::dare(mat(in["A"]), mat(in["B"]), mat(in["Q"]), mat(in["R"])); r = {{"ok", true}, {"X", out(s.X)}, {"res", s.residual}}; }
     } catch (const std::exception& e) { r = {{"ok", false}, {"error", e.what()}}; }
