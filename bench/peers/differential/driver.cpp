@@ -73,6 +73,16 @@ int main() {
         for (const auto& c : m.phase_crossovers) p.push_back({c.frequency, c.gain_margin});
         r = {{"ok", true}, {"gain", g}, {"phase", p}, {"stable", m.closed_loop_stable}};
       }
+      else if (op == "zeros") {
+        plantkit::StateSpace sys(mat(in["A"]), mat(in["B"]), mat(in["C"]), mat(in["D"]), in.value("Ts", 0.0));
+        const auto z = plantkit::zeros(sys);
+        r = {{"ok", true}, {"X", cvec(z.invariant)}, {"rank", z.normal_rank}};
+      }
+      else if (op == "tf") {
+        plantkit::StateSpace sys(mat(in["A"]), mat(in["B"]), mat(in["C"]), mat(in["D"]), in.value("Ts", 0.0));
+        const auto t = plantkit::transfer_function(sys, 0, 0);
+        r = {{"ok", true}, {"zeros", cvec(t.zeros)}, {"poles", cvec(t.poles)}, {"gain", t.gain}};
+      }
       else if (op == "care") { auto s = plantkit::care(mat(in["A"]), mat(in["B"]), mat(in["Q"]), mat(in["R"])); r = {{"ok", true}, {"X", out(s.X)}, {"res", s.residual}}; }
       else if (op == "dare") { auto s = plantkit::dare(mat(in["A"]), mat(in["B"]), mat(in["Q"]), mat(in["R"])); r = {{"ok", true}, {"X", out(s.X)}, {"res", s.residual}}; }
     } catch (const std::exception& e) { r = {{"ok", false}, {"error", e.what()}}; }
