@@ -277,22 +277,31 @@ StepInfo step_info(const StateSpace& sys, double settling, double rise_low, doub
     if (sgn * y[k] > sgn * y[kmax]) kmax = k;
     if (sgn * y[k] < sgn * y[kmin]) kmin = k;
   }
-  info.peak = y[kmax];
-  info.peak_time = t[static_cast<std::size_t>(kmax)];
-  if (!sys.is_discrete() && kmax > 0 && kmax + 1 < N) {
-    // Golden-section search for the maximum of sgn * y on [t[k-1], t[k+1]].
-    double a = t[static_cast<std::size_t>(kmax - 1)], b = t[static_cast<std::size_t>(kmax + 1)];
+  // The extreme of s * y near grid point k: golden-section search on the exact response over
+  // [t[k-1], t[k+1]] (continuous; the grid value if that is not smaller), as (time, y).
+  const auto extreme = [&](Eigen::Index k, double s) -> std::pair<double, double> {
+    const std::size_t i = static_cast<std::size_t>(k);
+    if (sys.is_discrete()) return {t[i], y[k]};
+    double a = t[k > 0 ? i - 1 : i], b = t[k + 1 < N ? i + 1 : i];
+    if (!(b > a)) return {t[i], y[k]};
     const double g = (std::sqrt(5.0) - 1.0) / 2.0;
-    double c = b - g * (b - a), d = a + g * (b - a), fc = sgn * exact(c), fd = sgn * exact(d);
-    for (int i = 0; i < 80; ++i) {
-      if (fc > fd) b = d, d = c, fd = fc, c = b - g * (b - a), fc = sgn * exact(c);
-      else a = c, c = d, fc = fd, d = a + g * (b - a), fd = sgn * exact(d);
+    double c = b - g * (b - a), d = a + g * (b - a), fc = s * exact(c), fd = s * exact(d);
+    for (int it = 0; it < 80; ++it) {
+      if (fc > fd) b = d, d = c, fd = fc, c = b - g * (b - a), fc = s * exact(c);
+      else a = c, c = d, fc = fd, d = a + g * (b - a), fd = s * exact(d);
     }
     const double tp = 0.5 * (a + b), yp = exact(tp);
-    if (sgn * yp >= sgn * info.peak) info.peak = yp, info.peak_time = tp;
-  }
-  info.overshoot_percent = std::max(0.0, (sgn * info.peak - std::abs(yss)) / std::abs(yss) * 100.0);
-  info.undershoot_percent = std::max(0.0, -sgn * y[kmin] / std::abs(yss) * 100.0);
+    return s * yp >= s * y[k] ? std::pair(tp, yp) : std::pair(t[i], y[k]);
+  };
+  const auto [tp_high, y_high] = extreme(kmax, sgn);  // the furthest toward (and beyond) y_ss
+  const auto [tp_low, y_low] = extreme(kmin, -sgn);   // the furthest the other way
+  // The peak is max |y| (as MATLAB's stepinfo): the undershoot's extreme when it is the larger,
+  // as for (1 - s) / (1 + s), whose y(0) = -1 is beyond every later value.
+  const bool high = std::abs(y_high) >= std::abs(y_low);
+  info.peak = high ? y_high : y_low;
+  info.peak_time = high ? tp_high : tp_low;
+  info.overshoot_percent = std::max(0.0, (sgn * y_high - std::abs(yss)) / std::abs(yss) * 100.0);
+  info.undershoot_percent = std::max(0.0, -sgn * y_low / std::abs(yss) * 100.0);
   for (const double v : {info.peak, info.peak_time, info.overshoot_percent, info.undershoot_percent,
                          info.rise_time.value_or(0.0), info.settling_time.value_or(0.0)}) {
     if (!std::isfinite(v)) {

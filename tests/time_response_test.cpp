@@ -122,6 +122,33 @@ TEST_CASE("step_info: closed forms of first and second order, invariant under a 
   CHECK(step_info(nmp).undershoot_percent > 10.0);
 }
 
+TEST_CASE("step_info: the undershoot and the peak are refined on the exact response (python-control's and MATLAB's cases)", "[time_response]") {
+  // (1 - s) / (s^2 + s + 1) (python-control's timeresp_test, from MATLAB): y = 1 - e^(-t/2) (cos wt +
+  // sqrt 3 sin wt), w = sqrt 3 / 2. y' = 0 at w t = pi/6 (the undershoot, 1 - sqrt 3 e^(-pi/(6 sqrt 3)))
+  // and at w t = 7 pi / 6 (the peak 1 + sqrt 3 e^(-7 pi/(6 sqrt 3))). MATLAB's grid gives 28.0 % and
+  // 1.208 at 4.282; the undershoot was read off plantkit's grid too (28.0166 %).
+  const double r3 = std::sqrt(3.0), pi = std::numbers::pi;
+  const StateSpace kpos(M({{0, 1}, {-1, -1}}), M({{0}, {1}}), M({{1, -1}}), M({{0}}));
+  const StepInfo i = step_info(kpos);
+  CHECK(i.undershoot_percent == Approx(100.0 * (r3 * std::exp(-pi / (6 * r3)) - 1.0)).epsilon(1e-9));
+  CHECK(i.peak == Approx(1.0 + r3 * std::exp(-7 * pi / (6 * r3))).epsilon(1e-12));
+  CHECK(i.peak_time == Approx(7 * pi / (3 * r3)).epsilon(1e-7));
+  CHECK(i.overshoot_percent == Approx(100.0 * r3 * std::exp(-7 * pi / (6 * r3))).epsilon(1e-10));
+  // The same with the sign of the gain turned: the peak is signed as y.
+  const StepInfo n = step_info(StateSpace(kpos.A(), kpos.B(), -kpos.C(), kpos.D()));
+  CHECK(n.peak == Approx(-i.peak).epsilon(1e-12));
+  CHECK(n.undershoot_percent == Approx(i.undershoot_percent).epsilon(1e-12));
+  // (1 - s) / (1 + s): y = 1 - 2 e^-t starts at -1, and |y| < 1 after. The peak (max |y|) is y(0)
+  // = -1 at t = 0, as MATLAB's stepinfo has it (not the end of the time grid, where y < 1).
+  const StepInfo a = step_info(StateSpace(M({{-1}}), M({{1}}), M({{2}}), M({{-1}})));
+  CHECK(a.peak == Approx(-1.0).epsilon(1e-14));
+  CHECK(a.peak_time == 0.0);
+  CHECK(a.undershoot_percent == Approx(100.0).epsilon(1e-12));
+  CHECK(a.overshoot_percent == 0.0);
+  CHECK(*a.rise_time == Approx(std::log(9.0)).epsilon(1e-9));
+  CHECK(*a.settling_time == Approx(std::log(100.0)).epsilon(1e-9));
+}
+
 TEST_CASE("time responses: refusals", "[time_response]") {
   const StateSpace lag(M({{-1}}), M({{1}}), M({{1}}), M({{0}}));
   CHECK_THROWS_WITH(step_response(lag, {0.0, 1.0, 0.5}), Contains("time 2 = 0.5"));
