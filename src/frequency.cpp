@@ -995,10 +995,11 @@ LoopMargins margins_from(const StateSpace& loop, bool stable, const LoopResponse
     if (const std::optional<cd> lc = L(c); !lc || lc->real() > 1e-3 * std::abs(*lc)) continue;
     for (const double d : {1e-10, 1e-8, 1e-6, 1e-4}) {
       const double a = c * (1 - d), b = c * (1 + d);
-      const double ia = im_of(a), ib = im_of(b);
-      if (std::isnan(ia) || std::isnan(ib)) break;  // at a pole
-      if ((ia < 0.0) == (ib < 0.0)) continue;
-      const double w = bisect(im_of, a, b, ia);
+      const std::optional<cd> la = L(a), lb = L(b);
+      if (!la || !lb) break;  // at a pole
+      // Both ends clearly off the axis (not rounding noise, as inside a band where L stays real).
+      if (on_axis(*la) || on_axis(*lb) || (la->imag() < 0.0) == (lb->imag() < 0.0)) continue;
+      const double w = bisect(im_of, a, b, la->imag());
       const std::optional<cd> l = L(w);
       if (l && l->real() < 0.0 && std::abs(l->imag()) <= 1e-6 * std::abs(*l)) {
         const double gm = 1.0 / std::abs(*l);
