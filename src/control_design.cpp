@@ -323,6 +323,61 @@ double match_error(const VectorXcd& a, const VectorXcd& b, std::vector<Index>* w
 
 }  // namespace
 
+// One input with a repeated pole: the closed loop has a Jordan block and no eigenvector basis, so
+// the gain comes from Ackermann's formula in the staircase coordinates, where it is well posed:
+// the controllability matrix of (A_t, beta e1) is upper triangular with last entry
+// beta h_21 h_32 ... h_n,n-1, so K_t = e_n' p(A_t) / (beta prod h_k+1,k) with
+// p(s) = prod (s - lambda_i), applied to the row e_n' one real factor (or the real quadratic of
+// a conjugate pair) at a time. The closed loop's eigenvector condition is reported as that of its
+// computed eigenvectors (a Jordan block of size k spreads its eigenvalues by about eps^(1/k), and
+// the check of the achieved poles allows for that).
+PlacementResult place_repeated(const detail::Staircase& st, const std::vector<cd>& lam, const std::vector<Index>& partner,
+                               const MatrixXd& Ab, const MatrixXd& Bb, const Eigen::VectorXd& tx, const Eigen::VectorXd& tu,
+                               int e, int multiplicity, PlacementResult res) {
+  const Index n = Ab.rows();
+  const MatrixXd& H = st.At;
+  Eigen::RowVectorXd row = Eigen::RowVectorXd::Zero(n);
+  row(n - 1) = 1.0;
+  double denominator = st.Bt(0, 0);
+  for (Index k = 1; k < n; ++k) denominator *= H(k, k - 1);
+  for (Index i = 0; i < n; ++i) {
+    const auto ui = static_cast<std::size_t>(i);
+    const Index j = partner[ui];
+    if (j >= 0 && j < i) continue;  // the pair's quadratic was applied at its first member
+    const Eigen::RowVectorXd rh = row * H;
+    if (j < 0) {
+      row = rh - lam[ui].real() * row;
+    } else {
+      row = rh * H - 2.0 * lam[ui].real() * rh + std::norm(lam[ui]) * row;
+    }
+  }
+  const Eigen::RowVectorXd kt = row / denominator;
+  const MatrixXd Kb = kt * st.Q().transpose();
+  res.K = tu.asDiagonal() * Kb * tx.cwiseInverse().asDiagonal();
+  if (!res.K.allFinite()) throw ControlError(ControlFailure::placement_failed, "place: the gain overflows");
+  const MatrixXd closed = Ab - Bb * Kb;
+  const Eigen::EigenSolver<MatrixXd> es(closed, true);
+  if (es.info() != Eigen::Success) throw ControlError(ControlFailure::placement_failed, "place: the closed-loop eigenvalues did not converge");
+  MatrixXcd X = es.eigenvectors();
+  for (Index i = 0; i < n; ++i) X.col(i).normalize();
+  const Eigen::SelfAdjointEigenSolver<MatrixXcd> gram(MatrixXcd(X.adjoint() * X), Eigen::EigenvaluesOnly);
+  const double lo = gram.eigenvalues()(0), hi = gram.eigenvalues()(n - 1);
+  res.eigenvector_condition = lo > 0.0 ? std::min(std::max(1.0, std::sqrt(hi / lo)), 1.0 / eps) : 1.0 / eps;
+  VectorXcd achieved = es.eigenvalues();
+  for (Index i = 0; i < n; ++i) achieved(i) = detail::ldexp(achieved(i), e);
+  res.achieved = detail::sorted(achieved);
+  res.max_error = match_error(res.requested, res.achieved);
+  // A perturbation d of A - B K moves a k-fold eigenvalue of a Jordan block by about d^(1/k).
+  const double size = Ab.norm() + (Bb * Kb).norm();
+  const double allowed = detail::ldexp(std::pow(1e3 * static_cast<double>(n) * eps, 1.0 / multiplicity) * size, e);
+  if (!(res.max_error <= allowed)) {
+    throw ControlError(ControlFailure::placement_failed, "place: the closed-loop poles miss the requested ones by " +
+                                                             format_short(res.max_error) + " (a pole repeated " +
+                                                             std::to_string(multiplicity) + " times)");
+  }
+  return res;
+}
+
 PlacementResult place(const StateSpace& sys, const std::vector<cd>& poles) {
   const Index n = sys.nx(), m = sys.nu();
   if (n == 0) throw ControlError(ControlFailure::mis_sized, "place: the model has no states");
@@ -392,10 +447,14 @@ PlacementResult place(const StateSpace& sys, const std::vector<cd>& poles) {
   }
 
   const double scale = Ab.norm() + 1.0;
+  int multiplicity = 1;  // the most copies of one pole
   for (Index i = 0; i < n; ++i) {
     int copies = 0;
     for (Index j = 0; j < n; ++j) copies += std::norm(lam[static_cast<std::size_t>(i)] - lam[static_cast<std::size_t>(j)]) <= 1e-20 * scale * scale;
-    if (copies > r) {
+    multiplicity = std::max(multiplicity, copies);
+    // One input places any multiplicity (a Jordan block: below); the robust method needs a
+    // direction of its own for each copy.
+    if (copies > r && !single_input) {
       throw ControlError(ControlFailure::multiplicity_above_rank,
                          "place: the pole " + format_short(want[static_cast<std::size_t>(i)]) + " is repeated " +
                              std::to_string(copies) + " times, more than rank B = " + std::to_string(r));
@@ -426,6 +485,12 @@ PlacementResult place(const StateSpace& sys, const std::vector<cd>& poles) {
   // The closed-loop eigenvectors X (unit columns): unique for one input, chosen by the robust
   // method for several.
   PlacementResult res;
+  const Eigen::VectorXd& tx = bal.scaling.state;
+  const Eigen::VectorXd& tu = bal.scaling.input;
+  VectorXcd req(n);
+  for (Index i = 0; i < n; ++i) req(i) = want[static_cast<std::size_t>(i)];
+  res.requested = detail::sorted(req);
+  if (single_input && multiplicity > 1) return place_repeated(st, lam, partner, Ab, Bb, tx, tu, e, multiplicity, std::move(res));
   MatrixXcd X(n, n);
   if (single_input) {
     for (Index i = 0; i < n; ++i) {
@@ -462,14 +527,8 @@ PlacementResult place(const StateSpace& sys, const std::vector<cd>& poles) {
     const MatrixXd Zp = Z.transpose() * (Z * Z.transpose()).inverse();
     Kb = Zp * (U0.transpose() * (Ab - Mcl));
   }
-  const Eigen::VectorXd& tx = bal.scaling.state;
-  const Eigen::VectorXd& tu = bal.scaling.input;
   res.K = tu.asDiagonal() * Kb * tx.cwiseInverse().asDiagonal();
   if (!res.K.allFinite()) throw ControlError(ControlFailure::placement_failed, "place: the gain overflows");
-
-  VectorXcd req(n);
-  for (Index i = 0; i < n; ++i) req(i) = want[static_cast<std::size_t>(i)];
-  res.requested = detail::sorted(req);
   // The achieved poles from the balanced closed loop (so that units do not move them), back in
   // the original time unit.
   const Eigen::EigenSolver<MatrixXd> es(MatrixXd(Ab - Bb * Kb), false);

@@ -566,7 +566,6 @@ TEST_CASE("apps: bad control input exits 2, no stabilising solution exits 1, one
       {{"lqr", "--q", "-1,1,1,1", "--r", "1"}, "not positive semidefinite"},
       {{"lqr", "--q", "1,1,1,1"}, "--r"},
       {{"lqr", "--q", "1,1,1,1", "--r", "1", "--n", "1;1;1"}, "--n: 3 rows, expected 4"},
-      {{"place", "--poles", "-1,-1,-2,-3"}, "more than rank B = 1"},
       {{"place", "--poles", "-1+2j,-1,-2,-3"}, "not closed under conjugation"},
       {{"place", "--poles", "-1,-2,-3"}, "3 poles for 4 states"},
       {{"place", "--poles", "-1,-2,-3,nan"}, "is not a finite number"},

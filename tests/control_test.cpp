@@ -696,12 +696,51 @@ TEST_CASE("place: the robust method conditions the eigenvectors better than the 
   }
 }
 
+TEST_CASE("place: one input, repeated poles (a Jordan block): the unique gain", "[control][place]") {
+  // python-control's test suite (place_varga): A = [1 -2; 3 -4], B = [5; 7], poles -2, -2 gives
+  // K = [3, -2]; A = diag(1, 0.5) with 0.5 twice gives K = [0.1, 0].
+  const PlacementResult a = place(with_states((MatrixXd(2, 2) << 1, -2, 3, -4).finished(), (MatrixXd(2, 1) << 5, 7).finished()),
+                                  {-2.0, -2.0});
+  CHECK(a.K(0, 0) == Approx(3.0).epsilon(1e-13));
+  CHECK(a.K(0, 1) == Approx(-2.0).epsilon(1e-13));
+  const PlacementResult b = place(with_states((MatrixXd(2, 2) << 1, 0, 0, 0.5).finished(), (MatrixXd(2, 1) << 5, 7).finished()),
+                                  {0.5, 0.5});
+  CHECK(b.K(0, 0) == Approx(0.1).epsilon(1e-13));
+  CHECK(std::abs(b.K(0, 1)) <= 1e-15);
+  // The cart: the characteristic polynomial of A - B K is prod (s - p_i), checked through its
+  // coefficients (the eigenvalues of a Jordan block split by eps^(1/k)), for a double, a triple
+  // and a quadruple pole, a repeated pair, and in other units (the same K after the change).
+  const MatrixXd A = cart_A(), B = cart_B();
+  const std::vector<std::vector<cd>> sets = {{-1.0, -1.0, -2.0, -3.0},
+                                             {-2.0, -2.0, -2.0, -5.0},
+                                             {-3.0, -3.0, -3.0, -3.0},
+                                             {cd(-2, 1), cd(-2, -1), cd(-2, 1), cd(-2, -1)}};
+  const Eigen::Vector4d t(1e-4, 1e3, 1e-2, 10.0);
+  for (const auto& poles : sets) {
+    const PlacementResult p = place(with_states(A, B), poles);
+    // det(sI - (A - B K)) against prod (s - p_i) at a few s: relative to prod (|s| + |p_i|).
+    for (const cd s : {cd(0.0, 0.0), cd(1.0, 0.0), cd(-0.5, 2.0), cd(3.0, -1.0)}) {
+      const cd det = (s * Eigen::MatrixXcd::Identity(4, 4) - (A - B * p.K).cast<cd>()).determinant();
+      cd want = 1.0;
+      double size = 1.0;
+      for (const cd& z : poles) want *= s - z, size *= std::abs(s) + std::abs(z);
+      CHECK(std::abs(det - want) <= 1e-10 * size * (1.0 + (B * p.K).norm()));
+    }
+    CHECK(std::isfinite(p.eigenvector_condition));
+    const PlacementResult q = place(with_states(t.cwiseInverse().asDiagonal() * A * t.asDiagonal(), t.cwiseInverse().asDiagonal() * B * 100.0), poles);
+    const MatrixXd back = q.K * t.cwiseInverse().asDiagonal() * 100.0;  // K in the original units
+    CHECK((back - p.K).norm() <= 1e-9 * p.K.norm());
+  }
+}
+
 TEST_CASE("place: refusals", "[control][place]") {
   const StateSpace cart = with_states(cart_A(), cart_B());
   CHECK(failure_of([&] { place(cart, {-1.0, -2.0, -3.0}); }) == ControlFailure::mis_sized);
   CHECK(failure_of([&] { place(cart, {-1.0, -2.0, {-1.0, 2.0}, {-1.0, -3.0}}); }) == ControlFailure::invalid_poles);
   CHECK(failure_of([&] { place(cart, {-1.0, -2.0, NAN, -3.0}); }) == ControlFailure::invalid_poles);
-  CHECK(failure_of([&] { place(cart, {-1.0, -1.0, -2.0, -3.0}); }) == ControlFailure::multiplicity_above_rank);
+  // Two inputs of the same direction (rank B = 1) and a double pole: no second eigenvector.
+  const StateSpace twin = with_states(cart_A(), (MatrixXd(4, 2) << cart_B(), 2.0 * cart_B()).finished());
+  CHECK(failure_of([&] { place(twin, {-1.0, -1.0, -2.0, -3.0}); }) == ControlFailure::multiplicity_above_rank);
   // An uncontrollable mode at -1: it must be among the poles, and then it stays.
   const MatrixXd A = (MatrixXd(2, 2) << -1, 0, 0, 2).finished(), B = (MatrixXd(2, 1) << 0, 1).finished();
   CHECK(failure_of([&] { place(with_states(A, B), {-3.0, -4.0}); }) == ControlFailure::uncontrollable_mode);

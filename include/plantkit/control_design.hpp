@@ -86,12 +86,15 @@ struct PlacementResult {
   int iterations = 0;      ///< sweeps of the robust method (0 for one input)
 };
 
-/// Places the eigenvalues of A - B K at `poles` (one per state). One input: the unique gain.
-/// Several: the Kautsky-Nichols-Van Dooren method 0, which chooses the closed-loop eigenvectors
-/// to make them as well conditioned as it can. The model is balanced first (powers of 2), so
-/// that units do not change K beyond rounding.
+/// Places the eigenvalues of A - B K at `poles` (one per state). One input: the unique gain, for
+/// repeated poles too (a Jordan block, from Ackermann's formula in the staircase coordinates;
+/// eigenvector_condition is then that of the computed eigenvectors, at most 1/eps). Several: the
+/// Kautsky-Nichols-Van Dooren method 0, which chooses the closed-loop eigenvectors to make them
+/// as well conditioned as it can. The model is balanced first (powers of 2), so that units do
+/// not change K beyond rounding.
 /// @throws ControlError: mis_sized (not n poles), invalid_poles (not finite, or not closed under
-///         conjugation), multiplicity_above_rank (a pole repeated more than rank B times),
+///         conjugation), multiplicity_above_rank (several inputs and a pole repeated more than
+///         rank B times),
 ///         uncontrollable_mode (a mode the inputs cannot move is not among the poles),
 ///         placement_failed (the result misses the poles by more than the conditioning allows).
 PlacementResult place(const StateSpace& sys, const std::vector<std::complex<double>>& poles);
