@@ -62,6 +62,7 @@ MatrixXd or_zero(const Eigen::Ref<const MatrixXd>& M, Index rows, Index cols) {
 LqrResult lqr(const StateSpace& sys, const Eigen::Ref<const MatrixXd>& Q, const Eigen::Ref<const MatrixXd>& R,
               const Eigen::Ref<const MatrixXd>& N) {
   require_time_domain("lqr", sys, false);
+  detail::require_weights("lqr", "Q", "R", "N", Q, R, or_zero(N, sys.nx(), sys.nu()));
   RiccatiSolution s = [&] {
     try {
       return care(sys.A(), sys.B(), Q, R, N);
@@ -84,6 +85,7 @@ LqrResult dlqr(const Eigen::Ref<const MatrixXd>& A, const Eigen::Ref<const Matri
                const Eigen::Ref<const MatrixXd>& R, const Eigen::Ref<const MatrixXd>& N) {
   RiccatiSolution s = [&] {
     try {
+      detail::require_weights("dlqr", "Q", "R", "N", Q, R, or_zero(N, A.rows(), B.cols()));
       return dare(A, B, Q, R, N);
     } catch (const ControlError& e) {
       rethrow_as(e, "dlqr");

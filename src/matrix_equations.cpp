@@ -123,7 +123,7 @@ std::string smallest_eigenvalues(const MatrixXd& W, const MatrixXd& Wd) {
 }  // namespace
 
 void require_weights(const char* fn, const char* qname, const char* rname, const char* nname, const MatrixXd& Q,
-                     const MatrixXd& R, const MatrixXd& N) {
+                     const MatrixXd& R, const MatrixXd& N, bool semidefinite) {
   require_symmetric(fn, qname, Q);
   require_symmetric(fn, rname, R);
   // Definiteness from pivoted LDL' factorisations of the weights scaled to a unit diagonal (cheap;
@@ -138,6 +138,7 @@ void require_weights(const char* fn, const char* qname, const char* rname, const
     throw ControlError(ControlFailure::not_positive_definite,
                        std::string(fn) + ": " + rname + " is not symmetric positive definite" + smallest_eigenvalues(R, Rd));
   }
+  if (!semidefinite) return;
   const Index n = Q.rows(), m = R.rows();
   MatrixXd W(n + m, n + m);
   W << Q, N, N.transpose(), R;
@@ -250,7 +251,7 @@ RiccatiSolution solve_riccati(const char* fn, bool discrete, const Eigen::Ref<co
   detail::require_shape(fn, "R", R, m, m);
   const MatrixXd N = Nin.size() == 0 ? MatrixXd::Zero(n, m) : MatrixXd(Nin);
   detail::require_shape(fn, "N", N, n, m);
-  detail::require_weights(fn, "Q", "R", "N", Q, R, N);
+  detail::require_weights(fn, "Q", "R", "N", Q, R, N, false);
 
   // Units: the states and inputs balanced by powers of 2 (x = Tx xb, u = Tu ub), the cost by a
   // power of 2 (c): exact, and the solution back is X = Tx^-1 Xb Tx^-1 / c, K = Tu Kb Tx^-1.
@@ -363,13 +364,22 @@ RiccatiSolution solve_riccati(const char* fn, bool discrete, const Eigen::Ref<co
       // Stabilizable about the unit circle for the discrete equation (any Ts > 0 says discrete).
       const Structure st = stabilizability(StateSpace(A, B, MatrixXd::Zero(0, n), MatrixXd::Zero(0, m), discrete ? 1.0 : 0.0));
       if (!st.holds) return ControlError(ControlFailure::not_stabilizable, std::string(fn) + ": (A, B) is not stabilizable: " + st.reason);
-      // A generalised eigenvalue on the boundary: a mode that the weight does not see.
+      // A generalised eigenvalue on the boundary: with a semidefinite weight, a mode that the
+      // weight does not see; with an indefinite one (care and dare take it), the cost's negative
+      // part can put any mode there.
       for (Index i = 0; i < 2 * n; ++i) {
         if (on_boundary(lambda(i))) {
+          bool semidefinite = true;
+          try {
+            detail::require_weights(fn, "Q", "R", "N", Q, R, N);
+          } catch (const ControlError&) {
+            semidefinite = false;
+          }
           return ControlError(ControlFailure::mode_on_boundary,
                               std::string(fn) + ": the Hamiltonian pencil has the eigenvalue " + format_short(lambda(i)) +
                                   (discrete ? " on the unit circle" : " on the imaginary axis") +
-                                  ": a mode of A there is not weighted by Q (an unobservable mode of (Q, A)), so no stabilising solution exists");
+                                  (semidefinite ? ": a mode of A there is not weighted by Q (an unobservable mode of (Q, A)), so no stabilising solution exists"
+                                                : ", so no stabilising solution exists ([Q N; N' R] is indefinite)"));
         }
       }
       return ControlError(ControlFailure::no_stabilizing_solution, std::string(fn) + ": no stabilising solution: " + why);

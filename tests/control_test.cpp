@@ -337,14 +337,55 @@ TEST_CASE("lqe and dlqe: measurements and noise in units 1e-5 .. 1e5 give L in t
     CHECK(rel(e.L, d.cwiseInverse().asDiagonal() * c.L * sy.asDiagonal()) <= 1e-9);
   }
   // The same weights, definite or not in any units: diag(1e-10, 1e10) is definite, and the
-  // singular [1e-10 1; 1 1e10] is not; an indefinite [Q N; N' R] is refused however small its
-  // negative part is beside R (Q = -1e-5, R = 1e10: the previous library solved it).
+  // singular [1e-10 1; 1 1e10] is not; lqr refuses an indefinite [Q N; N' R] however small its
+  // negative part is beside R (Q = -1e-5, R = 1e10). care solves that equation (any symmetric Q).
   const MatrixXd A1 = MatrixXd::Constant(1, 1, -1.0), B2 = MatrixXd::Ones(1, 2);
   CHECK_NOTHROW(care(A1, B2, MatrixXd::Ones(1, 1), (MatrixXd(2, 2) << 1e-10, 0, 0, 1e10).finished()));
   CHECK(failure_of([&] { care(A1, B2, MatrixXd::Ones(1, 1), (MatrixXd(2, 2) << 1e-10, 1, 1, 1e10).finished()); }) ==
         ControlFailure::not_positive_definite);
-  CHECK(failure_of([&] { care(A1, MatrixXd::Ones(1, 1), MatrixXd::Constant(1, 1, -1e-5), MatrixXd::Constant(1, 1, 1e10)); }) ==
+  CHECK(failure_of([&] { lqr(with_states(A1, MatrixXd::Ones(1, 1)), MatrixXd::Constant(1, 1, -1e-5), MatrixXd::Constant(1, 1, 1e10)); }) ==
         ControlFailure::not_positive_semidefinite);
+  CHECK(care(A1, MatrixXd::Ones(1, 1), MatrixXd::Constant(1, 1, -1e-5), MatrixXd::Constant(1, 1, 1e10)).residual <= 1e-14);
+}
+
+TEST_CASE("care and dare: indefinite weights with a stabilising solution (python-control's mateqn cases)", "[control][riccati]") {
+  // python-control's mateqn_test and statefbk_test (SLICOT's references): [Q N; N' R] indefinite,
+  // and the stabilising solution exists (X itself indefinite in some). plantkit refused them
+  // before 2026-12-23; lqr and dlqr still do (a cost that can be negative is no LQR problem).
+  {
+    const MatrixXd A = (MatrixXd(2, 2) << -1, -1.0 / 3, 0, -1.0 / 3).finished(), B = (MatrixXd(2, 1) << 2.0 / 3, -1.0 / 3).finished();
+    const RiccatiSolution s = care(A, B, (MatrixXd(2, 2) << 0, 0, 0, 1).finished(), MatrixXd::Ones(1, 1), (MatrixXd(2, 1) << 1, 0).finished());
+    CHECK(s.K(0, 0) == Approx(0.74456265).epsilon(1e-7));
+    CHECK(s.K(0, 1) == Approx(-0.25543735).epsilon(1e-7));
+    CHECK(s.X(0, 0) == Approx(-0.27718677).epsilon(1e-7));
+    CHECK(s.X(1, 1) == Approx(1.19018911).epsilon(1e-7));
+    CHECK(s.residual <= 1e-14);
+    CHECK(s.closed_loop_eigenvalues.real().maxCoeff() < 0.0);
+  }
+  {
+    const MatrixXd A = (MatrixXd(2, 2) << -0.6, 0, -0.1, -0.4).finished(), B = (MatrixXd(2, 2) << 2, 1, 0, 1).finished();
+    const RiccatiSolution s = dare(A, B, (MatrixXd(2, 2) << 2, 1, 1, 0).finished(), MatrixXd::Identity(2, 2));
+    const MatrixXd K = (MatrixXd(2, 2) << -0.1685557, -0.25093272, -0.18109556, 0.24006095).finished();
+    const MatrixXd X = (MatrixXd(2, 2) << 2.06024848, 1.03872708, 1.03872708, -0.14621092).finished();
+    CHECK((s.K - K).norm() <= 1e-7 * K.norm());
+    CHECK((s.X - X).norm() <= 1e-7 * X.norm());
+    CHECK(s.closed_loop_eigenvalues.cwiseAbs().maxCoeff() < 1.0);
+  }
+  {
+    const MatrixXd A = (MatrixXd(2, 2) << 1, 0, -1, 1).finished(), B = (MatrixXd(2, 1) << 1, 0).finished();
+    const RiccatiSolution s = dare(A, B, (MatrixXd(2, 2) << 0, 1, 1, 1).finished(), MatrixXd::Constant(1, 1, 2.0));
+    CHECK(s.K(0, 0) == Approx(1.1039537).epsilon(1e-7));
+    CHECK(s.K(0, 1) == Approx(-0.3525824).epsilon(1e-6));
+    CHECK(s.X(0, 0) == Approx(6.04412388).epsilon(1e-8));
+  }
+  {
+    const MatrixXd A = (MatrixXd(3, 3) << -2, 3, 1, -1, 0, 0, 0, 1, 0).finished(), B = (MatrixXd(3, 1) << -1, 0, 0).finished();
+    const MatrixXd N = (MatrixXd(3, 1) << 1, 1, 2).finished();
+    const RiccatiSolution s = dare(A, B, MatrixXd::Identity(3, 3), MatrixXd::Ones(1, 1), N);
+    const MatrixXd K = (MatrixXd(1, 3) << 1.26295054, -2.467645, -0.76475182).finished();
+    CHECK((s.K - K).norm() <= 1e-7 * K.norm());
+    CHECK(failure_of([&] { dlqr(A, B, MatrixXd::Identity(3, 3), MatrixXd::Ones(1, 1), N); }) == ControlFailure::not_positive_semidefinite);
+  }
 }
 
 TEST_CASE("care and dare: every refusal names its reason", "[control][riccati]") {
@@ -360,8 +401,13 @@ TEST_CASE("care and dare: every refusal names its reason", "[control][riccati]")
   CHECK(failure_of([&] { care(A, B, Qa, R); }) == ControlFailure::not_symmetric);
   CHECK(failure_of([&] { care(A, B, Q, MatrixXd::Zero(1, 1)); }) == ControlFailure::not_positive_definite);
   CHECK(failure_of([&] { care(A, B, Q, -R); }) == ControlFailure::not_positive_definite);
-  CHECK(failure_of([&] { care(A, B, -Q, R); }) == ControlFailure::not_positive_semidefinite);
-  CHECK(failure_of([&] { care(A, B, Q, R, MatrixXd::Constant(4, 1, 2.0)); }) == ControlFailure::not_positive_semidefinite);
+  // lqr and dlqr need a semidefinite cost; care and dare take these weights, and for the cart
+  // their Hamiltonians have eigenvalues on the axis: no stabilising solution, said as such.
+  CHECK(failure_of([&] { lqr(with_states(A, B), -Q, R); }) == ControlFailure::not_positive_semidefinite);
+  CHECK(failure_of([&] { lqr(with_states(A, B), Q, R, MatrixXd::Constant(4, 1, 2.0)); }) == ControlFailure::not_positive_semidefinite);
+  CHECK(failure_of([&] { dlqr(A, B, -Q, R); }) == ControlFailure::not_positive_semidefinite);
+  CHECK(failure_of([&] { care(A, B, -Q, R); }) == ControlFailure::mode_on_boundary);
+  CHECK(failure_of([&] { care(A, B, Q, R, MatrixXd::Constant(4, 1, 2.0)); }) == ControlFailure::mode_on_boundary);
   // An unstable mode the input cannot reach.
   const MatrixXd Au = (MatrixXd(2, 2) << 1, 0, 0, -1).finished(), Bu = (MatrixXd(2, 1) << 0, 1).finished();
   CHECK(failure_of([&] { care(Au, Bu, MatrixXd::Identity(2, 2), R); }) == ControlFailure::not_stabilizable);

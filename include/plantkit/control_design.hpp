@@ -28,13 +28,16 @@ struct LqrResult {
 
 /// Minimises the integral of dx'Q dx + du'R du + 2 dx'N du for x' = A x + B u (the model's A, B;
 /// a LinearModel converts): K = R^-1 (B'S + N'). N empty = zero.
-/// @throws ControlError as care(); wrong_time_domain for a discrete model (use dlqr).
+/// @throws ControlError as care(), and not_positive_semidefinite if [Q N; N' R] is not (a cost
+///         that can be negative is no minimisation; care() itself solves such equations);
+///         wrong_time_domain for a discrete model (use dlqr).
 LqrResult lqr(const StateSpace& sys, const Eigen::Ref<const Eigen::MatrixXd>& Q, const Eigen::Ref<const Eigen::MatrixXd>& R,
               const Eigen::Ref<const Eigen::MatrixXd>& N = Eigen::MatrixXd());
 
 /// The discrete LQR of x[k+1] = A x[k] + B u[k], minimising the sum of x'Q x + u'R u + 2 x'N u:
 /// K = (R + B'S B)^-1 (B'S A + N'). closed_loop_stability is asymptotically_stable (the
-/// closed loop is inside the unit circle, or the call throws). @throws ControlError as dare().
+/// closed loop is inside the unit circle, or the call throws). @throws ControlError as dare(),
+/// and not_positive_semidefinite if [Q N; N' R] is not (as lqr).
 LqrResult dlqr(const Eigen::Ref<const Eigen::MatrixXd>& A, const Eigen::Ref<const Eigen::MatrixXd>& B,
                const Eigen::Ref<const Eigen::MatrixXd>& Q, const Eigen::Ref<const Eigen::MatrixXd>& R,
                const Eigen::Ref<const Eigen::MatrixXd>& N = Eigen::MatrixXd());

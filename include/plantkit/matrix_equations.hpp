@@ -101,7 +101,7 @@ LyapunovSolution dlyap(const Eigen::Ref<const Eigen::MatrixXd>& A, const Eigen::
 
 /// The stabilising solution of an algebraic Riccati equation with its gain.
 struct RiccatiSolution {
-  Eigen::MatrixXd X;  ///< symmetric positive semidefinite
+  Eigen::MatrixXd X;  ///< symmetric (positive semidefinite when [Q N; N' R] is)
   Eigen::MatrixXd K;  ///< the gain: u = -K x
   double residual = 0.0;  ///< relative residual of the equation at X
   Eigen::VectorXcd closed_loop_eigenvalues;  ///< of A - B K, sorted by decreasing real part
@@ -112,11 +112,13 @@ struct RiccatiSolution {
 /// its stabilising solution (A - B K stable). Empty N means zero. The states and inputs are
 /// balanced first (powers of 2), then the stable deflating subspace of the extended pencil
 /// [A 0 B; -Q -A' -N; N' B' R] - s diag(I, I, 0), compressed to order 2n, is found by balanced QZ
-/// with reordering (dggbal, dgges).
+/// with reordering (dggbal, dgges). Q and N may make [Q N; N' R] indefinite (as in MATLAB's icare
+/// and SLICOT's SB02OD): the stabilising solution is returned when it exists, and X may then be
+/// indefinite (lqr and dlqr, which minimise a cost, refuse such weights).
 /// @throws ControlError: mis_sized, not_finite, not_symmetric (Q or R), not_positive_definite (R),
-///         not_positive_semidefinite ([Q N; N' R]), not_stabilizable, mode_on_boundary (a
-///         generalised eigenvalue within 1e-7 (|lambda| + |A|) of the imaginary axis: a mode on
-///         the axis that Q - N R^-1 N' does not weight), no_stabilizing_solution.
+///         not_stabilizable, mode_on_boundary (a generalised eigenvalue within 1e-7 (|lambda| +
+///         |A|) of the imaginary axis: with a semidefinite weight, a mode on the axis that
+///         Q - N R^-1 N' does not weight), no_stabilizing_solution.
 RiccatiSolution care(const Eigen::Ref<const Eigen::MatrixXd>& A, const Eigen::Ref<const Eigen::MatrixXd>& B,
                      const Eigen::Ref<const Eigen::MatrixXd>& Q, const Eigen::Ref<const Eigen::MatrixXd>& R,
                      const Eigen::Ref<const Eigen::MatrixXd>& N = Eigen::MatrixXd());
