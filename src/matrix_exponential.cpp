@@ -33,7 +33,7 @@ cd divided_difference_exp(cd a, cd b) {
 
 // a^(1/2^k) - 1 without cancellation (Al-Mohy and Higham 2012, Algorithm 5.1):
 // (a - 1) / prod_{j=1..k} (1 + a^(1/2^j)), after one root first when arg a >= pi/2 (where a - 1
-// itself would cancel against the product).
+// itself would cancel against the product); that root may leave no product (k = 1).
 cd root_minus_one(cd a, int k) {
   if (k == 0) return a - 1.0;
   int k0 = k;
@@ -41,6 +41,7 @@ cd root_minus_one(cd a, int k) {
     a = std::sqrt(a);
     --k0;
   }
+  if (k0 == 0) return a - 1.0;
   const cd z0 = a - 1.0;
   a = std::sqrt(a);
   cd r = 1.0 + a;

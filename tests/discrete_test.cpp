@@ -9,10 +9,13 @@
 #include <numbers>
 #include <random>
 #include <stdexcept>
+#include <string>
 #include <vector>
 
 #include <catch2/catch.hpp>
 #include <unsupported/Eigen/MatrixFunctions>
+
+#include "../src/matrix_exponential.hpp"
 
 #include "plantkit/analysis.hpp"
 #include "plantkit/control_design.hpp"
@@ -227,6 +230,30 @@ TEST_CASE("d2c zoh: the samples of stiff models give the models back", "[discret
     const StateSpace back = d2c(c2d(model(A, B, C, MatrixXd::Zero(1, 1)), 1.0));
     CHECK(rel(back.A(), A) <= 1e-12);
     CHECK(rel(back.B(), B) <= 1e-12);
+  }
+}
+
+TEST_CASE("the matrix logarithm: rotations to near pi, scaled; stiff triangular closed forms", "[discrete][d2c]") {
+  // r [cos t, -sin t; sin t, cos t] = exp([ln r, -t; t, ln r]) for |t| < pi: eigenvalues r e^(+-it),
+  // up to the negative real axis (where the square roots start from arguments beyond pi / 2).
+  for (const double r : {1e-3, 1.0, 10.0}) {
+    for (const double t : {0.1, 1.0, 1.6, 2.5, 3.0, 3.1}) {
+      INFO("r = " << r << ", t = " << t);
+      const MatrixXd M = mat(2, 2, {r * std::cos(t), -r * std::sin(t), r * std::sin(t), r * std::cos(t)});
+      const MatrixXd L = plantkit::detail::logm(M, [] { return std::string("test"); });
+      const MatrixXd want = mat(2, 2, {std::log(r), -t, t, std::log(r)});
+      CHECK(rel(L, want) <= 1e-14);
+    }
+  }
+  // log [a, c; 0, b] = [ln a, c (ln b - ln a) / (b - a); 0, ln b], a and b far apart and close.
+  for (const double a : {1e-30, 1e-13, 0.5, 0.999999}) {
+    const double b = 1.0, c = 3.0;
+    const MatrixXd L = plantkit::detail::logm(mat(2, 2, {a, c, 0, b}), [] { return std::string("test"); });
+    const double want12 = a == 0.999999 ? c * std::log1p(a - 1.0) / (a - 1.0) : c * (std::log(b) - std::log(a)) / (b - a);
+    CHECK(L(0, 0) == Approx(std::log(a)).epsilon(1e-15));
+    CHECK(L(0, 1) == Approx(want12).epsilon(1e-13));
+    CHECK(std::abs(L(1, 1)) <= 1e-16);
+    CHECK(std::abs(L(1, 0)) <= 1e-16);
   }
 }
 
