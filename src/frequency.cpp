@@ -891,12 +891,15 @@ LoopMargins margins_from(const StateSpace& loop, bool stable, const LoopResponse
     r.gain_crossovers.push_back({w, pm, std::isfinite(delay) ? std::optional<double>(delay) : std::nullopt});
   }
 
-  const auto add_phase = [&](double w, cd l) {
+  const auto phase_at = [](double w, cd l) -> std::optional<PhaseCrossover> {
     const double gm = 1.0 / std::abs(l);
     // |L| = 0 or beyond the doubles (hypot overflows): no margin to report.
-    if (!std::isfinite(gm) || !(gm > 0.0) || !std::isfinite(std::log10(gm))) return;
+    if (!std::isfinite(gm) || !(gm > 0.0) || !std::isfinite(std::log10(gm))) return std::nullopt;
+    return PhaseCrossover{w, gm, 20.0 * std::log10(gm)};
+  };
+  const auto add_phase = [&](double w, cd l) {
     if (!r.phase_crossovers.empty() && w - r.phase_crossovers.back().frequency <= 1e-9 * w) return;
-    r.phase_crossovers.push_back({w, gm, 20.0 * std::log10(gm)});
+    if (const std::optional<PhaseCrossover> p = phase_at(w, l)) r.phase_crossovers.push_back(*p);
   };
   std::vector<double> wk;
   std::vector<cd> lk;
@@ -1002,8 +1005,7 @@ LoopMargins margins_from(const StateSpace& loop, bool stable, const LoopResponse
       const double w = bisect(im_of, a, b, la->imag());
       const std::optional<cd> l = L(w);
       if (l && l->real() < 0.0 && std::abs(l->imag()) <= 1e-6 * std::abs(*l)) {
-        const double gm = 1.0 / std::abs(*l);
-        if (std::isfinite(gm) && gm > 0.0 && std::isfinite(std::log10(gm))) found.push_back({w, gm, 20.0 * std::log10(gm)});
+        if (const std::optional<PhaseCrossover> p = phase_at(w, *l)) found.push_back(*p);
       }
       break;
     }
