@@ -16,7 +16,7 @@ namespace plantkit {
 // spectrum in the balanced units is their only use.
 Analysis analyze(const StateSpace& sys, const Tolerances& tol, const AnalysisOptions& options) {
   validate(tol);
-  const BalancedSystem b = balance(sys);
+  BalancedSystem b = balance(sys);
   const Spectrum sp = spectrum(sys.A(), tol);
   const std::optional<Spectrum> balanced =
       options.evidence ? std::optional(detail::scaled_spectrum(sp, -b.scaling.frequency_exponent)) : std::nullopt;
@@ -33,7 +33,7 @@ Analysis analyze(const StateSpace& sys, const Tolerances& tol, const AnalysisOpt
           std::move(c.stabilizable),
           std::move(o.stabilizable),
           detail::transfer_functions(b, poles, tol, shared),
-          b.scaling};
+          std::move(b.scaling)};  // last: a braced list is evaluated in order, after every use of b
 }
 
 }  // namespace plantkit

@@ -314,7 +314,7 @@ BalancedSystem balance(const StateSpace& sys) {
     input_units();
     output_units();
   }
-  return {StateSpace(std::move(A), std::move(B), std::move(C), std::move(D), sys.sample_time()), sc};
+  return {StateSpace(std::move(A), std::move(B), std::move(C), std::move(D), sys.sample_time()), std::move(sc)};
 }
 
 }  // namespace plantkit
