@@ -14,6 +14,7 @@
 #include <Eigen/LU>
 
 #include "jacobi_svd.hpp"
+#include "lapack.hpp"
 #include "plantkit/balance.hpp"
 #include "plantkit/discrete.hpp"
 #include "plantkit/eigenvalues.hpp"
@@ -134,9 +135,9 @@ struct ContinuousImage {
 /// of its Hamiltonian (Boyd, Balakrishnan and Kabamba 1989), with R = D'D - g^2 I, S = DD' - g^2 I,
 ///     [ A - B R^-1 D'C       -g B R^-1 B'      ]
 ///     [ g C' S^-1 C          -A' + C'D R^-1 B' ].
-/// An eigenvalue counts as imaginary when its real part is within 1e-7 of its modulus (a tangent
-/// crossing splits into a pair about sqrt(eps) apart) or at the rounding floor of H.
-std::vector<double> hamiltonian_crossings(const ContinuousImage& im, double gamma) {
+/// An eigenvalue counts as imaginary when its real part is within `off_axis` (1e-7) of its modulus
+/// (a tangent crossing splits into a pair about sqrt(eps) apart) or at the rounding floor of H.
+std::vector<double> hamiltonian_crossings(const ContinuousImage& im, double gamma, double off_axis = 1e-7) {
   const Eigen::Index n = im.A.rows(), m = im.B.cols(), p = im.C.rows();
   if (n == 0) return {};
   Eigen::MatrixXd H(2 * n, 2 * n);
@@ -161,9 +162,47 @@ std::vector<double> hamiltonian_crossings(const ContinuousImage& im, double gamm
   const double floor = 1e3 * kEps * H.cwiseAbs().rowwise().sum().maxCoeff();
   std::vector<double> w;
   if (!for_each_eigenvalue(H, [&](cd l) {
-        if (l.imag() >= 0.0 && std::abs(l.real()) <= 1e-7 * std::abs(l) + floor) w.push_back(l.imag());
+        if (l.imag() >= 0.0 && std::abs(l.real()) <= off_axis * std::abs(l) + floor) w.push_back(l.imag());
       })) {
     throw std::runtime_error("the Hamiltonian eigenvalue problem did not converge");
+  }
+  std::sort(w.begin(), w.end());
+  return w;
+}
+
+/// The same crossings from the pencil whose finite eigenvalues are the Hamiltonian's, without
+/// R^-1 and S^-1 (Benner, Byers, Mehrmann and Xu 2002): with (jw - A) x = B u, y = C x + D u,
+/// G(jw) u = g v and G(jw)^H v = g u,
+///     [ A    0    B    0  ]        [ I          ]
+///     [ 0   -A'   0   -C' ]  - jw  [    I       ]   applied to (x, z, u, v) is singular.
+///     [ 0    B'  -gI   D' ]        [       0    ]
+///     [ C    0    D   -gI ]        [          0 ]
+/// Where g is near the largest singular value of D, R is nearly singular and the Hamiltonian's
+/// entries of order 1 / (g^2 - |D|^2) bury its imaginary eigenvalues in rounding (a peak 1e-5
+/// above |D| was read as none at all); the pencil's entries are the model's own.
+std::vector<double> pencil_crossings(const ContinuousImage& im, double gamma) {
+  const Eigen::Index n = im.A.rows(), m = im.B.cols(), p = im.C.rows(), N = 2 * n + m + p;
+  if (n == 0) return {};
+  Eigen::MatrixXd M = Eigen::MatrixXd::Zero(N, N), J = Eigen::MatrixXd::Zero(N, N);
+  M.block(0, 0, n, n) = im.A;
+  M.block(0, 2 * n, n, m) = im.B;
+  M.block(n, n, n, n) = -im.A.transpose();
+  M.block(n, 2 * n + m, n, p) = -im.C.transpose();
+  M.block(2 * n, n, m, n) = im.B.transpose();
+  M.block(2 * n, 2 * n, m, m).diagonal().setConstant(-gamma);
+  M.block(2 * n, 2 * n + m, m, p) = im.D.transpose();
+  M.block(2 * n + m, 0, p, n) = im.C;
+  M.block(2 * n + m, 2 * n, p, m) = im.D;
+  M.block(2 * n + m, 2 * n + m, p, p).diagonal().setConstant(-gamma);
+  J.topLeftCorner(2 * n, 2 * n).setIdentity();
+  const double floor = 1e3 * kEps * M.cwiseAbs().rowwise().sum().maxCoeff();
+  const detail::LapackPencilEigenvalues e = detail::lapack_pencil_eigenvalues(std::move(M), std::move(J));
+  std::vector<double> w;
+  for (Eigen::Index k = 0; k < N; ++k) {
+    if (!(e.beta(k) > 0.0)) continue;  // infinite
+    const cd l(e.alphar(k) / e.beta(k), e.alphai(k) / e.beta(k));
+    if (!detail::is_finite(l)) continue;
+    if (l.imag() >= 0.0 && std::abs(l.real()) <= 1e-7 * std::abs(l) + floor) w.push_back(l.imag());
   }
   std::sort(w.begin(), w.end());
   return w;
@@ -678,7 +717,8 @@ PeakGain hinf_norm(const StateSpace& sys, double rtol) {
     return sigma_max(G);
   };
   double best_wb = std::numeric_limits<double>::infinity();  // D's gain is reached at infinity
-  peak.gain = sigma_max(im.D.cast<cd>());
+  const double d_gain = sigma_max(im.D.cast<cd>());
+  peak.gain = d_gain;
   const auto consider = [&](double wb) {
     const double s = sigma(wb);
     if (s > peak.gain) peak.gain = s, best_wb = wb;
@@ -693,7 +733,11 @@ PeakGain hinf_norm(const StateSpace& sys, double rtol) {
     return peak;
   }
   for (peak.iterations = 1; peak.iterations <= 50; ++peak.iterations) {
-    const std::vector<double> w = hamiltonian_crossings(im, (1.0 + 2.0 * rtol) * peak.gain);
+    const double level = (1.0 + 2.0 * rtol) * peak.gain;
+    // Within 1 % of |D|'s largest singular value (the gain at infinity), the Hamiltonian is
+    // ill-conditioned: the pencil then.
+    const std::vector<double> w = level * level - d_gain * d_gain < 1e-2 * level * level ? pencil_crossings(im, level)
+                                                                                        : hamiltonian_crossings(im, level);
     if (w.empty()) break;
     const double before = peak.gain;
     if (w.size() == 1) consider(w[0]);

@@ -329,6 +329,21 @@ LapackOrderedQz lapack_ordered_qz(Eigen::MatrixXd H, Eigen::MatrixXd J, Region r
   return q;
 }
 
+LapackPencilEigenvalues lapack_pencil_eigenvalues(Eigen::MatrixXd H, Eigen::MatrixXd J) {
+  const lapack_int n = to_int(H.rows());
+  LapackPencilEigenvalues e;
+  e.alphar.resize(n);
+  e.alphai.resize(n);
+  e.beta.resize(n);
+  if (n == 0) return e;
+  double none = 0.0;
+  const lapack_int info = LAPACKE_dggev(LAPACK_COL_MAJOR, 'N', 'N', n, H.data(), n, J.data(), n, e.alphar.data(),
+                                        e.alphai.data(), e.beta.data(), &none, 1, &none, 1);
+  if (info < 0) check(info, "dggev");
+  if (info > 0) throw std::runtime_error("dggev: the QZ iteration did not converge");
+  return e;
+}
+
 LapackOrderedSchur lapack_ordered_schur(Eigen::MatrixXd A) {
   const lapack_int n = to_int(A.rows());
   LapackOrderedSchur s;

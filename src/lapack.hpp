@@ -87,6 +87,16 @@ struct LapackOrderedQz {
 };
 LapackOrderedQz lapack_ordered_qz(Eigen::MatrixXd H, Eigen::MatrixXd J, Region region);
 
+/// dggev without vectors: the generalized eigenvalues (alphar + i alphai) / beta of the pencil
+/// (H, J), beta = 0 for an infinite one. Not scaled (dggev permutes only): the caller balances,
+/// as dggbal's scaling of a pencil whose J is singular can spread it over many orders (a balanced
+/// model's pencil came out with J's diagonal from 1e-2 to 1e6, and lost two finite eigenvalues).
+/// @throws std::runtime_error if the QZ iteration did not converge.
+struct LapackPencilEigenvalues {
+  Eigen::VectorXd alphar, alphai, beta;
+};
+LapackPencilEigenvalues lapack_pencil_eigenvalues(Eigen::MatrixXd H, Eigen::MatrixXd J);
+
 /// dgees with the eigenvalues in the open left half-plane ordered first: A = U T U^T.
 struct LapackOrderedSchur {
   Eigen::MatrixXd U;

@@ -236,6 +236,57 @@ TEST_CASE("H-infinity norm: closed forms, bases, units and a dense grid", "[freq
       CHECK(hinf_norm(t).gain == Approx(p.gain * a / b).epsilon(1e-7));
     }
   }
+  SECTION("a peak just above the gain at infinity, in any basis (python-control's and SLICOT's value)") {
+    // G = 1 + ((a1 - b1) s + a0 - b0) / (s^2 + b1 s + b0): |G(jw)|^2 = f(x), x = w^2, with
+    // f = (x^2 + N1 x + N2) / (x^2 + D1 x + D2), N1 = a1^2 - 2 a0, N2 = a0^2 (D1, D2 from b), and
+    // its peak at the positive roots of (D1 - N1) x^2 + 2 (D2 - N2) x + N1 D2 - N2 D1 (long
+    // double: D1 - N1 is small). Where D1 - N1 is a hair above 0 the peak is just above |D| = 1, at
+    // a frequency far above the poles': the Hamiltonian at a level near |D| has entries of order
+    // 1 / (g^2 - |D|^2), which buried its imaginary eigenvalues (the norm came out as |D| = 1).
+    const auto exact = [](double a1, double a0, double b1, double b0) {
+      using L = long double;
+      const L N1 = L(a1) * a1 - 2 * L(a0), N2 = L(a0) * a0, D1 = L(b1) * b1 - 2 * L(b0), D2 = L(b0) * b0;
+      const auto f = [&](L x) { return (x * x + N1 * x + N2) / (x * x + D1 * x + D2); };
+      const L c2 = D1 - N1, c1 = 2 * (D2 - N2), c0 = N1 * D2 - N2 * D1;
+      L best = std::max(L(1), f(0));
+      const L disc = c1 * c1 - 4 * c2 * c0;
+      if (c2 != 0 && disc >= 0)
+        for (const int sign : {1, -1})
+          if (const L x = (-c1 + sign * std::sqrt(disc)) / (2 * c2); x > 0) best = std::max(best, f(x));
+      return static_cast<double>(std::sqrt(best));
+    };
+    // The case python-control's suite check found: 1.0000187836391972 at 23.845 rad/s.
+    const StateSpace g(M({{4.048536, 2.621456}, {-12.253, -5.91}}), M({{0.464}, {0}}), M({{-1.001, -0.346}}), M({{1}}));
+    CHECK(hinf_norm(g).gain == Approx(1.0000187836391972).epsilon(2e-9));
+    std::mt19937 rng(7);
+    std::uniform_real_distribution<double> u(0.0, 1.0);
+    std::normal_distribution<double> normal;
+    for (int trial = 0; trial < 300; ++trial) {
+      const double b0 = std::pow(10.0, 2 * u(rng) - 1), b1 = std::pow(10.0, 2 * u(rng) - 1.5) * std::sqrt(b0);
+      const double a0 = b0 * std::pow(10.0, -2 * u(rng));
+      const double a1 = std::sqrt(std::max(b1 * b1 - 2 * b0 + 2 * a0 + std::pow(10.0, -8 * u(rng)) * b0, 1e-12));
+      const double peak = exact(a1, a0, b1, b0);
+      Eigen::Matrix2d T;
+      T << normal(rng), normal(rng), normal(rng), normal(rng);
+      const Eigen::Matrix2d Ti = T.inverse();
+      const Eigen::Matrix2d A = (Eigen::Matrix2d() << 0, 1, -b0, -b1).finished();
+      const StateSpace s(Ti * A * T, Ti * Eigen::Vector2d(0, 1), Eigen::RowVector2d(a0 - b0, a1 - b1) * T, M({{1}}));
+      INFO("trial " << trial << ": peak - 1 = " << peak - 1 << ", cond T = " << T.jacobiSvd().singularValues()(0) / T.jacobiSvd().singularValues()(1));
+      // The basis rounds the model by about eps cond(T)^2 (relative): within that, the norm to its rtol.
+      CHECK(std::abs(hinf_norm(s).gain - peak) <= 2e-9 * peak + 8e-16 * std::pow((T.norm() * Ti.norm()), 2) * peak);
+    }
+  }
+  SECTION("the sensitivity of L = (s + 1) / s^2 in python-control's realisation: 2 / sqrt(3) at sqrt(2)") {
+    // A carries rounding noise of 1e-17 to 1e-32 beside its ones.
+    const StateSpace L(M({{-7.850462293418875e-17, -1.232595164407831e-32}, {-0.9999999999999996, -1.1102230246251565e-16}}),
+                       M({{1.0}, {0.0}}), M({{0.9999999999999998, -1.0}}), M({{0.0}}));
+    const PeakGain ms = sensitivity_peak(L);
+    CHECK(ms.gain == Approx(2.0 / std::sqrt(3.0)).epsilon(1e-9));
+    REQUIRE(ms.frequency);
+    CHECK(*ms.frequency == Approx(std::sqrt(2.0)).epsilon(1e-4));
+    const StateSpace Lc(M({{0, 1}, {0, 0}}), M({{0}, {1}}), M({{1, 1}}), M({{0}}));
+    CHECK(sensitivity_peak(Lc).gain == Approx(2.0 / std::sqrt(3.0)).epsilon(1e-9));
+  }
   SECTION("refusals") {
     CHECK_THROWS_MATCHES(hinf_norm(second_order(1.0, -0.1)), ControlError,
                          Catch::Predicate<ControlError>([](const ControlError& e) { return e.reason() == ControlFailure::not_stable; }));
