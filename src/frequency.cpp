@@ -208,6 +208,13 @@ std::vector<double> pencil_crossings(const ContinuousImage& im, double gamma) {
   return w;
 }
 
+/// The crossings at level gamma from the Hamiltonian, or from the pencil where gamma is within
+/// 1 % of `d_gain` = sigma_max(D), the gain at infinity, and the Hamiltonian is ill-conditioned.
+std::vector<double> level_set_crossings(const ContinuousImage& im, double gamma, double d_gain) {
+  const bool near_d = std::abs(gamma * gamma - d_gain * d_gain) < 1e-2 * gamma * gamma;
+  return near_d ? pencil_crossings(im, gamma) : hamiltonian_crossings(im, gamma);
+}
+
 double sigma_max(const Eigen::MatrixXcd& G) {
   if (G.size() == 1) return std::abs(G(0, 0));
   return detail::largest_singular_value(G);
@@ -733,11 +740,7 @@ PeakGain hinf_norm(const StateSpace& sys, double rtol) {
     return peak;
   }
   for (peak.iterations = 1; peak.iterations <= 50; ++peak.iterations) {
-    const double level = (1.0 + 2.0 * rtol) * peak.gain;
-    // Within 1 % of |D|'s largest singular value (the gain at infinity), the Hamiltonian is
-    // ill-conditioned: the pencil then.
-    const std::vector<double> w = level * level - d_gain * d_gain < 1e-2 * level * level ? pencil_crossings(im, level)
-                                                                                        : hamiltonian_crossings(im, level);
+    const std::vector<double> w = level_set_crossings(im, (1.0 + 2.0 * rtol) * peak.gain, d_gain);
     if (w.empty()) break;
     const double before = peak.gain;
     if (w.size() == 1) consider(w[0]);
@@ -808,17 +811,21 @@ std::vector<double> level_crossings(const StateSpace& sys, double level, const L
   std::vector<double> out;
   const auto crossings_at = [&](double level_b) {
     bool on_pole = false;  // an evaluation met a pole (or overflowed)
-    const auto g = [&](double wb) {
+    const auto value = [&](double wb) -> std::optional<cd> {
       if (response) {
         // G_b(j wb) = G(j w) / gain at the original frequency w (exact through Tustin too).
-        if (const std::optional<cd> l = (*response)(im.frequency(wb))) return std::abs(*l) / im.gain - level_b;
+        if (const std::optional<cd> l = (*response)(im.frequency(wb))) return *l / im.gain;
       } else if (ev->try_evaluate(wb, G, work)) {
-        return std::abs(G(0, 0)) - level_b;
+        return G(0, 0);
       }
       on_pole = true;
-      return std::numeric_limits<double>::quiet_NaN();
+      return std::nullopt;
     };
-    for (const double wb : hamiltonian_crossings(im, level_b)) {
+    const auto g = [&](double wb) {
+      const std::optional<cd> v = value(wb);
+      return v ? std::abs(*v) - level_b : std::numeric_limits<double>::quiet_NaN();
+    };
+    for (const double wb : level_set_crossings(im, level_b, std::abs(im.D(0, 0)))) {
       double w = wb;
       on_pole = false;
       // Refine on G itself where |G| - level changes sign around the candidate.
@@ -829,16 +836,17 @@ std::vector<double> level_crossings(const StateSpace& sys, double level, const L
       const double gw = on_pole ? 0.0 : g(w);
       if (on_pole) continue;                         // on a pole
       if (std::abs(gw) > 1e-6 * level_b) continue;  // not a crossing of G: a hidden or cancelled mode
+      // G within 1e-6 of its value at infinity (so the level within about 1e-6 of |D|): |G| - |D|
+      // is then of order |G - D|^2, below rounding, and the crossing is the one at infinity moved
+      // to a finite frequency by rounding (|G| of (s^2 + 0.5 s + 2) / (s^2 + 0.52 s + 2.1) "crossed"
+      // 1 at 3e7 rad/s).
+      if (const std::optional<cd> v = value(w); v && std::abs(*v - im.D(0, 0)) <= 1e-6 * std::abs(im.D(0, 0))) continue;
       out.push_back(im.frequency(w));
     }
   };
-  if (std::abs(std::abs(im.D(0, 0)) - lb) <= 8 * kEps * lb) {
-    // |D| = level: the Hamiltonian is not defined; take the level a hair lower and higher.
-    crossings_at(lb * (1 - 1e-12));
-    crossings_at(lb * (1 + 1e-12));
-  } else {
-    crossings_at(lb);
-  }
+  // |D| = level: the Hamiltonian is not defined, but the pencil is (level_set_crossings takes it
+  // there), with the crossing at infinity as an infinite eigenvalue.
+  crossings_at(lb);
   std::sort(out.begin(), out.end());
   std::vector<double> unique;
   for (const double w : out) {

@@ -3,6 +3,7 @@
 // and of units, and the loop properties an LQR design guarantees.
 #include "plantkit/frequency.hpp"
 
+#include <array>
 #include <cmath>
 #include <complex>
 #include <numbers>
@@ -440,6 +441,31 @@ TEST_CASE("bandwidth and gain crossings at a level", "[frequency]") {
   CHECK(*bandwidth(second_order(wn, z)) == Approx(exact).epsilon(1e-12));
   CHECK_FALSE(bandwidth(StateSpace(M({{-1}}), M({{1}}), M({{0.2}}), M({{1}}))));  // 1 + 0.2/(s+1): never -3 dB
   CHECK_THROWS_AS(bandwidth(StateSpace(M({{0}}), M({{1}}), M({{1}}), M({{0}}))), std::domain_error);
+  SECTION("at the gain at infinity: |G| = |D| = 1 crossed once where |G| stays within 1e-5 of 1") {
+    // G = (s^2 + a1 s + a0) / (s^2 + b1 s + b0): |G(jw)|^2 = 1 at w^2 = (b0^2 - a0^2) / (a1^2 - 2 a0 - b1^2 + 2 b0),
+    // in any basis. The Hamiltonian is not defined at |D| (it was taken a hair above and below: two
+    // crossings 2e-7 apart, and one at 1.5e5 rad/s where |G| - 1 is 1e-12), nor accurate beside it
+    // (the crossing at 16.96 rad/s of python-control's case was missed): the pencil gives it.
+    std::mt19937 rng(5);
+    std::normal_distribution<double> normal;
+    for (const auto& [a1, a0, b1, b0] : {std::array{1.397, 7.416, 1.861, 8.194}, std::array{0.5, 2.0, 0.52, 2.1}}) {
+      using L = long double;
+      const double crossing = static_cast<double>(
+          std::sqrt((L(b0) * b0 - L(a0) * a0) / (L(a1) * a1 - 2 * L(a0) - L(b1) * b1 + 2 * L(b0))));
+      for (int basis = 0; basis < 4; ++basis) {
+        Eigen::Matrix2d T = Eigen::Matrix2d::Identity();
+        if (basis > 0) T << normal(rng), normal(rng), normal(rng), normal(rng);
+        const Eigen::Matrix2d Ti = T.inverse(), A = (Eigen::Matrix2d() << 0, 1, -b0, -b1).finished();
+        const StateSpace g(Ti * A * T, Ti * Eigen::Vector2d(0, 1), Eigen::RowVector2d(a0 - b0, a1 - b1) * T, M({{1}}));
+        const std::vector<double> w = gain_crossings(g, 1.0);
+        REQUIRE(w.size() == 1);
+        CHECK(w[0] == Approx(crossing).epsilon(1e-9));
+        const LoopMargins m = margins(g);
+        REQUIRE(m.gain_crossovers.size() == 1);
+        CHECK(m.gain_crossovers[0].frequency == Approx(crossing).epsilon(1e-9));
+      }
+    }
+  }
   // DC motor speed channel: the level crossings are where |G| equals the level.
   using Motor = DcMotor<>;
   const StateSpace motor = StateSpace(linearize(Motor{}, Motor::State::Zero(), Motor::Input::Zero())).channel(1, 0);
