@@ -227,8 +227,73 @@ StepInfo step_info(const StateSpace& sys, double settling, double rise_low, doub
   if (!(yss != 0.0)) throw std::domain_error("step_info: the steady state is 0 (a zero at DC): no rise or settling to measure");
   const double sgn = yss > 0.0 ? 1.0 : -1.0, band = settling * std::abs(yss);
 
-  // The response on a grid long enough to have settled well inside the band.
+  // The response on a grid long enough to have settled well inside the band: response_times'
+  // 2000 points, and where an oscillating pole of the channel would be sampled fewer than 16 times
+  // a period while it lasts (30 time constants), that many (below), so that every extreme and
+  // every excursion out of the band is on the grid before it is refined:
+  // with zeta = 0.001 the grid's 3 points a period took the peak of the fifth swing for the first,
+  // and G = 1/(100 s + 1) - 50 s/(s^2 + s + 100) lost its peak at 0.15 s. A discrete model's grid
+  // is every sample (at most 10^6 of them): between samples there is nothing to refine.
   std::vector<double> t = response_times(sys, 2000);
+  if (sys.is_discrete()) {
+    const double Ts = sys.sample_time();
+    const long N = std::lround(t.back() / Ts);
+    if (N > static_cast<long>(t.size()) - 1 && N <= 1000000) {
+      t.resize(static_cast<std::size_t>(N) + 1);
+      for (long k = 0; k <= N; ++k) t[static_cast<std::size_t>(k)] = static_cast<double>(k) * Ts;
+    }
+  } else if (t.size() > 1) {
+    const double T = t.back(), base = T / static_cast<double>(t.size() - 1);
+    struct Need {
+      double until, step;
+    };
+    std::vector<Need> needs;
+    for (const std::complex<double>& p : tf.poles) {
+      const double step = 2.0 * std::numbers::pi / std::abs(p.imag()) / 16.0;
+      if (p.imag() > 0.0 && step < base) needs.push_back({std::min(T, 30.0 / std::abs(p.real())), step});
+    }
+    if (!needs.empty()) {
+      std::vector<double> ends{T};
+      for (const Need& q : needs) ends.push_back(q.until);
+      std::sort(ends.begin(), ends.end());
+      ends.erase(std::unique(ends.begin(), ends.end()), ends.end());
+      // Per piece [start, end]: the finest step of the poles still ringing at its end.
+      std::vector<double> steps;
+      double start = 0.0, total = 0.0;
+      for (const double end : ends) {
+        double h = base;
+        for (const Need& q : needs)
+          if (q.until >= end) h = std::min(h, q.step);
+        steps.push_back(h);
+        total += (end - start) / h;
+        start = end;
+      }
+      // Beyond 200,000 points (a pair with zeta below about 1e-4), the first 50,000 keep the full
+      // resolution (the largest swings come first) and the rest is coarsened to fit.
+      const double full = total > 2e5 ? 5e4 : total, coarsen = total > 2e5 ? (total - full) / 1.5e5 : 1.0;
+      std::vector<double> fine{0.0};
+      double budget = full;  // points left at full resolution
+      start = 0.0;
+      for (std::size_t i = 0; i < ends.size(); ++i) {
+        double from = start;
+        if (budget > 0.0 && ends[i] > from) {  // at full resolution as far as the budget goes
+          const double upto = std::min(ends[i], from + budget * steps[i]);
+          const auto pieces = std::max(1L, static_cast<long>(std::ceil((upto - from) / steps[i])));
+          const double h = (upto - from) / static_cast<double>(pieces);
+          for (long k = 1; k <= pieces; ++k) fine.push_back(k == pieces ? upto : from + h * static_cast<double>(k));
+          budget -= static_cast<double>(pieces);
+          from = upto;
+        }
+        if (ends[i] > from) {
+          const auto pieces = std::max(1L, static_cast<long>(std::ceil((ends[i] - from) / (steps[i] * coarsen))));
+          const double h = (ends[i] - from) / static_cast<double>(pieces);
+          for (long k = 1; k <= pieces; ++k) fine.push_back(k == pieces ? ends[i] : from + h * static_cast<double>(k));
+        }
+        start = ends[i];
+      }
+      t = std::move(fine);
+    }
+  }
   Eigen::RowVectorXd y;
   for (int tries = 0;; ++tries) {
     y = step_response(sys, t).y[0].row(0);
@@ -262,21 +327,6 @@ StepInfo step_info(const StateSpace& sys, double settling, double rise_low, doub
   const std::optional<double> t_low = first_reaching(rise_low), t_high = first_reaching(rise_high);
   if (t_low && t_high) info.rise_time = *t_high - *t_low;
 
-  Eigen::Index last_out = -1;
-  for (Eigen::Index k = 0; k < N; ++k) {
-    if (std::abs(y[k] - yss) > band) last_out = k;
-  }
-  if (last_out < 0) {
-    info.settling_time = 0.0;
-  } else if (last_out + 1 < N) {
-    info.settling_time = refine(last_out + 1, [&](double v) { return band - std::abs(v - yss); });
-  }
-
-  Eigen::Index kmax = 0, kmin = 0;
-  for (Eigen::Index k = 0; k < N; ++k) {
-    if (sgn * y[k] > sgn * y[kmax]) kmax = k;
-    if (sgn * y[k] < sgn * y[kmin]) kmin = k;
-  }
   // The extreme of s * y near grid point k: golden-section search on the exact response over
   // [t[k-1], t[k+1]] (continuous; the grid value if that is not smaller), as (time, y).
   const auto extreme = [&](Eigen::Index k, double s) -> std::pair<double, double> {
@@ -293,8 +343,54 @@ StepInfo step_info(const StateSpace& sys, double settling, double rise_low, doub
     const double tp = 0.5 * (a + b), yp = exact(tp);
     return s * yp >= s * y[k] ? std::pair(tp, yp) : std::pair(t[i], y[k]);
   };
-  const auto [tp_high, y_high] = extreme(kmax, sgn);  // the furthest toward (and beyond) y_ss
-  const auto [tp_low, y_low] = extreme(kmin, -sgn);   // the furthest the other way
+  // The grid's local maxima of s * y (the ends included) within 4 % of the response's range of the
+  // largest: the grid sees each swing to within 2 % of its amplitude, so the largest is among
+  // them, refined (the 8 highest).
+  const double range = y.maxCoeff() - y.minCoeff();
+  const auto largest = [&](double s) -> std::pair<double, double> {
+    std::vector<std::pair<double, Eigen::Index>> peaks;
+    for (Eigen::Index k = 0; k < N; ++k) {
+      if ((k == 0 || s * y[k] >= s * y[k - 1]) && (k + 1 == N || s * y[k] >= s * y[k + 1])) peaks.push_back({s * y[k], k});
+    }
+    std::sort(peaks.begin(), peaks.end(), [](const auto& a, const auto& b) { return a.first > b.first; });
+    std::pair<double, double> best = extreme(peaks.front().second, s);
+    for (std::size_t i = 1; i < std::min<std::size_t>(peaks.size(), 8); ++i) {
+      if (peaks[i].first < peaks.front().first - 0.04 * range) break;
+      const std::pair<double, double> e = extreme(peaks[i].second, s);
+      if (s * e.second > s * best.second) best = e;
+    }
+    return best;
+  };
+
+  Eigen::Index last_out = -1;
+  for (Eigen::Index k = 0; k < N; ++k) {
+    if (std::abs(y[k] - yss) > band) last_out = k;
+  }
+  if (last_out < 0) {
+    info.settling_time = 0.0;
+  } else if (last_out + 1 < N) {
+    info.settling_time = refine(last_out + 1, [&](double v) { return band - std::abs(v - yss); });
+  }
+  // A swing after that whose grid points stay within the band but whose crest leaves it (the grid
+  // sees the crest to within 2 % of its amplitude): the settling time is then after the crest.
+  if (info.settling_time && !sys.is_discrete()) {
+    for (Eigen::Index k = std::max<Eigen::Index>(last_out + 1, 1); k + 1 < N; ++k) {
+      const double e = std::abs(y[k] - yss);
+      if (e < 0.95 * band || e < std::abs(y[k - 1] - yss) || e < std::abs(y[k + 1] - yss)) continue;
+      const double s = y[k] >= yss ? 1.0 : -1.0;
+      const auto [tc, yc] = extreme(k, s);
+      if (!(std::abs(yc - yss) > band)) continue;
+      double a = tc, b = t[static_cast<std::size_t>(k + 1)];  // out at a, in at b
+      for (int i = 0; i < 60; ++i) {
+        const double c = 0.5 * (a + b);
+        (std::abs(exact(c) - yss) > band ? a : b) = c;
+      }
+      info.settling_time = 0.5 * (a + b);
+    }
+  }
+
+  const auto [tp_high, y_high] = largest(sgn);  // the furthest toward (and beyond) y_ss
+  const auto [tp_low, y_low] = largest(-sgn);   // the furthest the other way
   // The peak is max |y| (as MATLAB's stepinfo): the undershoot's extreme when it is the larger,
   // as for (1 - s) / (1 + s), whose y(0) = -1 is beyond every later value.
   const bool high = std::abs(y_high) >= std::abs(y_low);

@@ -149,6 +149,38 @@ TEST_CASE("step_info: the undershoot and the peak are refined on the exact respo
   CHECK(*a.settling_time == Approx(std::log(100.0)).epsilon(1e-9));
 }
 
+TEST_CASE("step_info: light damping and mixed time scales (the grid resolves every swing)", "[time_response]") {
+  const double pi = std::numbers::pi;
+  // zeta = 0.001: 637 periods before settling, which the 2000-point grid sampled 3 times a period;
+  // it took the fifth swing's crest (97.21 %) for the first (99.69 %), and a crest between its
+  // points for inside the band (settling 3880.12 s). The settling time: mpmath's root of
+  // |y - 1| = 0.02 at the last crest that leaves the band.
+  for (const double z : {0.001, 0.003, 0.006}) {
+    const StateSpace s = second_order(1.0, z);
+    const StepInfo i = step_info(s);
+    const double wd = std::sqrt(1 - z * z);
+    CHECK(i.overshoot_percent == Approx(100 * std::exp(-pi * z / wd)).epsilon(1e-10));
+    CHECK(i.peak_time == Approx(pi / wd).epsilon(1e-6));
+    if (z == 0.001) CHECK(*i.settling_time == Approx(3911.3232289755148668).epsilon(1e-12));
+    // Out of the band just before the settling time, within it after (on the last crests).
+    const TimeResponse before = step_response(s, linspace(*i.settling_time - 8.0, *i.settling_time - 1e-7, 8001));
+    CHECK((before.y[0].array() - 1.0).abs().maxCoeff() > 0.02);
+    const TimeResponse after = step_response(s, linspace(*i.settling_time, *i.settling_time + 40.0, 40001));
+    CHECK((after.y[0].array() - 1.0).abs().maxCoeff() <= 0.02 + 1e-12);
+  }
+  // G = 1/(100 s + 1) - 50 s/(s^2 + s + 100) (found by checking plantkit against python-control's
+  // cases): the fast pair swings to -4.63 at 0.15 s and +3.96 at 0.47 s, long before the slow lag
+  // settles; its period, 0.63 s, was 3 grid points, and the peak came out as +2.90 at 1.10 s.
+  // mpmath's extremes of the exact response.
+  const StateSpace mixed(M({{-0.01, 0, 0}, {0, 0, 1}, {0, -100, -1}}), M({{0.01}, {0}, {1}}), M({{1, 0, -50}}), M({{0}}));
+  const StepInfo m = step_info(mixed);
+  CHECK(m.peak == Approx(-4.6319386912328797).epsilon(1e-12));
+  CHECK(m.peak_time == Approx(0.15224645203036152).epsilon(1e-7));
+  CHECK(m.undershoot_percent == Approx(463.19386912328797).epsilon(1e-12));
+  CHECK(m.overshoot_percent == Approx(296.38003462353954).epsilon(1e-12));
+  CHECK(*m.rise_time == Approx(0.0191054).epsilon(1e-5));  // the exact response's root, to 6 digits
+}
+
 TEST_CASE("time responses: refusals", "[time_response]") {
   const StateSpace lag(M({{-1}}), M({{1}}), M({{1}}), M({{0}}));
   CHECK_THROWS_WITH(step_response(lag, {0.0, 1.0, 0.5}), Contains("time 2 = 0.5"));
