@@ -329,14 +329,16 @@ StepInfo step_info(const StateSpace& sys, double settling, double rise_low, doub
 
   // The extreme of s * y near grid point k: golden-section search on the exact response over
   // [t[k-1], t[k+1]] (continuous; the grid value if that is not smaller), as (time, y).
-  const auto extreme = [&](Eigen::Index k, double s) -> std::pair<double, double> {
+  // (`iterations` 80: to the resolution of the times; 30, a screening of a candidate to 1e-6 of
+  // the grid's step, its value to 1e-12 of the swing.)
+  const auto extreme = [&](Eigen::Index k, double s, int iterations = 80) -> std::pair<double, double> {
     const std::size_t i = static_cast<std::size_t>(k);
     if (sys.is_discrete()) return {t[i], y[k]};
     double a = t[k > 0 ? i - 1 : i], b = t[k + 1 < N ? i + 1 : i];
     if (!(b > a)) return {t[i], y[k]};
     const double g = (std::sqrt(5.0) - 1.0) / 2.0;
     double c = b - g * (b - a), d = a + g * (b - a), fc = s * exact(c), fd = s * exact(d);
-    for (int it = 0; it < 80; ++it) {
+    for (int it = 0; it < iterations; ++it) {
       if (fc > fd) b = d, d = c, fd = fc, c = b - g * (b - a), fc = s * exact(c);
       else a = c, c = d, fc = fd, d = a + g * (b - a), fd = s * exact(d);
     }
@@ -345,7 +347,7 @@ StepInfo step_info(const StateSpace& sys, double settling, double rise_low, doub
   };
   // The grid's local maxima of s * y (the ends included) within 4 % of the response's range of the
   // largest: the grid sees each swing to within 2 % of its amplitude, so the largest is among
-  // them, refined (the 8 highest).
+  // them. The 8 highest are screened, and the best of them refined.
   const double range = y.maxCoeff() - y.minCoeff();
   const auto largest = [&](double s) -> std::pair<double, double> {
     std::vector<std::pair<double, Eigen::Index>> peaks;
@@ -353,13 +355,15 @@ StepInfo step_info(const StateSpace& sys, double settling, double rise_low, doub
       if ((k == 0 || s * y[k] >= s * y[k - 1]) && (k + 1 == N || s * y[k] >= s * y[k + 1])) peaks.push_back({s * y[k], k});
     }
     std::sort(peaks.begin(), peaks.end(), [](const auto& a, const auto& b) { return a.first > b.first; });
-    std::pair<double, double> best = extreme(peaks.front().second, s);
+    Eigen::Index best_k = peaks.front().second;
+    double best = -std::numeric_limits<double>::infinity();
     for (std::size_t i = 1; i < std::min<std::size_t>(peaks.size(), 8); ++i) {
       if (peaks[i].first < peaks.front().first - 0.04 * range) break;
-      const std::pair<double, double> e = extreme(peaks[i].second, s);
-      if (s * e.second > s * best.second) best = e;
+      if (i == 1) best = s * extreme(best_k, s, 30).second;
+      const double e = s * extreme(peaks[i].second, s, 30).second;
+      if (e > best) best = e, best_k = peaks[i].second;
     }
-    return best;
+    return extreme(best_k, s);
   };
 
   Eigen::Index last_out = -1;
@@ -373,12 +377,13 @@ StepInfo step_info(const StateSpace& sys, double settling, double rise_low, doub
   }
   // A swing after that whose grid points stay within the band but whose crest leaves it (the grid
   // sees the crest to within 2 % of its amplitude): the settling time is then after the crest.
+  // From the last crest back: the first found out of the band decides.
   if (info.settling_time && !sys.is_discrete()) {
-    for (Eigen::Index k = std::max<Eigen::Index>(last_out + 1, 1); k + 1 < N; ++k) {
+    for (Eigen::Index k = N - 2; k > last_out && k >= 1; --k) {
       const double e = std::abs(y[k] - yss);
-      if (e < 0.95 * band || e < std::abs(y[k - 1] - yss) || e < std::abs(y[k + 1] - yss)) continue;
+      if (e < 0.97 * band || e < std::abs(y[k - 1] - yss) || e < std::abs(y[k + 1] - yss)) continue;
       const double s = y[k] >= yss ? 1.0 : -1.0;
-      const auto [tc, yc] = extreme(k, s);
+      const auto [tc, yc] = extreme(k, s, 30);
       if (!(std::abs(yc - yss) > band)) continue;
       double a = tc, b = t[static_cast<std::size_t>(k + 1)];  // out at a, in at b
       for (int i = 0; i < 60; ++i) {
@@ -386,6 +391,7 @@ StepInfo step_info(const StateSpace& sys, double settling, double rise_low, doub
         (std::abs(exact(c) - yss) > band ? a : b) = c;
       }
       info.settling_time = 0.5 * (a + b);
+      break;
     }
   }
 
