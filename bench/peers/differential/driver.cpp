@@ -73,6 +73,16 @@ int main() {
         for (const auto& c : m.phase_crossovers) p.push_back({c.frequency, c.gain_margin});
         r = {{"ok", true}, {"gain", g}, {"phase", p}, {"stable", m.closed_loop_stable}};
       }
+      else if (op == "crossings") {
+        plantkit::StateSpace sys(mat(in["A"]), mat(in["B"]), mat(in["C"]), mat(in["D"]), in.value("Ts", 0.0));
+        r = {{"ok", true}, {"X", plantkit::gain_crossings(sys, in.value("level", 1.0))}};
+      }
+      else if (op == "stepinfo") {
+        plantkit::StateSpace sys(mat(in["A"]), mat(in["B"]), mat(in["C"]), mat(in["D"]), in.value("Ts", 0.0));
+        const auto i = plantkit::step_info(sys);
+        r = {{"ok", true}, {"overshoot", i.overshoot_percent}, {"undershoot", i.undershoot_percent}, {"peak", i.peak},
+             {"peak_time", i.peak_time}, {"settling", i.settling_time ? json(*i.settling_time) : json(nullptr)}};
+      }
       else if (op == "zeros") {
         plantkit::StateSpace sys(mat(in["A"]), mat(in["B"]), mat(in["C"]), mat(in["D"]), in.value("Ts", 0.0));
         const auto z = plantkit::zeros(sys);
