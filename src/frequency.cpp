@@ -135,9 +135,9 @@ struct ContinuousImage {
 /// of its Hamiltonian (Boyd, Balakrishnan and Kabamba 1989), with R = D'D - g^2 I, S = DD' - g^2 I,
 ///     [ A - B R^-1 D'C       -g B R^-1 B'      ]
 ///     [ g C' S^-1 C          -A' + C'D R^-1 B' ].
-/// An eigenvalue counts as imaginary when its real part is within `off_axis` (1e-7) of its modulus
-/// (a tangent crossing splits into a pair about sqrt(eps) apart) or at the rounding floor of H.
-std::vector<double> hamiltonian_crossings(const ContinuousImage& im, double gamma, double off_axis = 1e-7) {
+/// An eigenvalue counts as imaginary when its real part is within 1e-7 of its modulus (a tangent
+/// crossing splits into a pair about sqrt(eps) apart) or at the rounding floor of H.
+std::vector<double> hamiltonian_crossings(const ContinuousImage& im, double gamma) {
   const Eigen::Index n = im.A.rows(), m = im.B.cols(), p = im.C.rows();
   if (n == 0) return {};
   Eigen::MatrixXd H(2 * n, 2 * n);
@@ -162,7 +162,7 @@ std::vector<double> hamiltonian_crossings(const ContinuousImage& im, double gamm
   const double floor = 1e3 * kEps * H.cwiseAbs().rowwise().sum().maxCoeff();
   std::vector<double> w;
   if (!for_each_eigenvalue(H, [&](cd l) {
-        if (l.imag() >= 0.0 && std::abs(l.real()) <= off_axis * std::abs(l) + floor) w.push_back(l.imag());
+        if (l.imag() >= 0.0 && std::abs(l.real()) <= 1e-7 * std::abs(l) + floor) w.push_back(l.imag());
       })) {
     throw std::runtime_error("the Hamiltonian eigenvalue problem did not converge");
   }
