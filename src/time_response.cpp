@@ -272,23 +272,23 @@ StepInfo step_info(const StateSpace& sys, double settling, double rise_low, doub
       // resolution (the largest swings come first) and the rest is coarsened to fit.
       const double full = total > 2e5 ? 5e4 : total, coarsen = total > 2e5 ? (total - full) / 1.5e5 : 1.0;
       std::vector<double> fine{0.0};
+      // (from, to] in equal steps of at most `step`; returns their number.
+      const auto fill = [&fine](double from, double to, double step) {
+        const auto pieces = std::max(1L, static_cast<long>(std::ceil((to - from) / step)));
+        const double h = (to - from) / static_cast<double>(pieces);
+        for (long k = 1; k <= pieces; ++k) fine.push_back(k == pieces ? to : from + h * static_cast<double>(k));
+        return static_cast<double>(pieces);
+      };
       double budget = full;  // points left at full resolution
       start = 0.0;
       for (std::size_t i = 0; i < ends.size(); ++i) {
         double from = start;
         if (budget > 0.0 && ends[i] > from) {  // at full resolution as far as the budget goes
           const double upto = std::min(ends[i], from + budget * steps[i]);
-          const auto pieces = std::max(1L, static_cast<long>(std::ceil((upto - from) / steps[i])));
-          const double h = (upto - from) / static_cast<double>(pieces);
-          for (long k = 1; k <= pieces; ++k) fine.push_back(k == pieces ? upto : from + h * static_cast<double>(k));
-          budget -= static_cast<double>(pieces);
+          budget -= fill(from, upto, steps[i]);
           from = upto;
         }
-        if (ends[i] > from) {
-          const auto pieces = std::max(1L, static_cast<long>(std::ceil((ends[i] - from) / (steps[i] * coarsen))));
-          const double h = (ends[i] - from) / static_cast<double>(pieces);
-          for (long k = 1; k <= pieces; ++k) fine.push_back(k == pieces ? ends[i] : from + h * static_cast<double>(k));
-        }
+        if (ends[i] > from) fill(from, ends[i], steps[i] * coarsen);
         start = ends[i];
       }
       t = std::move(fine);
