@@ -704,11 +704,18 @@ std::vector<double> frequency_grid(const StateSpace& sys, int points) {
 // ---------------------------------------------------------------------------------------------
 // Norms
 
-PeakGain hinf_norm(const StateSpace& sys, double rtol) {
+namespace {
+
+void check_rtol(double rtol, const char* who) {
   if (!(rtol >= 1e-14 && rtol <= 0.1)) {
-    throw std::invalid_argument("hinf_norm: rtol = " + format_double(rtol) + " must be in [1e-14, 0.1]");
+    throw std::invalid_argument(std::string(who) + ": rtol = " + format_double(rtol) + " must be in [1e-14, 0.1]");
   }
-  require_stable(sys, "hinf_norm");
+}
+
+// The peak of sigma_max(G) over frequency by the level-set iteration (hinf_norm's and
+// linf_norm's); the caller has checked rtol and that no pole of A lies on the imaginary axis
+// (unit circle).
+PeakGain peak_gain(const StateSpace& sys, double rtol, const char* who) {
   PeakGain peak;
   peak.relative_accuracy = 2.0 * rtol;
   if (sys.nx() == 0) {
@@ -749,8 +756,37 @@ PeakGain hinf_norm(const StateSpace& sys, double rtol) {
   }
   if (std::isfinite(best_wb) || sys.is_discrete()) peak.frequency = im.frequency(best_wb);
   peak.gain *= im.gain;
-  if (!std::isfinite(peak.gain)) throw std::overflow_error("hinf_norm: the norm is outside the range of doubles");
+  if (!std::isfinite(peak.gain)) throw std::overflow_error(std::string(who) + ": the norm is outside the range of doubles");
   return peak;
+}
+
+}  // namespace
+
+PeakGain hinf_norm(const StateSpace& sys, double rtol) {
+  check_rtol(rtol, "hinf_norm");
+  require_stable(sys, "hinf_norm");
+  return peak_gain(sys, rtol, "hinf_norm");
+}
+
+PeakGain linf_norm(const StateSpace& sys, double rtol) {
+  check_rtol(rtol, "linf_norm");
+  if (sys.nx() > 0) {
+    // A pole on the axis (the circle) to within its uncertainty: G is unbounded there, or its
+    // peak is decided by rounding. The Hamiltonian would have that imaginary eigenvalue at every
+    // level, so the iteration cannot run either (even when the mode is cancelled in G).
+    for (const EigenvalueCluster& c : spectrum(sys.A()).clusters) {
+      const double distance = sys.is_discrete() ? std::abs(std::abs(c.value) - 1.0) : std::abs(c.value.real());
+      if (distance <= c.uncertainty) {
+        throw ControlError(ControlFailure::infinite_norm,
+                           "linf_norm: the pole " + format_complex(c.value) +
+                               (sys.is_discrete() ? " is on the unit circle" : " is on the imaginary axis") +
+                               " (to within its rounding uncertainty " + format_double(c.uncertainty) +
+                               "), so the peak gain is infinite; remove the mode first if it is cancelled "
+                               "(minimal_realization)");
+      }
+    }
+  }
+  return peak_gain(sys, rtol, "linf_norm");
 }
 
 namespace {

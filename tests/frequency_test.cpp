@@ -21,6 +21,7 @@
 #include "plantkit/matrix_equations.hpp"
 #include "plantkit/plants/cart_pendulum.hpp"
 #include "plantkit/plants/dc_motor.hpp"
+#include "plantkit/structure.hpp"
 
 using namespace plantkit;
 using plantkit::test::M;
@@ -293,6 +294,88 @@ TEST_CASE("H-infinity norm: closed forms, bases, units and a dense grid", "[freq
                          Catch::Predicate<ControlError>([](const ControlError& e) { return e.reason() == ControlFailure::not_stable; }));
     CHECK_THROWS_AS(hinf_norm(second_order(1.0, 0.0)), ControlError);  // poles on the axis
     CHECK_THROWS_AS(hinf_norm(second_order(1.0, 0.5), 0.0), std::invalid_argument);
+  }
+}
+
+TEST_CASE("L-infinity norm: the peak gain of unstable models, python-control's and MATLAB's values", "[frequency]") {
+  const auto reason_is = [](ControlFailure f) {
+    return Catch::Predicate<ControlError>([f](const ControlError& e) { return e.reason() == f; });
+  };
+  SECTION("python-control's sysnorm cases (their values from MATLAB)") {
+    // 1 / (1 - s): unstable, the peak 1 at w = 0; its zoh sample at 0.1 s keeps the DC gain.
+    const StateSpace g2(M({{1}}), M({{1}}), M({{-1}}), M({{0}}));
+    const PeakGain p2 = linf_norm(g2);
+    CHECK(p2.gain == Approx(1.0).epsilon(1e-9));
+    REQUIRE(p2.frequency);
+    CHECK(*p2.frequency == Approx(0.0).margin(1e-6));
+    CHECK(linf_norm(c2d(g2, 0.1)).gain == Approx(1.0).epsilon(1e-9));
+    CHECK_THROWS_MATCHES(hinf_norm(g2), ControlError, reason_is(ControlFailure::not_stable));
+    // The stable third-order MIMO model: the same number from both norms, continuous and sampled.
+    const StateSpace g4(M({{-1.017041847539126, -0.224182952826418, 0.042538079149249},
+                           {-0.310374015319095, -0.516461581407780, -0.119195790221750},
+                           {-1.452723568727942, 1.7995860837102088, -1.491935830615152}}),
+                        M({{0.312858596637428, -0.164879019209038},
+                           {-0.864879917324456, 0.627707287528727},
+                           {-0.030051296196269, 1.093265669039484}}),
+                        M({{1.109273297614398, 0.077359091130425, -1.113500741486764},
+                           {-0.863652821988714, -1.214117043615409, -0.006849328103348}}),
+                        Eigen::MatrixXd::Zero(2, 2));
+    CHECK(linf_norm(g4).gain == Approx(4.276759162964244).epsilon(1e-9));
+    CHECK(linf_norm(g4).gain == hinf_norm(g4).gain);
+    CHECK(linf_norm(c2d(g4, 0.1)).gain == Approx(4.276759162964228).epsilon(1e-9));
+    // 1 / (s^2 + 1) and its sample: poles on the axis and the circle, an infinite peak.
+    CHECK_THROWS_MATCHES(linf_norm(second_order(1.0, 0.0)), ControlError, reason_is(ControlFailure::infinite_norm));
+    CHECK_THROWS_MATCHES(linf_norm(c2d(second_order(1.0, 0.0), 0.1)), ControlError, reason_is(ControlFailure::infinite_norm));
+  }
+  SECTION("the mirror image G(-s) of a stable model has the same peak; bases, units and a dense grid") {
+    // (-A, B, -C, D) realises G(-s), whose gain at jw is |G(-jw)| = |G(jw)|.
+    std::mt19937 rng(23);
+    std::uniform_real_distribution<double> e(-6.0, 6.0);
+    for (int trial = 0; trial < 10; ++trial) {
+      const StateSpace s = random_stable(rng, 4, 2, 2);
+      const PeakGain h = hinf_norm(s);
+      CHECK(linf_norm(s).gain == h.gain);
+      const StateSpace mirror(-s.A(), s.B(), -s.C(), s.D());
+      const PeakGain l = linf_norm(mirror);
+      CHECK(l.gain == Approx(h.gain).epsilon(1e-8));
+      // Poles on both sides: [A1 N; 0 -A2] with A1, A2 stable, against the grid's peak.
+      Eigen::MatrixXd A(4, 4);
+      A << random_stable(rng, 2, 1, 1).A(), Eigen::MatrixXd::Random(2, 2), Eigen::MatrixXd::Zero(2, 2),
+          -random_stable(rng, 2, 1, 1).A();
+      const StateSpace mixed(A, s.B(), s.C(), s.D());
+      const PeakGain p = linf_norm(mixed);
+      const double grid = dense_peak(mixed, 1e-3, 1e3, 2000);
+      CHECK(p.gain >= grid * (1 - 1e-9));
+      CHECK(p.gain <= grid * 1.01);
+      if (p.frequency) CHECK(FrequencyEvaluator(mixed)(*p.frequency).jacobiSvd().singularValues()(0) == Approx(p.gain).epsilon(1e-8));
+      const Eigen::MatrixXd R = Eigen::MatrixXd::Identity(4, 4) + 0.3 * Eigen::MatrixXd::Random(4, 4);
+      Eigen::VectorXd tx(4);
+      for (Eigen::Index i = 0; i < 4; ++i) tx[i] = std::pow(10.0, e(rng));
+      const double a = std::pow(10.0, e(rng)), b = std::pow(10.0, e(rng));
+      const StateSpace t = transform(transform(mixed, R, Eigen::VectorXd::Ones(2), Eigen::VectorXd::Ones(2)), tx.asDiagonal(),
+                                     Eigen::VectorXd::Constant(2, a), Eigen::VectorXd::Constant(2, b));
+      CHECK(linf_norm(t).gain == Approx(p.gain * a / b).epsilon(1e-7));
+    }
+  }
+  SECTION("an unstable resonance: 1 / (s^2 - 2 zeta wn s + wn^2) peaks as its stable mirror") {
+    for (const double z : {0.01, 0.2}) {
+      const StateSpace s(M({{0, 1}, {-49.0, 2 * z * 7.0}}), M({{0}, {49.0}}), M({{1, 0}}), M({{0}}));
+      const PeakGain p = linf_norm(s, 1e-12);
+      CHECK(p.gain == Approx(1.0 / (2 * z * std::sqrt(1 - z * z))).epsilon(1e-10));
+      REQUIRE(p.frequency);
+      CHECK(*p.frequency == Approx(7.0 * std::sqrt(1 - 2 * z * z)).epsilon(1e-5));
+    }
+  }
+  SECTION("refusals: a pole on the axis, cancelled or not, and a bad rtol") {
+    CHECK_THROWS_MATCHES(linf_norm(StateSpace(M({{0}}), M({{1}}), M({{1}}), M({{0}}))), ControlError,
+                         reason_is(ControlFailure::infinite_norm));  // 1 / s
+    // An uncontrollable integrator beside 1 / (s + 1): G is bounded, but the iteration cannot run.
+    const StateSpace hidden(M({{0, 0}, {0, -1}}), M({{0}, {1}}), M({{1, 1}}), M({{0}}));
+    CHECK_THROWS_WITH(linf_norm(hidden), Contains("imaginary axis") && Contains("minimal_realization"));
+    CHECK(linf_norm(minimal_realization(hidden).system).gain == Approx(1.0).epsilon(1e-9));
+    CHECK_THROWS_MATCHES(linf_norm(StateSpace(M({{1}}), M({{1}}), M({{1}}), M({{0}}), 0.1)), ControlError,
+                         reason_is(ControlFailure::infinite_norm));  // 1 / (z - 1)
+    CHECK_THROWS_AS(linf_norm(second_order(1.0, -0.5), 0.5), std::invalid_argument);
   }
 }
 

@@ -120,7 +120,7 @@ FrequencyResponse frequency_response(const StateSpace& sys, const std::vector<do
 /// 10 rad/s (times the time unit of its balancing). @throws std::invalid_argument if points < 2.
 std::vector<double> frequency_grid(const StateSpace& sys, int points = 200);
 
-/// The peak gain over frequency: the H-infinity norm of a stable model.
+/// The peak gain over frequency: the H-infinity norm of a stable model, the L-infinity norm of any.
 struct PeakGain {
   double gain = 0.0;  ///< sup_w sigma_max(G(jw)), to `relative_accuracy`
   /// where it is reached [rad/s]; empty if only approached as w -> infinity (the gain is
@@ -137,6 +137,13 @@ struct PeakGain {
 ///         norm is infinite or not the peak of a stable system); std::invalid_argument if rtol is
 ///         not in [1e-14, 0.1]; std::overflow_error if the norm is outside the range of doubles.
 PeakGain hinf_norm(const StateSpace& sys, double rtol = 1e-9);
+
+/// The L-infinity norm: the peak gain sup_w sigma_max(G(jw)) (G(e^{jwTs})) of a model that may
+/// be unstable, by the same iteration as hinf_norm (MATLAB's norm(sys, Inf) and getPeakGain,
+/// python-control's norm(sys, inf)). Equal to hinf_norm for a stable model.
+/// @throws ControlError: infinite_norm if a pole of A lies on the imaginary axis (unit circle) to
+///         within its uncertainty (Spectrum), cancelled or not; otherwise as hinf_norm.
+PeakGain linf_norm(const StateSpace& sys, double rtol = 1e-9);
 
 /// The H2 norm: sqrt(trace(C P C')) with A P + P A' + B B' = 0 (continuous; D must be 0) or
 /// sqrt(trace(C P C' + D D')) with A P A' - P + B B' = 0 (discrete).
