@@ -24,8 +24,9 @@ Analysis analyze(const StateSpace& sys, const Tolerances& tol, const AnalysisOpt
   const std::optional<detail::ControllablePart> reach =
       sys.nu() == 1 ? std::optional(detail::controllable_part(b.system.A(), b.system.B(), tol)) : std::nullopt;
   const detail::ControllablePart* shared = reach ? &*reach : nullptr;
-  detail::PairStructure c = detail::structure_pair(b, evidence, false, tol, shared);
-  detail::PairStructure o = detail::structure_pair(b, evidence, true, tol);
+  detail::ModelSpectrum model{sys.A(), tol, &sp, {}};
+  detail::PairStructure c = detail::structure_pair(b, model, evidence, false, tol, shared);
+  detail::PairStructure o = detail::structure_pair(b, model, evidence, true, tol);
   detail::ModelPoles poles{sys.A(), &sp.values, {}};
   return {detail::stability_of(sys.A(), sp, tol, sys.is_discrete()),
           std::move(c.full),

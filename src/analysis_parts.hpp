@@ -23,16 +23,27 @@ StabilityReport stability_of(const Eigen::Ref<const Eigen::MatrixXd>& A, const S
 /// `sp` in units 2^e times larger (every value, uncertainty and radius times 2^e: exact).
 Spectrum scaled_spectrum(Spectrum sp, int e);
 
+/// The spectrum of a model's own A (in its units), as spectrum(A, tol) gives it: `known` when the
+/// caller has it, else computed on first use (only a pair with hidden modes needs it).
+struct ModelSpectrum {
+  const Eigen::Ref<const Eigen::MatrixXd> A;
+  const Tolerances& tol;
+  const Spectrum* known = nullptr;
+  std::optional<Spectrum> computed;
+  const Spectrum& get();
+};
+
 /// A pair's two verdicts, which share the staircase and the PBH figures.
 struct PairStructure {
   Structure full;          ///< controllability (observability of the dual pair)
   Structure stabilizable;  ///< stabilizability (detectability)
 };
-/// The structure of (A, B) of the balanced model `b` (of (A^T, C^T) when dual), with `sp` the
-/// spectrum of its A in the balanced units, for the Kalman and PBH evidence: without it (null),
-/// the verdicts only (Structure::kalman and ::pbh absent). `controllable`, when given, is
+/// The structure of (A, B) of the balanced model `b` (of (A^T, C^T) when dual). `model` gives the
+/// spectrum of the model's own A (its units), against which the hidden modes are judged stable;
+/// `sp` the spectrum of the balanced A, for the Kalman and PBH evidence: without it (null), the
+/// verdicts only (Structure::kalman and ::pbh absent). `controllable`, when given, is
 /// controllable_part(A, B) of the balanced model (not used for the dual pair).
-PairStructure structure_pair(const BalancedSystem& b, const Spectrum* sp, bool dual, const Tolerances& tol,
+PairStructure structure_pair(const BalancedSystem& b, ModelSpectrum& model, const Spectrum* sp, bool dual, const Tolerances& tol,
                              const ControllablePart* controllable = nullptr);
 
 /// The eigenvalues of a model's A as spectrum(A).values gives them (in the model's units): `known`

@@ -31,6 +31,9 @@ struct Staircase {
   /// after the other, column-major.
   std::vector<double> rotations;
   Eigen::Index steps = 0;
+  /// The rounding floor of its rank decisions, 16 n eps |[A B]|_F: At is A rotated, and known
+  /// to about this much (absolute).
+  double noise = 0.0;
 };
 /// (A and B by value: they become At and Bt, so that a transpose passed in is formed once.)
 Staircase staircase(Eigen::MatrixXd A, Eigen::MatrixXd B, const Tolerances& tol);
@@ -47,6 +50,7 @@ ControllablePart controllable_part(const Eigen::MatrixXd& A, const Eigen::Matrix
 struct Minimal {
   Eigen::MatrixXd A, B, C, D;
   Eigen::VectorXcd uncontrollable, unobservable;
+  double noise = 0.0;  ///< the larger of the two staircases' floors (Staircase::noise): A's rounding
 };
 Minimal minimal(const Eigen::MatrixXd& A, const Eigen::MatrixXd& B, const Eigen::MatrixXd& C,
                 const Eigen::MatrixXd& D, const Tolerances& tol);

@@ -76,7 +76,7 @@ Staircase staircase(MatrixXd A, MatrixXd B, const Tolerances& tol) {
   const Index n = A.rows();
   const Index m = B.cols();
   const double noise = 16.0 * static_cast<double>(n) * eps * detail::hypot(frobenius_norm(A), frobenius_norm(B));
-  Staircase s{std::move(A), std::move(B), 0, {}, {}, 0};
+  Staircase s{std::move(A), std::move(B), 0, {}, {}, 0, noise};
   s.blocks.reserve(static_cast<std::size_t>(n));
   Index stored = 0;  // every step's U fits: r = n, n - 1, ..., 1 at most
   for (Index r = 1; r <= n; ++r) stored += r * r;
@@ -149,7 +149,7 @@ Minimal minimal(const MatrixXd& A, const MatrixXd& B, const MatrixXd& C, const M
 
 Minimal minimal(const ControllablePart& cp, const MatrixXd& A, MatrixXd B, MatrixXd C, MatrixXd D, const Tolerances& tol) {
   const Index n = A.rows();
-  Minimal m{A, std::move(B), std::move(C), std::move(D), {}, {}};
+  Minimal m{A, std::move(B), std::move(C), std::move(D), {}, {}, cp.stair.noise};
   const Staircase& c = cp.stair;
   const Index nc = c.order;
   if (nc < n) {  // when nothing is removed the coordinates are kept
@@ -159,6 +159,7 @@ Minimal minimal(const ControllablePart& cp, const MatrixXd& A, MatrixXd B, Matri
     m.B = c.Bt.topRows(nc);
   }
   const Staircase o = staircase(m.A.transpose(), m.C.transpose(), tol);
+  m.noise = std::max(m.noise, o.noise);
   const Index no = o.order;
   if (no < nc) {
     m.unobservable = eigenvalues(o.At.bottomRightCorner(nc - no, nc - no));
@@ -298,7 +299,7 @@ std::string list_modes(const Eigen::VectorXcd& v) {
 // `discrete`: the unstable modes are those on or outside the unit circle, not in the closed
 // right half-plane.
 detail::PairStructure decide(const MatrixXd& A, const MatrixXd& B, int e, const Tolerances& tol, bool dual, bool discrete,
-                             const Spectrum* sp, const detail::ControllablePart& cp) {
+                             detail::ModelSpectrum& model, const Spectrum* sp, const detail::ControllablePart& cp) {
   const Index n = A.rows();
   const detail::Staircase& st = cp.stair;
   detail::PairStructure out;
@@ -317,10 +318,20 @@ detail::PairStructure decide(const MatrixXd& A, const MatrixXd& B, int e, const 
     // floor, 16 n eps |[A B]|_F) the block's own uncertainties do not include: a mode that is
     // exactly 0, or on the unit circle, can come out a rounding error inside. Within that floor of
     // the boundary it is not taken as asymptotically stable.
-    const double floor = 16.0 * static_cast<double>(n) * detail::eps * detail::hypot(detail::frobenius_norm(A), detail::frobenius_norm(B));
+    const double floor = st.noise;
     const bool clear = discrete ? (cp.uncontrollable.array().abs() < 1.0 - floor).all()
                                 : (cp.uncontrollable.array().real() < -floor).all();
-    stab.holds = clear &&
+    // Each hidden mode is an eigenvalue of the model's A, known to its uncertainty there: one that
+    // stability() puts on the boundary is not taken as asymptotically stable either. (The hidden
+    // block's rounding grows where a weakly reached mode precedes it: an integrator came out at
+    // -2e-13 or +2e-13 with the units, above the floor.)
+    const auto on_boundary = [&](const cd& h) {
+      const EigenvalueCluster* nearest = nullptr;
+      for (const EigenvalueCluster& c : model.get().clusters)
+        if (!nearest || std::abs(c.value - h) < std::abs(nearest->value - h)) nearest = &c;
+      return nearest && (discrete ? std::abs(nearest->value) - 1.0 : nearest->value.real()) >= -nearest->uncertainty;
+    };
+    stab.holds = clear && std::none_of(full.hidden_modes.begin(), full.hidden_modes.end(), on_boundary) &&
                  (discrete ? discrete_stability(hidden, tol) : stability(hidden, tol)).verdict == Stability::asymptotically_stable;
     full.reason = detail::cat({"the ", space, " subspace has dimension ", std::to_string(st.order), " of ", std::to_string(n),
                                "; the modes not ", verb, " are ", list_modes(full.hidden_modes)});
@@ -350,7 +361,8 @@ detail::PairStructure test_pair(const StateSpace& sys, bool dual, const Toleranc
   const BalancedSystem b = balance(sys);
   const MatrixXd A = dual ? MatrixXd(b.system.A().transpose()) : b.system.A();
   const Spectrum sp = spectrum(A, tol);
-  return detail::structure_pair(b, &sp, dual, tol);
+  detail::ModelSpectrum model{sys.A(), tol, nullptr, {}};
+  return detail::structure_pair(b, model, &sp, dual, tol);
 }
 
 }  // namespace
@@ -362,16 +374,23 @@ bool Structure::tests_agree() const {
   return pbh_says == holds;
 }
 
-detail::PairStructure detail::structure_pair(const BalancedSystem& b, const Spectrum* sp, bool dual, const Tolerances& tol,
+detail::PairStructure detail::structure_pair(const BalancedSystem& b, ModelSpectrum& model, const Spectrum* sp, bool dual,
+                                             const Tolerances& tol,
                                              const ControllablePart* controllable) {
   const StateSpace& s = b.system;
   const int e = b.scaling.frequency_exponent;
   if (dual) {
     const MatrixXd At = s.A().transpose(), Ct = s.C().transpose();
-    return decide(At, Ct, e, tol, true, s.is_discrete(), sp, controllable_part(At, Ct, tol));
+    return decide(At, Ct, e, tol, true, s.is_discrete(), model, sp, controllable_part(At, Ct, tol));
   }
-  if (controllable) return decide(s.A(), s.B(), e, tol, false, s.is_discrete(), sp, *controllable);
-  return decide(s.A(), s.B(), e, tol, false, s.is_discrete(), sp, controllable_part(s.A(), s.B(), tol));
+  if (controllable) return decide(s.A(), s.B(), e, tol, false, s.is_discrete(), model, sp, *controllable);
+  return decide(s.A(), s.B(), e, tol, false, s.is_discrete(), model, sp, controllable_part(s.A(), s.B(), tol));
+}
+
+const Spectrum& detail::ModelSpectrum::get() {
+  if (known) return *known;
+  if (!computed) computed = spectrum(A, tol);
+  return *computed;
 }
 
 Structure controllability(const StateSpace& sys, const Tolerances& tol) { return test_pair(sys, false, tol).full; }

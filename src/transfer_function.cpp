@@ -83,8 +83,23 @@ TransferFunction channel_tf(const BalancedSystem& b, Index output, Index input, 
   }
   const Index n = m.A.rows(), nz = r.A.rows();
   tf.relative_degree = static_cast<int>(n - nz);
-  tf.poles = detail::unscaled(n == sys.nx() ? model_poles.get() : eigenvalues(m.A), n == sys.nx() ? 0 : e,
-                              "transfer_function: a pole or zero");
+  if (n == sys.nx()) {
+    tf.poles = model_poles.get();
+  } else {
+    // The poles of a smaller channel are eigenvalues of the model's A too, and each is reported
+    // as the one it matches to the staircases' rounding floor: their rotations do not keep an
+    // exact eigenvalue (an integrator behind removed modes came out at -5e-29, with a DC gain of
+    // 1e27), and the stability verdict reads the model's own values.
+    tf.poles = detail::unscaled(eigenvalues(m.A), e, "transfer_function: a pole or zero");
+    const Eigen::VectorXcd& own = model_poles.get();
+    const double floor = detail::ldexp(m.noise, e);
+    for (cd& p : tf.poles) {
+      const cd* nearest = nullptr;
+      for (const cd& q : own)
+        if (!nearest || std::abs(q - p) < std::abs(*nearest - p)) nearest = &q;
+      if (nearest && std::abs(*nearest - p) <= floor) p = *nearest;
+    }
+  }
   tf.zeros = detail::unscaled(detail::reduced_zeros(r), e, "transfer_function: a pole or zero");
   // The balanced channel's gain k_b: G(s) = (ty / tu) G_b(s / 2^e), so k = k_b (ty / tu) 2^(e r).
   int ey = 0, eu = 0;

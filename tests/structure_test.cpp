@@ -9,6 +9,7 @@
 
 #include <catch2/catch.hpp>
 
+#include "plantkit/analysis.hpp"
 #include "plantkit/linearize.hpp"
 #include "plantkit/plants/cart_pendulum.hpp"
 #include "plantkit/plants/dc_motor.hpp"
@@ -368,5 +369,39 @@ TEST_CASE("structure: a hidden mode on the stability boundary is not stabilizabl
     const Structure s = stabilizability(sys);
     if (controllability(sys).order != nc) continue;  // a random (Ac, Bc) can be nearly uncontrollable itself
     CHECK(s.holds == (kind == 2));
+  }
+}
+
+TEST_CASE("structure: behind a weakly reached mode, a hidden integrator is not stabilizable in any units", "[structure][tolerance]") {
+  // A 3-state controllable part (one of its modes reached with |w^T B| = 5e-5) and hidden modes
+  // at 0 and -1, in a random orthogonal basis (found by a differential check against mpmath). The
+  // staircase returns the hidden 0 as -2.2e-13 here, and anywhere in +-2e-12 in other state
+  // units, above its floor of 1e-13: its stabilizability verdict followed the sign of that
+  // rounding, while stability() puts the same mode on the axis.
+  const MatrixXd A{{-1.9719100747535614, -0.9295216496243724, 1.2619578333231507, -0.7007077036990346, 1.6621594820927224},
+                   {0.5252196587190386, -1.5709886445892869, -0.38163072741001014, -0.24557612277380508, -1.0712051077478613},
+                   {-0.0545621692511268, 0.24103347459698013, -1.1286382367943633, 0.24930435738582749, -1.3397420147648949},
+                   {1.1138609720170658, -0.16058072287118638, 1.7393684368719193, -1.8910011421171968, 0.29914730176430004},
+                   {-0.38019683373003493, 0.2550036914434384, -1.0111961912884813, 0.513731158286227, -0.8128959262433733}};
+  const MatrixXd B{{-0.6878637126700986}, {0.03313394002644421}, {0.2755644671887602}, {-0.4106331332973023}, {0.2300030821478557}};
+  const MatrixXd C{{-0.856576367714753, -0.22345951738771408, 1.5261289753827678, 0.8381147154273764, -2.5674852829598054}};
+  std::mt19937 gen(5);
+  std::uniform_real_distribution<double> exponent(-3.0, 3.0);
+  for (int k = 0; k < 20; ++k) {
+    Eigen::VectorXd t = Eigen::VectorXd::Ones(5);  // x = T x', T = diag(t)
+    if (k > 0)
+      for (Eigen::Index i = 0; i < 5; ++i) t(i) = std::pow(10.0, exponent(gen));
+    const MatrixXd Ak = t.cwiseInverse().asDiagonal() * A * t.asDiagonal();
+    const StateSpace sys(Ak, t.cwiseInverse().asDiagonal() * B, C * t.asDiagonal(), MatrixXd::Zero(1, 1));
+    INFO("state units " << t.transpose());
+    REQUIRE(stability(sys).verdict == Stability::marginally_stable);
+    const Structure c = controllability(sys);
+    REQUIRE(c.order == 3);
+    CHECK_FALSE(stabilizability(sys).holds);
+    CHECK_FALSE(analyze(sys).stabilizability.holds);
+    // The dual pair: (A^T, C = B^T) is not detectable.
+    const StateSpace dual(Ak.transpose(), sys.C().transpose(), sys.B().transpose(), MatrixXd::Zero(1, 1));
+    CHECK_FALSE(detectability(dual).holds);
+    CHECK_FALSE(analyze(dual).detectability.holds);
   }
 }

@@ -238,3 +238,11 @@ TEST_CASE("step, impulse and initial responses: the states' units change the sta
     same(initial_response(sys, x0, t), initial_response(scaled, T.cwiseInverse().asDiagonal() * x0, t));
   }
 }
+
+TEST_CASE("step_info: an integrator behind unobservable modes has no steady state", "[time_response][regression]") {
+  // G = 0.063984 / s, realised with two unobservable states: its pole came out at -5e-29 and
+  // step_info returned a steady state of 1.27e27 (found by a differential check).
+  const StateSpace s(M({{0, 0, 0}, {1.693, 0, 0}, {0.962, 0, 0}}), M({{-0.516}, {0.698}, {-0.454}}), M({{-0.124, 0, 0}}), M({{0}}));
+  CHECK_THROWS_MATCHES(step_info(s), ControlError,
+                       Catch::Predicate<ControlError>([](const ControlError& e) { return e.reason() == ControlFailure::not_stable; }));
+}

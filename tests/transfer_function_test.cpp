@@ -432,3 +432,24 @@ TEST_CASE("transfer functions: a chain of integrators keeps its zeros whatever t
     check_same_roots(tf.poles, poles, 1e-4, w);
   }
 }
+
+TEST_CASE("transfer functions: an integrator behind removed modes keeps its pole at exactly 0 (no DC gain)", "[transfer_function][regression]") {
+  // A = [0 0 0; a 0 0; b 0 0], C = [c 0 0]: the output integrates the input, G = c b1 / s, and
+  // the other two states are unobservable. The staircases' rotations left the kept pole at
+  // -5e-29, and the DC gain came out 1e27 (found by a differential check): a smaller channel's
+  // pole is the model's eigenvalue it matches to the staircases' rounding.
+  Random rng(41);
+  for (int k = 0; k < 100; ++k) {
+    const double a = rng.uniform(-2, 2), b = rng.uniform(-2, 2), c = rng.uniform(0.1, 2) * (k % 2 ? 1 : -1);
+    const MatrixXd A{{0, 0, 0}, {a, 0, 0}, {b, 0, 0}};
+    const MatrixXd B = random_matrix(rng, 3, 1), C{{c, 0, 0}};
+    INFO("a = " << a << ", b = " << b << ", c = " << c << ", B = " << B.transpose());
+    const TransferFunction tf = transfer_function(StateSpace(A, B, C, MatrixXd::Zero(1, 1)), 0, 0);
+    REQUIRE(tf.poles.size() == 1);
+    CHECK(tf.poles(0) == cd(0.0, 0.0));
+    CHECK_FALSE(tf.dc_gain);
+    CHECK(tf.gain == Approx(c * B(0, 0)).epsilon(1e-12));
+    CHECK(tf.den.size() == 2);
+    CHECK(tf.den(1) == 0.0);
+  }
+}
