@@ -53,7 +53,8 @@ struct Structure {
 Structure controllability(const StateSpace& sys, const Tolerances& tol = {});
 /// Observable: the same on the dual (A^T, C^T).
 Structure observability(const StateSpace& sys, const Tolerances& tol = {});
-/// Stabilizable: every mode the staircase finds uncontrollable is asymptotically stable.
+/// Stabilizable: every mode the staircase finds uncontrollable is asymptotically stable, and none
+/// is an eigenvalue that stability() puts on the boundary (the model's own, with its uncertainty).
 Structure stabilizability(const StateSpace& sys, const Tolerances& tol = {});
 /// Detectable: every unobservable mode is asymptotically stable.
 Structure detectability(const StateSpace& sys, const Tolerances& tol = {});
