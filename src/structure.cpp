@@ -72,10 +72,53 @@ Index compress_rows(const Eigen::Ref<const MatrixXd>& M, double threshold, Eigen
   return left_svd(sub, threshold, [&](Index i, Index j, double value) { u[row(i) + j * ldu] = value; });
 }
 
+namespace {
+
+// Whether the modes of the trailing block At(k.., k..) are unreachable to rounding, when the
+// block At(k.., pk..k) that reaches them is weak (below sqrt(eps) |[A B]|_F): then it can be the
+// rounding of the steps before, amplified where one of them was weak (a mode reached through a
+// coupling of 1e-3 amplified it by about |A| / 1e-3, and an exactly unobservable mode at 0 came
+// out observable, above the floor). The PBH figure at each of their eigenvalues, the smallest
+// singular value of [At - mu I, Bt], is computed on the whole pair by a backward-stable SVD, to
+// eps |[A B]| whatever the steps did: at or below the floor for every one, they are hidden.
+// `weak` is sqrt(eps) |[A B]|_F, `floor` the staircase's.
+bool hidden_to_rounding(const MatrixXd& At, const MatrixXd& Bt, Index k, Index pk, double weak, double floor) {
+  const Index n = At.rows(), m = Bt.cols(), r = n - k;
+  if (frobenius_norm(At.block(k, pk, r, k - pk)) > weak) return false;
+  const auto smallest = [n](const auto& sv) { return sv(n - 1); };
+  // At each eigenvalue of the trailing block, or rather at the eigenvalue of the whole At nearest
+  // to it: the block's own is off by the same amplified rounding (1e-7 came out 1.00001e-7, and
+  // the figure there was that 1e-12 instead of 1e-17), the whole one is A's to eps |A|.
+  const Eigen::VectorXcd whole = eigenvalues(At);
+  for (const cd& candidate : eigenvalues(At.bottomRightCorner(r, r))) {
+    const cd* nearest = &whole[0];
+    for (const cd& l : whole)
+      if (std::abs(l - candidate) < std::abs(*nearest - candidate)) nearest = &l;
+    const cd mu = *nearest;
+    double sigma = 0.0;
+    if (mu.imag() == 0.0) {
+      MatrixXd M(n, n + m);
+      M << At, Bt;
+      M.leftCols(n).diagonal().array() -= mu.real();
+      sigma = with_singular_values_absolute(M, smallest);
+    } else {
+      Eigen::MatrixXcd M(n, n + m);
+      M << At.cast<cd>(), Bt.cast<cd>();
+      M.leftCols(n).diagonal().array() -= mu;
+      sigma = with_singular_values_absolute(M, smallest);
+    }
+    if (!(sigma <= floor)) return false;
+  }
+  return true;
+}
+
+}  // namespace
+
 Staircase staircase(MatrixXd A, MatrixXd B, const Tolerances& tol) {
   const Index n = A.rows();
   const Index m = B.cols();
-  const double noise = 16.0 * static_cast<double>(n) * eps * detail::hypot(frobenius_norm(A), frobenius_norm(B));
+  const double norm = detail::hypot(frobenius_norm(A), frobenius_norm(B));
+  const double noise = 16.0 * static_cast<double>(n) * eps * norm, weak = std::sqrt(eps) * norm;
   Staircase s{std::move(A), std::move(B), 0, {}, {}, 0, noise};
   s.blocks.reserve(static_cast<std::size_t>(n));
   Index stored = 0;  // every step's U fits: r = n, n - 1, ..., 1 at most
@@ -99,6 +142,10 @@ Staircase staircase(MatrixXd A, MatrixXd B, const Tolerances& tol) {
     const double threshold = std::max(tol.rank * scale, noise);
     Eigen::Map<MatrixXd> U(u, r, r);
     const Index rank = first ? compress_rows(s.Bt, threshold, U) : compress_rows(s.At.block(k, pk, r, w), threshold, U);
+    if (!first && rank > 0 && hidden_to_rounding(s.At, s.Bt, k, pk, weak, noise)) {
+      s.At.block(k, pk, r, w).setZero();
+      break;
+    }
     // At's rows k.. <- U^T At's rows (their first pk columns are zero already, and stay so),
     // At's columns k.. <- At's columns U, Bt's rows k.. <- U^T Bt's rows.
     blas::transpose(r, r, u, r, ut, r);

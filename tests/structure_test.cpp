@@ -14,6 +14,7 @@
 #include "plantkit/plants/cart_pendulum.hpp"
 #include "plantkit/plants/dc_motor.hpp"
 #include "plantkit/plants/manipulator.hpp"
+#include "plantkit/transfer_function.hpp"
 #include "plantkit/trim.hpp"
 
 using namespace plantkit;
@@ -403,5 +404,51 @@ TEST_CASE("structure: behind a weakly reached mode, a hidden integrator is not s
     const StateSpace dual(Ak.transpose(), sys.C().transpose(), sys.B().transpose(), MatrixXd::Zero(1, 1));
     CHECK_FALSE(detectability(dual).holds);
     CHECK_FALSE(analyze(dual).detectability.holds);
+  }
+}
+
+TEST_CASE("structure: an exactly hidden mode behind a weakly observed one stays hidden, in any basis and units", "[structure][tolerance]") {
+  // Q diag(-1, -2, 0) Q' read through C = [1, 0.001, 0] Q': G = 1/(s + 1) + 0.001/(s + 2), and
+  // the mode 0 is unobservable (|C v| = 4e-17 once the matrices are rounded). The observability
+  // staircase reaches -2 through the coupling 1e-3, which amplifies the rounding of its rotations
+  // by about |A| / 1e-3: the block that reaches 0 came out 4e-13, above the floor, and the mode
+  // was taken as observable in most bases (order 3, a pole and a zero at 0), though not in all
+  // state units (found by a differential check against mpmath).
+  std::mt19937 gen(8);
+  std::normal_distribution<double> normal;
+  std::uniform_real_distribution<double> exponent(-3.0, 3.0);
+  const auto random_rotation = [&](Eigen::Index n) {
+    MatrixXd M(n, n);
+    for (Eigen::Index i = 0; i < M.size(); ++i) M.data()[i] = normal(gen);
+    return MatrixXd(Eigen::HouseholderQR<MatrixXd>(M).householderQ());
+  };
+  for (int k = 0; k < 100; ++k) {
+    const MatrixXd Q = random_rotation(3);
+    Eigen::Vector3d t = Eigen::Vector3d::Ones();
+    if (k % 2)
+      for (Eigen::Index i = 0; i < 3; ++i) t(i) = std::pow(10.0, exponent(gen));  // x = diag(t) x'
+    const MatrixXd A = t.cwiseInverse().asDiagonal() * (Q * Eigen::Vector3d(-1, -2, 0).asDiagonal() * Q.transpose()) * t.asDiagonal();
+    const MatrixXd B = t.cwiseInverse().asDiagonal() * Q * Eigen::Vector3d::Ones();
+    const MatrixXd C = Eigen::RowVector3d(1, 1e-3, 0) * Q.transpose() * t.asDiagonal();
+    const StateSpace sys(A, B, C, MatrixXd::Zero(1, 1));
+    INFO("case " << k << ", state units " << t.transpose());
+    const Structure o = observability(sys);
+    CHECK(o.order == 2);
+    CHECK_FALSE(o.holds);
+    CHECK_FALSE(detectability(sys).holds);  // the hidden mode is at 0
+    const TransferFunction tf = transfer_function(sys, 0, 0);
+    CHECK(tf.poles.size() == 2);
+    REQUIRE(tf.dc_gain);
+    CHECK(*tf.dc_gain == Approx(1.0005).epsilon(1e-9));
+    // The dual pair: (A', C') is not controllable, to the same order.
+    CHECK(controllability(StateSpace(A.transpose(), C.transpose(), B.transpose(), MatrixXd::Zero(1, 1))).order == 2);
+  }
+  // Three observed modes, the middle one weakly (0.01), and a hidden 0: order 3 in any basis.
+  for (int k = 0; k < 100; ++k) {
+    const MatrixXd Q = random_rotation(4);
+    const MatrixXd A = Q * Eigen::Vector4d(-1, -1.3, -1.6, 0).asDiagonal() * Q.transpose();
+    const StateSpace sys(A, Q * Eigen::Vector4d::Ones(), Eigen::RowVector4d(1, 0.01, 1, 0) * Q.transpose(), MatrixXd::Zero(1, 1));
+    INFO("case " << k);
+    CHECK(observability(sys).order == 3);
   }
 }
