@@ -65,7 +65,10 @@ Structure detectability(const StateSpace& sys, const Tolerances& tol = {});
 /// into (B itself at the first step) by an SVD of its non-zero rows only (exact zero rows are
 /// permuted, never mixed), and takes a singular value as zero when it is at most Tolerances::rank
 /// times the norm of that block and the rest of A (of B itself at the first step), or below the
-/// rounding floor 16 n eps |[A B]|_F.
+/// rounding floor 16 n eps |[A B]|_F. A block below sqrt(eps) |[A B]|_F is also zero when the
+/// modes it reaches are uncontrollable to rounding: the smallest singular value of
+/// [A - mu I, B] at each of their eigenvalues mu is at most that floor (the rounding of the steps
+/// before can make such a block, where one of them was weak).
 struct ControllabilityStaircase {
   Eigen::MatrixXd Q;                 ///< orthogonal n x n
   Eigen::Index controllable = 0;     ///< dimension of the controllable subspace
