@@ -84,7 +84,8 @@ namespace {
 // `weak` is sqrt(eps) |[A B]|_F, `floor` the staircase's.
 bool hidden_to_rounding(const MatrixXd& At, const MatrixXd& Bt, Index k, Index pk, double weak, double floor) {
   const Index n = At.rows(), m = Bt.cols(), r = n - k;
-  if (frobenius_norm(At.block(k, pk, r, k - pk)) > weak) return false;
+  const double block = frobenius_norm(At.block(k, pk, r, k - pk));
+  if (block > weak) return false;
   const auto smallest = [n](const auto& sv) { return sv(n - 1); };
   // At each eigenvalue of the trailing block, or rather at the eigenvalue of the whole At nearest
   // to it: the block's own is off by the same amplified rounding (1e-7 came out 1.00001e-7, and
@@ -94,6 +95,9 @@ bool hidden_to_rounding(const MatrixXd& At, const MatrixXd& Bt, Index k, Index p
     const cd* nearest = &whole[0];
     for (const cd& l : whole)
       if (std::abs(l - candidate) < std::abs(*nearest - candidate)) nearest = &l;
+    // Rounding of the block's size moves the trailing block's eigenvalues by about as much: one
+    // further from the whole A's is another mode (one of a pair with a hidden twin), not this one.
+    if (!(std::abs(*nearest - candidate) <= 100.0 * std::max(block, floor))) return false;
     const cd mu = *nearest;
     double sigma = 0.0;
     if (mu.imag() == 0.0) {

@@ -1,5 +1,6 @@
 #include <iostream>
 #include <string>
+#include <cmath>
 #include <nlohmann/json.hpp>
 #include "plantkit/plantkit.hpp"
 using json = nlohmann::json;
@@ -81,7 +82,7 @@ int main() {
         plantkit::StateSpace sys(mat(in["A"]), mat(in["B"]), mat(in["C"]), mat(in["D"]), in.value("Ts", 0.0));
         const auto i = plantkit::step_info(sys);
         r = {{"ok", true}, {"overshoot", i.overshoot_percent}, {"undershoot", i.undershoot_percent}, {"peak", i.peak},
-             {"peak_time", i.peak_time}, {"settling", i.settling_time ? json(*i.settling_time) : json(nullptr)}};
+             {"peak_time", i.peak_time}, {"steady", i.steady_state}, {"rise", i.rise_time ? json(*i.rise_time) : json(nullptr)}, {"settling", i.settling_time ? json(*i.settling_time) : json(nullptr)}};
       }
       else if (op == "zeros") {
         plantkit::StateSpace sys(mat(in["A"]), mat(in["B"]), mat(in["C"]), mat(in["D"]), in.value("Ts", 0.0));
@@ -92,6 +93,92 @@ int main() {
         plantkit::StateSpace sys(mat(in["A"]), mat(in["B"]), mat(in["C"]), mat(in["D"]), in.value("Ts", 0.0));
         const auto t = plantkit::transfer_function(sys, 0, 0);
         r = {{"ok", true}, {"zeros", cvec(t.zeros)}, {"poles", cvec(t.poles)}, {"gain", t.gain}};
+      }
+
+      else if (op == "freq" || op == "impulse" || op == "initial" || op == "tfall" || op == "struct" || op == "stab" || op == "minreal" || op == "bw" || op == "ms" || op == "lqr" || op == "dlqr" || op == "bode" || op == "grid" || op == "fat" || op == "sffr" || op == "dcgain") {
+        plantkit::StateSpace sys(mat(in["A"]), mat(in["B"]), mat(in["C"]), mat(in["D"]), in.value("Ts", 0.0));
+        if (op == "freq") {
+          auto fr = plantkit::frequency_response(sys, in["w"].get<std::vector<double>>());
+          json re = json::array(), im = json::array(), mag = json::array(), ph = json::array();
+          for (int k = 0; k < fr.values.cols(); ++k) {
+            json a = json::array(), b = json::array();
+            for (int i = 0; i < fr.values.rows(); ++i) { a.push_back(fr.values(i, k).real()); b.push_back(fr.values(i, k).imag()); }
+            re.push_back(a); im.push_back(b);
+          }
+          for (int o = 0; o < fr.ny; ++o) for (int i = 0; i < fr.nu; ++i) {
+            auto m = fr.magnitude_db(o, i); auto p = fr.phase_deg(o, i);
+            json a = json::array(), b = json::array();
+            for (auto v : m) a.push_back(v); for (auto v : p) b.push_back(v);
+            mag.push_back(a); ph.push_back(b);
+          }
+          r = {{"ok", true}, {"re", re}, {"im", im}, {"db", mag}, {"deg", ph}};
+        } else if (op == "fat") {
+          plantkit::FrequencyEvaluator ev(sys);
+          json re = json::array(), im = json::array();
+          for (auto& z : in["s"]) {
+            auto G = ev.at({z[0].get<double>(), z[1].get<double>()});
+            json a = json::array(), b = json::array();
+            for (int i = 0; i < G.cols(); ++i) for (int o = 0; o < G.rows(); ++o) { a.push_back(G(o, i).real()); b.push_back(G(o, i).imag()); }
+            re.push_back(a); im.push_back(b);
+          }
+          r = {{"ok", true}, {"re", re}, {"im", im}};
+        } else if (op == "sffr") {
+          json re = json::array(), im = json::array();
+          for (auto& z : in["s"]) {
+            auto G = sys.frequency_response({z[0].get<double>(), z[1].get<double>()});
+            json a = json::array(), b = json::array();
+            for (int i = 0; i < G.cols(); ++i) for (int o = 0; o < G.rows(); ++o) { a.push_back(G(o, i).real()); b.push_back(G(o, i).imag()); }
+            re.push_back(a); im.push_back(b);
+          }
+          r = {{"ok", true}, {"re", re}, {"im", im}};
+        } else if (op == "grid") {
+          r = {{"ok", true}, {"X", plantkit::frequency_grid(sys, in.value("points", 200))}};
+        } else if (op == "impulse" || op == "initial") {
+          auto t = in["t"].get<std::vector<double>>();
+          plantkit::TimeResponse s;
+          if (op == "impulse") s = plantkit::impulse_response(sys, t);
+          else { MatrixXd x0 = mat(in["x0"]); s = plantkit::initial_response(sys, Eigen::VectorXd(x0.col(0)), t); }
+          json ys = json::array();
+          for (const auto& y : s.y) ys.push_back(out(y));
+          r = {{"ok", true}, {"X", ys}};
+        } else if (op == "tfall") {
+          auto tfs = plantkit::transfer_functions(sys);
+          json arr = json::array();
+          for (auto& t : tfs) {
+            json num = json::array(), den = json::array();
+            for (auto v : t.num) num.push_back(v); for (auto v : t.den) den.push_back(v);
+            arr.push_back({{"o", t.output}, {"i", t.input}, {"zeros", cvec(t.zeros)}, {"poles", cvec(t.poles)}, {"gain", t.gain},
+                           {"rd", t.relative_degree}, {"num", num}, {"den", den}, {"cancelled", cvec(t.cancelled)},
+                           {"dc", t.dc_gain ? json(*t.dc_gain) : json(nullptr)}});
+          }
+          r = {{"ok", true}, {"X", arr}};
+        } else if (op == "struct") {
+          auto f = [](const plantkit::Structure& s) { return json{{"holds", s.holds}, {"order", s.order}, {"hidden", cvec(s.hidden_modes)}, {"agree", s.tests_agree()}}; };
+          r = {{"ok", true}, {"ctrb", f(plantkit::controllability(sys))}, {"obsv", f(plantkit::observability(sys))},
+               {"stabz", f(plantkit::stabilizability(sys))}, {"detect", f(plantkit::detectability(sys))}};
+        } else if (op == "stab") {
+          auto s = plantkit::stability(sys);
+          json ax = json::array();
+          for (auto& a : s.imaginary_axis) ax.push_back({a.value.real(), a.value.imag(), a.algebraic, a.geometric});
+          r = {{"ok", true}, {"verdict", std::string(plantkit::to_string(s.verdict))}, {"axis", ax}, {"eig", cvec(s.eigenvalues)}, {"reason", s.reason}};
+        } else if (op == "minreal") {
+          auto m = plantkit::minimal_realization(sys);
+          r = {{"ok", true}, {"n", m.system.nx()}, {"A", out(m.system.A())}, {"B", out(m.system.B())}, {"C", out(m.system.C())}, {"D", out(m.system.D())},
+               {"unc", cvec(m.uncontrollable)}, {"uno", cvec(m.unobservable)}};
+        } else if (op == "bw") {
+          auto b = plantkit::bandwidth(sys);
+          r = {{"ok", true}, {"X", b ? json(*b) : json(nullptr)}};
+        } else if (op == "ms") {
+          auto g = plantkit::sensitivity_peak(sys);
+          r = {{"ok", true}, {"X", g.gain}, {"w", g.frequency ? *g.frequency : -1.0}};
+        } else if (op == "lqr" || op == "dlqr") {
+          MatrixXd N = in.contains("N") ? mat(in["N"]) : MatrixXd();
+          auto s = op == "lqr" ? plantkit::lqr(sys, mat(in["Q"]), mat(in["R"]), N) : plantkit::dlqr(sys, mat(in["Q"]), mat(in["R"]), N);
+          r = {{"ok", true}, {"K", out(s.K)}, {"S", out(s.S)}, {"cl", cvec(s.closed_loop_eigenvalues)}, {"res", s.residual}};
+        } else if (op == "dcgain") {
+          auto z = plantkit::transfer_function(sys, in.value("o", 0), in.value("i", 0));
+          r = {{"ok", true}, {"X", z.dc_gain ? json(*z.dc_gain) : json(nullptr)}};
+        }
       }
       else if (op == "care") { auto s = plantkit::care(mat(in["A"]), mat(in["B"]), mat(in["Q"]), mat(in["R"])); r = {{"ok", true}, {"X", out(s.X)}, {"res", s.residual}}; }
       else if (op == "dare") { auto s = plantkit::dare(mat(in["A"]), mat(in["B"]), mat(in["Q"]), mat(in["R"])); r = {{"ok", true}, {"X", out(s.X)}, {"res", s.residual}}; }
