@@ -112,20 +112,12 @@ int main() {
             mag.push_back(a); ph.push_back(b);
           }
           r = {{"ok", true}, {"re", re}, {"im", im}, {"db", mag}, {"deg", ph}};
-        } else if (op == "fat") {
-          plantkit::FrequencyEvaluator ev(sys);
+        } else if (op == "fat" || op == "sffr") {  // G(s) at complex points: FrequencyEvaluator::at, StateSpace::frequency_response
+          const plantkit::FrequencyEvaluator ev(sys);
           json re = json::array(), im = json::array();
           for (auto& z : in["s"]) {
-            auto G = ev.at({z[0].get<double>(), z[1].get<double>()});
-            json a = json::array(), b = json::array();
-            for (int i = 0; i < G.cols(); ++i) for (int o = 0; o < G.rows(); ++o) { a.push_back(G(o, i).real()); b.push_back(G(o, i).imag()); }
-            re.push_back(a); im.push_back(b);
-          }
-          r = {{"ok", true}, {"re", re}, {"im", im}};
-        } else if (op == "sffr") {
-          json re = json::array(), im = json::array();
-          for (auto& z : in["s"]) {
-            auto G = sys.frequency_response({z[0].get<double>(), z[1].get<double>()});
+            const std::complex<double> s(z[0].get<double>(), z[1].get<double>());
+            const Eigen::MatrixXcd G = op == "fat" ? ev.at(s) : sys.frequency_response(s);
             json a = json::array(), b = json::array();
             for (int i = 0; i < G.cols(); ++i) for (int o = 0; o < G.rows(); ++o) { a.push_back(G(o, i).real()); b.push_back(G(o, i).imag()); }
             re.push_back(a); im.push_back(b);
