@@ -6,6 +6,9 @@
 #include <cstdint>
 #include <cmath>
 #include <complex>
+#include <functional>
+#include <iterator>
+#include <type_traits>
 #include <limits>
 #include <stdexcept>
 #include <initializer_list>
@@ -15,6 +18,15 @@
 #include <Eigen/Core>
 
 namespace plantkit::detail {
+
+/// The element of `range` whose value(element) is nearest to z; null for an empty range.
+template <class Range, class Value = std::identity>
+auto nearest(const Range& range, std::complex<double> z, Value value = {}) {
+  const auto* best = static_cast<std::remove_reference_t<decltype(*std::begin(range))>*>(nullptr);
+  for (const auto& x : range)
+    if (!best || std::abs(value(x) - z) < std::abs(value(*best) - z)) best = &x;
+  return best;
+}
 
 inline constexpr double eps = std::numeric_limits<double>::epsilon();
 

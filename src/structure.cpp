@@ -92,9 +92,7 @@ bool hidden_to_rounding(const MatrixXd& At, const MatrixXd& Bt, Index k, Index p
   // the figure there was that 1e-12 instead of 1e-17), the whole one is A's to eps |A|.
   const Eigen::VectorXcd whole = eigenvalues(At);
   for (const cd& candidate : eigenvalues(At.bottomRightCorner(r, r))) {
-    const cd* nearest = &whole[0];
-    for (const cd& l : whole)
-      if (std::abs(l - candidate) < std::abs(*nearest - candidate)) nearest = &l;
+    const cd* nearest = detail::nearest(whole, candidate);
     // Rounding of the block's size moves the trailing block's eigenvalues by about as much: one
     // further from the whole A's is another mode (one of a pair with a hidden twin), not this one.
     if (!(std::abs(*nearest - candidate) <= 100.0 * std::max(block, floor))) return false;
@@ -377,10 +375,8 @@ detail::PairStructure decide(const MatrixXd& A, const MatrixXd& B, int e, const 
     // block's rounding grows where a weakly reached mode precedes it: an integrator came out at
     // -2e-13 or +2e-13 with the units, above the floor.)
     const auto on_boundary = [&](const cd& h) {
-      const EigenvalueCluster* nearest = nullptr;
-      for (const EigenvalueCluster& c : model.get().clusters)
-        if (!nearest || std::abs(c.value - h) < std::abs(nearest->value - h)) nearest = &c;
-      return nearest && (discrete ? std::abs(nearest->value) - 1.0 : nearest->value.real()) >= -nearest->uncertainty;
+      const EigenvalueCluster* c = detail::nearest(model.get().clusters, h, [](const EigenvalueCluster& x) { return x.value; });
+      return c && (discrete ? std::abs(c->value) - 1.0 : c->value.real()) >= -c->uncertainty;
     };
     stab.holds = clear && std::none_of(full.hidden_modes.begin(), full.hidden_modes.end(), on_boundary) &&
                  (discrete ? discrete_stability(hidden, tol) : stability(hidden, tol)).verdict == Stability::asymptotically_stable;

@@ -93,12 +93,8 @@ TransferFunction channel_tf(const BalancedSystem& b, Index output, Index input, 
     tf.poles = detail::unscaled(eigenvalues(m.A), e, "transfer_function: a pole or zero");
     const Eigen::VectorXcd& own = model_poles.get();
     const double floor = detail::ldexp(m.noise, e);
-    for (cd& p : tf.poles) {
-      const cd* nearest = nullptr;
-      for (const cd& q : own)
-        if (!nearest || std::abs(q - p) < std::abs(*nearest - p)) nearest = &q;
-      if (nearest && std::abs(*nearest - p) <= floor) p = *nearest;
-    }
+    for (cd& p : tf.poles)
+      if (const cd* q = detail::nearest(own, p); q && std::abs(*q - p) <= floor) p = *q;
   }
   tf.zeros = detail::unscaled(detail::reduced_zeros(r), e, "transfer_function: a pole or zero");
   // The balanced channel's gain k_b: G(s) = (ty / tu) G_b(s / 2^e), so k = k_b (ty / tu) 2^(e r).
