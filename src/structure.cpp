@@ -3,9 +3,11 @@
 #include <algorithm>
 #include <cassert>
 #include <cmath>
+#include <optional>
 #include <utility>
 
 #include <Eigen/Householder>
+#include <Eigen/SVD>
 
 #include "bidiagonal_svd.hpp"
 #include "jacobi_svd.hpp"
@@ -78,38 +80,63 @@ namespace {
 // block At(k.., pk..k) that reaches them is weak (below sqrt(eps) |[A B]|_F): then it can be the
 // rounding of the steps before, amplified where one of them was weak (a mode reached through a
 // coupling of 1e-3 amplified it by about |A| / 1e-3, and an exactly unobservable mode at 0 came
-// out observable, above the floor). The PBH figure at each of their eigenvalues, the smallest
-// singular value of [At - mu I, Bt], is computed on the whole pair by a backward-stable SVD, to
-// eps |[A B]| whatever the steps did: at or below the floor for every one, they are hidden.
+// out observable, above the floor). The PBH figures, the singular values of [At - mu I, Bt], are
+// computed on the whole pair by a backward-stable SVD, to eps |[A B]| whatever the steps did: a
+// figure at or below the floor at some mu is a pair within the floor of one with a mode at mu
+// that nothing reaches. Where the mu is matters: the trailing block's eigenvalue is off by the
+// amplified rounding, and so are the whole At's where the hidden mode is one of a Jordan block
+// (a hidden mode 0 in a block with a reached mode 0: the whole At's split by +-4e-10i, the
+// trailing block's came out -6e-11, and the figure at each was 1e-11 against a floor of 6e-14).
+// - A simple eigenvalue of the trailing block is hidden if Newton's method on the smallest
+//   figure, from it, brings that figure to the floor without leaving the eigenvalue's rounding:
+//   100 times the block, or as far as the whole At's nearest eigenvalue and its uncertainty
+//   (spectrum(), which covers the spread of a Jordan block's copies). The figure falls linearly
+//   to 0 towards a hidden mode (one step took -6e-11 to 3e-15, and the figure to 9e-16); a
+//   reached mode's is bounded away from 0, and the steps leave.
+// - c eigenvalues of the trailing block within 100 times the block of each other need c figures
+//   at or below the floor (c independent hidden directions), at one of them or at the whole At's
+//   eigenvalue nearest it: one would also be there for a reached mode with a hidden twin, which
+//   is then not taken for hidden. (A hidden Jordan block of c modes has one, and is kept.)
 // `weak` is sqrt(eps) |[A B]|_F, `floor` the staircase's.
-bool hidden_to_rounding(const MatrixXd& At, const MatrixXd& Bt, Index k, Index pk, double weak, double floor) {
+bool hidden_to_rounding(const MatrixXd& At, const MatrixXd& Bt, Index k, Index pk, double weak, double floor, const Tolerances& tol) {
   const Index n = At.rows(), m = Bt.cols(), r = n - k;
   const double block = frobenius_norm(At.block(k, pk, r, k - pk));
   if (block > weak) return false;
-  const auto smallest = [n](const auto& sv) { return sv(n - 1); };
-  // At each eigenvalue of the trailing block, or rather at the eigenvalue of the whole At nearest
-  // to it: the block's own is off by the same amplified rounding (1e-7 came out 1.00001e-7, and
-  // the figure there was that 1e-12 instead of 1e-17), the whole one is A's to eps |A|.
-  const Eigen::VectorXcd whole = eigenvalues(At);
-  for (const cd& candidate : eigenvalues(At.bottomRightCorner(r, r))) {
-    const cd* nearest = detail::nearest(whole, candidate);
-    // Rounding of the block's size moves the trailing block's eigenvalues by about as much: one
-    // further from the whole A's is another mode (one of a pair with a hidden twin), not this one.
-    if (!(std::abs(*nearest - candidate) <= 100.0 * std::max(block, floor))) return false;
-    const cd mu = *nearest;
-    double sigma = 0.0;
-    if (mu.imag() == 0.0) {
-      MatrixXd M(n, n + m);
-      M << At, Bt;
-      M.leftCols(n).diagonal().array() -= mu.real();
-      sigma = with_singular_values_absolute(M, smallest);
-    } else {
-      Eigen::MatrixXcd M(n, n + m);
-      M << At.cast<cd>(), Bt.cast<cd>();
-      M.leftCols(n).diagonal().array() -= mu;
-      sigma = with_singular_values_absolute(M, smallest);
+  const double close = 100.0 * std::max(block, floor);
+  Eigen::MatrixXcd M(n, n + m);
+  const auto pencil = [&](const cd& mu) {
+    M << At.cast<cd>(), Bt.cast<cd>();
+    M.leftCols(n).diagonal().array() -= mu;
+    return M;
+  };
+  // Newton's method, from the candidate and no further from it than `reach`: with the smallest
+  // figure's singular vectors u and v = (vx, vb), u' [At - mu I, Bt] v = sigma, and at mu + d that
+  // is sigma - d u' vx, zero at d = sigma / u' vx.
+  const auto newton = [&](const cd& start, double reach) {
+    cd mu = start;
+    for (int step = 0; step < 8 && std::abs(mu - start) <= reach; ++step) {
+      const Eigen::JacobiSVD<Eigen::MatrixXcd> svd(pencil(mu), Eigen::ComputeFullU | Eigen::ComputeFullV);
+      const double sigma = svd.singularValues()(n - 1);
+      if (sigma <= floor) return true;
+      mu += sigma / svd.matrixU().col(n - 1).dot(svd.matrixV().col(n - 1).head(n));
     }
-    if (!(sigma <= floor)) return false;
+    return false;
+  };
+  // The c-th smallest figure at mu at or below the floor.
+  const auto hidden_at = [&](const cd& mu, Index c) {
+    return with_singular_values_absolute(pencil(mu), [&](const auto& sv) { return sv(n - c); }) <= floor;
+  };
+  const Eigen::VectorXcd trailing = eigenvalues(At.bottomRightCorner(r, r));
+  const Spectrum whole = spectrum(At, tol);
+  for (const cd& candidate : trailing) {
+    const Index c = std::count_if(trailing.begin(), trailing.end(), [&](const cd& z) { return std::abs(z - candidate) <= close; });
+    const Index w = std::distance(whole.values.data(), detail::nearest(whole.values, candidate));
+    const double offset = std::abs(whole.values(w) - candidate);
+    if (c == 1) {
+      if (!newton(candidate, std::max(close, offset + whole.uncertainty(w)))) return false;
+      continue;
+    }
+    if (!(hidden_at(candidate, c) || (offset <= close && hidden_at(whole.values(w), c)))) return false;
   }
   return true;
 }
@@ -144,7 +171,7 @@ Staircase staircase(MatrixXd A, MatrixXd B, const Tolerances& tol) {
     const double threshold = std::max(tol.rank * scale, noise);
     Eigen::Map<MatrixXd> U(u, r, r);
     const Index rank = first ? compress_rows(s.Bt, threshold, U) : compress_rows(s.At.block(k, pk, r, w), threshold, U);
-    if (!first && rank > 0 && hidden_to_rounding(s.At, s.Bt, k, pk, weak, noise)) {
+    if (!first && rank > 0 && hidden_to_rounding(s.At, s.Bt, k, pk, weak, noise, tol)) {
       s.At.block(k, pk, r, w).setZero();
       break;
     }

@@ -452,3 +452,41 @@ TEST_CASE("structure: an exactly hidden mode behind a weakly observed one stays 
     CHECK(observability(sys).order == 3);
   }
 }
+
+TEST_CASE("structure: a hidden mode of a Jordan block with a reached one stays hidden, in any basis and units", "[structure][tolerance]") {
+  // The Kalman form: x1 reached and observed (-1), x2 reached and unobserved (0), x3 observed and
+  // unreached (-2), x4 observed and unreached (0), which drives x2. The two modes 0 are a Jordan
+  // block whose eigenvector x2 nothing observes: the order is 3. In a non-orthogonal basis the
+  // eigenvalues split by sqrt(eps) (+-4e-10i), and the staircase's trailing block came out -6e-11
+  // (the figure there 1e-11 against a floor of 6e-14): taken as observable
+  // (found by a differential check against mpmath, case 109 of its seed 5; the previous library
+  // missed the hidden mode in 70 of the first 400 of these bases).
+  Eigen::Matrix4d A0;
+  A0 << -1, 0, 0.1, -1, 1, 0, -0.5, -0.5, 0, 0, -2, 0, 0, 0, 0, 0;
+  Eigen::Matrix<double, 4, 2> B0;
+  B0 << -0.4, -1, -2.3, 1.1, 0, 0, 0, 0;
+  const Eigen::RowVector4d C0(0.2, 0, 0.3, 1);
+  std::mt19937 gen(1);
+  std::normal_distribution<double> normal;
+  std::uniform_real_distribution<double> exponent(-3.0, 3.0);
+  for (int k = 0; k < 200; ++k) {
+    MatrixXd T(4, 4);  // x0 = T x
+    for (Eigen::Index i = 0; i < T.size(); ++i) T.data()[i] = normal(gen);
+    if (k % 2)
+      for (Eigen::Index i = 0; i < 4; ++i) T.row(i) *= std::pow(10.0, exponent(gen));
+    const MatrixXd Ti = T.inverse();
+    const StateSpace sys(Ti * A0 * T, Ti * B0, C0 * T, MatrixXd::Zero(1, 2));
+    INFO("case " << k);
+    const Structure o = observability(sys);
+    CHECK(o.order == 3);
+    CHECK_FALSE(o.holds);
+    CHECK_FALSE(detectability(sys).holds);  // the hidden mode is at 0
+    REQUIRE(o.hidden_modes.size() == 1);
+    CHECK(std::abs(o.hidden_modes(0)) < 1e-4);  // a Jordan block's eigenvalue: to about sqrt(eps)
+    const Structure c = controllability(sys);
+    CHECK(c.order == 2);
+    CHECK_FALSE(stabilizability(sys).holds);
+    // The dual pair, to the same order.
+    CHECK(controllability(StateSpace(sys.A().transpose(), sys.C().transpose(), sys.B().transpose(), MatrixXd::Zero(2, 1))).order == 3);
+  }
+}

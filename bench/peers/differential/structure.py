@@ -1,14 +1,18 @@
 """The structure verdicts and minimal orders where rounding decides them (not in CI; see run).
 
-Three families built from a known Kalman decomposition, then hidden by a random orthogonal (or
+Four families built from a known Kalman decomposition, then hidden by a random orthogonal (or
 general) similarity and, for half of them, state units 10^k, k in [-3, 3]:
 1. a minimal part with one weakly coupled mode (1e-4 .. 1e-2) beside a hidden mode at 0, 1e-9
    or 1e-5 (z = 0, 1e-7 or 1): the order of transfer_function must be the minimal part's;
 2. a controllable part of 3 states beside an uncontrollable integrator and mode -1: never
    stabilizable, the controllable order 3;
-3. G = c b / s realised with 1 or 2 unobservable states (exact entries): no DC gain.
-Prints the number of wrong answers of each. With seed 1 and 400 of each: 1, 0 and 0 (before the
-staircase's check of weak steps and the fixes beside it: 116, 2 and 39).
+3. G = c b / s realised with 1 or 2 unobservable states (exact entries): no DC gain;
+4. a Jordan block at 0 of a reached, unobserved mode and an unreached, observed one that drives
+   it, beside 1 or 2 reached and observed modes, in a general basis (units 10^k for half): both
+   orders are one less than the states.
+Prints the number of wrong answers of each. With seed 1 and 400 of each: 1, 0, 0 and 0 (before the
+staircase's check of weak steps and the fixes beside it: 116, 2, 39 and 67; before its Newton
+steps, 1, 0, 0 and 72).
 usage: structure.py SEED COUNT"""
 import sys
 import numpy as np
@@ -81,3 +85,21 @@ for k in range(COUNT):
 res = plantkit(reqs)
 finite = sum(1 for r in res if not r['ok'] or r['X'][0]['dc'] is not None or len(r['X'][0]['poles']) != 1)
 print(f"G = c b / s behind unobservable states: {len(res)} models, a DC gain or a wrong order {finite}")
+
+# 4. a hidden mode of a Jordan block: x2 (reached, unobserved, 0) driven by x3 (observed, unreached, 0)
+reqs, orders = [], []
+for k in range(COUNT):
+    n1 = int(rng.integers(1, 3)); n = n1 + 2; m = int(rng.integers(1, 3))
+    A0 = np.zeros((n, n)); A0[:n1, :n1] = np.diag(-rng.uniform(0.5, 3, n1))
+    A0[:n1, n - 1] = rng.standard_normal(n1)                                  # observed part, driven by x3
+    A0[n1, :n1] = rng.standard_normal(n1); A0[n1, n - 1] = rng.choice([-1, 1]) * rng.uniform(0.3, 1)  # x2
+    B0 = np.zeros((n, m)); B0[:n1 + 1] = rng.standard_normal((n1 + 1, m))
+    C0 = np.zeros((1, n)); C0[0, :n1] = rng.standard_normal(n1); C0[0, n - 1] = rng.standard_normal()
+    T = rng.standard_normal((n, n))
+    if k % 2: T = (10.0 ** rng.uniform(-3, 3, n))[:, None] * T
+    Ti = np.linalg.inv(T)
+    reqs.append(dict(op='struct', A=(Ti @ A0 @ T).tolist(), B=(Ti @ B0).tolist(), C=(C0 @ T).tolist(), D=np.zeros((1, m)).tolist(), Ts=0.0))
+    orders.append(n - 1)
+res = plantkit(reqs)
+wrong = sum(1 for r, o in zip(res, orders) if not r['ok'] or r['obsv']['order'] != o or r['ctrb']['order'] != o)
+print(f"a hidden mode of a Jordan block: {len(res)} models, a wrong order {wrong}")
