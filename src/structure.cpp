@@ -7,7 +7,6 @@
 #include <utility>
 
 #include <Eigen/Householder>
-#include <Eigen/SVD>
 
 #include "bidiagonal_svd.hpp"
 #include "jacobi_svd.hpp"
@@ -88,15 +87,21 @@ namespace {
 // (a hidden mode 0 in a block with a reached mode 0: the whole At's split by +-4e-10i, the
 // trailing block's came out -6e-11, and the figure at each was 1e-11 against a floor of 6e-14).
 // - A simple eigenvalue of the trailing block is hidden if Newton's method on the smallest
-//   figure, from it, brings that figure to the floor without leaving the eigenvalue's rounding:
-//   100 times the block, or as far as the whole At's nearest eigenvalue and its uncertainty
-//   (spectrum(), which covers the spread of a Jordan block's copies). The figure falls linearly
-//   to 0 towards a hidden mode (one step took -6e-11 to 3e-15, and the figure to 9e-16); a
-//   reached mode's is bounded away from 0, and the steps leave.
-// - c eigenvalues of the trailing block within 100 times the block of each other need c figures
-//   at or below the floor (c independent hidden directions), at one of them or at the whole At's
-//   eigenvalue nearest it: one would also be there for a reached mode with a hidden twin, which
-//   is then not taken for hidden. (A hidden Jordan block of c modes has one, and is kept.)
+//   figure, from it, brings that figure to the floor within 8 steps and without leaving the
+//   eigenvalue's rounding: 100 times the block (`close`), or as far as the whole At's nearest
+//   eigenvalue and its uncertainty from spectrum() (a copy's own, large where a Jordan block's
+//   copies are split by rounding and not clustered; a cluster's mean and that mean's). The figure
+//   falls linearly to 0 towards a hidden mode (one step took -6e-11 to 3e-15, and the figure to
+//   9e-16); a reached mode's is bounded away from 0, and the steps leave.
+// - c eigenvalues of the trailing block within `close` of one of them (that one included) need c
+//   figures at or below the floor (c independent hidden directions), at it or at the whole At's
+//   nearest eigenvalue if that is within `close`: one would also be there for a reached mode with
+//   a hidden twin, which is then not taken for hidden (a weakly observed -1e-6 beside a hidden
+//   copy was). A hidden Jordan block of c modes that close has one, and is kept (the order is too
+//   high); so are two distinct hidden modes that close, whose second figure is their distance.
+// Left alone: nothing checks that two candidates are not confirmed by the same hidden mode. Where
+// the uncertainty is large, a mode the staircase reached could be; one model of 1200 in a basis
+// of condition 5e7 came out with too low an order (docs/transfer-functions.md).
 // `weak` is sqrt(eps) |[A B]|_F, `floor` the staircase's.
 bool hidden_to_rounding(const MatrixXd& At, const MatrixXd& Bt, Index k, Index pk, double weak, double floor, const Tolerances& tol) {
   const Index n = At.rows(), m = Bt.cols(), r = n - k;
@@ -109,16 +114,22 @@ bool hidden_to_rounding(const MatrixXd& At, const MatrixXd& Bt, Index k, Index p
     M.leftCols(n).diagonal().array() -= mu;
     return M;
   };
-  // Newton's method, from the candidate and no further from it than `reach`: with the smallest
-  // figure's singular vectors u and v = (vx, vb), u' [At - mu I, Bt] v = sigma, and at mu + d that
-  // is sigma - d u' vx, zero at d = sigma / u' vx.
+  // Newton's method, from the candidate and at most 8 steps, no further from it than `reach`:
+  // with the smallest figure's singular vectors u and v = (vx, vb), u' [At - mu I, Bt] v = sigma,
+  // and at mu + d that is sigma - d u' vx, zero at d = sigma / u' vx. The singular vectors by
+  // one-sided Jacobi on X = [At - mu I, Bt]' (jacobi_svd.hpp): X G = W with orthogonal columns,
+  // so the pencil is G W', u = G's column and v = W's over its norm sigma, and d = sigma^2 / u' wx.
   const auto newton = [&](const cd& start, double reach) {
     cd mu = start;
     for (int step = 0; step < 8 && std::abs(mu - start) <= reach; ++step) {
-      const Eigen::JacobiSVD<Eigen::MatrixXcd> svd(pencil(mu), Eigen::ComputeFullU | Eigen::ComputeFullV);
-      const double sigma = svd.singularValues()(n - 1);
+      Eigen::MatrixXcd X = pencil(mu).adjoint(), G = Eigen::MatrixXcd::Identity(n, n);
+      const Eigen::VectorXd norms = jacobi::orthogonal_column_norms(X, &G);  // (X comes back scaled)
+      Index j = 0;
+      norms.minCoeff(&j);
+      const double sigma = norms(j);
       if (sigma <= floor) return true;
-      mu += sigma / svd.matrixU().col(n - 1).dot(svd.matrixV().col(n - 1).head(n));
+      const Eigen::VectorXcd w = M.adjoint() * G.col(j);  // M: the pencil at mu
+      mu += sigma * sigma / G.col(j).dot(w.head(n));
     }
     return false;
   };

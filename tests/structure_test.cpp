@@ -453,6 +453,39 @@ TEST_CASE("structure: an exactly hidden mode behind a weakly observed one stays 
   }
 }
 
+TEST_CASE("structure: a weakly observed mode with a hidden twin stays observed, in any basis and units", "[structure][tolerance]") {
+  // Q diag(-1, -1e-6, -1e-6) Q' read through C = [1, 1e-10, 0] Q': G = 1/(s + 1) + 1e-10/(s + 1e-6),
+  // whose second term has a DC gain of 1e-4. One copy of -1e-6 is observed through 1e-10, which
+  // is weak beside |A| (below sqrt(eps) |[A; C]|) but not beside the modes it reaches, and the
+  // other is hidden: at -1e-6 the PBH pencil has one singular value at the floor and the next
+  // about 1e-10, so only one mode is hidden. The staircase's check of the weak step took both
+  // copies for hidden (order 1) in every basis before it asked for two figures at the floor.
+  std::mt19937 gen(5);
+  std::normal_distribution<double> normal;
+  std::uniform_real_distribution<double> exponent(-3.0, 3.0);
+  for (int k = 0; k < 100; ++k) {
+    MatrixXd M(3, 3);
+    for (Eigen::Index i = 0; i < M.size(); ++i) M.data()[i] = normal(gen);
+    const MatrixXd Q = Eigen::HouseholderQR<MatrixXd>(M).householderQ();
+    Eigen::Vector3d t = Eigen::Vector3d::Ones();
+    if (k % 2)
+      for (Eigen::Index i = 0; i < 3; ++i) t(i) = std::pow(10.0, exponent(gen));  // x = diag(t) x'
+    const MatrixXd A = t.cwiseInverse().asDiagonal() * (Q * Eigen::Vector3d(-1, -1e-6, -1e-6).asDiagonal() * Q.transpose()) * t.asDiagonal();
+    const MatrixXd B = t.cwiseInverse().asDiagonal() * Q * Eigen::Vector3d::Ones();
+    const MatrixXd C = Eigen::RowVector3d(1, 1e-10, 0) * Q.transpose() * t.asDiagonal();
+    const StateSpace sys(A, B, C, MatrixXd::Zero(1, 1));
+    INFO("case " << k << ", state units " << t.transpose());
+    const Structure o = observability(sys);
+    CHECK(o.order == 2);
+    REQUIRE(o.hidden_modes.size() == 1);
+    CHECK(o.hidden_modes(0).real() == Approx(-1e-6).epsilon(1e-6));
+    const TransferFunction tf = transfer_function(sys, 0, 0);
+    CHECK(tf.poles.size() == 2);
+    REQUIRE(tf.dc_gain);
+    CHECK(*tf.dc_gain == Approx(1.0001).epsilon(1e-9));
+  }
+}
+
 TEST_CASE("structure: a hidden mode of a Jordan block with a reached one stays hidden, in any basis and units", "[structure][tolerance]") {
   // The Kalman form: x1 reached and observed (-1), x2 reached and unobserved (0), x3 observed and
   // unreached (-2), x4 observed and unreached (0), which drives x2. The two modes 0 are a Jordan

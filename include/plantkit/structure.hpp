@@ -68,8 +68,9 @@ Structure detectability(const StateSpace& sys, const Tolerances& tol = {});
 /// rounding floor 16 n eps |[A B]|_F. A block below sqrt(eps) |[A B]|_F is also zero when the
 /// modes it reaches are uncontrollable to rounding: the smallest singular value of
 /// [A - mu I, B] comes to at most that floor at a mu near each of their eigenvalues (Newton's
-/// method on it, from the eigenvalue; docs/transfer-functions.md). The rounding of the steps
-/// before can make such a block, where one of them was weak.
+/// method on it, from the eigenvalue), and c of them within rounding of each other have c
+/// singular values at that floor (docs/transfer-functions.md). The rounding of the steps before
+/// can make such a block, where one of them was weak.
 struct ControllabilityStaircase {
   Eigen::MatrixXd Q;                 ///< orthogonal n x n
   Eigen::Index controllable = 0;     ///< dimension of the controllable subspace
