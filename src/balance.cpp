@@ -303,16 +303,55 @@ BalancedSystem balance(const StateSpace& sys) {
   // the rank tests then read as zero (a nilpotent chain observed in decimal units up to 10^+-9 lost
   // an observable state). Such an end point is not a refinement: the start is kept, with its time,
   // input and output units normalised as above.
-  if (spread() > start_spread + 20) {
+  const auto restart = [&] {
     A = sys.A();
     B = sys.B();
     C = sys.C();
     D = sys.D();
     sc = {Eigen::VectorXd::Ones(n), Eigen::VectorXd::Ones(m), Eigen::VectorXd::Ones(p), 0};
-    log_balance(A, B, C, D, sc, sys.is_discrete());
+  };
+  // The balancing must be exact: every factor a normal power of 2, and every entry recovered bit
+  // for bit from the balanced one. A model whose entries span most of the double range (2^-1070
+  // to 2^1009) can drive a factor past it, or an entry into the subnormals: an output unit of
+  // 2^1100 came out infinite and D = 1 was balanced to 0. Then the start alone is tried, and if
+  // that too is not exact, the model is kept as it is.
+  const bool discrete = sys.is_discrete();
+  const auto exact = [&] {
+    const auto normal = [](const Eigen::VectorXd& t) {
+      for (Index i = 0; i < t.size(); ++i)
+        if (!std::isnormal(t(i))) return false;
+      return true;
+    };
+    if (!normal(sc.state) || !normal(sc.input) || !normal(sc.output)) return false;
+    if (sc.frequency_exponent < -1022 || sc.frequency_exponent > 1023) return false;
+    const auto log2_of = [](double t) {  // of a normal power of 2
+      return static_cast<int>((std::bit_cast<std::uint64_t>(t) >> 52) & 0x7ff) - 1023;
+    };
+    const auto same = [](double original, double balanced, int shift) {
+      return !std::isfinite(original) || detail::ldexp(balanced, shift) == original;
+    };
+    const int e = sc.frequency_exponent;
+    for (Index j = 0; j < n; ++j)
+      for (Index i = 0; i < n; ++i)
+        if (!same(sys.A()(i, j), A(i, j), e + log2_of(sc.state(i)) - log2_of(sc.state(j)))) return false;
+    for (Index j = 0; j < m; ++j)
+      for (Index i = 0; i < n; ++i)
+        if (!same(sys.B()(i, j), B(i, j), e + log2_of(sc.state(i)) - log2_of(sc.input(j)))) return false;
+    for (Index i = 0; i < n; ++i)
+      for (Index l = 0; l < p; ++l)
+        if (!same(sys.C()(l, i), C(l, i), log2_of(sc.output(l)) - log2_of(sc.state(i)))) return false;
+    for (Index j = 0; j < m; ++j)
+      for (Index l = 0; l < p; ++l)
+        if (!same(sys.D()(l, j), D(l, j), log2_of(sc.output(l)) - log2_of(sc.input(j)))) return false;
+    return true;
+  };
+  if (spread() > start_spread + 20 || !exact()) {
+    restart();
+    log_balance(A, B, C, D, sc, discrete);
     time_unit();
     input_units();
     output_units();
+    if (!exact()) restart();
   }
   return {StateSpace(std::move(A), std::move(B), std::move(C), std::move(D), sys.sample_time()), std::move(sc)};
 }

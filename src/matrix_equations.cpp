@@ -390,6 +390,12 @@ RiccatiSolution solve_riccati(const char* fn, bool discrete, const Eigen::Ref<co
     if (selected != n) {
       throw fail("the pencil has " + std::to_string(selected) + " stable eigenvalues, not " + std::to_string(n));
     }
+    // QZ counts an infinite eigenvalue (beta = 0) as stable when alpha is: a pencil whose balanced
+    // entries span beyond double precision (fuzz_statespace: B with 2^423 and 2^928 beside A's
+    // 2^516, so that R's balanced diagonal spans 1e-152 to 1) loses finite ones to it, and the
+    // graph of that subspace is no solution (NaN residual, infinite closed-loop eigenvalues).
+    for (Index i = 0; i < n; ++i)
+      if (!detail::is_finite(lambda(i))) throw fail("a stable eigenvalue of the pencil comes out infinite (its entries span beyond double precision)");
     // A boundary eigenvalue counted as stable by rounding is no better.
     for (Index i = 0; i < 2 * n; ++i)
       if (on_boundary(lambda(i))) throw fail("an eigenvalue of the pencil is on the boundary");
@@ -502,6 +508,7 @@ RiccatiSolution solve_riccati(const char* fn, bool discrete, const Eigen::Ref<co
       terms = 2.0 * fro(AX) + fro(cross) + fro(Q);
     }
     sol.residual = terms > 0.0 ? fro(res) / terms : 0.0;
+    if (!std::isfinite(sol.residual)) throw fail("the residual of the solution overflows");
     return sol;
   };
   if (!discrete && rd.minCoeff() >= 1e-6 * rd.maxCoeff()) {

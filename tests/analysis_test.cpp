@@ -3,9 +3,12 @@
 #include <cmath>
 #include <limits>
 #include <numbers>
+#include <random>
 
 #include <catch2/catch.hpp>
 
+#include "plantkit/balance.hpp"
+#include "plantkit/frequency.hpp"
 #include "plantkit/linearize.hpp"
 #include "plantkit/plants/cart_pendulum.hpp"
 #include "plantkit/plants/dc_motor.hpp"
@@ -440,6 +443,63 @@ TEST_CASE("analysis: a nilpotent chain keeps its observable order in decimal sta
         hi = std::max(hi, std::abs(M.data()[i]));
       }
   CHECK(hi / lo < 1e6);
+}
+
+namespace {
+// Whether `b` is an exact balancing of `sys`: every factor a normal power of 2 (2^e too), and
+// every entry of sys recovered bit for bit from the balanced one.
+bool exact_balancing(const StateSpace& sys, const BalancedSystem& b) {
+  const SystemScaling& s = b.scaling;
+  for (const VectorXd* t : {&s.state, &s.input, &s.output})
+    for (Eigen::Index i = 0; i < t->size(); ++i)
+      if (!std::isnormal((*t)(i)) || std::exp2(std::ilogb((*t)(i))) != (*t)(i)) return false;
+  if (s.frequency_exponent < -1022 || s.frequency_exponent > 1023) return false;
+  const auto k = [](const VectorXd& t, Eigen::Index i) { return std::ilogb(t(i)); };
+  const int e = s.frequency_exponent;
+  const auto same = [](double original, double balanced, int shift) { return std::ldexp(balanced, shift) == original; };
+  const Eigen::Index n = sys.nx(), m = sys.nu(), p = sys.ny();
+  for (Eigen::Index i = 0; i < n; ++i) {
+    for (Eigen::Index j = 0; j < n; ++j)
+      if (!same(sys.A()(i, j), b.system.A()(i, j), e + k(s.state, i) - k(s.state, j))) return false;
+    for (Eigen::Index j = 0; j < m; ++j)
+      if (!same(sys.B()(i, j), b.system.B()(i, j), e + k(s.state, i) - k(s.input, j))) return false;
+  }
+  for (Eigen::Index l = 0; l < p; ++l) {
+    for (Eigen::Index i = 0; i < n; ++i)
+      if (!same(sys.C()(l, i), b.system.C()(l, i), k(s.output, l) - k(s.state, i))) return false;
+    for (Eigen::Index j = 0; j < m; ++j)
+      if (!same(sys.D()(l, j), b.system.D()(l, j), k(s.output, l) - k(s.input, j))) return false;
+  }
+  return true;
+}
+}  // namespace
+
+TEST_CASE("analysis: the balancing is exact even for entries that span the double range", "[analysis][balance]") {
+  // Found by fuzz_statespace: entries from 2^-1070 to 2^1009. The sweeps drove the output unit to
+  // 2^1100 (infinite) and balanced D = 1 to 0; the frequency response's pencil then held NaN
+  // and LAPACK refused it.
+  MatrixXd A(3, 3), B(3, 1), C(1, 3), D(1, 1);
+  A << -0x1.5798ee2308c3ap-27, 0x0.030f8p-1022, 0.0, 0.0, -0x1.0000001p+0, -0x1p+1009, 0x0.000000000a4p-1022, 0.0,
+      -0x1.4f8b588e368f1p-17;
+  B << -0x1.7fe22103b4154p-534, 1.0, 1.0;
+  C << 1.0, -0x1.00013p+769, -0x1.000000008p+769;
+  D << 1.0;
+  const StateSpace found(A, B, C, D);
+  CHECK(exact_balancing(found, balance(found)));
+  CHECK_NOTHROW(margins(found));
+  // Random models with entries 2^(-1074..1015), half of them zero, continuous and discrete.
+  std::mt19937 rng(7);
+  std::uniform_int_distribution<int> size(1, 6), io(1, 3), exponent(-1074, 1015), coin(0, 1);
+  std::uniform_real_distribution<double> mantissa(1.0, 2.0);
+  int inexact = 0;
+  for (int trial = 0; trial < 400; ++trial) {
+    const auto entry = [&] { return coin(rng) ? 0.0 : (coin(rng) ? -1.0 : 1.0) * std::ldexp(mantissa(rng), exponent(rng)); };
+    const Eigen::Index n = size(rng), m = io(rng), p = io(rng);
+    const auto random = [&](Eigen::Index r, Eigen::Index c) { return MatrixXd(MatrixXd::NullaryExpr(r, c, entry)); };
+    const StateSpace sys(random(n, n), random(n, m), random(p, n), random(p, m), trial % 2 ? 0.1 : 0.0);
+    if (!exact_balancing(sys, balance(sys))) ++inexact;
+  }
+  CHECK(inexact == 0);
 }
 
 TEST_CASE("analysis: sparse models keep their structure in random decimal and binary state units", "[analysis][invariance]") {

@@ -434,6 +434,19 @@ TEST_CASE("care and dare: every refusal names its reason", "[control][riccati]")
     const ControlFailure f = failure_of(solve);
     CHECK((f == ControlFailure::not_stabilizable || f == ControlFailure::no_stabilizing_solution));
   }
+  // Found by fuzz_statespace: A = diag(0, -2^516) driven through 2^423 and 2^928. The balanced
+  // pencil's entries span beyond double precision and QZ counted two infinite eigenvalues as its
+  // stable ones: lqr returned a NaN residual and closed-loop eigenvalues of -Inf. Now refused.
+  const MatrixXd Ab = (MatrixXd(2, 2) << 0, 0, 0, -0x1.6e97a52467095p+516).finished();
+  const MatrixXd Bb = (MatrixXd(2, 3) << 0, 0, 0x1.6031ce54b4df8p+423, 0x1.441f6600abfedp+928, 0, 0).finished();
+  try {
+    const LqrResult r = lqr(with_states(Ab, Bb), MatrixXd::Identity(2, 2), MatrixXd::Identity(3, 3));
+    CHECK(std::isfinite(r.residual));
+    CHECK(r.closed_loop_eigenvalues.allFinite());
+    CHECK(r.K.allFinite());
+  } catch (const ControlError& e) {
+    CHECK(e.reason() == ControlFailure::no_stabilizing_solution);
+  }
 }
 
 TEST_CASE("lyap, dlyap, sylvester: closed forms, residuals and singular equations", "[control][lyapunov]") {

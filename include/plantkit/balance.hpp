@@ -35,7 +35,9 @@ struct BalancedSystem {
 /// e = 0 and its sample time); repeated until nothing changes (at most 20 sweeps), from Curtis
 /// and Reid's scaling of the system matrix (which does not depend on the units given), kept
 /// instead where the sweeps would spread the entries over 2^20 more (docs/transfer-functions.md,
-/// section 1). Exact: every factor is a power of 2.
+/// section 1). Exact: every factor is a normal power of 2 and every entry of `sys` is recovered
+/// bit for bit from the balanced model; where the sweeps (or the start) would break that, which
+/// only entries spanning most of the double range do, the start (or the model as given) is kept.
 BalancedSystem balance(const StateSpace& sys);
 
 }  // namespace plantkit
