@@ -441,7 +441,7 @@ TEST_CASE("care and dare: every refusal names its reason", "[control][riccati]")
   const MatrixXd Bb = (MatrixXd(2, 3) << 0, 0, 0x1.6031ce54b4df8p+423, 0x1.441f6600abfedp+928, 0, 0).finished();
   try {
     const LqrResult r = lqr(with_states(Ab, Bb), MatrixXd::Identity(2, 2), MatrixXd::Identity(3, 3));
-    CHECK(std::isfinite(r.residual));
+    CHECK(r.residual < 1e-10);  // (a solution, not the graph of a lost subspace)
     CHECK(r.closed_loop_eigenvalues.allFinite());
     CHECK(r.K.allFinite());
   } catch (const ControlError& e) {
