@@ -476,7 +476,7 @@ bool exact_balancing(const StateSpace& sys, const BalancedSystem& b) {
 
 TEST_CASE("analysis: the balancing is exact even for entries that span the double range", "[analysis][balance]") {
   // Found by fuzz_statespace: entries from 2^-1070 to 2^1009. The sweeps drove the output unit to
-  // 2^1100 (infinite) and balanced D = 1 to 0; the frequency response's pencil then held NaN
+  // beyond 2^1023 (infinite) and balanced D = 1 to 0; the frequency response's pencil then held NaN
   // and LAPACK refused it.
   MatrixXd A(3, 3), B(3, 1), C(1, 3), D(1, 1);
   A << -0x1.5798ee2308c3ap-27, 0x0.030f8p-1022, 0.0, 0.0, -0x1.0000001p+0, -0x1p+1009, 0x0.000000000a4p-1022, 0.0,
