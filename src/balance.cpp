@@ -312,8 +312,8 @@ BalancedSystem balance(const StateSpace& sys) {
   };
   // The balancing must be exact: every factor a normal power of 2, and every entry recovered bit
   // for bit from the balanced one. A model whose entries span most of the double range (2^-1070
-  // to 2^1009) can drive a factor past it, or an entry into the subnormals: an output unit of
-  // beyond 2^1023 came out infinite and D = 1 was balanced to 0. Then the start alone is tried, and if
+  // to 2^1009) can drive a factor past it, or an entry into the subnormals: an output unit went
+  // beyond 2^1023 (infinite) and D = 1 was balanced to 0. Then the start alone is tried, and if
   // that too is not exact, the model is kept as it is.
   const bool discrete = sys.is_discrete();
   const auto exact = [&] {
