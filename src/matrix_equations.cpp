@@ -236,6 +236,32 @@ Eigen::VectorXi symplectic_units(const MatrixXd& A, const MatrixXd& B, const Mat
   return symplectic_exponents(detail::balance_by_loop(M), n);
 }
 
+// The step length of the exact line search along a Newton step D of the continuous Riccati
+// equation, whose residual at X + t D is (1 - t) Res - t^2 V, V = D G D = (D B) R^-1 (B' D):
+// the t in [0, 2] that minimises f(t) = |(1 - t) Res - t^2 V|_F^2 = a (1 - t)^2 - 2 b (1 - t) t^2
+// + c t^4 (a = <Res, Res>, b = <Res, V>, c = <V, V>). f is a quartic: its minimum on a fine grid,
+// refined by golden-section search in the cells beside it.
+double line_search(const MatrixXd& res, const MatrixXd& DB, const Eigen::LDLT<MatrixXd>& rfac) {
+  const MatrixXd V = DB * rfac.solve(DB.transpose());
+  const double a = res.squaredNorm(), b = (res.array() * V.array()).sum(), c = V.squaredNorm();
+  if (!std::isfinite(a + b + c)) return 0.0;
+  const auto f = [&](double t) { return a * (1 - t) * (1 - t) - 2 * b * (1 - t) * t * t + c * t * t * t * t; };
+  constexpr int cells = 64;
+  double best = 1.0;  // the full Newton step where it is as good
+  for (int k = 0; k <= cells; ++k) {
+    const double t = 2.0 * k / cells;
+    if (f(t) < f(best)) best = t;
+  }
+  double lo = std::max(0.0, best - 2.0 / cells), hi = std::min(2.0, best + 2.0 / cells);
+  const double g = 0.5 * (std::sqrt(5.0) - 1.0);
+  for (int k = 0; k < 40; ++k) {
+    const double t1 = hi - g * (hi - lo), t2 = lo + g * (hi - lo);
+    if (f(t1) < f(t2)) hi = t2; else lo = t1;
+  }
+  const double t = 0.5 * (lo + hi);
+  return f(t) < f(best) ? t : best;
+}
+
 // The Riccati problem of care() and dare(): the checks, the balancing, the pencil and the
 // diagnosis of a failure are the same, the pencil's second matrix and the region differ.
 RiccatiSolution solve_riccati(const char* fn, bool discrete, const Eigen::Ref<const MatrixXd>& A,
@@ -459,7 +485,15 @@ RiccatiSolution solve_riccati(const char* fn, bool discrete, const Eigen::Ref<co
     Balanced cur = evaluate(Xb);
     std::optional<cd> unstable = cur.relative > rounding ? unstable_mode(cur.K) : std::nullopt;
     const bool stabilising_start = !unstable;
-    for (int step = 0; step < 3 && cur.relative > rounding; ++step) {
+    // Continuous time: Newton with Benner and Byers' exact line search ("An exact line search
+    // method for solving generalized continuous-time algebraic Riccati equations", IEEE TAC 43(1),
+    // 1998): along the Newton step D the residual is (1 - t) Res - t^2 D G D (G = B R^-1 B'), and t
+    // in [0, 2] minimises its norm, so that the residual decreases at every step even from a
+    // start far from the solution, where a full step can raise it (random models with R from
+    // 1e-11 to 1e10 stopped at residuals of 6e-3, K off by 25 %). Discrete time: Hewer's full
+    // steps while each halves the residual.
+    const int max_steps = discrete ? 3 : 30;
+    for (int step = 0; step < max_steps && cur.relative > rounding; ++step) {
       const MatrixXd Acl = Ab - Bb * cur.K;
       MatrixXd dX;
       try {
@@ -467,9 +501,11 @@ RiccatiSolution solve_riccati(const char* fn, bool discrete, const Eigen::Ref<co
       } catch (const ControlError&) {
         break;
       }
-      const MatrixXd Xn = Xb + dX;
+      const double t = discrete ? 1.0 : line_search(cur.res, MatrixXd(dX * Bb), rfac);
+      if (!(t > 0.0)) break;
+      const MatrixXd Xn = Xb + t * dX;
       Balanced next = evaluate(Xn);
-      if (!(next.relative < 0.5 * cur.relative)) break;
+      if (!(next.relative < (discrete ? 0.5 : 0.99) * cur.relative)) break;
       const std::optional<cd> next_unstable = unstable_mode(next.K);
       if (stabilising_start && next_unstable) break;  // (Kleinman's steps keep it so, up to rounding)
       Xb = Xn;

@@ -305,6 +305,44 @@ TEST_CASE("lqr and dlqr: random models in decimal units 1e-6 .. 1e6 give K in th
   }
 }
 
+TEST_CASE("lqr: inputs whose costs span 1e-12 .. 1e12 get the gain of the same problem in the units where R = I",
+          "[control][riccati][units]") {
+  // R = diag(r) in one set of input units is R = I in the units u = S us, S = diag(r^-1/2)
+  // (Bs = B S, Ks = S^-1 K). A cheap input's fast closed-loop modes beside the others make the
+  // pencil's stable subspace inaccurate, and Newton's full steps from it could raise the residual:
+  // 3 of these 600 stopped at residuals of 8e-4 to 6e-3, K off by up to 47 % between the two sets
+  // of units (the exact line search's steps converge).
+  std::mt19937 gen(3);
+  std::normal_distribution<double> nd;
+  std::uniform_real_distribution<double> expo(-12.0, 12.0);
+  int solved = 0;
+  for (int trial = 0; trial < 600; ++trial) {
+    const Eigen::Index n = 1 + trial % 6, m = 1 + (trial / 6) % 3;
+    const MatrixXd A = MatrixXd::NullaryExpr(n, n, [&] { return nd(gen); });
+    const MatrixXd B = MatrixXd::NullaryExpr(n, m, [&] { return nd(gen); });
+    VectorXd r(m);
+    for (Eigen::Index i = 0; i < m; ++i) r(i) = std::pow(10.0, expo(gen));
+    const VectorXd s = r.cwiseSqrt().cwiseInverse();
+    const MatrixXd Q = MatrixXd::Identity(n, n);
+    INFO("trial " << trial << " n = " << n << " m = " << m << " r = " << r.transpose());
+    LqrResult a, b;
+    try {
+      a = lqr(with_states(A, B), Q, MatrixXd(r.asDiagonal()));
+      b = lqr(with_states(A, B * s.asDiagonal()), Q, MatrixXd::Identity(m, m));
+    } catch (const ControlError& e) {
+      // (one of them: its pencil counts n + 1 stable eigenvalues in both sets of units)
+      CHECK(e.reason() == ControlFailure::no_stabilizing_solution);
+      continue;
+    }
+    ++solved;
+    CHECK(a.residual <= 1e-8);
+    CHECK(b.residual <= 1e-8);
+    const MatrixXd Kb = s.asDiagonal() * b.K;
+    for (Eigen::Index i = 0; i < m; ++i) CHECK((a.K.row(i) - Kb.row(i)).norm() <= 1e-7 * Kb.row(i).norm());
+  }
+  CHECK(solved >= 598);
+}
+
 TEST_CASE("lqe and dlqe: measurements and noise in units 1e-5 .. 1e5 give L in those units (a definite Rn stays definite)",
           "[control][kalman][units]") {
   // w = W ws, y = S ys, x = D xs: Cs = S^-1 C D, Gs = D^-1 G W, Qns = W^-1 Qn W^-1, Rns = S^-1 Rn S^-1,
