@@ -746,13 +746,37 @@ PeakGain peak_gain(const StateSpace& sys, double rtol, const char* who) {
     peak.frequency = 0.0;  // G is 0 at every point tried, and the Hamiltonian at level 0 is not defined
     return peak;
   }
+  // The interval between two crossings whose midpoint gave the best gain so far: sigma_max is
+  // above the level there, and the peak is inside it.
+  double lo = 0.0, hi = 0.0;
   for (peak.iterations = 1; peak.iterations <= 50; ++peak.iterations) {
     const std::vector<double> w = level_set_crossings(im, (1.0 + 2.0 * rtol) * peak.gain, d_gain);
     if (w.empty()) break;
     const double before = peak.gain;
     if (w.size() == 1) consider(w[0]);
-    for (std::size_t i = 0; i + 1 < w.size(); ++i) consider(0.5 * (w[i] + w[i + 1]));
+    for (std::size_t i = 0; i + 1 < w.size(); ++i) {
+      const double was = peak.gain;
+      consider(0.5 * (w[i] + w[i + 1]));
+      if (peak.gain > was) lo = w[i], hi = w[i + 1];
+    }
     if (!(peak.gain > before)) break;  // the crossings are rounding noise at the peak
+  }
+  // The iteration ends where the Hamiltonian has no imaginary eigenvalue at the next level; where
+  // it is badly conditioned, a crossing is lost before the peak is reached (the sensitivity of a
+  // discrete loop with poles at 0.9995 +- 0.00087j, python-control's margin_test: 2.4576146 at
+  // 2.5688 rad/s against the peak's 2.4579609 at 2.5599 rad/s). So the peak is also sought in the
+  // last interval above a level by golden-section search on sigma_max itself.
+  if (hi > lo && std::isfinite(hi)) {
+    const double g = 0.5 * (std::sqrt(5.0) - 1.0);
+    double a = lo, b = hi, x1 = b - g * (b - a), x2 = a + g * (b - a), f1 = sigma(x1), f2 = sigma(x2);
+    for (int k = 0; k < 60 && b - a > 1e-10 * b; ++k) {
+      if (f1 > f2) {
+        b = x2, x2 = x1, f2 = f1, x1 = b - g * (b - a), f1 = sigma(x1);
+      } else {
+        a = x1, x1 = x2, f1 = f2, x2 = a + g * (b - a), f2 = sigma(x2);
+      }
+    }
+    consider(f1 > f2 ? x1 : x2);
   }
   if (std::isfinite(best_wb) || sys.is_discrete()) peak.frequency = im.frequency(best_wb);
   peak.gain *= im.gain;

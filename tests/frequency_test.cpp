@@ -289,6 +289,24 @@ TEST_CASE("H-infinity norm: closed forms, bases, units and a dense grid", "[freq
     const StateSpace Lc(M({{0, 1}, {0, 0}}), M({{0}, {1}}), M({{1, 1}}), M({{0}}));
     CHECK(sensitivity_peak(Lc).gain == Approx(2.0 / std::sqrt(3.0)).epsilon(1e-9));
   }
+  SECTION("python-control gh-523: a discrete sensitivity with poles at 0.9995 +- 0.00087j") {
+    // L = 5e4 / (s^4 + 101 s^3 + 10101 s^2 + 10100 s + 10000) sampled (zoh) at Ts = 1e-3, in
+    // python-control's realisation; S = 1 / (1 + L). Its Hamiltonian (of the Tustin image) lost
+    // the crossings before the peak: 2.4576146 at 2.5688 rad/s was returned. The peak is
+    // 2.45796093661014 at 2.55985698 rad/s (mpmath, 50 digits, on these matrices).
+    const Eigen::MatrixXd A = M({{3.894328586424322, -0.5692599813932453, -0.37022042508904296, 0.9039330328858655},
+                                 {10.000000000000004, 2.1299615942274592e-16, -2.6493715765003385e-15, 1.0972079670447865e-15},
+                                 {0.0, -1.0000000000000004, 1.283584334815892e-15, 2.8651692399395803e-16},
+                                 {0.0, 0.0, 0.10000000000000128, 3.7816971776294395e-16}});
+    const Eigen::MatrixXd B = M({{0.10000000000000003}, {0.0}, {0.0}, {0.0}});
+    const Eigen::MatrixXd C = M({{2.0412649348600098e-08, 2.199772364264163e-08, -2.1557671647798352e-08, -1.921232950508055e-08}});
+    const StateSpace S(A - B * C, B, -C, M({{1.0}}), 1e-3);
+    const PeakGain p = hinf_norm(S);
+    CHECK(p.gain == Approx(2.45796093661014).epsilon(2e-9));
+    REQUIRE(p.frequency);
+    CHECK(*p.frequency == Approx(2.55985698221).epsilon(1e-4));
+    CHECK(sensitivity_peak(StateSpace(A, B, C, M({{0.0}}), 1e-3)).gain == Approx(2.45796093661014).epsilon(2e-9));
+  }
   SECTION("refusals") {
     CHECK_THROWS_MATCHES(hinf_norm(second_order(1.0, -0.1)), ControlError,
                          Catch::Predicate<ControlError>([](const ControlError& e) { return e.reason() == ControlFailure::not_stable; }));
