@@ -769,7 +769,9 @@ PeakGain peak_gain(const StateSpace& sys, double rtol, const char* who) {
   if (hi > lo && std::isfinite(hi)) {
     const double g = 0.5 * (std::sqrt(5.0) - 1.0);
     double a = lo, b = hi, x1 = b - g * (b - a), x2 = a + g * (b - a), f1 = sigma(x1), f2 = sigma(x2);
-    for (int k = 0; k < 60 && b - a > 1e-10 * b; ++k) {
+    // To 1e-6 of the interval: sigma_max is flat at the peak, so the gain is then within about
+    // 1e-12 of it (relative), below rtol.
+    for (int k = 0; k < 60 && b - a > 1e-6 * (hi - lo); ++k) {
       if (f1 > f2) {
         b = x2, x2 = x1, f2 = f1, x1 = b - g * (b - a), f1 = sigma(x1);
       } else {
