@@ -46,6 +46,10 @@ struct PairStructure {
 PairStructure structure_pair(const BalancedSystem& b, ModelSpectrum& model, const Spectrum* sp, bool dual, const Tolerances& tol,
                              const ControllablePart* controllable = nullptr);
 
+/// stabilizability(sys)'s verdict and reason without its evidence (no Kalman or PBH figures): the
+/// diagnosis of a Riccati solver's failure, which must not cost more than the solve.
+Structure stabilizability_verdict(const StateSpace& sys, const Tolerances& tol = {});
+
 /// The eigenvalues of a model's A as spectrum(A).values gives them (in the model's units): `known`
 /// when the caller has them, else computed on first use. They are the poles of every channel of
 /// full order.

@@ -13,6 +13,7 @@
 #include <Eigen/LU>
 #include <Eigen/QR>
 
+#include "analysis_parts.hpp"
 #include "control_checks.hpp"
 #include "lapack.hpp"
 #include "numeric.hpp"
@@ -388,7 +389,8 @@ RiccatiSolution solve_riccati(const char* fn, bool discrete, const Eigen::Ref<co
     };
     const auto fail = [&](const std::string& why) -> ControlError {
       // Stabilizable about the unit circle for the discrete equation (any Ts > 0 says discrete).
-      const Structure st = stabilizability(StateSpace(A, B, MatrixXd::Zero(0, n), MatrixXd::Zero(0, m), discrete ? 1.0 : 0.0));
+      const Structure st =
+          detail::stabilizability_verdict(StateSpace(A, B, MatrixXd::Zero(0, n), MatrixXd::Zero(0, m), discrete ? 1.0 : 0.0));
       if (!st.holds) return ControlError(ControlFailure::not_stabilizable, std::string(fn) + ": (A, B) is not stabilizable: " + st.reason);
       // A generalised eigenvalue on the boundary: with a semidefinite weight, a mode that the
       // weight does not see; with an indefinite one (care and dare take it), the cost's negative

@@ -262,6 +262,8 @@ Minimal minimal(const ControllablePart& cp, const MatrixXd& A, MatrixXd B, Matri
 namespace {
 
 // Kalman rank of [B, aB, a^2 B, ...] with a = A / max(1, |A|_F) (A balanced).
+constexpr Index kMaxKalmanStates = 32;
+
 RankTest kalman_test(const MatrixXd& A, const MatrixXd& B, const Tolerances& tol, const char* method) {
   const Index n = A.rows(), m = B.cols();
   RankTest t;
@@ -426,7 +428,11 @@ detail::PairStructure decide(const MatrixXd& A, const MatrixXd& B, int e, const 
     stab.reason = full.reason;
   }
   if (sp == nullptr) return out;
-  full.kalman = kalman_test(A, B, tol, dual ? "Kalman rank of [C; CA; ...; CA^(n-1)]" : "Kalman rank of [B AB ... A^(n-1) B]");
+  // The Kalman matrix of a larger model is no rank test in double precision (its blocks A^k B
+  // grow or decay as the powers of A's spectrum), and its SVD alone would take minutes (CAREX 4.4,
+  // n = 421 and m = 211: a 421 x 88831 matrix): beyond kMaxKalmanStates, it is left out.
+  if (n <= kMaxKalmanStates && B.cols() <= kMaxKalmanStates)
+    full.kalman = kalman_test(A, B, tol, dual ? "Kalman rank of [C; CA; ...; CA^(n-1)]" : "Kalman rank of [B AB ... A^(n-1) B]");
   const std::vector<PbhPoint> points = pbh_points(A, B, *sp, tol);
   full.pbh = pbh_test(points, n, e, tol, [](const EigenvalueCluster&) { return true; },
                       dual ? "PBH: rank [A - lambda I; C] at every eigenvalue" : "PBH: rank [A - lambda I, B] at every eigenvalue");
@@ -481,6 +487,13 @@ const Spectrum& detail::ModelSpectrum::get() {
 Structure controllability(const StateSpace& sys, const Tolerances& tol) { return test_pair(sys, false, tol).full; }
 Structure observability(const StateSpace& sys, const Tolerances& tol) { return test_pair(sys, true, tol).full; }
 Structure stabilizability(const StateSpace& sys, const Tolerances& tol) { return test_pair(sys, false, tol).stabilizable; }
+
+Structure detail::stabilizability_verdict(const StateSpace& sys, const Tolerances& tol) {
+  validate(tol);
+  const BalancedSystem b = balance(sys);
+  detail::ModelSpectrum model{sys.A(), tol, nullptr, {}};
+  return detail::structure_pair(b, model, nullptr, false, tol).stabilizable;
+}
 Structure detectability(const StateSpace& sys, const Tolerances& tol) { return test_pair(sys, true, tol).stabilizable; }
 
 ControllabilityStaircase controllability_staircase(const Eigen::Ref<const MatrixXd>& A,

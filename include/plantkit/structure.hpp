@@ -41,7 +41,9 @@ struct Structure {
   Eigen::VectorXcd hidden_modes;
   std::string reason;              ///< one sentence: why
   /// Evidence (controllability and observability only). Like `pbh`, absent when analyze() was
-  /// asked not to compute evidence (AnalysisOptions::evidence).
+  /// asked not to compute evidence (AnalysisOptions::evidence); also absent beyond 32 states or 32
+  /// inputs (outputs), where the Kalman matrix is no rank test in double precision (its blocks
+  /// A^k B grow or decay as the powers of A's spectrum) and its SVD alone would take minutes.
   std::optional<RankTest> kalman;
   std::optional<RankTest> pbh;  ///< evidence: always there from the functions below
   /// true if the evidence says the same as the verdict (it can differ near the tolerance, or for
