@@ -344,6 +344,33 @@ LapackPencilEigenvalues lapack_pencil_eigenvalues(Eigen::MatrixXd H, Eigen::Matr
   return e;
 }
 
+LapackPencilEigenvalueBounds lapack_pencil_eigenvalue_bounds(Eigen::MatrixXd H, Eigen::MatrixXd J) {
+  const lapack_int n = to_int(H.rows());
+  LapackPencilEigenvalueBounds e;
+  e.values.resize(n);
+  e.bounds.resize(n);
+  if (n == 0) return e;
+  const double norm = std::hypot(H.norm(), J.norm());
+  Eigen::VectorXd ar(n), ai(n), be(n), lscale(n), rscale(n), rconde(n), rcondv(n);
+  Eigen::MatrixXd vl(n, n), vr(n, n);
+  lapack_int ilo = 0, ihi = 0;
+  double abnrm = 0.0, bbnrm = 0.0;
+  const lapack_int info = LAPACKE_dggevx(LAPACK_COL_MAJOR, 'N', 'V', 'V', 'E', n, H.data(), n, J.data(), n, ar.data(), ai.data(),
+                                         be.data(), vl.data(), n, vr.data(), n, &ilo, &ihi, lscale.data(), rscale.data(),
+                                         &abnrm, &bbnrm, rconde.data(), rcondv.data());
+  if (info < 0) check(info, "dggevx");
+  if (info > 0) throw std::runtime_error("dggevx: the QZ iteration did not converge");
+  for (lapack_int i = 0; i < n; ++i) {
+    const bool infinite = be(i) == 0.0;
+    e.values(i) = infinite ? std::complex<double>(std::numeric_limits<double>::infinity(), 0.0)
+                           : std::complex<double>(ar(i) / be(i), ai(i) / be(i));
+    const double chordal = rconde(i) > 0.0 ? std::numeric_limits<double>::epsilon() * norm / rconde(i)
+                                           : std::numeric_limits<double>::infinity();
+    e.bounds(i) = infinite ? std::numeric_limits<double>::infinity() : chordal * (1.0 + std::norm(e.values(i)));
+  }
+  return e;
+}
+
 LapackOrderedSchur lapack_ordered_schur(Eigen::MatrixXd A) {
   const lapack_int n = to_int(A.rows());
   LapackOrderedSchur s;

@@ -97,6 +97,16 @@ struct LapackPencilEigenvalues {
 };
 LapackPencilEigenvalues lapack_pencil_eigenvalues(Eigen::MatrixXd H, Eigen::MatrixXd J);
 
+/// dggevx without scaling: the eigenvalues of the pencil (H, J), each with the absolute error
+/// bound of LAPACK's users' guide (eps |(H, J)|_F / rconde in the chordal metric, times
+/// 1 + |lambda|^2): infinite for an infinite eigenvalue or a zero rconde.
+/// @throws std::runtime_error if the QZ iteration did not converge.
+struct LapackPencilEigenvalueBounds {
+  Eigen::VectorXcd values;
+  Eigen::VectorXd bounds;
+};
+LapackPencilEigenvalueBounds lapack_pencil_eigenvalue_bounds(Eigen::MatrixXd H, Eigen::MatrixXd J);
+
 /// dgees with the eigenvalues in the open left half-plane ordered first: A = U T U^T.
 struct LapackOrderedSchur {
   Eigen::MatrixXd U;

@@ -320,6 +320,34 @@ RiccatiSolution solve_riccati(const char* fn, bool discrete, const Eigen::Ref<co
   // where it fails, such as a stable subspace lost to rounding in a badly scaled problem, QZ on
   // the extended pencil, which does not form R^-1 (and is scipy's method): on random badly scaled
   // problems it solves some that the Schur method does not.
+  // The extended pencil (H, J) of order 2n + m, compressed to order 2n by the orthogonal
+  // complement of its last block column [B; -N; R] (which removes the m infinite eigenvalues):
+  // no inverse of R is formed.
+  const auto compressed_pencil = [&]() -> std::pair<MatrixXd, MatrixXd> {
+    const Index s = 2 * n + m;
+    MatrixXd H = MatrixXd::Zero(s, s), J = MatrixXd::Zero(s, s);
+    H.topLeftCorner(n, n) = Ab;
+    H.topRightCorner(n, m) = Bb;
+    H.block(n, 0, n, n) = -Qb;
+    H.block(n, 2 * n, n, m) = -Nb;
+    H.block(2 * n, 0, m, n) = Nb.transpose();
+    H.bottomRightCorner(m, m) = Rb;
+    J.topLeftCorner(n, n).setIdentity();
+    if (discrete) {
+      H.block(n, n, n, n).setIdentity();
+      J.block(n, n, n, n) = Ab.transpose();
+      J.block(2 * n, n, m, n) = -Bb.transpose();
+    } else {
+      H.block(n, n, n, n) = -Ab.transpose();
+      H.block(2 * n, n, m, n) = Bb.transpose();
+      J.block(n, n, n, n).setIdentity();
+    }
+    const Eigen::HouseholderQR<MatrixXd> qr(H.rightCols(m));
+    const MatrixXd W = (qr.householderQ() * MatrixXd::Identity(s, s)).rightCols(2 * n);
+    std::pair<MatrixXd, MatrixXd> p{W.transpose() * H.leftCols(2 * n), W.transpose() * J.leftCols(2 * n)};
+    if (!p.first.allFinite() || !p.second.allFinite()) throw_overflow(fn);
+    return p;
+  };
   const auto solve = [&](bool hamiltonian) -> RiccatiSolution {
     // The stable invariant (deflating) subspace, 2n x n, and the 2n eigenvalues in the order of
     // the Schur form, the selected (stable) ones first.
@@ -344,31 +372,8 @@ RiccatiSolution solve_riccati(const char* fn, bool discrete, const Eigen::Ref<co
       selected = sch.selected;
       reordering_failed = sch.reordering_failed;
     } else {
-      // The extended pencil (H, J) of order 2n + m, compressed to order 2n by the orthogonal
-      // complement of its last block column [B; -N; R] (which removes the m infinite eigenvalues):
-      // no inverse of R is formed.
-      const Index s = 2 * n + m;
-      MatrixXd H = MatrixXd::Zero(s, s), J = MatrixXd::Zero(s, s);
-      H.topLeftCorner(n, n) = Ab;
-      H.topRightCorner(n, m) = Bb;
-      H.block(n, 0, n, n) = -Qb;
-      H.block(n, 2 * n, n, m) = -Nb;
-      H.block(2 * n, 0, m, n) = Nb.transpose();
-      H.bottomRightCorner(m, m) = Rb;
-      J.topLeftCorner(n, n).setIdentity();
-      if (discrete) {
-        H.block(n, n, n, n).setIdentity();
-        J.block(n, n, n, n) = Ab.transpose();
-        J.block(2 * n, n, m, n) = -Bb.transpose();
-      } else {
-        H.block(n, n, n, n) = -Ab.transpose();
-        H.block(2 * n, n, m, n) = Bb.transpose();
-        J.block(n, n, n, n).setIdentity();
-      }
-      const Eigen::HouseholderQR<MatrixXd> qr(H.rightCols(m));
-      const MatrixXd W = (qr.householderQ() * MatrixXd::Identity(s, s)).rightCols(2 * n);
-      MatrixXd Hc = W.transpose() * H.leftCols(2 * n), Jc = W.transpose() * J.leftCols(2 * n);
-      if (!Hc.allFinite() || !Jc.allFinite()) throw_overflow(fn);
+      // QZ on the compressed extended pencil (compressed_pencil).
+      auto [Hc, Jc] = compressed_pencil();
       const detail::LapackOrderedQz qz = detail::lapack_ordered_qz(
           std::move(Hc), std::move(Jc), discrete ? detail::Region::open_unit_disc : detail::Region::open_left_half_plane);
       Z = qz.Z;
@@ -424,9 +429,25 @@ RiccatiSolution solve_riccati(const char* fn, bool discrete, const Eigen::Ref<co
     // graph of that subspace is no solution (NaN residual, infinite closed-loop eigenvalues).
     for (Index i = 0; i < n; ++i)
       if (!detail::is_finite(lambda(i))) throw fail("a stable eigenvalue of the pencil comes out infinite (its entries span beyond double precision)");
-    // A boundary eigenvalue counted as stable by rounding is no better.
-    for (Index i = 0; i < 2 * n; ++i)
-      if (on_boundary(lambda(i))) throw fail("an eigenvalue of the pencil is on the boundary");
+    // An eigenvalue within 1e-7 of the boundary is one on it moved there by rounding (a mode that
+    // the weight does not see is a double eigenvalue on the boundary, which rounding splits by
+    // about sqrt(eps)), or one a little off it: CAREX 2.4 (Abels and Benner's benchmarks) has a
+    // stabilising solution whose closed loop is at -1.4e-7, and CAREX 2.7, stiff, at
+    // -0.25 +- 0.07i beside modes of 1e8 (1e-7 of the norm is 10). The pencil's eigenvalue
+    // condition numbers (LAPACK dggevx) tell them apart: an eigenvalue further from the boundary
+    // than 10 times its error bound is off it. Then the closed loop is checked whatever the residual.
+    bool near_boundary = false;
+    if (std::any_of(lambda.begin(), lambda.end(), on_boundary)) {
+      near_boundary = true;
+      auto [Hp, Jp] = compressed_pencil();
+      const detail::LapackPencilEigenvalueBounds e = detail::lapack_pencil_eigenvalue_bounds(std::move(Hp), std::move(Jp));
+      for (Index i = 0; i < e.values.size(); ++i) {
+        const cd z = e.values(i);
+        if (!on_boundary(z)) continue;
+        const double distance = discrete ? std::abs(std::abs(z) - 1.0) : std::abs(z.real());
+        if (!(distance > 10.0 * e.bounds(i))) throw fail("an eigenvalue of the pencil is on the boundary");
+      }
+    }
     const MatrixXd U1 = Z.topLeftCorner(n, n), U2 = Z.block(n, 0, n, n);
     const Eigen::PartialPivLU<MatrixXd> lu(U1.transpose());
     if (!(lu.rcond() > 1e2 * eps)) {
@@ -485,7 +506,7 @@ RiccatiSolution solve_riccati(const char* fn, bool discrete, const Eigen::Ref<co
     // and so is every Newton step's.
     const double rounding = 16.0 * static_cast<double>(n) * eps;
     Balanced cur = evaluate(Xb);
-    std::optional<cd> unstable = cur.relative > rounding ? unstable_mode(cur.K) : std::nullopt;
+    std::optional<cd> unstable = cur.relative > rounding || near_boundary ? unstable_mode(cur.K) : std::nullopt;
     const bool stabilising_start = !unstable;
     // Continuous time: Newton with Benner and Byers' exact line search ("An exact line search
     // method for solving generalized continuous-time algebraic Riccati equations", IEEE TAC 43(1),

@@ -6,6 +6,7 @@
 #include <cmath>
 #include <complex>
 #include <random>
+#include <tuple>
 #include <vector>
 
 #include <catch2/catch.hpp>
@@ -423,6 +424,58 @@ TEST_CASE("care and dare: indefinite weights with a stabilising solution (python
     const MatrixXd K = (MatrixXd(1, 3) << 1.26295054, -2.467645, -0.76475182).finished();
     CHECK((s.K - K).norm() <= 1e-7 * K.norm());
     CHECK(failure_of([&] { dlqr(A, B, MatrixXd::Identity(3, 3), MatrixXd::Ones(1, 1), N); }) == ControlFailure::not_positive_semidefinite);
+  }
+}
+
+TEST_CASE("care and dare: a stabilising solution a little off the boundary, and none on it (CAREX and DAREX)", "[control][riccati]") {
+  // Abels and Benner's benchmark collections (SLICOT's BB01AD and BB02AD). Their closed loops
+  // have modes within 1e-7 of the boundary, which plantkit took as modes on it (mode_on_boundary)
+  // until the pencil's eigenvalue condition numbers decided it.
+  SECTION("CAREX 2.4, eps = 1e-7: the closed loop at -1.4e-7 (closed form)") {
+    const double a = 1.0 + 1e-7, q = 1e-14;
+    const MatrixXd A = (MatrixXd(2, 2) << a, 1, 1, a).finished(), I = MatrixXd::Identity(2, 2);
+    const RiccatiSolution s = care(A, I, q * I, I);
+    // A = V diag(a + 1, a - 1) V' (V = [1 1; 1 -1] / sqrt 2) commutes with X: x = l + sqrt(l^2 + q).
+    using L = long double;
+    const L l1 = L(a) + 1, l2 = L(a) - 1, x1 = l1 + std::sqrt(l1 * l1 + q), x2 = l2 + std::sqrt(l2 * l2 + q);
+    const MatrixXd X = (MatrixXd(2, 2) << double((x1 + x2) / 2), double((x1 - x2) / 2), double((x1 - x2) / 2), double((x1 + x2) / 2)).finished();
+    CHECK(rel(s.X, X) <= 1e-9);
+    CHECK(rel(s.K, X) <= 1e-9);
+    REQUIRE(s.closed_loop_eigenvalues.size() == 2);
+    // (X's eigenvalue x2 = 2.4e-7 is known to about 1e-10, so the closed loop's -1.4e-7 to 1e-3.)
+    CHECK(s.closed_loop_eigenvalues(0).real() == Approx(-double(std::sqrt(l2 * l2 + q))).epsilon(2e-3));
+  }
+  SECTION("CAREX 2.7, eps = 1e-8: stiff, the slow closed loop at -0.25 +- 0.07i beside modes of 1e8") {
+    const double e = 1e-8;
+    const MatrixXd A = (MatrixXd(4, 4) << 0, .4, 0, 0, 0, 0, .345, 0, 0, -.524 / e, -.465 / e, .262 / e, 0, 0, 0, -1 / e).finished();
+    const MatrixXd B = (MatrixXd(4, 1) << 0, 0, 0, 1 / e).finished();
+    const MatrixXd Q = VectorXd((VectorXd(4) << 1, 0, 1, 0).finished()).asDiagonal();
+    const RiccatiSolution s = care(A, B, Q, MatrixXd::Identity(1, 1));
+    CHECK(s.residual <= 1e-8);
+    CHECK(stable(s.closed_loop_eigenvalues));
+    CHECK(stable(Eigen::EigenSolver<MatrixXd>(A - B * s.K).eigenvalues()));
+    CHECK(s.closed_loop_eigenvalues(0).real() == Approx(-0.2501).epsilon(1e-3));
+  }
+  SECTION("DAREX 2.5, tau = 1e8: the closed loop at 1 - 2.2e-8") {
+    const MatrixXd A = (MatrixXd(4, 4) << 1 - 1e-8, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0).finished();
+    const MatrixXd B = (MatrixXd(4, 1) << 1e-8, 0, 0, 0).finished();
+    MatrixXd Q = MatrixXd::Zero(4, 4);
+    Q(3, 3) = 1;
+    const RiccatiSolution s = dare(A, B, Q, MatrixXd::Constant(1, 1, 0.25));
+    CHECK(s.residual <= 1e-12);
+    const Eigen::VectorXcd cl = Eigen::EigenSolver<MatrixXd>(A - B * s.K).eigenvalues();
+    CHECK(cl.cwiseAbs().maxCoeff() < 1.0);
+    CHECK(1.0 - cl.cwiseAbs().maxCoeff() == Approx(2.236e-8).epsilon(1e-2));
+  }
+  SECTION("CAREX 2.5: X = [2 1; 1 1] for eps = 1e-6; for eps = 0 the pencil has +-i and no stabilising solution") {
+    const auto problem = [](double e) {
+      return std::tuple{(MatrixXd(2, 2) << 3 - e, 1, 4, 2 - e).finished(), MatrixXd::Ones(2, 1),
+                        (MatrixXd(2, 2) << 4 * e - 11, 2 * e - 5, 2 * e - 5, 2 * e - 2).finished()};
+    };
+    const auto [A, B, Q] = problem(1e-6);
+    CHECK(rel(care(A, B, Q, MatrixXd::Identity(1, 1)).X, (MatrixXd(2, 2) << 2, 1, 1, 1).finished()) <= 1e-9);
+    const auto [A0, B0, Q0] = problem(0.0);
+    CHECK(failure_of([&] { care(A0, B0, Q0, MatrixXd::Identity(1, 1)); }) == ControlFailure::mode_on_boundary);
   }
 }
 
