@@ -316,10 +316,6 @@ RiccatiSolution solve_riccati(const char* fn, bool discrete, const Eigen::Ref<co
 
   const Eigen::LDLT<MatrixXd> rfac(Rb);
   const Eigen::VectorXd rd = rfac.vectorD().cwiseAbs();
-  // With R well conditioned, Laub's Schur method on the Hamiltonian first (hamiltonian = true);
-  // where it fails, such as a stable subspace lost to rounding in a badly scaled problem, QZ on
-  // the extended pencil, which does not form R^-1 (and is scipy's method): on random badly scaled
-  // problems it solves some that the Schur method does not.
   // The extended pencil (H, J) of order 2n + m, compressed to order 2n by the orthogonal
   // complement of its last block column [B; -N; R] (which removes the m infinite eigenvalues):
   // no inverse of R is formed.
@@ -348,6 +344,10 @@ RiccatiSolution solve_riccati(const char* fn, bool discrete, const Eigen::Ref<co
     if (!p.first.allFinite() || !p.second.allFinite()) throw_overflow(fn);
     return p;
   };
+  // With R well conditioned, Laub's Schur method on the Hamiltonian first (hamiltonian = true);
+  // where it fails, such as a stable subspace lost to rounding in a badly scaled problem, QZ on
+  // the extended pencil, which does not form R^-1 (and is scipy's method): on random badly scaled
+  // problems it solves some that the Schur method does not.
   const auto solve = [&](bool hamiltonian) -> RiccatiSolution {
     // The stable invariant (deflating) subspace, 2n x n, and the 2n eigenvalues in the order of
     // the Schur form, the selected (stable) ones first.
