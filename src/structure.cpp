@@ -262,7 +262,7 @@ Minimal minimal(const ControllablePart& cp, const MatrixXd& A, MatrixXd B, Matri
 namespace {
 
 // Kalman rank of [B, aB, a^2 B, ...] with a = A / max(1, |A|_F) (A balanced).
-constexpr Index kMaxKalmanStates = 32;
+constexpr Index kMaxKalmanStates = 32, kMaxPbhStates = 64;
 
 RankTest kalman_test(const MatrixXd& A, const MatrixXd& B, const Tolerances& tol, const char* method) {
   const Index n = A.rows(), m = B.cols();
@@ -433,6 +433,9 @@ detail::PairStructure decide(const MatrixXd& A, const MatrixXd& B, int e, const 
   // n = 421 and m = 211: a 421 x 88831 matrix): beyond kMaxKalmanStates, it is left out.
   if (n <= kMaxKalmanStates && B.cols() <= kMaxKalmanStates)
     full.kalman = kalman_test(A, B, tol, dual ? "Kalman rank of [C; CA; ...; CA^(n-1)]" : "Kalman rank of [B AB ... A^(n-1) B]");
+  // The PBH figures are an SVD of [A - lambda I, B] at every cluster, O(n^4) in all: beyond
+  // kMaxPbhStates they are left out too (a random model of 100 states took 2.5 s, of 421 minutes).
+  if (n > kMaxPbhStates) return out;
   const std::vector<PbhPoint> points = pbh_points(A, B, *sp, tol);
   full.pbh = pbh_test(points, n, e, tol, [](const EigenvalueCluster&) { return true; },
                       dual ? "PBH: rank [A - lambda I; C] at every eigenvalue" : "PBH: rank [A - lambda I, B] at every eigenvalue");

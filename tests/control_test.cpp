@@ -6,7 +6,6 @@
 #include <cmath>
 #include <complex>
 #include <random>
-#include <tuple>
 #include <vector>
 
 #include <catch2/catch.hpp>
@@ -468,14 +467,13 @@ TEST_CASE("care and dare: a stabilising solution a little off the boundary, and 
     CHECK(1.0 - cl.cwiseAbs().maxCoeff() == Approx(2.236e-8).epsilon(1e-2));
   }
   SECTION("CAREX 2.5: X = [2 1; 1 1] for eps = 1e-6; for eps = 0 the pencil has +-i and no stabilising solution") {
-    const auto problem = [](double e) {
-      return std::tuple{(MatrixXd(2, 2) << 3 - e, 1, 4, 2 - e).finished(), MatrixXd::Ones(2, 1),
-                        (MatrixXd(2, 2) << 4 * e - 11, 2 * e - 5, 2 * e - 5, 2 * e - 2).finished()};
+    const auto solve = [](double e) {
+      const MatrixXd A = (MatrixXd(2, 2) << 3 - e, 1, 4, 2 - e).finished();
+      const MatrixXd Q = (MatrixXd(2, 2) << 4 * e - 11, 2 * e - 5, 2 * e - 5, 2 * e - 2).finished();
+      return care(A, MatrixXd::Ones(2, 1), Q, MatrixXd::Identity(1, 1));
     };
-    const auto [A, B, Q] = problem(1e-6);
-    CHECK(rel(care(A, B, Q, MatrixXd::Identity(1, 1)).X, (MatrixXd(2, 2) << 2, 1, 1, 1).finished()) <= 1e-9);
-    const auto [A0, B0, Q0] = problem(0.0);
-    CHECK(failure_of([&] { care(A0, B0, Q0, MatrixXd::Identity(1, 1)); }) == ControlFailure::mode_on_boundary);
+    CHECK(rel(solve(1e-6).X, (MatrixXd(2, 2) << 2, 1, 1, 1).finished()) <= 1e-9);
+    CHECK(failure_of([&] { solve(0.0); }) == ControlFailure::mode_on_boundary);
   }
 }
 

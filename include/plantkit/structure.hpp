@@ -45,7 +45,9 @@ struct Structure {
   /// inputs (outputs), where the Kalman matrix is no rank test in double precision (its blocks
   /// A^k B grow or decay as the powers of A's spectrum) and its SVD alone would take minutes.
   std::optional<RankTest> kalman;
-  std::optional<RankTest> pbh;  ///< evidence: always there from the functions below
+  /// Evidence: there from the functions below up to 64 states (beyond, its SVD at every
+  /// eigenvalue, O(n^4) in all, would cost seconds to minutes).
+  std::optional<RankTest> pbh;
   /// true if the evidence says the same as the verdict (it can differ near the tolerance, or for
   /// larger n, where the Kalman matrix is ill-conditioned); true when no evidence was computed
   bool tests_agree() const;
