@@ -261,9 +261,10 @@ Minimal minimal(const ControllablePart& cp, const MatrixXd& A, MatrixXd B, Matri
 
 namespace {
 
-// Kalman rank of [B, aB, a^2 B, ...] with a = A / max(1, |A|_F) (A balanced).
+// The largest models whose structure tests report the Kalman and the PBH evidence (decide()).
 constexpr Index kMaxKalmanStates = 32, kMaxPbhStates = 64;
 
+// Kalman rank of [B, aB, a^2 B, ...] with a = A / max(1, |A|_F) (A balanced).
 RankTest kalman_test(const MatrixXd& A, const MatrixXd& B, const Tolerances& tol, const char* method) {
   const Index n = A.rows(), m = B.cols();
   RankTest t;
@@ -490,6 +491,7 @@ const Spectrum& detail::ModelSpectrum::get() {
 Structure controllability(const StateSpace& sys, const Tolerances& tol) { return test_pair(sys, false, tol).full; }
 Structure observability(const StateSpace& sys, const Tolerances& tol) { return test_pair(sys, true, tol).full; }
 Structure stabilizability(const StateSpace& sys, const Tolerances& tol) { return test_pair(sys, false, tol).stabilizable; }
+Structure detectability(const StateSpace& sys, const Tolerances& tol) { return test_pair(sys, true, tol).stabilizable; }
 
 Structure detail::stabilizability_verdict(const StateSpace& sys, const Tolerances& tol) {
   validate(tol);
@@ -497,7 +499,6 @@ Structure detail::stabilizability_verdict(const StateSpace& sys, const Tolerance
   detail::ModelSpectrum model{sys.A(), tol, nullptr, {}};
   return detail::structure_pair(b, model, nullptr, false, tol).stabilizable;
 }
-Structure detectability(const StateSpace& sys, const Tolerances& tol) { return test_pair(sys, true, tol).stabilizable; }
 
 ControllabilityStaircase controllability_staircase(const Eigen::Ref<const MatrixXd>& A,
                                                    const Eigen::Ref<const MatrixXd>& B, const Tolerances& tol) {
