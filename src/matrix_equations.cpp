@@ -263,6 +263,76 @@ double line_search(const MatrixXd& res, const MatrixXd& DB, const Eigen::LDLT<Ma
   return f(t) < f(best) ? t : best;
 }
 
+// Units of a Riccati problem (powers of 2): x = state .* xb, u = input .* ub, the cost times 2^cost.
+struct RiccatiUnits {
+  Eigen::VectorXd state, input;
+  int cost = 0;
+};
+
+// The units of a Riccati problem that weigh Q, N and R with A and B, as Curtis and Reid scaled a
+// matrix (balance.cpp's log_balance does it for a system): the exponents (s, v, c) of the
+// balanced entries
+//   A_ij 2^(s_j - s_i), B_ij 2^(v_j - s_i), Q_ij 2^(s_i + s_j + c), N_ij 2^(s_i + v_j + c),
+//   R_ij 2^(v_i + v_j + c)
+// minimise the sum of the squares of their log2 over the nonzero entries (A's diagonal does not
+// move), rounded. A change of units shifts the minimum by exactly that change, so the balanced
+// problem does not depend on the units it is given in, up to the rounding. None (nullopt) if a
+// factor or a balanced entry would leave the normal doubles.
+std::optional<RiccatiUnits> riccati_units(const Eigen::Ref<const MatrixXd>& A, const Eigen::Ref<const MatrixXd>& B,
+                                          const Eigen::Ref<const MatrixXd>& Q, const Eigen::Ref<const MatrixXd>& R,
+                                          const MatrixXd& N) {
+  const Index n = A.rows(), m = B.cols(), q = n + m + 1, c = n + m;
+  // One nonzero entry: log2 of its size and the exponents it moves by (a +-1 b +-1 c).
+  struct Term {
+    Index a, b;
+    double sa, sb, sc, log2;
+  };
+  std::vector<Term> terms;
+  terms.reserve(static_cast<std::size_t>((n + m) * (n + m)));
+  const auto add = [&](double v, Index a, double sa, Index b, double sb, double sc) {
+    if (v != 0.0) terms.push_back({a, b, sa, sb, sc, std::log2(std::abs(v))});
+  };
+  for (Index j = 0; j < n; ++j)
+    for (Index i = 0; i < n; ++i) {
+      if (i != j) add(A(i, j), j, 1.0, i, -1.0, 0.0);
+      add(0.5 * (Q(i, j) + Q(j, i)), i, 1.0, j, 1.0, 1.0);
+    }
+  for (Index j = 0; j < m; ++j)
+    for (Index i = 0; i < n; ++i) {
+      add(B(i, j), n + j, 1.0, i, -1.0, 0.0);
+      add(N(i, j), i, 1.0, n + j, 1.0, 1.0);
+    }
+  for (Index j = 0; j < m; ++j)
+    for (Index i = 0; i < m; ++i) add(0.5 * (R(i, j) + R(j, i)), n + i, 1.0, n + j, 1.0, 1.0);
+  // The normal equations: singular (every state and input unit times 2^d with the cost times
+  // 2^-2d changes nothing), so N + lambda I gives the solution of least norm, as in log_balance.
+  MatrixXd M = MatrixXd::Zero(q, q);
+  Eigen::VectorXd rhs = Eigen::VectorXd::Zero(q);
+  for (const Term& t : terms) {
+    const Index at[3] = {t.a, t.b, c};
+    const double sign[3] = {t.sa, t.sb, t.sc};
+    for (int i = 0; i < 3; ++i) {
+      rhs(at[i]) -= sign[i] * t.log2;
+      for (int j = 0; j < 3; ++j) M(at[i], at[j]) += sign[i] * sign[j];
+    }
+  }
+  M.diagonal().array() += 1e-9 * std::max(1.0, M.diagonal().maxCoeff());
+  const Eigen::LLT<MatrixXd> llt(M);
+  if (llt.info() != Eigen::Success) return std::nullopt;
+  const Eigen::VectorXd x = llt.solve(rhs);
+  Eigen::VectorXi k(q);
+  for (Index i = 0; i < q; ++i) {
+    if (!(std::abs(x(i)) <= 1000.0)) return std::nullopt;
+    k(i) = static_cast<int>(std::lround(x(i)));
+  }
+  for (const Term& t : terms)
+    if (std::abs(t.log2 + t.sa * k(t.a) + t.sb * k(t.b) + t.sc * k(c)) > 1000.0) return std::nullopt;
+  RiccatiUnits u{Eigen::VectorXd(n), Eigen::VectorXd(m), k(c)};
+  for (Index i = 0; i < n; ++i) u.state(i) = std::ldexp(1.0, k(i));
+  for (Index j = 0; j < m; ++j) u.input(j) = std::ldexp(1.0, k(n + j));
+  return u;
+}
+
 // The Riccati problem of care() and dare(): the checks, the balancing, the pencil and the
 // diagnosis of a failure are the same, the pencil's second matrix and the region differ.
 RiccatiSolution solve_riccati(const char* fn, bool discrete, const Eigen::Ref<const MatrixXd>& A,
@@ -280,311 +350,348 @@ RiccatiSolution solve_riccati(const char* fn, bool discrete, const Eigen::Ref<co
   detail::require_shape(fn, "N", N, n, m);
   detail::require_weights(fn, "Q", "R", "N", Q, R, N, false);
 
-  // Units: the states and inputs balanced by powers of 2 (x = Tx xb, u = Tu ub), the cost by a
-  // power of 2 (c): exact, and the solution back is X = Tx^-1 Xb Tx^-1 / c, K = Tu Kb Tx^-1.
-  // Then the states' units once more, by the symplectic balancing of the whole pencil, which
-  // weighs Q and R against A and B (symplectic_units).
-  const BalancedSystem bal = balance(StateSpace(A, B, MatrixXd::Zero(0, n), MatrixXd::Zero(0, m)));
-  Eigen::VectorXd tx = bal.scaling.state;
-  const Eigen::VectorXd& tu = bal.scaling.input;
-  MatrixXd Rb = tu.asDiagonal() * (0.5 * (R + R.transpose())) * tu.asDiagonal();
-  const int ce = -detail::exponent_of(Rb);
-  detail::ldexp_in_place(Rb, ce);
-  MatrixXd Ab, Bb, Qb, Nb;
-  const auto to_balanced_units = [&] {
-    Ab = tx.cwiseInverse().asDiagonal() * A * tx.asDiagonal();
-    Bb = tx.cwiseInverse().asDiagonal() * B * tu.asDiagonal();
-    Qb = tx.asDiagonal() * (0.5 * (Q + Q.transpose())) * tx.asDiagonal();
-    Nb = tx.asDiagonal() * N * tu.asDiagonal();
-    detail::ldexp_in_place(Qb, ce);
-    detail::ldexp_in_place(Nb, ce);
-  };
-  to_balanced_units();
-  const auto finite = [&] { return Ab.allFinite() && Bb.allFinite() && Qb.allFinite() && Nb.allFinite(); };
-  if (finite() && Rb.allFinite()) {
-    const Eigen::VectorXi a = symplectic_units(Ab, Bb, Qb, Rb, Nb, discrete);
-    if ((a.array() != 0).any()) {
-      const Eigen::VectorXd before = tx;
-      for (Index i = 0; i < n; ++i) tx(i) = detail::ldexp(tx(i), a(i));
-      to_balanced_units();
-      if (!finite() || !tx.array().isFinite().all() || (tx.array() == 0.0).any()) {  // units beyond the double range: kept
-        tx = before;
-        to_balanced_units();
-      }
-    }
-  }
-
-  const Eigen::LDLT<MatrixXd> rfac(Rb);
-  const Eigen::VectorXd rd = rfac.vectorD().cwiseAbs();
-  // The extended pencil (H, J) of order 2n + m, compressed to order 2n by the orthogonal
-  // complement of its last block column [B; -N; R] (which removes the m infinite eigenvalues):
-  // no inverse of R is formed.
-  const auto compressed_pencil = [&]() -> std::pair<MatrixXd, MatrixXd> {
-    const Index s = 2 * n + m;
-    MatrixXd H = MatrixXd::Zero(s, s), J = MatrixXd::Zero(s, s);
-    H.topLeftCorner(n, n) = Ab;
-    H.topRightCorner(n, m) = Bb;
-    H.block(n, 0, n, n) = -Qb;
-    H.block(n, 2 * n, n, m) = -Nb;
-    H.block(2 * n, 0, m, n) = Nb.transpose();
-    H.bottomRightCorner(m, m) = Rb;
-    J.topLeftCorner(n, n).setIdentity();
-    if (discrete) {
-      H.block(n, n, n, n).setIdentity();
-      J.block(n, n, n, n) = Ab.transpose();
-      J.block(2 * n, n, m, n) = -Bb.transpose();
-    } else {
-      H.block(n, n, n, n) = -Ab.transpose();
-      H.block(2 * n, n, m, n) = Bb.transpose();
-      J.block(n, n, n, n).setIdentity();
-    }
-    const Eigen::HouseholderQR<MatrixXd> qr(H.rightCols(m));
-    const MatrixXd W = (qr.householderQ() * MatrixXd::Identity(s, s)).rightCols(2 * n);
-    std::pair<MatrixXd, MatrixXd> p{W.transpose() * H.leftCols(2 * n), W.transpose() * J.leftCols(2 * n)};
-    if (!p.first.allFinite() || !p.second.allFinite()) throw_overflow(fn);
-    return p;
-  };
-  // With R well conditioned, Laub's Schur method on the Hamiltonian first (hamiltonian = true);
-  // where it fails, such as a stable subspace lost to rounding in a badly scaled problem, QZ on
-  // the extended pencil, which does not form R^-1 (and is scipy's method): on random badly scaled
-  // problems it solves some that the Schur method does not.
-  const auto solve = [&](bool hamiltonian) -> RiccatiSolution {
-    // The stable invariant (deflating) subspace, 2n x n, and the 2n eigenvalues in the order of
-    // the Schur form, the selected (stable) ones first.
-    MatrixXd Z;
-    VectorXcd lambda(2 * n);
-    int selected = 0;
-    bool reordering_failed = false;
-    if (hamiltonian) {
-      // R well conditioned: the Hamiltonian [A^ -G; -Q^ -A^'] with A^ = A - B R^-1 N', G = B R^-1 B',
-      // Q^ = Q - N R^-1 N' (Laub's Schur method), ordered real Schur form (dgees): a third of the
-      // work of QZ on the pencil, and as accurate when R is well conditioned (but see above).
-      const MatrixXd RiBt = rfac.solve(Bb.transpose()), RiNt = rfac.solve(Nb.transpose());
-      MatrixXd H(2 * n, 2 * n);
-      H.topLeftCorner(n, n) = Ab - Bb * RiNt;
-      H.topRightCorner(n, n) = -(Bb * RiBt);
-      H.bottomLeftCorner(n, n) = -(Qb - Nb * RiNt);
-      H.bottomRightCorner(n, n) = -H.topLeftCorner(n, n).transpose();
-      if (!H.allFinite()) throw_overflow(fn);
-      const detail::LapackOrderedSchur sch = detail::lapack_ordered_schur(std::move(H));
-      Z = sch.U;
-      for (Index i = 0; i < 2 * n; ++i) lambda(i) = cd(sch.wr(i), sch.wi(i));
-      selected = sch.selected;
-      reordering_failed = sch.reordering_failed;
-    } else {
-      // QZ on the compressed extended pencil (compressed_pencil).
-      auto [Hc, Jc] = compressed_pencil();
-      const detail::LapackOrderedQz qz = detail::lapack_ordered_qz(
-          std::move(Hc), std::move(Jc), discrete ? detail::Region::open_unit_disc : detail::Region::open_left_half_plane);
-      Z = qz.Z;
-      for (Index i = 0; i < 2 * n; ++i) {
-        const double b = qz.beta(i);
-        lambda(i) = b == 0.0 ? cd(std::numeric_limits<double>::infinity(), 0.0) : cd(qz.alphar(i) / b, qz.alphai(i) / b);
-      }
-      selected = qz.selected;
-      reordering_failed = qz.reordering_failed;
-    }
-
-    // The stable subspace [U1; U2] gives Xb = U2 U1^-1.
-    const double scale = Ab.norm();
-    const auto on_boundary = [&](cd z) {
-      if (!detail::is_finite(z)) return false;
-      return discrete ? std::abs(std::abs(z) - 1.0) <= 1e-7 * std::max(1.0, std::abs(z))
-                      : std::abs(z.real()) <= 1e-7 * (std::abs(z) + scale);
+  // The equation solved in the units `units`: the states and inputs scaled by powers of 2
+  // (x = Tx xb, u = Tu ub), the cost by 2^c: exact, and the solution back is
+  // X = Tx^-1 Xb Tx^-1 / 2^c, K = Tu Kb Tx^-1. Then the states' units once more, by the
+  // symplectic balancing of the whole pencil, which weighs Q and R against A and B
+  // (symplectic_units).
+  const auto solve_in = [&](const RiccatiUnits& units) -> RiccatiSolution {
+    Eigen::VectorXd tx = units.state;
+    const Eigen::VectorXd& tu = units.input;
+    const int ce = units.cost;
+    MatrixXd Rb = tu.asDiagonal() * (0.5 * (R + R.transpose())) * tu.asDiagonal();
+    detail::ldexp_in_place(Rb, ce);
+    MatrixXd Ab, Bb, Qb, Nb;
+    const auto to_balanced_units = [&] {
+      Ab = tx.cwiseInverse().asDiagonal() * A * tx.asDiagonal();
+      Bb = tx.cwiseInverse().asDiagonal() * B * tu.asDiagonal();
+      Qb = tx.asDiagonal() * (0.5 * (Q + Q.transpose())) * tx.asDiagonal();
+      Nb = tx.asDiagonal() * N * tu.asDiagonal();
+      detail::ldexp_in_place(Qb, ce);
+      detail::ldexp_in_place(Nb, ce);
     };
-    const auto fail = [&](const std::string& why) -> ControlError {
-      // Stabilizable about the unit circle for the discrete equation (any Ts > 0 says discrete).
-      const Structure st =
-          detail::stabilizability_verdict(StateSpace(A, B, MatrixXd::Zero(0, n), MatrixXd::Zero(0, m), discrete ? 1.0 : 0.0));
-      if (!st.holds) return ControlError(ControlFailure::not_stabilizable, std::string(fn) + ": (A, B) is not stabilizable: " + st.reason);
-      // A generalised eigenvalue on the boundary: with a semidefinite weight, a mode that the
-      // weight does not see; with an indefinite one (care and dare take it), the cost's negative
-      // part can put any mode there.
-      for (Index i = 0; i < 2 * n; ++i) {
-        if (on_boundary(lambda(i))) {
-          bool semidefinite = true;
-          try {
-            detail::require_weights(fn, "Q", "R", "N", Q, R, N);
-          } catch (const ControlError&) {
-            semidefinite = false;
-          }
-          return ControlError(ControlFailure::mode_on_boundary,
-                              std::string(fn) + ": the Hamiltonian pencil has the eigenvalue " + format_short(lambda(i)) +
-                                  (discrete ? " on the unit circle" : " on the imaginary axis") +
-                                  (semidefinite ? ": a mode of A there is not weighted by Q (an unobservable mode of (Q, A)), so no stabilising solution exists"
-                                                : ", so no stabilising solution exists ([Q N; N' R] is indefinite)"));
+    to_balanced_units();
+    const auto finite = [&] { return Ab.allFinite() && Bb.allFinite() && Qb.allFinite() && Nb.allFinite(); };
+    if (finite() && Rb.allFinite()) {
+      const Eigen::VectorXi a = symplectic_units(Ab, Bb, Qb, Rb, Nb, discrete);
+      if ((a.array() != 0).any()) {
+        const Eigen::VectorXd before = tx;
+        for (Index i = 0; i < n; ++i) tx(i) = detail::ldexp(tx(i), a(i));
+        to_balanced_units();
+        if (!finite() || !tx.array().isFinite().all() || (tx.array() == 0.0).any()) {  // units beyond the double range: kept
+          tx = before;
+          to_balanced_units();
         }
       }
-      return ControlError(ControlFailure::no_stabilizing_solution, std::string(fn) + ": no stabilising solution: " + why);
-    };
-    if (reordering_failed) {
-      throw fail("the stable and unstable eigenvalues of the pencil are too close to be separated to working accuracy");
     }
-    if (selected != n) {
-      throw fail("the pencil has " + std::to_string(selected) + " stable eigenvalues, not " + std::to_string(n));
-    }
-    // QZ counts an infinite eigenvalue (beta = 0) as stable when alpha is: a pencil whose balanced
-    // entries span beyond double precision (fuzz_statespace: B with 2^423 and 2^928 beside A's
-    // 2^516, so that R's balanced diagonal spans 1e-152 to 1) loses finite ones to it, and the
-    // graph of that subspace is no solution (NaN residual, infinite closed-loop eigenvalues).
-    for (Index i = 0; i < n; ++i)
-      if (!detail::is_finite(lambda(i))) throw fail("a stable eigenvalue of the pencil comes out infinite (its entries span beyond double precision)");
-    // An eigenvalue within 1e-7 of the boundary is one on it moved there by rounding (a mode that
-    // the weight does not see is a double eigenvalue on the boundary, which rounding splits by
-    // about sqrt(eps)), or one a little off it: CAREX 2.4 (Abels and Benner's benchmarks) has a
-    // stabilising solution whose closed loop is at -1.4e-7, and CAREX 2.7, stiff, at
-    // -0.25 +- 0.07i beside modes of 1e8 (1e-7 of the norm is 10). The pencil's eigenvalue
-    // condition numbers (LAPACK dggevx) tell them apart: an eigenvalue further from the boundary
-    // than 10 times its error bound is off it. Then the closed loop is checked whatever the residual.
-    bool near_boundary = false;
-    if (std::any_of(lambda.begin(), lambda.end(), on_boundary)) {
-      near_boundary = true;
-      auto [Hp, Jp] = compressed_pencil();
-      const detail::LapackPencilEigenvalueBounds e = detail::lapack_pencil_eigenvalue_bounds(std::move(Hp), std::move(Jp));
-      for (Index i = 0; i < e.values.size(); ++i) {
-        const cd z = e.values(i);
-        if (!on_boundary(z)) continue;
-        const double distance = discrete ? std::abs(std::abs(z) - 1.0) : std::abs(z.real());
-        if (!(distance > 10.0 * e.bounds(i))) throw fail("an eigenvalue of the pencil is on the boundary");
-      }
-    }
-    const MatrixXd U1 = Z.topLeftCorner(n, n), U2 = Z.block(n, 0, n, n);
-    const Eigen::PartialPivLU<MatrixXd> lu(U1.transpose());
-    if (!(lu.rcond() > 1e2 * eps)) {
-      throw fail("the stable deflating subspace is not a graph (U1 singular, rcond " + format_short(lu.rcond()) + ")");
-    }
-    MatrixXd Xb = lu.solve(U2.transpose()).transpose();
-    Xb = (0.5 * (Xb + Xb.transpose())).eval();
 
-    // The gain and the residual in balanced units; where the residual is above the rounding of
-    // the terms, Newton steps (Kleinman; Hewer for the discrete equation) refine X: each solves the
-    // Lyapunov equation of the closed loop for the correction.
-    struct Balanced {
-      MatrixXd K, res;
-      double relative = 0.0;
+    const Eigen::LDLT<MatrixXd> rfac(Rb);
+    const Eigen::VectorXd rd = rfac.vectorD().cwiseAbs();
+    // The extended pencil (H, J) of order 2n + m, compressed to order 2n by the orthogonal
+    // complement of its last block column [B; -N; R] (which removes the m infinite eigenvalues):
+    // no inverse of R is formed.
+    const auto compressed_pencil = [&]() -> std::pair<MatrixXd, MatrixXd> {
+      const Index s = 2 * n + m;
+      MatrixXd H = MatrixXd::Zero(s, s), J = MatrixXd::Zero(s, s);
+      H.topLeftCorner(n, n) = Ab;
+      H.topRightCorner(n, m) = Bb;
+      H.block(n, 0, n, n) = -Qb;
+      H.block(n, 2 * n, n, m) = -Nb;
+      H.block(2 * n, 0, m, n) = Nb.transpose();
+      H.bottomRightCorner(m, m) = Rb;
+      J.topLeftCorner(n, n).setIdentity();
+      if (discrete) {
+        H.block(n, n, n, n).setIdentity();
+        J.block(n, n, n, n) = Ab.transpose();
+        J.block(2 * n, n, m, n) = -Bb.transpose();
+      } else {
+        H.block(n, n, n, n) = -Ab.transpose();
+        H.block(2 * n, n, m, n) = Bb.transpose();
+        J.block(n, n, n, n).setIdentity();
+      }
+      const Eigen::HouseholderQR<MatrixXd> qr(H.rightCols(m));
+      const MatrixXd W = (qr.householderQ() * MatrixXd::Identity(s, s)).rightCols(2 * n);
+      std::pair<MatrixXd, MatrixXd> p{W.transpose() * H.leftCols(2 * n), W.transpose() * J.leftCols(2 * n)};
+      if (!p.first.allFinite() || !p.second.allFinite()) throw_overflow(fn);
+      return p;
     };
-    const auto evaluate = [&](const MatrixXd& Xc) {
-      Balanced b;
-      const MatrixXd G = discrete ? MatrixXd(Rb + Bb.transpose() * Xc * Bb) : Rb;
-      const MatrixXd F = discrete ? MatrixXd(Bb.transpose() * Xc * Ab + Nb.transpose()) : MatrixXd(Bb.transpose() * Xc + Nb.transpose());
-      b.K = Eigen::LDLT<MatrixXd>(G).solve(F);
-      const MatrixXd cross = F.transpose() * b.K;
+    // With R well conditioned, Laub's Schur method on the Hamiltonian first (hamiltonian = true);
+    // where it fails, such as a stable subspace lost to rounding in a badly scaled problem, QZ on
+    // the extended pencil, which does not form R^-1 (and is scipy's method): on random badly scaled
+    // problems it solves some that the Schur method does not.
+    const auto solve = [&](bool hamiltonian) -> RiccatiSolution {
+      // The stable invariant (deflating) subspace, 2n x n, and the 2n eigenvalues in the order of
+      // the Schur form, the selected (stable) ones first.
+      MatrixXd Z;
+      VectorXcd lambda(2 * n);
+      int selected = 0;
+      bool reordering_failed = false;
+      if (hamiltonian) {
+        // R well conditioned: the Hamiltonian [A^ -G; -Q^ -A^'] with A^ = A - B R^-1 N', G = B R^-1 B',
+        // Q^ = Q - N R^-1 N' (Laub's Schur method), ordered real Schur form (dgees): a third of the
+        // work of QZ on the pencil, and as accurate when R is well conditioned (but see above).
+        const MatrixXd RiBt = rfac.solve(Bb.transpose()), RiNt = rfac.solve(Nb.transpose());
+        MatrixXd H(2 * n, 2 * n);
+        H.topLeftCorner(n, n) = Ab - Bb * RiNt;
+        H.topRightCorner(n, n) = -(Bb * RiBt);
+        H.bottomLeftCorner(n, n) = -(Qb - Nb * RiNt);
+        H.bottomRightCorner(n, n) = -H.topLeftCorner(n, n).transpose();
+        if (!H.allFinite()) throw_overflow(fn);
+        const detail::LapackOrderedSchur sch = detail::lapack_ordered_schur(std::move(H));
+        Z = sch.U;
+        for (Index i = 0; i < 2 * n; ++i) lambda(i) = cd(sch.wr(i), sch.wi(i));
+        selected = sch.selected;
+        reordering_failed = sch.reordering_failed;
+      } else {
+        // QZ on the compressed extended pencil (compressed_pencil).
+        auto [Hc, Jc] = compressed_pencil();
+        const detail::LapackOrderedQz qz = detail::lapack_ordered_qz(
+            std::move(Hc), std::move(Jc), discrete ? detail::Region::open_unit_disc : detail::Region::open_left_half_plane);
+        Z = qz.Z;
+        for (Index i = 0; i < 2 * n; ++i) {
+          const double b = qz.beta(i);
+          lambda(i) = b == 0.0 ? cd(std::numeric_limits<double>::infinity(), 0.0) : cd(qz.alphar(i) / b, qz.alphai(i) / b);
+        }
+        selected = qz.selected;
+        reordering_failed = qz.reordering_failed;
+      }
+
+      // The stable subspace [U1; U2] gives Xb = U2 U1^-1.
+      const double scale = Ab.norm();
+      const auto on_boundary = [&](cd z) {
+        if (!detail::is_finite(z)) return false;
+        return discrete ? std::abs(std::abs(z) - 1.0) <= 1e-7 * std::max(1.0, std::abs(z))
+                        : std::abs(z.real()) <= 1e-7 * (std::abs(z) + scale);
+      };
+      const auto fail = [&](const std::string& why) -> ControlError {
+        // Stabilizable about the unit circle for the discrete equation (any Ts > 0 says discrete).
+        const Structure st =
+            detail::stabilizability_verdict(StateSpace(A, B, MatrixXd::Zero(0, n), MatrixXd::Zero(0, m), discrete ? 1.0 : 0.0));
+        if (!st.holds) return ControlError(ControlFailure::not_stabilizable, std::string(fn) + ": (A, B) is not stabilizable: " + st.reason);
+        // A generalised eigenvalue on the boundary: with a semidefinite weight, a mode that the
+        // weight does not see; with an indefinite one (care and dare take it), the cost's negative
+        // part can put any mode there.
+        for (Index i = 0; i < 2 * n; ++i) {
+          if (on_boundary(lambda(i))) {
+            bool semidefinite = true;
+            try {
+              detail::require_weights(fn, "Q", "R", "N", Q, R, N);
+            } catch (const ControlError&) {
+              semidefinite = false;
+            }
+            return ControlError(ControlFailure::mode_on_boundary,
+                                std::string(fn) + ": the Hamiltonian pencil has the eigenvalue " + format_short(lambda(i)) +
+                                    (discrete ? " on the unit circle" : " on the imaginary axis") +
+                                    (semidefinite ? ": a mode of A there is not weighted by Q (an unobservable mode of (Q, A)), so no stabilising solution exists"
+                                                  : ", so no stabilising solution exists ([Q N; N' R] is indefinite)"));
+          }
+        }
+        return ControlError(ControlFailure::no_stabilizing_solution, std::string(fn) + ": no stabilising solution: " + why);
+      };
+      if (reordering_failed) {
+        throw fail("the stable and unstable eigenvalues of the pencil are too close to be separated to working accuracy");
+      }
+      if (selected != n) {
+        throw fail("the pencil has " + std::to_string(selected) + " stable eigenvalues, not " + std::to_string(n));
+      }
+      // QZ counts an infinite eigenvalue (beta = 0) as stable when alpha is: a pencil whose balanced
+      // entries span beyond double precision (fuzz_statespace: B with 2^423 and 2^928 beside A's
+      // 2^516, so that R's balanced diagonal spans 1e-152 to 1) loses finite ones to it, and the
+      // graph of that subspace is no solution (NaN residual, infinite closed-loop eigenvalues).
+      for (Index i = 0; i < n; ++i)
+        if (!detail::is_finite(lambda(i))) throw fail("a stable eigenvalue of the pencil comes out infinite (its entries span beyond double precision)");
+      // An eigenvalue within 1e-7 of the boundary is one on it moved there by rounding (a mode that
+      // the weight does not see is a double eigenvalue on the boundary, which rounding splits by
+      // about sqrt(eps)), or one a little off it: CAREX 2.4 (Abels and Benner's benchmarks) has a
+      // stabilising solution whose closed loop is at -1.4e-7, and CAREX 2.7, stiff, at
+      // -0.25 +- 0.07i beside modes of 1e8 (1e-7 of the norm is 10). The pencil's eigenvalue
+      // condition numbers (LAPACK dggevx) tell them apart: an eigenvalue further from the boundary
+      // than 10 times its error bound is off it. Then the closed loop is checked whatever the residual.
+      bool near_boundary = false;
+      if (std::any_of(lambda.begin(), lambda.end(), on_boundary)) {
+        near_boundary = true;
+        auto [Hp, Jp] = compressed_pencil();
+        const detail::LapackPencilEigenvalueBounds e = detail::lapack_pencil_eigenvalue_bounds(std::move(Hp), std::move(Jp));
+        for (Index i = 0; i < e.values.size(); ++i) {
+          const cd z = e.values(i);
+          if (!on_boundary(z)) continue;
+          const double distance = discrete ? std::abs(std::abs(z) - 1.0) : std::abs(z.real());
+          if (!(distance > 10.0 * e.bounds(i))) throw fail("an eigenvalue of the pencil is on the boundary");
+        }
+      }
+      const MatrixXd U1 = Z.topLeftCorner(n, n), U2 = Z.block(n, 0, n, n);
+      const Eigen::PartialPivLU<MatrixXd> lu(U1.transpose());
+      if (!(lu.rcond() > 1e2 * eps)) {
+        throw fail("the stable deflating subspace is not a graph (U1 singular, rcond " + format_short(lu.rcond()) + ")");
+      }
+      MatrixXd Xb = lu.solve(U2.transpose()).transpose();
+      Xb = (0.5 * (Xb + Xb.transpose())).eval();
+
+      // The gain and the residual in balanced units; where the residual is above the rounding of
+      // the terms, Newton steps (Kleinman; Hewer for the discrete equation) refine X: each solves the
+      // Lyapunov equation of the closed loop for the correction.
+      struct Balanced {
+        MatrixXd K, res;
+        double relative = 0.0;
+      };
+      const auto evaluate = [&](const MatrixXd& Xc) {
+        Balanced b;
+        const MatrixXd G = discrete ? MatrixXd(Rb + Bb.transpose() * Xc * Bb) : Rb;
+        const MatrixXd F = discrete ? MatrixXd(Bb.transpose() * Xc * Ab + Nb.transpose()) : MatrixXd(Bb.transpose() * Xc + Nb.transpose());
+        b.K = Eigen::LDLT<MatrixXd>(G).solve(F);
+        const MatrixXd cross = F.transpose() * b.K;
+        double terms = 0.0;
+        if (discrete) {
+          const MatrixXd AXA = Ab.transpose() * Xc * Ab;
+          b.res = AXA - Xc - cross + Qb;
+          terms = fro(AXA) + fro(Xc) + fro(cross) + fro(Qb);
+        } else {
+          const MatrixXd AX = Ab.transpose() * Xc;
+          b.res = AX + AX.transpose() - cross + Qb;
+          terms = 2.0 * fro(AX) + fro(cross) + fro(Qb);
+        }
+        b.res = (0.5 * (b.res + b.res.transpose())).eval();
+        b.relative = terms > 0.0 ? fro(b.res) / terms : 0.0;
+        return b;
+      };
+      // The graph of the computed subspace is the stabilising solution only if A - B K is stable: where
+      // the subspace is lost to rounding it is another solution, or none. The first eigenvalue of the
+      // closed loop on the wrong side of the boundary, if any (Ab - Bb Kb is similar to A - B K).
+      // (Its eigenvalues only, balanced by dgebal, then Eigen's Francis QR without vectors: for the
+      // cart pendulum 18k instructions, against spectrum()'s 48k with its uncertainties and LAPACK
+      // dgees's 34k.)
+      const auto unstable_mode = [&](const MatrixXd& K) -> std::optional<cd> {
+        MatrixXd Acl = Ab - Bb * K;
+        if (!Acl.allFinite()) return cd(std::numeric_limits<double>::infinity(), 0.0);
+        detail::lapack_balance_in_place(Acl);
+        const Eigen::EigenSolver<MatrixXd> es(Acl, false);
+        if (es.info() != Eigen::Success) return cd(std::numeric_limits<double>::quiet_NaN(), 0.0);
+        for (const cd& z : es.eigenvalues())
+          if (!(discrete ? std::abs(z) < 1.0 : z.real() < 0.0)) return z;
+        return std::nullopt;
+      };
+      // A start whose residual is at the rounding of the terms is the graph of the stable subspace
+      // computed to working accuracy: the stabilising solution (of 2084 solves, lqr and dlqr of 1200
+      // random models, a quarter of them in badly scaled units, none of the 1440 such starts had an
+      // unstable closed loop; 8 of the others did). Above that rounding, its closed loop is checked,
+      // and so is every Newton step's.
+      const double rounding = 16.0 * static_cast<double>(n) * eps;
+      Balanced cur = evaluate(Xb);
+      std::optional<cd> unstable = cur.relative > rounding || near_boundary ? unstable_mode(cur.K) : std::nullopt;
+      const bool stabilising_start = !unstable;
+      // Continuous time: Newton with Benner and Byers' exact line search ("An exact line search
+      // method for solving generalized continuous-time algebraic Riccati equations", IEEE TAC 43(1),
+      // 1998): along the Newton step D the residual is (1 - t) Res - t^2 D G D (G = B R^-1 B'), and t
+      // in [0, 2] minimises its norm, so that the residual decreases at every step even from a
+      // start far from the solution, where a full step can raise it (random models with R from
+      // 1e-11 to 1e10 stopped at residuals of 6e-3, K off by 25 %). Discrete time: Hewer's full
+      // steps while each halves the residual.
+      const int max_steps = discrete ? 3 : 30;
+      for (int step = 0; step < max_steps && cur.relative > rounding; ++step) {
+        const MatrixXd Acl = Ab - Bb * cur.K;
+        MatrixXd dX;
+        try {
+          dX = discrete ? dlyap(Acl.transpose(), cur.res).X : lyap(Acl.transpose(), cur.res).X;
+        } catch (const ControlError&) {
+          break;
+        }
+        const double t = discrete ? 1.0 : line_search(cur.res, MatrixXd(dX * Bb), rfac);
+        if (!(t > 0.0)) break;
+        const MatrixXd Xn = Xb + t * dX;
+        Balanced next = evaluate(Xn);
+        if (!(next.relative < (discrete ? 0.5 : 0.99) * cur.relative)) break;
+        const std::optional<cd> next_unstable = unstable_mode(next.K);
+        if (stabilising_start && next_unstable) break;  // (Kleinman's steps keep it so, up to rounding)
+        Xb = Xn;
+        cur = std::move(next);
+        unstable = next_unstable;
+      }
+      const MatrixXd& Kb = cur.K;
+      if (unstable) {
+        throw fail("the solution computed in double precision does not stabilise the closed loop (A - B K has the eigenvalue " +
+                   format_short(*unstable) + "): the stable subspace of the pencil is lost to rounding");
+      }
+
+      RiccatiSolution sol;
+      sol.X = tx.cwiseInverse().asDiagonal() * Xb * tx.cwiseInverse().asDiagonal();
+      detail::ldexp_in_place(sol.X, -ce);
+      sol.K = tu.asDiagonal() * Kb * tx.cwiseInverse().asDiagonal();
+      if (!sol.X.allFinite() || !sol.K.allFinite()) throw fail("the solution overflows");
+
+      // The closed-loop eigenvalues: the stable eigenvalues of the pencil (those of A - B K, computed
+      // in balanced units, so that units do not move them), checked above to be off the boundary.
+      sol.closed_loop_eigenvalues = detail::sorted(lambda.head(n));
+
+      // The residual, relative to the terms of the equation, in the original units.
+      const MatrixXd& X = sol.X;
+      const MatrixXd XB = discrete ? MatrixXd(A.transpose() * X * B + N) : MatrixXd(X * B + N);
+      const MatrixXd cross = XB * sol.K;
+      MatrixXd res;
       double terms = 0.0;
       if (discrete) {
-        const MatrixXd AXA = Ab.transpose() * Xc * Ab;
-        b.res = AXA - Xc - cross + Qb;
-        terms = fro(AXA) + fro(Xc) + fro(cross) + fro(Qb);
+        const MatrixXd AXA = A.transpose() * X * A;
+        res = AXA - X - cross + Q;
+        terms = fro(AXA) + fro(X) + fro(cross) + fro(Q);
       } else {
-        const MatrixXd AX = Ab.transpose() * Xc;
-        b.res = AX + AX.transpose() - cross + Qb;
-        terms = 2.0 * fro(AX) + fro(cross) + fro(Qb);
+        const MatrixXd AX = A.transpose() * X;
+        res = AX + AX.transpose() - cross + Q;
+        terms = 2.0 * fro(AX) + fro(cross) + fro(Q);
       }
-      b.res = (0.5 * (b.res + b.res.transpose())).eval();
-      b.relative = terms > 0.0 ? fro(b.res) / terms : 0.0;
-      return b;
+      sol.residual = terms > 0.0 ? fro(res) / terms : 0.0;
+      if (!std::isfinite(sol.residual)) throw fail("the residual of the solution overflows");
+      return sol;
     };
-    // The graph of the computed subspace is the stabilising solution only if A - B K is stable: where
-    // the subspace is lost to rounding it is another solution, or none. The first eigenvalue of the
-    // closed loop on the wrong side of the boundary, if any (Ab - Bb Kb is similar to A - B K).
-    // (Its eigenvalues only, balanced by dgebal, then Eigen's Francis QR without vectors: for the
-    // cart pendulum 18k instructions, against spectrum()'s 48k with its uncertainties and LAPACK
-    // dgees's 34k.)
-    const auto unstable_mode = [&](const MatrixXd& K) -> std::optional<cd> {
-      MatrixXd Acl = Ab - Bb * K;
-      if (!Acl.allFinite()) return cd(std::numeric_limits<double>::infinity(), 0.0);
-      detail::lapack_balance_in_place(Acl);
-      const Eigen::EigenSolver<MatrixXd> es(Acl, false);
-      if (es.info() != Eigen::Success) return cd(std::numeric_limits<double>::quiet_NaN(), 0.0);
-      for (const cd& z : es.eigenvalues())
-        if (!(discrete ? std::abs(z) < 1.0 : z.real() < 0.0)) return z;
-      return std::nullopt;
-    };
-    // A start whose residual is at the rounding of the terms is the graph of the stable subspace
-    // computed to working accuracy: the stabilising solution (of 2084 solves, lqr and dlqr of 1200
-    // random models, a quarter of them in badly scaled units, none of the 1440 such starts had an
-    // unstable closed loop; 8 of the others did). Above that rounding, its closed loop is checked,
-    // and so is every Newton step's.
-    const double rounding = 16.0 * static_cast<double>(n) * eps;
-    Balanced cur = evaluate(Xb);
-    std::optional<cd> unstable = cur.relative > rounding || near_boundary ? unstable_mode(cur.K) : std::nullopt;
-    const bool stabilising_start = !unstable;
-    // Continuous time: Newton with Benner and Byers' exact line search ("An exact line search
-    // method for solving generalized continuous-time algebraic Riccati equations", IEEE TAC 43(1),
-    // 1998): along the Newton step D the residual is (1 - t) Res - t^2 D G D (G = B R^-1 B'), and t
-    // in [0, 2] minimises its norm, so that the residual decreases at every step even from a
-    // start far from the solution, where a full step can raise it (random models with R from
-    // 1e-11 to 1e10 stopped at residuals of 6e-3, K off by 25 %). Discrete time: Hewer's full
-    // steps while each halves the residual.
-    const int max_steps = discrete ? 3 : 30;
-    for (int step = 0; step < max_steps && cur.relative > rounding; ++step) {
-      const MatrixXd Acl = Ab - Bb * cur.K;
-      MatrixXd dX;
+    if (!discrete && rd.minCoeff() >= 1e-6 * rd.maxCoeff()) {
       try {
-        dX = discrete ? dlyap(Acl.transpose(), cur.res).X : lyap(Acl.transpose(), cur.res).X;
-      } catch (const ControlError&) {
-        break;
+        return solve(true);
+      } catch (const ControlError& first) {
+        // Not for what the problem itself lacks (stabilizability, a weight on a boundary mode),
+        // which QZ finds as well; where both fail, the Schur method's reason is the one given.
+        if (first.reason() != ControlFailure::no_stabilizing_solution) throw;
+        try {
+          return solve(false);
+        } catch (const ControlError&) {
+          throw first;
+        }
       }
-      const double t = discrete ? 1.0 : line_search(cur.res, MatrixXd(dX * Bb), rfac);
-      if (!(t > 0.0)) break;
-      const MatrixXd Xn = Xb + t * dX;
-      Balanced next = evaluate(Xn);
-      if (!(next.relative < (discrete ? 0.5 : 0.99) * cur.relative)) break;
-      const std::optional<cd> next_unstable = unstable_mode(next.K);
-      if (stabilising_start && next_unstable) break;  // (Kleinman's steps keep it so, up to rounding)
-      Xb = Xn;
-      cur = std::move(next);
-      unstable = next_unstable;
     }
-    const MatrixXd& Kb = cur.K;
-    if (unstable) {
-      throw fail("the solution computed in double precision does not stabilise the closed loop (A - B K has the eigenvalue " +
-                 format_short(*unstable) + "): the stable subspace of the pencil is lost to rounding");
-    }
-
-    RiccatiSolution sol;
-    sol.X = tx.cwiseInverse().asDiagonal() * Xb * tx.cwiseInverse().asDiagonal();
-    detail::ldexp_in_place(sol.X, -ce);
-    sol.K = tu.asDiagonal() * Kb * tx.cwiseInverse().asDiagonal();
-    if (!sol.X.allFinite() || !sol.K.allFinite()) throw fail("the solution overflows");
-
-    // The closed-loop eigenvalues: the stable eigenvalues of the pencil (those of A - B K, computed
-    // in balanced units, so that units do not move them), checked above to be off the boundary.
-    sol.closed_loop_eigenvalues = detail::sorted(lambda.head(n));
-
-    // The residual, relative to the terms of the equation, in the original units.
-    const MatrixXd& X = sol.X;
-    const MatrixXd XB = discrete ? MatrixXd(A.transpose() * X * B + N) : MatrixXd(X * B + N);
-    const MatrixXd cross = XB * sol.K;
-    MatrixXd res;
-    double terms = 0.0;
-    if (discrete) {
-      const MatrixXd AXA = A.transpose() * X * A;
-      res = AXA - X - cross + Q;
-      terms = fro(AXA) + fro(X) + fro(cross) + fro(Q);
-    } else {
-      const MatrixXd AX = A.transpose() * X;
-      res = AX + AX.transpose() - cross + Q;
-      terms = 2.0 * fro(AX) + fro(cross) + fro(Q);
-    }
-    sol.residual = terms > 0.0 ? fro(res) / terms : 0.0;
-    if (!std::isfinite(sol.residual)) throw fail("the residual of the solution overflows");
-    return sol;
+    return solve(false);
   };
-  if (!discrete && rd.minCoeff() >= 1e-6 * rd.maxCoeff()) {
+
+  // First the units of the balancing of (A, B) (balance(): the states' and inputs' couplings),
+  // the cost's power of 2 putting R's largest entry in [1, 2). Where that leaves the residual
+  // above 16 n eps in the given units, or finds no stabilising solution, the Riccati problem's
+  // own units (riccati_units) are tried too, and the smaller residual kept (the first error if
+  // both fail). Either set of units depends only on the problem, not on its units, and neither
+  // is the better on every problem: on scipy's test cases the first lost carex #6 (n = 30: a
+  // state barely coupled to the others, whose unit the balancing of (A, B) left free, put Q's
+  // entries 2^80 apart) and solved carex #3 to 1e-13 where 1e-15 is possible; the second lost
+  // carex #17 (n = 100) and two DAREX problems to 1e-13.
+  RiccatiUnits first;
+  {
+    const BalancedSystem bal = balance(StateSpace(A, B, MatrixXd::Zero(0, n), MatrixXd::Zero(0, m)));
+    first.state = bal.scaling.state;
+    first.input = bal.scaling.input;
+    first.cost = -detail::exponent_of(MatrixXd(first.input.asDiagonal() * (0.5 * (R + R.transpose())) * first.input.asDiagonal()));
+  }
+  std::optional<RiccatiSolution> kept;
+  std::optional<ControlError> failure;
+  try {
+    kept = solve_in(first);
+  } catch (const ControlError& e) {
+    if (e.reason() != ControlFailure::no_stabilizing_solution) throw;
+    failure = e;
+  }
+  if (kept && kept->residual <= 16.0 * static_cast<double>(n) * eps) return std::move(*kept);
+  if (const std::optional<RiccatiUnits> second = riccati_units(A, B, Q, R, N)) {
     try {
-      return solve(true);
-    } catch (const ControlError& first) {
-      // Not for what the problem itself lacks (stabilizability, a weight on a boundary mode),
-      // which QZ finds as well; where both fail, the Schur method's reason is the one given.
-      if (first.reason() != ControlFailure::no_stabilizing_solution) throw;
-      try {
-        return solve(false);
-      } catch (const ControlError&) {
-        throw first;
-      }
+      RiccatiSolution s = solve_in(*second);
+      if (!kept || s.residual < kept->residual) return s;
+    } catch (const ControlError&) {
     }
   }
-  return solve(false);
+  if (!kept) throw *failure;
+  return std::move(*kept);
 }
 
 // Lyapunov and Sylvester: the singular cases, named.

@@ -477,6 +477,34 @@ TEST_CASE("care and dare: a stabilising solution a little off the boundary, and 
   }
 }
 
+TEST_CASE("care: where the units of (A, B) alone lose accuracy or the solution, units that weigh Q and R (scipy's carex #3, CAREX 2.1)", "[control][riccati]") {
+  SECTION("scipy's carex #3 (CAREX 1.3): the residual within scipy's own tolerance of its test, 1.5e-13") {
+    const MatrixXd A = (MatrixXd(4, 4) << 0, 1, 0, 0, 0, -1.89, 0.39, -5.53, 0, -0.034, -2.98, 2.43, 0.034, -0.0011, -0.99, -0.21).finished();
+    const MatrixXd B = (MatrixXd(4, 2) << 0, 0, 0.36, -1.6, -0.95, -0.032, 0.03, 0).finished();
+    const MatrixXd Q = (MatrixXd(4, 4) << 2.313, 2.727, 0.688, 0.023, 2.727, 4.271, 1.148, 0.323, 0.688, 1.148, 0.313, 0.102, 0.023,
+                        0.323, 0.102, 0.083).finished();
+    const RiccatiSolution s = care(A, B, Q, MatrixXd::Identity(2, 2));
+    const MatrixXd& X = s.X;
+    // scipy's test: the largest entry of A'X + X A - X B B' X + Q (it was 9.7e-13 in the units of
+    // (A, B) alone, which spread X's entries over 2^12).
+    CHECK((A.transpose() * X + X * A - X * B * B.transpose() * X + Q).cwiseAbs().maxCoeff() <= 1.5e-13);
+    CHECK(s.residual <= 16 * 4 * std::numeric_limits<double>::epsilon());
+  }
+  SECTION("CAREX 2.1, eps = 1e-10 and 1e-12: X11 = (1 + sqrt(1 + eps^2)) / eps^2 beside entries of 1 (closed form)") {
+    for (const double e : {1e-10, 1e-12}) {
+      const MatrixXd A = (MatrixXd(2, 2) << 1, 0, 0, -2).finished(), B = (MatrixXd(2, 1) << e, 0).finished();
+      const RiccatiSolution s = care(A, B, MatrixXd::Ones(2, 2), MatrixXd::Identity(1, 1));
+      using L = long double;
+      const L E = e, t = std::sqrt(1 + E * E), x11 = (1 + t) / E / E, x21 = 1 / (2 + t), tt = E * x21;
+      const MatrixXd X = (MatrixXd(2, 2) << double(x11), double(x21), double(x21), double((1 - tt) * (1 + tt) / 4)).finished();
+      // Entry by entry: X11 is 2e20 to 2e24, the others about 1.
+      CHECK(((s.X - X).array() / X.array()).abs().maxCoeff() <= 1e-12);
+      CHECK(rel(s.K, B.transpose() * X) <= 1e-12);
+      CHECK(stable(Eigen::EigenSolver<MatrixXd>(A - B * s.K).eigenvalues()));
+    }
+  }
+}
+
 TEST_CASE("care and dare: every refusal names its reason", "[control][riccati]") {
   const MatrixXd A = cart_A(), B = cart_B(), Q = MatrixXd::Identity(4, 4), R = MatrixXd::Ones(1, 1);
   CHECK(failure_of([&] { care(A, B, MatrixXd::Identity(3, 3), R); }) == ControlFailure::mis_sized);
