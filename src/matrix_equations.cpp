@@ -12,6 +12,7 @@
 #include <Eigen/Eigenvalues>
 #include <Eigen/LU>
 #include <Eigen/QR>
+#include <Eigen/SVD>
 
 #include "analysis_parts.hpp"
 #include "control_checks.hpp"
@@ -124,7 +125,7 @@ std::string smallest_eigenvalues(const MatrixXd& W, const MatrixXd& Wd) {
 }  // namespace
 
 void require_weights(const char* fn, const char* qname, const char* rname, const char* nname, const MatrixXd& Q,
-                     const MatrixXd& R, const MatrixXd& N, bool semidefinite) {
+                     const MatrixXd& R, const MatrixXd& N, bool semidefinite, bool singular_r) {
   require_symmetric(fn, qname, Q);
   require_symmetric(fn, rname, R);
   // Definiteness from pivoted LDL' factorisations of the weights scaled to a unit diagonal (cheap;
@@ -135,7 +136,19 @@ void require_weights(const char* fn, const char* qname, const char* rname, const
   const Eigen::LDLT<MatrixXd> rl(Rd);
   const Eigen::VectorXd rd = rl.vectorD();
   const double rtop = rd.cwiseAbs().maxCoeff();
-  if (!(Rd.allFinite() && rl.info() == Eigen::Success && rd.minCoeff() > 1e2 * eps * static_cast<double>(R.rows()) * rtop)) {
+  if (singular_r) {
+    // Semidefinite: no pivot below -1e-10 of the largest (R = 0 included); the eigenvalues decide
+    // where the pivots do not.
+    bool fails = !Rd.allFinite();
+    if (!fails && !(rl.info() == Eigen::Success && rd.minCoeff() >= -1e-10 * rtop)) {
+      const Eigen::VectorXd ev = Eigen::SelfAdjointEigenSolver<MatrixXd>(Rd, Eigen::EigenvaluesOnly).eigenvalues();
+      fails = ev(0) < -1e-10 * ev.cwiseAbs().maxCoeff();
+    }
+    if (fails) {
+      throw ControlError(ControlFailure::not_positive_definite,
+                         std::string(fn) + ": " + rname + " is not symmetric positive semidefinite" + smallest_eigenvalues(R, Rd));
+    }
+  } else if (!(Rd.allFinite() && rl.info() == Eigen::Success && rd.minCoeff() > 1e2 * eps * static_cast<double>(R.rows()) * rtop)) {
     throw ControlError(ControlFailure::not_positive_definite,
                        std::string(fn) + ": " + rname + " is not symmetric positive definite" + smallest_eigenvalues(R, Rd));
   }
@@ -348,7 +361,31 @@ RiccatiSolution solve_riccati(const char* fn, bool discrete, const Eigen::Ref<co
   detail::require_shape(fn, "R", R, m, m);
   const MatrixXd N = Nin.size() == 0 ? MatrixXd::Zero(n, m) : MatrixXd(Nin);
   detail::require_shape(fn, "N", N, n, m);
-  detail::require_weights(fn, "Q", "R", "N", Q, R, N, false);
+  // The discrete equation takes a singular R: its pencil does not invert R, and R + B'X B is
+  // definite at the solution where B reaches what R does not weigh (checked there).
+  detail::require_weights(fn, "Q", "R", "N", Q, R, N, false, discrete);
+  if (discrete) {
+    // With R singular, R + B'X B is singular for every X if some combination v of the inputs
+    // neither acts nor costs (B v = 0, N v = 0, R v = 0): [B; N; R], its columns scaled to unit
+    // norm (so that the inputs' units do not matter), is of full column rank, or the gain is not
+    // unique.
+    const Eigen::LDLT<MatrixXd> rl(detail::unit_diagonal(R));
+    const Eigen::VectorXd rd = rl.vectorD().cwiseAbs();
+    if (!(rl.info() == Eigen::Success && rd.minCoeff() > 1e2 * eps * static_cast<double>(m) * rd.maxCoeff())) {
+      MatrixXd W(2 * n + m, m);
+      W << B, N, 0.5 * (R + R.transpose());
+      for (Index j = 0; j < m; ++j) {
+        const double c = W.col(j).norm();
+        if (c > 0.0) W.col(j) /= c;
+      }
+      const Eigen::VectorXd sv = Eigen::JacobiSVD<MatrixXd>(W).singularValues();
+      if (!(sv(m - 1) > 1e2 * eps * static_cast<double>(m))) {
+        throw ControlError(ControlFailure::not_positive_definite,
+                           std::string(fn) + ": R + B'X B is singular for every X: a combination of the inputs neither acts on a state nor costs ([B; N; R] has a null vector, smallest singular value " +
+                               format_short(sv(m - 1)) + " with its columns of unit norm)");
+      }
+    }
+  }
 
   // The equation solved in the units `units`: the states and inputs scaled by powers of 2
   // (x = Tx xb, u = Tu ub), the cost by 2^c: exact, and the solution back is
@@ -475,7 +512,7 @@ RiccatiSolution solve_riccati(const char* fn, bool discrete, const Eigen::Ref<co
           if (on_boundary(lambda(i))) {
             bool semidefinite = true;
             try {
-              detail::require_weights(fn, "Q", "R", "N", Q, R, N);
+              detail::require_weights(fn, "Q", "R", "N", Q, R, N, true, discrete);
             } catch (const ControlError&) {
               semidefinite = false;
             }
@@ -530,15 +567,21 @@ RiccatiSolution solve_riccati(const char* fn, bool discrete, const Eigen::Ref<co
       // The gain and the residual in balanced units; where the residual is above the rounding of
       // the terms, Newton steps (Kleinman; Hewer for the discrete equation) refine X: each solves the
       // Lyapunov equation of the closed loop for the correction.
+      // (`singular`: R + B'X B, the matrix the discrete gain is solved with, is singular to
+      // working accuracy, as it is for every X when an input neither acts nor costs.)
       struct Balanced {
         MatrixXd K, res;
         double relative = 0.0;
+        bool singular = false;
       };
       const auto evaluate = [&](const MatrixXd& Xc) {
         Balanced b;
         const MatrixXd G = discrete ? MatrixXd(Rb + Bb.transpose() * Xc * Bb) : Rb;
         const MatrixXd F = discrete ? MatrixXd(Bb.transpose() * Xc * Ab + Nb.transpose()) : MatrixXd(Bb.transpose() * Xc + Nb.transpose());
-        b.K = Eigen::LDLT<MatrixXd>(G).solve(F);
+        const Eigen::LDLT<MatrixXd> gfac(G);
+        const Eigen::VectorXd gd = gfac.vectorD().cwiseAbs();
+        b.singular = discrete && !(gfac.info() == Eigen::Success && gd.minCoeff() > 1e2 * eps * static_cast<double>(m) * gd.maxCoeff());
+        b.K = gfac.solve(F);
         const MatrixXd cross = F.transpose() * b.K;
         double terms = 0.0;
         if (discrete) {
@@ -599,7 +642,7 @@ RiccatiSolution solve_riccati(const char* fn, bool discrete, const Eigen::Ref<co
         if (!(t > 0.0)) break;
         const MatrixXd Xn = Xb + t * dX;
         Balanced next = evaluate(Xn);
-        if (!(next.relative < (discrete ? 0.5 : 0.99) * cur.relative)) break;
+        if (next.singular || !(next.relative < (discrete ? 0.5 : 0.99) * cur.relative)) break;
         const std::optional<cd> next_unstable = unstable_mode(next.K);
         if (stabilising_start && next_unstable) break;  // (Kleinman's steps keep it so, up to rounding)
         Xb = Xn;
@@ -607,6 +650,9 @@ RiccatiSolution solve_riccati(const char* fn, bool discrete, const Eigen::Ref<co
         unstable = next_unstable;
       }
       const MatrixXd& Kb = cur.K;
+      if (cur.singular) {
+        throw fail("R + B'X B is singular at the solution (an input that the cost does not weigh acts on no state), so the gain is not unique");
+      }
       if (unstable) {
         throw fail("the solution computed in double precision does not stabilise the closed loop (A - B K has the eigenvalue " +
                    format_short(*unstable) + "): the stable subspace of the pencil is lost to rounding");

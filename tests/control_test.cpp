@@ -505,6 +505,40 @@ TEST_CASE("care: where the units of (A, B) alone lose accuracy or the solution, 
   }
 }
 
+TEST_CASE("dare: a singular R (scipy's darex #3 and #4, DAREX 1.1); an input that neither acts nor costs is refused", "[control][riccati]") {
+  SECTION("darex #3 (DAREX 1.1), R = 0: X = I and K = [2 -1], the closed loop at 0 (closed form)") {
+    const MatrixXd A = (MatrixXd(2, 2) << 2, -1, 1, 0).finished(), B = (MatrixXd(2, 1) << 1, 0).finished();
+    const MatrixXd Q = (MatrixXd(2, 2) << 0, 0, 0, 1).finished();
+    const RiccatiSolution s = dare(A, B, Q, MatrixXd::Zero(1, 1));
+    // X = I: A'A - A'B (B'B)^-1 B'A + Q = I. K = (B'B)^-1 B'A, and A - B K = [0 0; 1 0] is nilpotent.
+    CHECK(rel(s.X, MatrixXd::Identity(2, 2)) <= 1e-14);
+    CHECK(rel(s.K, (MatrixXd(1, 2) << 2, -1).finished()) <= 1e-14);
+    CHECK(s.closed_loop_eigenvalues.cwiseAbs().maxCoeff() <= 1e-7);
+  }
+  SECTION("darex #4: R = [9 3; 3 1] (rank 1) and an indefinite Q; the solution is X = Q") {
+    const MatrixXd A = (MatrixXd(2, 2) << 0, 1, 0, -1).finished(), B = (MatrixXd(2, 2) << 1, 0, 2, 1).finished();
+    const MatrixXd Q = (MatrixXd(2, 2) << -4, -4, -4, 7).finished() / 11.0, R = (MatrixXd(2, 2) << 9, 3, 3, 1).finished();
+    const RiccatiSolution s = dare(A, B, Q, R);
+    CHECK(rel(s.X, Q) <= 1e-13);
+    // scipy's test: the residual with R + B'X B solved for.
+    const MatrixXd& X = s.X;
+    const MatrixXd res = A.transpose() * X * A - X + Q -
+                         A.transpose() * X * B * (R + B.transpose() * X * B).ldlt().solve(B.transpose() * X * A);
+    CHECK(res.cwiseAbs().maxCoeff() <= 1.5e-14);
+    CHECK(s.closed_loop_eigenvalues.cwiseAbs().maxCoeff() < 1.0);
+  }
+  SECTION("refused: R not semidefinite, and a second input that neither acts nor costs") {
+    const MatrixXd A = (MatrixXd(2, 2) << 0.5, 1, 0, 0.8).finished(), I = MatrixXd::Identity(2, 2);
+    CHECK(failure_of([&] { dare(A, MatrixXd::Ones(2, 1), I, -MatrixXd::Ones(1, 1)); }) == ControlFailure::not_positive_definite);
+    const MatrixXd B = (MatrixXd(2, 2) << 1, 0, 1, 0).finished(), R = (MatrixXd(2, 2) << 1, 0, 0, 0).finished();
+    CHECK(failure_of([&] { dare(A, B, I, R); }) == ControlFailure::not_positive_definite);
+    // One that acts, however weakly (1e-12: its unit does not matter), and costs nothing is taken.
+    CHECK_NOTHROW(dare(A, (MatrixXd(2, 2) << 1, 0, 1, 1e-12).finished(), I, R));
+    // dlqr minimises a cost and asks for R > 0, as MATLAB's does.
+    CHECK(failure_of([&] { dlqr(A, MatrixXd::Ones(2, 1), I, MatrixXd::Zero(1, 1)); }) == ControlFailure::not_positive_definite);
+  }
+}
+
 TEST_CASE("care and dare: every refusal names its reason", "[control][riccati]") {
   const MatrixXd A = cart_A(), B = cart_B(), Q = MatrixXd::Identity(4, 4), R = MatrixXd::Ones(1, 1);
   CHECK(failure_of([&] { care(A, B, MatrixXd::Identity(3, 3), R); }) == ControlFailure::mis_sized);

@@ -20,7 +20,7 @@ enum class ControlFailure {
   mis_sized,                ///< a matrix has the wrong shape
   not_finite,               ///< a matrix has an Inf or NaN entry
   not_symmetric,            ///< a weight (Q, R, Qn, Rn) is not symmetric
-  not_positive_definite,    ///< R (Rn) is not symmetric positive definite
+  not_positive_definite,    ///< R (Rn) is not symmetric positive definite (dare: not semidefinite, or R + B'XB singular for every X)
   not_positive_semidefinite,  ///< [Q N; N' R] is not positive semidefinite
   not_stabilizable,         ///< (A, B) is not stabilizable (for an estimator: (C, A) not detectable)
   mode_on_boundary,         ///< a mode that the weight does not see lies on the imaginary axis (unit circle)
@@ -126,8 +126,12 @@ RiccatiSolution care(const Eigen::Ref<const Eigen::MatrixXd>& A, const Eigen::Re
 /// Discrete algebraic Riccati equation
 ///     A'X A - X - (A'X B + N) (R + B'X B)^-1 (B'X A + N') + Q = 0,   K = (R + B'X B)^-1 (B'X A + N'),
 /// its stabilising solution (A - B K inside the unit circle), by QZ on the pencil
-/// [A 0 B; -Q I -N; N' 0 R] - z [I 0 0; 0 A' 0; 0 -B' 0]. Errors as care(), the boundary being
-/// the unit circle.
+/// [A 0 B; -Q I -N; N' 0 R] - z [I 0 0; 0 A' 0; 0 -B' 0]. R may be singular (positive
+/// semidefinite, as in scipy's solve_discrete_are and SLICOT's SB02OD: the pencil does not invert
+/// it), where R + B'X B is definite at the solution (R = 0: inputs that cost nothing). Errors
+/// as care(), the boundary being the unit circle; not_positive_definite when R is not
+/// semidefinite, or when a combination of the inputs neither acts nor costs ([B; N; R] of rank
+/// below m, so that R + B'X B is singular for every X). dlqr still asks for R > 0.
 RiccatiSolution dare(const Eigen::Ref<const Eigen::MatrixXd>& A, const Eigen::Ref<const Eigen::MatrixXd>& B,
                      const Eigen::Ref<const Eigen::MatrixXd>& Q, const Eigen::Ref<const Eigen::MatrixXd>& R,
                      const Eigen::Ref<const Eigen::MatrixXd>& N = Eigen::MatrixXd());
