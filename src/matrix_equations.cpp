@@ -364,14 +364,17 @@ RiccatiSolution solve_riccati(const char* fn, bool discrete, const Eigen::Ref<co
   // The discrete equation takes a singular R: its pencil does not invert R, and R + B'X B is
   // definite at the solution where B reaches what R does not weigh (checked there).
   detail::require_weights(fn, "Q", "R", "N", Q, R, N, false, discrete);
-  if (discrete) {
+  const bool singular_r = discrete && [&] {
+    const Eigen::LDLT<MatrixXd> rl(detail::unit_diagonal(R));
+    const Eigen::VectorXd rd = rl.vectorD().cwiseAbs();
+    return !(rl.info() == Eigen::Success && rd.minCoeff() > 1e2 * eps * static_cast<double>(m) * rd.maxCoeff());
+  }();
+  if (singular_r) {
     // With R singular, R + B'X B is singular for every X if some combination v of the inputs
     // neither acts nor costs (B v = 0, N v = 0, R v = 0): [B; N; R], its columns scaled to unit
     // norm (so that the inputs' units do not matter), is of full column rank, or the gain is not
     // unique.
-    const Eigen::LDLT<MatrixXd> rl(detail::unit_diagonal(R));
-    const Eigen::VectorXd rd = rl.vectorD().cwiseAbs();
-    if (!(rl.info() == Eigen::Success && rd.minCoeff() > 1e2 * eps * static_cast<double>(m) * rd.maxCoeff())) {
+    {
       MatrixXd W(2 * n + m, m);
       W << B, N, 0.5 * (R + R.transpose());
       for (Index j = 0; j < m; ++j) {
@@ -579,8 +582,11 @@ RiccatiSolution solve_riccati(const char* fn, bool discrete, const Eigen::Ref<co
         const MatrixXd G = discrete ? MatrixXd(Rb + Bb.transpose() * Xc * Bb) : Rb;
         const MatrixXd F = discrete ? MatrixXd(Bb.transpose() * Xc * Ab + Nb.transpose()) : MatrixXd(Bb.transpose() * Xc + Nb.transpose());
         const Eigen::LDLT<MatrixXd> gfac(G);
-        const Eigen::VectorXd gd = gfac.vectorD().cwiseAbs();
-        b.singular = discrete && !(gfac.info() == Eigen::Success && gd.minCoeff() > 1e2 * eps * static_cast<double>(m) * gd.maxCoeff());
+        if (discrete) {  // decided on G scaled to a unit diagonal, which the inputs' units leave as it is
+          const Eigen::LDLT<MatrixXd> gd(detail::unit_diagonal(G));
+          const Eigen::VectorXd d = gd.vectorD().cwiseAbs();
+          b.singular = !(gd.info() == Eigen::Success && d.minCoeff() > 1e2 * eps * static_cast<double>(m) * d.maxCoeff());
+        }
         b.K = gfac.solve(F);
         const MatrixXd cross = F.transpose() * b.K;
         double terms = 0.0;
@@ -685,6 +691,13 @@ RiccatiSolution solve_riccati(const char* fn, bool discrete, const Eigen::Ref<co
       }
       sol.residual = terms > 0.0 ? fro(res) / terms : 0.0;
       if (!std::isfinite(sol.residual)) throw fail("the residual of the solution overflows");
+      // With R singular, R + B'X B can be nearly singular at the solution, and the gain then
+      // known to no accuracy (random problems with more inputs than states and R of rank 1 came
+      // out with residuals up to 3e-2): such a solution is refused rather than returned.
+      if (singular_r && sol.residual > 1e-8) {
+        throw fail("R is singular and R + B'X B nearly so at the solution: the equation is solved only to a residual of " +
+                   format_short(sol.residual));
+      }
       return sol;
     };
     if (!discrete && rd.minCoeff() >= 1e-6 * rd.maxCoeff()) {
