@@ -455,16 +455,17 @@ PlacementResult place(const StateSpace& sys, const std::vector<cd>& poles) {
     for (Index j = 0; j < n; ++j) copies += std::norm(lam[static_cast<std::size_t>(i)] - lam[static_cast<std::size_t>(j)]) <= 1e-20 * scale * scale;
     multiplicity = std::max(multiplicity, copies);
     // One input places any multiplicity (a Jordan block: below); the robust method needs a
-    // direction of its own for each copy.
-    if (copies > r && !single_input) {
+    // direction of its own for each copy. (With modes the inputs cannot move, the placement on
+    // the controllable part below checks its own poles.)
+    if (copies > r && !single_input && st.order == n) {
       throw ControlError(ControlFailure::multiplicity_above_rank,
                          "place: the pole " + format_short(want[static_cast<std::size_t>(i)]) + " is repeated " +
                              std::to_string(copies) + " times, more than rank B = " + std::to_string(r));
     }
   }
   // Modes the inputs cannot move must be among the poles (they stay where they are).
+  std::vector<bool> hidden_match(static_cast<std::size_t>(n), false);
   if (st.order < n) {
-    std::vector<bool> hidden_match(static_cast<std::size_t>(n), false);
     const VectorXcd hidden = eigenvalues(st.At.bottomRightCorner(n - st.order, n - st.order));
     for (Index k = 0; k < hidden.size(); ++k) {
       Index best = -1;
@@ -493,6 +494,56 @@ PlacementResult place(const StateSpace& sys, const std::vector<cd>& poles) {
   for (Index i = 0; i < n; ++i) req(i) = want[static_cast<std::size_t>(i)];
   res.requested = detail::sorted(req);
   if (single_input && multiplicity > 1) return place_repeated(st, lam, partner, Ab, Bb, tx, tu, e, multiplicity, std::move(res));
+  // The gain in balanced units: K and the achieved poles, checked against the requested ones.
+  const auto finish = [&](const MatrixXd& Kb, double allowed_extra) -> PlacementResult {
+    res.K = tu.asDiagonal() * Kb * tx.cwiseInverse().asDiagonal();
+    if (!res.K.allFinite()) throw ControlError(ControlFailure::placement_failed, "place: the gain overflows");
+    // The achieved poles from the balanced closed loop (so that units do not move them), back in
+    // the original time unit.
+    const Eigen::EigenSolver<MatrixXd> es(MatrixXd(Ab - Bb * Kb), false);
+    if (es.info() != Eigen::Success) throw ControlError(ControlFailure::placement_failed, "place: the closed-loop eigenvalues did not converge");
+    VectorXcd achieved = es.eigenvalues();
+    for (Index i = 0; i < n; ++i) achieved(i) = detail::ldexp(achieved(i), e);
+    res.achieved = detail::sorted(achieved);
+    res.max_error = match_error(res.requested, res.achieved);
+    // First-order bound: the rounding of A - B K (about n eps (|A_b| + |B_b K_b|) in balanced
+    // units) times the eigenvector conditioning.
+    const double allowed = detail::ldexp(1e3 * static_cast<double>(n) * eps * res.eigenvector_condition *
+                                             (Ab.norm() + (Bb * Kb).norm()) + allowed_extra,
+                                         e);
+    if (!(res.max_error <= allowed)) {
+      throw ControlError(ControlFailure::placement_failed, "place: the closed-loop poles miss the requested ones by " +
+                                                               format_short(res.max_error) + " (eigenvector condition number " +
+                                                               format_short(res.eigenvector_condition) + ")");
+    }
+    return std::move(res);
+  };
+  if (st.order < n) {
+    // Only the controllable part moves. In the staircase coordinates At = Q' A_b Q =
+    // [A11 A12; 0 A22], Bt = [B1; 0] with (A11, B1) controllable, the gain [K1 0] leaves A22's
+    // modes where they are (the requested poles matched to them above) and places the others on
+    // (A11, B1), by this function (in the model's time unit, so that its messages are). Placing
+    // on the whole pair instead, the robust method's eigenvectors at a mode that does not move
+    // came out dependent: A = diag(1, 2), B = e1 and the poles {2, -1} were refused, and a
+    // 3-state model was given a gain of 1.8e16 that missed the poles by 4.
+    const Index nc = st.order;
+    std::vector<cd> moved;
+    for (Index i = 0; i < n; ++i)
+      if (!hidden_match[static_cast<std::size_t>(i)]) moved.push_back(want[static_cast<std::size_t>(i)]);
+    MatrixXd Kt = MatrixXd::Zero(m, n);
+    if (nc > 0) {
+      MatrixXd A11 = st.At.topLeftCorner(nc, nc), B1 = st.Bt.topRows(nc);
+      detail::ldexp_in_place(A11, e);
+      detail::ldexp_in_place(B1, e);
+      const PlacementResult part = place(StateSpace(std::move(A11), std::move(B1), MatrixXd::Zero(0, nc), MatrixXd::Zero(0, m)), moved);
+      Kt.leftCols(nc) = part.K;  // (A11 - B1 K1 scaled by 2^e: the same K1)
+      res.iterations = part.iterations;
+      res.eigenvector_condition = part.eigenvector_condition;
+    }
+    // The modes that stay are where A has them, to the staircase's rounding (up to 1e-6 of |A|
+    // for the matching above).
+    return finish(Kt * st.Q().transpose(), 1e-6 * scale);
+  }
   MatrixXcd X(n, n);
   if (single_input) {
     for (Index i = 0; i < n; ++i) {
@@ -529,28 +580,7 @@ PlacementResult place(const StateSpace& sys, const std::vector<cd>& poles) {
     const MatrixXd Zp = Z.transpose() * (Z * Z.transpose()).inverse();
     Kb = Zp * (U0.transpose() * (Ab - Mcl));
   }
-  res.K = tu.asDiagonal() * Kb * tx.cwiseInverse().asDiagonal();
-  if (!res.K.allFinite()) throw ControlError(ControlFailure::placement_failed, "place: the gain overflows");
-  // The achieved poles from the balanced closed loop (so that units do not move them), back in
-  // the original time unit.
-  const Eigen::EigenSolver<MatrixXd> es(MatrixXd(Ab - Bb * Kb), false);
-  if (es.info() != Eigen::Success) throw ControlError(ControlFailure::placement_failed, "place: the closed-loop eigenvalues did not converge");
-  VectorXcd achieved = es.eigenvalues();
-  for (Index i = 0; i < n; ++i) achieved(i) = detail::ldexp(achieved(i), e);
-  res.achieved = detail::sorted(achieved);
-  res.max_error = match_error(res.requested, res.achieved);
-  // First-order bound: the rounding of A - B K (about n eps (|A_b| + |B_b K_b|) in balanced
-  // units) times the eigenvector conditioning; modes that were not moved are where A has them.
-  const double allowed = detail::ldexp(1e3 * static_cast<double>(n) * eps * res.eigenvector_condition *
-                                        (Ab.norm() + (Bb * Kb).norm()),
-                                    e) +
-                         (st.order < n ? detail::ldexp(1e-6 * scale, e) : 0.0);
-  if (!(res.max_error <= allowed)) {
-    throw ControlError(ControlFailure::placement_failed, "place: the closed-loop poles miss the requested ones by " +
-                                                             format_short(res.max_error) + " (eigenvector condition number " +
-                                                             format_short(res.eigenvector_condition) + ")");
-  }
-  return res;
+  return finish(Kb, 0.0);
 }
 
 EstimatorResult dlqe(const StateSpace& sys, const Eigen::Ref<const MatrixXd>& G, const Eigen::Ref<const MatrixXd>& Qn,

@@ -959,3 +959,33 @@ TEST_CASE("place: refusals", "[control][place]") {
   CHECK(p.K(0, 1) == Approx(6.0).epsilon(1e-13));
   CHECK(std::abs(p.K(0, 0)) <= 1e-13);
 }
+
+TEST_CASE("place: a mode the inputs cannot move, requested, stays where it is and the others are placed (scipy's place_poles gives the same)", "[control][place]") {
+  // Placed on the whole pair, the robust method's eigenvectors came out dependent: these were
+  // refused (placement_failed), and the 3-state one was given K = [-2 -1.8e16 -1.8e16], which
+  // missed the poles by 4 and was returned as a success.
+  struct Case {
+    MatrixXd A, B;
+    std::vector<std::complex<double>> poles;
+    MatrixXd K;  // the gain that vanishes on the modes that stay (their columns of K are free); empty: not unique
+  };
+  const MatrixXd e1 = (MatrixXd(2, 1) << 1, 0).finished();
+  const std::vector<Case> cases{
+      {(MatrixXd(2, 2) << 1, 0, 0, 2).finished(), e1, {2.0, -1.0}, (MatrixXd(1, 2) << 2, 0).finished()},
+      {(MatrixXd(2, 2) << 1, 0, 0, 2).finished(), e1, {-1.0, 2.0}, (MatrixXd(1, 2) << 2, 0).finished()},
+      {(MatrixXd(2, 2) << 1, 1, 0, 2).finished(), e1, {2.0, -1.0}, (MatrixXd(1, 2) << 2, 0).finished()},  // (scipy: [2 1])
+      {(MatrixXd(3, 3) << 1, 0, 0, 0, 2, 0, 0, 1, 3).finished(), (MatrixXd(3, 1) << 1, 0, 0).finished(), {2.0, 3.0, -1.0},
+       (MatrixXd(1, 3) << 2, 0, 0).finished()},
+      {(MatrixXd(3, 3) << 0, 1, 0, -2, -3, 0, 0, 0, -5).finished(), (MatrixXd(3, 1) << 0, 1, 0).finished(),
+       {-5.0, {-1.0, 1.0}, {-1.0, -1.0}}, (MatrixXd(1, 3) << 0, -1, 0).finished()},
+      {VectorXd((VectorXd(4) << 1, 2, 3, 4).finished()).asDiagonal(), (MatrixXd(4, 2) << 1, 0, 0, 1, 0, 0, 0, 0).finished(),
+       {3.0, 4.0, -1.0, -2.0}, MatrixXd()},  // two inputs on two states: K1 = diag(2, 4) or 3 I
+  };
+  for (const Case& c : cases) {
+    const PlacementResult p = place(with_states(c.A, c.B), c.poles);
+    if (c.K.size() > 0) CHECK(rel(p.K, c.K) <= 1e-12);
+    CHECK(p.max_error <= 1e-12);
+    const Eigen::VectorXcd cl = Eigen::EigenSolver<MatrixXd>(c.A - c.B * p.K).eigenvalues();
+    for (const auto& want : c.poles) CHECK((cl.array() - want).abs().minCoeff() <= 1e-12);
+  }
+}

@@ -94,7 +94,9 @@ struct PlacementResult {
 /// eigenvector_condition is then that of the computed eigenvectors, at most 1/eps). Several: the
 /// Kautsky-Nichols-Van Dooren method 0, which chooses the closed-loop eigenvectors to make them
 /// as well conditioned as it can. The model is balanced first (powers of 2), so that units do
-/// not change K beyond rounding.
+/// not change K beyond rounding. Modes the inputs cannot move must be among the poles: they stay,
+/// the others are placed on the controllable part of the staircase form, and K vanishes on the
+/// orthogonal complement of the controllable subspace (where any gain would do).
 /// @throws ControlError: mis_sized (not n poles), invalid_poles (not finite, or not closed under
 ///         conjugation), multiplicity_above_rank (several inputs and a pole repeated more than
 ///         rank B times),
