@@ -343,7 +343,7 @@ StepInfo step_info(const StateSpace& sys, double settling, double rise_low, doub
       else a = c, c = d, fc = fd, d = a + g * (b - a), fd = s * exact(d);
     }
     const double tp = 0.5 * (a + b), yp = exact(tp);
-    return s * yp >= s * y[k] ? std::pair(tp, yp) : std::pair(t[i], y[k]);
+    return s * yp > s * y[k] ? std::pair(tp, yp) : std::pair(t[i], y[k]);
   };
   // The grid's local maxima of s * y (the ends included) within 4 % of the response's range of the
   // largest: the grid sees each swing to within 2 % of its amplitude, so the largest is among
@@ -354,7 +354,8 @@ StepInfo step_info(const StateSpace& sys, double settling, double rise_low, doub
     for (Eigen::Index k = 0; k < N; ++k) {
       if ((k == 0 || s * y[k] >= s * y[k - 1]) && (k + 1 == N || s * y[k] >= s * y[k + 1])) peaks.push_back({s * y[k], k});
     }
-    std::sort(peaks.begin(), peaks.end(), [](const auto& a, const auto& b) { return a.first > b.first; });
+    // (Of equal values the earliest: a constant response peaks at t = 0, as in MATLAB's stepinfo.)
+    std::sort(peaks.begin(), peaks.end(), [](const auto& a, const auto& b) { return a.first > b.first || (a.first == b.first && a.second < b.second); });
     Eigen::Index best_k = peaks.front().second;
     double best = -std::numeric_limits<double>::infinity();
     for (std::size_t i = 1; i < std::min<std::size_t>(peaks.size(), 8); ++i) {

@@ -147,6 +147,18 @@ TEST_CASE("step_info: the undershoot and the peak are refined on the exact respo
   CHECK(a.overshoot_percent == 0.0);
   CHECK(*a.rise_time == Approx(std::log(9.0)).epsilon(1e-9));
   CHECK(*a.settling_time == Approx(std::log(100.0)).epsilon(1e-9));
+  // A constant response (python-control's test_step_info_nonstep, from MATLAB): a static gain of
+  // +-1, and a state that nothing reads beside D = 2. Its peak is at t = 0, the first time it is
+  // reached (it was some grid time: 6.65 s, 4.65 s).
+  for (const StateSpace& c : {StateSpace(Eigen::MatrixXd(0, 0), Eigen::MatrixXd(0, 1), Eigen::MatrixXd(1, 0), M({{1}})),
+                              StateSpace(Eigen::MatrixXd(0, 0), Eigen::MatrixXd(0, 1), Eigen::MatrixXd(1, 0), M({{-1}})),
+                              StateSpace(M({{-1}}), M({{1}}), M({{0}}), M({{2}}))}) {
+    const StepInfo k = step_info(c);
+    CHECK(k.peak == c.D()(0, 0));
+    CHECK(k.peak_time == 0.0);
+    CHECK(k.overshoot_percent == 0.0);
+    CHECK(k.undershoot_percent == 0.0);
+  }
 }
 
 TEST_CASE("step_info: light damping and mixed time scales (the grid resolves every swing)", "[time_response]") {
