@@ -81,8 +81,8 @@ struct PlacementResult {
   Eigen::MatrixXd K;  ///< nu x nx
   Eigen::VectorXcd requested;  ///< the poles asked for, sorted
   Eigen::VectorXcd achieved;   ///< eigenvalues of A - B K, sorted
-  /// 2-norm condition number of the closed-loop eigenvector matrix (unit columns): the
-  /// sensitivity of the placed poles; an achieved pole is within about n eps |A| times this of
+  /// 2-norm condition number of the closed-loop eigenvector matrix (unit columns, in the balanced
+  /// units the placement works in): the sensitivity of the placed poles; an achieved pole is within about n eps |A| times this of
   /// the requested one.
   double eigenvector_condition = 1.0;
   double max_error = 0.0;  ///< max over the poles of |achieved - requested| (matched in sorted order)
