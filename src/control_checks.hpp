@@ -12,8 +12,8 @@ void require_shape(const char* fn, const char* name, const Eigen::Ref<const Eige
                    Eigen::Index cols);
 /// ControlError not_symmetric unless max |M - M'| <= 1e-10 max |M|, naming the worst pair.
 void require_symmetric(const char* fn, const char* name, const Eigen::Ref<const Eigen::MatrixXd>& M);
-/// Q and R symmetric, R positive definite (positive semidefinite when `singular_r`, as dare and
-/// dlqr take it), and (when `semidefinite`) [Q N; N' R] positive semidefinite (to -1e-10
+/// Q and R symmetric, R positive definite (positive semidefinite when `singular_r`, as dare takes
+/// it), and (when `semidefinite`) [Q N; N' R] positive semidefinite (to -1e-10
 /// relative), each failure named with the given names. Definiteness is
 /// decided on the weights scaled to a unit diagonal, so that the units of the variables do not
 /// change the verdict. care and dare solve the equation for any symmetric Q and N (as MATLAB's

@@ -317,8 +317,9 @@ std::optional<RiccatiUnits> riccati_units(const Eigen::Ref<const MatrixXd>& A, c
     }
   for (Index j = 0; j < m; ++j)
     for (Index i = 0; i < m; ++i) add(0.5 * (R(i, j) + R(j, i)), n + i, 1.0, n + j, 1.0, 1.0);
-  // The normal equations: singular (every state and input unit times 2^d with the cost times
-  // 2^-2d changes nothing), so N + lambda I gives the solution of least norm, as in log_balance.
+  // The normal equations M k = rhs: M is singular (every state and input unit times 2^d with the
+  // cost times 2^-2d changes nothing), so M + lambda I gives the solution of least norm, as in
+  // log_balance.
   MatrixXd M = MatrixXd::Zero(q, q);
   Eigen::VectorXd rhs = Eigen::VectorXd::Zero(q);
   for (const Term& t : terms) {
@@ -374,19 +375,17 @@ RiccatiSolution solve_riccati(const char* fn, bool discrete, const Eigen::Ref<co
     // neither acts nor costs (B v = 0, N v = 0, R v = 0): [B; N; R], its columns scaled to unit
     // norm (so that the inputs' units do not matter), is of full column rank, or the gain is not
     // unique.
-    {
-      MatrixXd W(2 * n + m, m);
-      W << B, N, 0.5 * (R + R.transpose());
-      for (Index j = 0; j < m; ++j) {
-        const double c = W.col(j).norm();
-        if (c > 0.0) W.col(j) /= c;
-      }
-      const Eigen::VectorXd sv = Eigen::JacobiSVD<MatrixXd>(W).singularValues();
-      if (!(sv(m - 1) > 1e2 * eps * static_cast<double>(m))) {
-        throw ControlError(ControlFailure::not_positive_definite,
-                           std::string(fn) + ": R + B'X B is singular for every X: a combination of the inputs neither acts on a state nor costs ([B; N; R] has a null vector, smallest singular value " +
-                               format_short(sv(m - 1)) + " with its columns of unit norm)");
-      }
+    MatrixXd W(2 * n + m, m);
+    W << B, N, 0.5 * (R + R.transpose());
+    for (Index j = 0; j < m; ++j) {
+      const double c = W.col(j).norm();
+      if (c > 0.0) W.col(j) /= c;
+    }
+    const Eigen::VectorXd sv = Eigen::JacobiSVD<MatrixXd>(W).singularValues();
+    if (!(sv(m - 1) > 1e2 * eps * static_cast<double>(m))) {
+      throw ControlError(ControlFailure::not_positive_definite,
+                         std::string(fn) + ": R + B'X B is singular for every X: a combination of the inputs neither acts on a state nor costs ([B; N; R] has a null vector, smallest singular value " +
+                             format_short(sv(m - 1)) + " with its columns of unit norm)");
     }
   }
 
