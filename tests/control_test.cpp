@@ -3,6 +3,7 @@
 // basis and units, the discrete equations against the continuous ones, and every refusal.
 #include "plantkit/control_design.hpp"
 
+#include <array>
 #include <cmath>
 #include <complex>
 #include <random>
@@ -526,6 +527,18 @@ TEST_CASE("dare: a singular R (scipy's darex #3 and #4, DAREX 1.1); an input tha
                          A.transpose() * X * B * (R + B.transpose() * X * B).ldlt().solve(B.transpose() * X * A);
     CHECK(res.cwiseAbs().maxCoeff() <= 1.5e-14);
     CHECK(s.closed_loop_eigenvalues.cwiseAbs().maxCoeff() < 1.0);
+  }
+  SECTION("darex #4 in other units: x = T x', u = S u' give X' = T X T and K' = S^-1 K T") {
+    const MatrixXd A = (MatrixXd(2, 2) << 0, 1, 0, -1).finished(), B = (MatrixXd(2, 2) << 1, 0, 2, 1).finished();
+    const MatrixXd Q = (MatrixXd(2, 2) << -4, -4, -4, 7).finished() / 11.0, R = (MatrixXd(2, 2) << 9, 3, 3, 1).finished();
+    const RiccatiSolution s = dare(A, B, Q, R);
+    for (const auto& [t1, t2, s1, s2] : {std::array<double, 4>{1e-5, 1e5, 1e3, 1e-3}, std::array<double, 4>{3e4, 7e-3, 1e-6, 2e2}}) {
+      const MatrixXd T = VectorXd((VectorXd(2) << t1, t2).finished()).asDiagonal();
+      const MatrixXd S = VectorXd((VectorXd(2) << s1, s2).finished()).asDiagonal();
+      const RiccatiSolution u = dare(T.inverse() * A * T, T.inverse() * B * S, T * Q * T, S * R * S);
+      CHECK(rel(T.inverse() * u.X * T.inverse(), s.X) <= 1e-10);
+      CHECK(rel(S * u.K * T.inverse(), s.K) <= 1e-10);
+    }
   }
   SECTION("refused: R not semidefinite, and a second input that neither acts nor costs") {
     const MatrixXd A = (MatrixXd(2, 2) << 0.5, 1, 0, 0.8).finished(), I = MatrixXd::Identity(2, 2);
