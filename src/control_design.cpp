@@ -323,6 +323,30 @@ double match_error(const VectorXcd& a, const VectorXcd& b, std::vector<Index>* w
   return std::sqrt(worst);
 }
 
+// The achieved poles' check, in the model's units. A gain is refused when its closed loop misses
+// the requested poles by more than the rounding of A - B K can explain (`allowed`: first order,
+// through the eigenvector conditioning) or, whatever the rounding explains, by more than a tenth
+// of the problem's scale (the largest requested pole or |A| in balanced units: MATLAB's `place`
+// warns at 10 %). The first bound grows with |B K|, so a nearly uncontrollable pair's huge gain
+// passed it while missing poles of size 6 by 512 (a random 6-state model, |K| = 5e10).
+void require_placed(const PlacementResult& res, double allowed, const std::vector<cd>& lam, const MatrixXd& Ab, int e,
+                    const std::string& conditioning) {
+  if (!(res.max_error <= allowed)) {
+    throw ControlError(ControlFailure::placement_failed, "place: the closed-loop poles miss the requested ones by " +
+                                                             format_short(res.max_error) + " (" + conditioning + ")");
+  }
+  double reach = Ab.norm();
+  for (const cd& l : lam) reach = std::max(reach, std::abs(l));
+  reach = detail::ldexp(reach, e);
+  if (!(res.max_error <= 0.1 * reach)) {
+    throw ControlError(ControlFailure::placement_failed,
+                       detail::cat({"place: the closed-loop poles miss the requested ones by ", format_short(res.max_error),
+                                    ", more than a tenth of the problem's scale ", format_short(reach), " (", conditioning,
+                                    ", |K| = ", format_short(res.K.norm()),
+                                    "): the inputs barely reach a mode, and no gain in double precision places these poles"}));
+  }
+}
+
 }  // namespace
 
 // One input with a repeated pole: the closed loop has a Jordan block and no eigenvector basis, so
@@ -372,11 +396,7 @@ PlacementResult place_repeated(const detail::Staircase& st, const std::vector<cd
   // A perturbation d of A - B K moves a k-fold eigenvalue of a Jordan block by about d^(1/k).
   const double size = Ab.norm() + (Bb * Kb).norm();
   const double allowed = detail::ldexp(std::pow(1e3 * static_cast<double>(n) * eps, 1.0 / multiplicity) * size, e);
-  if (!(res.max_error <= allowed)) {
-    throw ControlError(ControlFailure::placement_failed, "place: the closed-loop poles miss the requested ones by " +
-                                                             format_short(res.max_error) + " (a pole repeated " +
-                                                             std::to_string(multiplicity) + " times)");
-  }
+  require_placed(res, allowed, lam, Ab, e, "a pole repeated " + std::to_string(multiplicity) + " times");
   return res;
 }
 
@@ -511,11 +531,7 @@ PlacementResult place(const StateSpace& sys, const std::vector<cd>& poles) {
     const double allowed = detail::ldexp(1e3 * static_cast<double>(n) * eps * res.eigenvector_condition *
                                              (Ab.norm() + (Bb * Kb).norm()) + allowed_extra,
                                          e);
-    if (!(res.max_error <= allowed)) {
-      throw ControlError(ControlFailure::placement_failed, "place: the closed-loop poles miss the requested ones by " +
-                                                               format_short(res.max_error) + " (eigenvector condition number " +
-                                                               format_short(res.eigenvector_condition) + ")");
-    }
+    require_placed(res, allowed, lam, Ab, e, "eigenvector condition number " + format_short(res.eigenvector_condition));
     return std::move(res);
   };
   if (st.order < n) {

@@ -973,6 +973,28 @@ TEST_CASE("place: refusals", "[control][place]") {
   CHECK(std::abs(p.K(0, 0)) <= 1e-13);
 }
 
+TEST_CASE("place: a gain that misses the poles by more than a tenth of the problem's scale is refused, whatever |B K| is", "[control][place]") {
+  // The inputs barely reach the mode at 3 (B is 1e-8 along its left eigenvector e3), so the unique
+  // gain is about 8e9, and the rounding of A - B K alone moves the closed-loop poles by tens. The
+  // acceptance bound of the rounding (1e3 n eps kappa(X) (|A| + |B K|)) grows with |B K| and let
+  // such a gain through: 61 off the poles -1, -2, -3, returned as a success.
+  const MatrixXd A = (MatrixXd(3, 3) << 1, 1, 0, 0, 2, 1, 0, 0, 3).finished();
+  const std::vector<std::complex<double>> poles{-1.0, -2.0, -3.0};
+  for (const double d : {1e-8, 1e-9}) {
+    const StateSpace sys = with_states(A, (MatrixXd(3, 1) << 1, 1, -d).finished());
+    try {
+      const PlacementResult p = place(sys, poles);
+      FAIL_CHECK("placed with max_error " << p.max_error << " and |K| = " << p.K.norm());
+    } catch (const ControlError& e) {
+      CHECK(e.reason() == ControlFailure::placement_failed);
+      CHECK_THAT(std::string(e.what()), Catch::Contains("more than a tenth of the problem's scale"));
+    }
+  }
+  // Reached well enough, the same model is placed, within the tenth.
+  const PlacementResult p = place(with_states(A, (MatrixXd(3, 1) << 1, 1, -1e-4).finished()), poles);
+  CHECK(p.max_error <= 1e-3);
+}
+
 TEST_CASE("place: a mode the inputs cannot move, requested, stays where it is and the others are placed (scipy's place_poles gives the same)", "[control][place]") {
   // Placed on the whole pair, the robust method's eigenvectors came out dependent: these were
   // refused (placement_failed), and the 3-state one was given K = [-2 -1.8e16 -1.8e16], which

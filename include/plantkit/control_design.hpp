@@ -101,7 +101,8 @@ struct PlacementResult {
 ///         conjugation), multiplicity_above_rank (several inputs and a pole repeated more than
 ///         rank B times),
 ///         uncontrollable_mode (a mode the inputs cannot move is not among the poles),
-///         placement_failed (the result misses the poles by more than the conditioning allows).
+///         placement_failed (the result misses the poles by more than the conditioning allows,
+///         or by more than a tenth of the largest requested pole or |A|, in balanced units).
 PlacementResult place(const StateSpace& sys, const std::vector<std::complex<double>>& poles);
 
 }  // namespace plantkit
