@@ -502,30 +502,41 @@ RiccatiSolution solve_riccati(const char* fn, bool discrete, const Eigen::Ref<co
         return discrete ? std::abs(std::abs(z) - 1.0) <= 1e-7 * std::max(1.0, std::abs(z))
                         : std::abs(z.real()) <= 1e-7 * (std::abs(z) + scale);
       };
-      const auto fail = [&](const std::string& why) -> ControlError {
+      // `at` and `bound`: the eigenvalue found on the boundary and its error bound, when known.
+      const auto fail = [&](const std::string& why, std::optional<cd> at = std::nullopt, double bound = -1.0) -> ControlError {
         // Stabilizable about the unit circle for the discrete equation (any Ts > 0 says discrete).
         const Structure st =
             detail::stabilizability_verdict(StateSpace(A, B, MatrixXd::Zero(0, n), MatrixXd::Zero(0, m), discrete ? 1.0 : 0.0));
         if (!st.holds) return ControlError(ControlFailure::not_stabilizable, std::string(fn) + ": (A, B) is not stabilizable: " + st.reason);
-        // A generalised eigenvalue on the boundary: with a semidefinite weight, a mode that the
-        // weight does not see; with an indefinite one (care and dare take it), the cost's negative
-        // part can put any mode there.
-        for (Index i = 0; i < 2 * n; ++i) {
-          if (on_boundary(lambda(i))) {
-            bool semidefinite = true;
-            try {
-              detail::require_weights(fn, "Q", "R", "N", Q, R, N, true, discrete);
-            } catch (const ControlError&) {
-              semidefinite = false;
-            }
-            return ControlError(ControlFailure::mode_on_boundary,
-                                std::string(fn) + ": the Hamiltonian pencil has the eigenvalue " + format_short(lambda(i)) +
-                                    (discrete ? " on the unit circle" : " on the imaginary axis") +
-                                    (semidefinite ? ": a mode of A there is not weighted by Q (an unobservable mode of (Q, A)), so no stabilising solution exists"
-                                                  : ", so no stabilising solution exists ([Q N; N' R] is indefinite)"));
-          }
+        if (!at) {
+          for (Index i = 0; i < 2 * n && !at; ++i)
+            if (on_boundary(lambda(i))) at = lambda(i);
         }
-        return ControlError(ControlFailure::no_stabilizing_solution, std::string(fn) + ": no stabilising solution: " + why);
+        if (!at) return ControlError(ControlFailure::no_stabilizing_solution, std::string(fn) + ": no stabilising solution: " + why);
+        // A generalised eigenvalue on the boundary, or within what rounding can move it (1e-7 of
+        // |z| + |A|, or its own error bound): with a semidefinite weight, a mode on the boundary that
+        // the weight does not see puts it there, but so does one merely close to it (CAREX 4.4, a
+        // stiff A, has 0.216 within 1e-7 |A|); with an indefinite one (care and dare take it), the
+        // cost's negative part can put any mode there. Either way no stabilising solution can be
+        // told apart in double precision, and the message gives the distance, not a verdict.
+        const cd z = *at;
+        const double distance = discrete ? std::abs(std::abs(z) - 1.0) : std::abs(z.real());
+        const double reach = discrete ? 1e-7 * std::max(1.0, std::abs(z)) : 1e-7 * (std::abs(z) + scale);
+        bool semidefinite = true;
+        try {
+          detail::require_weights(fn, "Q", "R", "N", Q, R, N, true, discrete);
+        } catch (const ControlError&) {
+          semidefinite = false;
+        }
+        return ControlError(
+            ControlFailure::mode_on_boundary,
+            detail::cat({fn, ": the Hamiltonian pencil has the eigenvalue ", format_short(z), ", ", format_short(distance), " from the ",
+                         discrete ? "unit circle" : "imaginary axis", ", within ",
+                         bound >= 0.0 ? detail::cat({"10 times its error bound ", format_short(bound)})
+                                      : detail::cat({discrete ? "1e-7 max(1, |z|) = " : "1e-7 (|z| + |A|) = ", format_short(reach)}),
+                         ", where rounding cannot tell it from one on the boundary, so no stabilising solution can be found ",
+                         semidefinite ? "(as where a mode of A there is not weighted by Q: an unobservable mode of (Q, A))"
+                                      : "([Q N; N' R] is indefinite)"}));
       };
       if (reordering_failed) {
         throw fail("the stable and unstable eigenvalues of the pencil are too close to be separated to working accuracy");
@@ -555,7 +566,7 @@ RiccatiSolution solve_riccati(const char* fn, bool discrete, const Eigen::Ref<co
           const cd z = e.values(i);
           if (!on_boundary(z)) continue;
           const double distance = discrete ? std::abs(std::abs(z) - 1.0) : std::abs(z.real());
-          if (!(distance > 10.0 * e.bounds(i))) throw fail("an eigenvalue of the pencil is on the boundary");
+          if (!(distance > 10.0 * e.bounds(i))) throw fail("an eigenvalue of the pencil is on the boundary", z, e.bounds(i));
         }
       }
       const MatrixXd U1 = Z.topLeftCorner(n, n), U2 = Z.block(n, 0, n, n);
