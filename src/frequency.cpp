@@ -293,9 +293,17 @@ std::vector<Feature> features(const StateSpace& sys, const BalancedSystem& bs) {
     if (sys.is_discrete()) r = std::abs(r) == 0.0 ? cd(0.0) : std::log(r) / sys.sample_time();
     if (std::isfinite(std::abs(r))) largest = std::max(largest, std::abs(r));
   }
+  // A root within rounding of the origin (1e3 eps of the model's frequency scale: 1 / Ts, or the
+  // balancing's 2^e) is at it: the zero 1 - 2.2e-16 of a pole-zero pair at z = 1 that cancels
+  // (harold's test of (z - 1) / (z - 1)^2, Ts = 0.1) put every point but Nyquist's between 1e-16
+  // and 2e-14 rad/s, where the grid's first point is a pole of the model.
+  const double ref = n == 0 ? 0.0
+                     : sys.is_discrete() ? 1.0 / sys.sample_time()
+                                         : detail::ldexp(1.0, bs.scaling.frequency_exponent);
+  const double origin = std::max(1e-8 * largest, 1e3 * std::numeric_limits<double>::epsilon() * ref);
   for (const cd& r : roots) {
     const double wn = std::abs(r);
-    if (!(wn > 1e-8 * largest) || !std::isfinite(wn)) continue;
+    if (!(wn > origin) || !std::isfinite(wn)) continue;
     out.push_back({wn, -r.real() / wn});
   }
   return out;
@@ -320,7 +328,10 @@ std::vector<double> make_grid(const StateSpace& sys, const BalancedSystem& balan
   hi = std::clamp(hi, lo, 1e300);
   double a = std::log10(lo) - extra, b = std::log10(hi) + extra;
   if (sys.is_discrete()) {
-    b = std::min(b, std::log10(nyquist(sys)));
+    // Up to the Nyquist frequency, however slow the model: the grid ended a decade above the
+    // features and jumped from there to Nyquist's point (1 / (z - 1 + 1e-9), Ts = 1: from
+    // 9.8e-9 to 3.14 rad/s; 1 / (z - 1), Ts = 1e-3: from 9.8 to 3142).
+    b = std::log10(nyquist(sys));
     a = std::min(a, b - 2.0);
   }
   const int n = per_decade > 0.0 ? std::max(points, static_cast<int>(std::ceil((b - a) * per_decade)) + 1) : points;

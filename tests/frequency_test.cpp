@@ -192,6 +192,45 @@ TEST_CASE("frequency grid: the decades around every pole and zero, and every res
   CHECK(wd.back() == kPi / 0.5);
 }
 
+TEST_CASE("frequency grid: a discrete model's reaches Nyquist's frequency without a gap, and a pair that cancels at z = 1 is no feature", "[frequency][discrete]") {
+  // The widest step between neighbours: the even logarithmic spacing of the grid's ends (points
+  // added at resonances only make it denser).
+  const auto widest_step = [](const std::vector<double>& w) {
+    double r = 1.0;
+    for (std::size_t k = 0; k + 1 < w.size(); ++k) r = std::max(r, w[k + 1] / w[k]);
+    return r;
+  };
+  const auto even_step = [](const std::vector<double>& w) { return std::pow(w.back() / w.front(), 1.0 / (static_cast<double>(w.size()) - 1.0)); };
+  const Eigen::MatrixXd one = Eigen::MatrixXd::Ones(1, 1), zero = Eigen::MatrixXd::Zero(1, 1);
+  struct Case {
+    const char* name;
+    StateSpace sys;
+  };
+  const std::vector<Case> cases{
+      // harold's test_frequency_response: scipy's tf2ss of (z - 1) / (z - 1)^2, which is 1 / (z - 1).
+      // The zero comes out at 1 - 2.2e-16, and the grid was 199 points between 1.1e-16 and
+      // 2.2e-14 rad/s and then Nyquist's, the first a pole of the model.
+      {"(z - 1) / (z - 1)^2, Ts = 0.1", StateSpace(M({{2, -1}, {1, 0}}), M({{1}, {0}}), M({{1, -1}}), zero, 0.1)},
+      {"1 / (z - 1), Ts = 0.1", StateSpace(one, one, one, zero, 0.1)},
+      // These ended a decade above their features and jumped to Nyquist's point.
+      {"1 / (z - 1), Ts = 1e-3", StateSpace(one, one, one, zero, 1e-3)},
+      {"1 / (z - 1 + 1e-9), Ts = 1", StateSpace(Eigen::MatrixXd::Constant(1, 1, 1.0 - 1e-9), one, one, zero, 1.0)},
+  };
+  for (const Case& c : cases) {
+    INFO(c.name);
+    const std::vector<double> w = frequency_grid(c.sys, 200);
+    REQUIRE(w.size() >= 200);
+    CHECK(w.back() == kPi / c.sys.sample_time());
+    CHECK(widest_step(w) <= even_step(w) * (1.0 + 1e-9));
+    CHECK(w.front() * c.sys.sample_time() >= 1e-12);
+    // Every point is a frequency the response is defined at (z = 1, the pole, is not on the grid).
+    const FrequencyResponse r = frequency_response(c.sys, w);
+    CHECK(r.channel(0, 0).allFinite());
+  }
+  // The cancelled pair leaves the grid of 1 / (z - 1).
+  CHECK(frequency_grid(cases[0].sys, 200) == frequency_grid(cases[1].sys, 200));
+}
+
 TEST_CASE("H-infinity norm: closed forms, bases, units and a dense grid", "[frequency]") {
   SECTION("second order: 1 / (2 zeta sqrt(1 - zeta^2)) at wn sqrt(1 - 2 zeta^2)") {
     for (const double z : {0.005, 0.05, 0.3, 0.6}) {
