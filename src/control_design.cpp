@@ -474,10 +474,11 @@ PlacementResult place(const StateSpace& sys, const std::vector<cd>& poles) {
     int copies = 0;
     for (Index j = 0; j < n; ++j) copies += std::norm(lam[static_cast<std::size_t>(i)] - lam[static_cast<std::size_t>(j)]) <= 1e-20 * scale * scale;
     multiplicity = std::max(multiplicity, copies);
-    // One input places any multiplicity (a Jordan block: below); the robust method needs a
-    // direction of its own for each copy. (With modes the inputs cannot move, the placement on
-    // the controllable part below checks its own poles.)
-    if (copies > r && !single_input && st.order == n) {
+    // One input places any multiplicity (a Jordan block: below), and so do inputs that act in
+    // one direction only (rank B = 1: below); the robust method needs a direction of its own for
+    // each copy. (With modes the inputs cannot move, the placement on the controllable part below
+    // checks its own poles.)
+    if (copies > r && !single_input && st.order == n && r > 1) {
       throw ControlError(ControlFailure::multiplicity_above_rank,
                          "place: the pole " + format_short(want[static_cast<std::size_t>(i)]) + " is repeated " +
                              std::to_string(copies) + " times, more than rank B = " + std::to_string(r));
@@ -559,6 +560,23 @@ PlacementResult place(const StateSpace& sys, const std::vector<cd>& poles) {
     // The modes that stay are where A has them, to the staircase's rounding (up to 1e-6 of |A|
     // for the matching above).
     return finish(Kt * st.Q().transpose(), 1e-6 * scale);
+  }
+  if (!single_input && r == 1 && multiplicity > 1) {
+    // Several inputs acting in one direction, B_b = U0 Z (U0 a unit column, Z a row), and a
+    // repeated pole: the closed loop has a Jordan block, which the robust method cannot give (it
+    // needs an eigenvector of its own for each copy; refused as multiplicity_above_rank until
+    // 2026-12-24, where ControlSystems.jl's test places A = [0 1; -4 -1.2], B = [0 0; 4 4] at
+    // -2, -2). The gain of the one input U0 is unique: k from `place` on (A_b, U0), in the model's
+    // time unit, and K_b = Z^+ k gives B_b K_b = U0 k, the least-norm gain of B_b doing so.
+    MatrixXd A1 = Ab, b1 = U0;
+    detail::ldexp_in_place(A1, e);
+    detail::ldexp_in_place(b1, e);
+    const PlacementResult one = place(StateSpace(std::move(A1), std::move(b1), MatrixXd::Zero(0, n), MatrixXd::Zero(0, 1)), want);
+    res.eigenvector_condition = one.eigenvector_condition;
+    res.iterations = one.iterations;
+    const MatrixXd Kb = Z.transpose() * (one.K / Z.squaredNorm());
+    // A k-fold pole of a Jordan block moves by about (rounding)^(1/k), as place_repeated allows.
+    return finish(Kb, std::pow(1e3 * static_cast<double>(n) * eps, 1.0 / multiplicity) * (Ab.norm() + (U0 * one.K).norm()));
   }
   MatrixXcd X(n, n);
   if (single_input) {

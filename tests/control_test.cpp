@@ -956,14 +956,56 @@ TEST_CASE("place: one input, repeated poles (a Jordan block): the unique gain", 
   }
 }
 
+TEST_CASE("place: several inputs in one direction (rank B = 1) and a repeated pole: the one input's unique gain", "[control][place]") {
+  // ControlSystems.jl's test ("Rank deficient multi-input B"): refused as multiplicity_above_rank
+  // until 2026-12-24. B K = b k for the one direction b, so the closed loop is that of the
+  // single-input placement, with the least-norm split of k between the inputs.
+  const MatrixXd A = (MatrixXd(2, 2) << 0, 1, -4, -1.2).finished(), B = (MatrixXd(2, 2) << 0, 0, 4, 4).finished();
+  const PlacementResult p = place(with_states(A, B), {-2.0, -2.0});
+  CHECK(rel(p.K, (MatrixXd(2, 2) << 0, 0.35, 0, 0.35).finished()) <= 1e-13);
+  const PlacementResult one = place(with_states(A, (MatrixXd(2, 1) << 0, 8).finished()), {-2.0, -2.0});
+  CHECK(rel(B * p.K, (MatrixXd(2, 1) << 0, 8).finished() * one.K) <= 1e-13);
+  // The cart with three inputs along its force, in other units of the states and the inputs:
+  // det(sI - (A - B K)) = prod (s - p_i) (through its values: a Jordan block's eigenvalues split
+  // by eps^(1/k)), and the closed loop carried over. The split of B K between the inputs is not
+  // unique: it is the least-norm one in the balanced units, so that input units in powers of 2
+  // (which the balancing takes back exactly) carry K over, K' = S^-1 K T; others move the split
+  // but not B K.
+  const MatrixXd Bc = cart_B() * (MatrixXd(1, 3) << 1.0, -2.0, 0.5).finished();
+  const Eigen::Vector4d t(1e-4, 1e3, 1e-2, 10.0);
+  const Eigen::Vector3d u(1024.0, 1.0, 0x1p-17), v(1e3, 1.0, 1e-5);
+  for (const std::vector<cd>& poles : std::vector<std::vector<cd>>{{-2.0, -2.0, -2.0, -5.0}, {cd(-2, 1), cd(-2, -1), cd(-2, 1), cd(-2, -1)}}) {
+    const PlacementResult q = place(with_states(cart_A(), Bc), poles);
+    for (const cd s : {cd(0.0, 0.0), cd(1.0, 0.0), cd(-0.5, 2.0)}) {
+      const cd det = (s * Eigen::MatrixXcd::Identity(4, 4) - (cart_A() - Bc * q.K).cast<cd>()).determinant();
+      cd want = 1.0;
+      double size = 1.0;
+      for (const cd& z : poles) want *= s - z, size *= std::abs(s) + std::abs(z);
+      CHECK(std::abs(det - want) <= 1e-10 * size * (1.0 + (Bc * q.K).norm()));
+    }
+    const PlacementResult w = place(with_states(t.cwiseInverse().asDiagonal() * cart_A() * t.asDiagonal(),
+                                                t.cwiseInverse().asDiagonal() * Bc * u.asDiagonal()),
+                                    poles);
+    CHECK(rel(u.asDiagonal() * w.K * t.cwiseInverse().asDiagonal(), q.K) <= 1e-9);
+    const PlacementResult x = place(with_states(t.cwiseInverse().asDiagonal() * cart_A() * t.asDiagonal(),
+                                                t.cwiseInverse().asDiagonal() * Bc * v.asDiagonal()),
+                                    poles);
+    CHECK(rel(Bc * v.asDiagonal() * x.K * t.cwiseInverse().asDiagonal(), Bc * q.K) <= 1e-9);
+  }
+}
+
 TEST_CASE("place: refusals", "[control][place]") {
   const StateSpace cart = with_states(cart_A(), cart_B());
   CHECK(failure_of([&] { place(cart, {-1.0, -2.0, -3.0}); }) == ControlFailure::mis_sized);
   CHECK(failure_of([&] { place(cart, {-1.0, -2.0, {-1.0, 2.0}, {-1.0, -3.0}}); }) == ControlFailure::invalid_poles);
   CHECK(failure_of([&] { place(cart, {-1.0, -2.0, NAN, -3.0}); }) == ControlFailure::invalid_poles);
-  // Two inputs of the same direction (rank B = 1) and a double pole: no second eigenvector.
-  const StateSpace twin = with_states(cart_A(), (MatrixXd(4, 2) << cart_B(), 2.0 * cart_B()).finished());
-  CHECK(failure_of([&] { place(twin, {-1.0, -1.0, -2.0, -3.0}); }) == ControlFailure::multiplicity_above_rank);
+  // Inputs in two directions (rank B = 2) and a pole three times: no third eigenvector. (With
+  // inputs in one direction the one input's Jordan block places it: the test above.)
+  MatrixXd B3 = MatrixXd::Zero(4, 3);
+  B3.col(0) = cart_B();
+  B3.col(1) = Eigen::Vector4d(1, 0, 0, 0);
+  B3.col(2) = B3.col(0) + B3.col(1);
+  CHECK(failure_of([&] { place(with_states(cart_A(), B3), {-1.0, -1.0, -1.0, -2.0}); }) == ControlFailure::multiplicity_above_rank);
   // An uncontrollable mode at -1: it must be among the poles, and then it stays.
   const MatrixXd A = (MatrixXd(2, 2) << -1, 0, 0, 2).finished(), B = (MatrixXd(2, 1) << 0, 1).finished();
   CHECK(failure_of([&] { place(with_states(A, B), {-3.0, -4.0}); }) == ControlFailure::uncontrollable_mode);

@@ -98,8 +98,9 @@ struct PlacementResult {
 /// the others are placed on the controllable part of the staircase form, and K vanishes on the
 /// orthogonal complement of the controllable subspace (where any gain would do).
 /// @throws ControlError: mis_sized (not n poles), invalid_poles (not finite, or not closed under
-///         conjugation), multiplicity_above_rank (several inputs and a pole repeated more than
-///         rank B times),
+///         conjugation), multiplicity_above_rank (inputs in two or more directions, rank B >= 2,
+///         and a pole repeated more than rank B times; with rank B = 1 the one direction's
+///         Jordan block places it),
 ///         uncontrollable_mode (a mode the inputs cannot move is not among the poles),
 ///         placement_failed (the result misses the poles by more than the conditioning allows,
 ///         or by more than a tenth of the largest requested pole or |A|, in balanced units).
