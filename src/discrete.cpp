@@ -219,8 +219,8 @@ StateSpace c2d(const StateSpace& sys, double Ts, Discretization method, double p
 
 StateSpace d2c(const StateSpace& sys, Discretization method, double prewarp) {
   if (!sys.is_discrete()) throw std::invalid_argument("d2c: the model is continuous-time (it has no sample time)");
-  if (method != Discretization::zoh && method != Discretization::tustin) {
-    throw std::invalid_argument("d2c: the method " + std::string(to_string(method)) + " has no inverse here (use zoh or tustin)");
+  if (method != Discretization::zoh && method != Discretization::foh && method != Discretization::tustin) {
+    throw std::invalid_argument("d2c: the method " + std::string(to_string(method)) + " has no inverse here (use zoh, foh or tustin)");
   }
   if (prewarp != 0.0 && method != Discretization::tustin) {
     throw std::invalid_argument("d2c: a pre-warp frequency is for the tustin method only");
@@ -231,7 +231,7 @@ StateSpace d2c(const StateSpace& sys, Discretization method, double prewarp) {
   const MatrixXd& Bd = b.system.B();
   const Index n = Ad.rows(), m = Bd.cols();
   Matrices r;
-  if (method == Discretization::zoh) {
+  if (method == Discretization::zoh || method == Discretization::foh) {
     if (n > 0) {
       const Spectrum sp = spectrum(Ad);
       for (Index i = 0; i < sp.values.size(); ++i) {
@@ -256,9 +256,11 @@ StateSpace d2c(const StateSpace& sys, Discretization method, double prewarp) {
                                 format_short(big) + ", too far apart for an accurate matrix logarithm");
       }
     }
-    MatrixXd M = MatrixXd::Identity(n + m, n + m);
+    // zoh: the logarithm of [Ad Bd; 0 I]; foh: that of Ad alone, and B from Bd below.
+    const Index k = method == Discretization::zoh ? m : 0;
+    MatrixXd M = MatrixXd::Identity(n + k, n + k);
     M.topLeftCorner(n, n) = Ad;
-    M.topRightCorner(n, m) = Bd;
+    M.topRightCorner(n, k) = Bd.leftCols(k);
     // The logarithm takes square roots until M is near I: entries far outside the double range's
     // middle would overflow on the way (and the iteration would not end on what overflowed).
     const double norm = M.cwiseAbs().colwise().sum().maxCoeff();
@@ -266,8 +268,25 @@ StateSpace d2c(const StateSpace& sys, Discretization method, double prewarp) {
       throw std::domain_error("d2c: the model's entries (1-norm " + format_short(norm) +
                               " after balancing) are too large for the matrix logarithm");
     }
-    const MatrixXd L = detail::logm(M, [] { return std::string("d2c: the matrix logarithm"); }) / Ts;
-    r = {L.topLeftCorner(n, n), L.topRightCorner(n, m), b.system.C(), b.system.D()};
+    const MatrixXd L = detail::logm(M, [] { return std::string("d2c: the matrix logarithm"); });
+    if (method == Discretization::zoh) {
+      r = {L.topLeftCorner(n, n) / Ts, L.topRightCorner(n, m) / Ts, b.system.C(), b.system.D()};
+    } else {
+      // c2d's foh: with [Phi G1 G2] the first block row of exp([A Ts, B Ts, 0; 0 0 I; 0 0 0]),
+      // G1 = P1 B and G2 = P2 B are linear in B (P1, P2: the same exponential with B = I), so
+      // Bd = (P1 - P2 + Ad P2) B and Dd = D + C P2 B. The matrix P1 - P2 + Ad P2 is
+      // ((Ad - I) (A Ts)^-1)^2 Ts as a function of A Ts, invertible where the logarithm is principal
+      // (|Im| < pi): its eigenvalues are ((e^x - 1) / x)^2 Ts.
+      MatrixXd E = MatrixXd::Zero(3 * n, 3 * n);
+      E.topLeftCorner(n, n) = L;
+      E.block(0, n, n, n) = Ts * I(n);
+      E.block(n, 2 * n, n, n) = I(n);
+      const MatrixXd X = expm(E);
+      const MatrixXd P1 = X.block(0, n, n, n), P2 = X.block(0, 2 * n, n, n);
+      const auto lu = invertible(P1 - P2 + Ad * P2, "d2c: foh needs the input's hold map invertible, and it is singular");
+      const MatrixXd B = lu.solve(Bd);
+      r = {L / Ts, B, b.system.C(), b.system.D() - b.system.C() * (P2 * B)};
+    }
   } else {
     const double h = bilinear_step("d2c", Ts, prewarp);
     const auto lu = invertible(I(n) + Ad, "d2c: tustin needs I + A invertible, and A has an eigenvalue at z = -1");

@@ -183,14 +183,14 @@ TEST_CASE("c2d foh is exact for a ramp input, impulse invariance samples the imp
   }
 }
 
-TEST_CASE("d2c inverts c2d (zoh and tustin, with and without pre-warping)", "[discrete][d2c]") {
+TEST_CASE("d2c inverts c2d (zoh, foh and tustin, with and without pre-warping)", "[discrete][d2c]") {
   Random rnd(11);
   for (int trial = 0; trial < 40; ++trial) {
     const Eigen::Index n = 1 + trial % 6, m = 1 + trial % 2, p = 1 + trial % 3;
     const StateSpace s = rnd.system(n, m, p);
     const double T = 0.05 * (1 + trial % 4);
     INFO("trial " << trial << " n = " << n);
-    for (Discretization method : {Discretization::zoh, Discretization::tustin}) {
+    for (Discretization method : {Discretization::zoh, Discretization::foh, Discretization::tustin}) {
       const double w = method == Discretization::tustin && trial % 2 ? 2.0 : 0.0;
       const StateSpace d = c2d(s, T, method, w);
       const StateSpace back = d2c(d, method, w);
@@ -201,6 +201,15 @@ TEST_CASE("d2c inverts c2d (zoh and tustin, with and without pre-warping)", "[di
       CHECK(rel(back.D(), s.D()) <= 1e-10);
     }
   }
+  // foh of 1 / (s + a) in closed form: Ad = e^-aT, Bd = T ((1 - Ad) / (a T))^2,
+  // Dd = T (a T - 1 + Ad) / (a T)^2; d2c gives the lag back.
+  const double a = 3.0, T = 0.2, x = a * T, Ad = std::exp(-x);
+  const StateSpace d(mat(1, 1, {Ad}), mat(1, 1, {T * std::pow((1.0 - Ad) / x, 2)}), mat(1, 1, {1}),
+                     mat(1, 1, {T * (x - 1.0 + Ad) / (x * x)}), T);
+  const StateSpace lag = d2c(d, Discretization::foh);
+  CHECK(lag.A()(0, 0) == Approx(-a).epsilon(1e-14));
+  CHECK(lag.B()(0, 0) == Approx(1.0).epsilon(1e-13));
+  CHECK(std::abs(lag.D()(0, 0)) <= 1e-15);
 }
 
 TEST_CASE("d2c zoh: the samples of stiff models give the models back", "[discrete][d2c][stiff]") {
@@ -423,6 +432,8 @@ TEST_CASE("c2d and d2c refusals name the reason", "[discrete][refusals]") {
   // d2c zoh: no real logarithm at 0 or on the negative real axis.
   const auto discrete = [](double a) { return StateSpace(mat(1, 1, {a}), mat(1, 1, {1}), mat(1, 1, {1}), mat(1, 1, {0}), 0.1); };
   CHECK_THROWS_AS(d2c(discrete(0.0)), std::domain_error);
+  CHECK_THROWS_AS(d2c(discrete(0.0), Discretization::foh), std::domain_error);
+  CHECK(message_of([&] { d2c(discrete(0.5), Discretization::impulse); }).find("zoh, foh or tustin") != std::string::npos);
   CHECK(message_of([&] { d2c(discrete(-0.5)); }).find("negative real axis") != std::string::npos);
   CHECK(message_of([&] { d2c(discrete(-1.0), Discretization::tustin); }).find("-1") != std::string::npos);
   CHECK(d2c(discrete(0.5)).A()(0, 0) == Approx(std::log(0.5) / 0.1).epsilon(1e-14));

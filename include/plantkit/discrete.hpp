@@ -48,12 +48,14 @@ Discretization discretization_from_string(std::string_view name);
 ///         result is not finite.
 StateSpace c2d(const StateSpace& sys, double Ts, Discretization method = Discretization::zoh, double prewarp = 0.0);
 
-/// The continuous model whose c2d at the model's sample time is `sys` (zoh or tustin only).
+/// The continuous model whose c2d at the model's sample time is `sys` (zoh, foh or tustin).
 ///   zoh:    [A B; 0 0] = log([Ad Bd; 0 I]) / Ts (principal matrix logarithm); C, D kept.
+///   foh:    A = log(Ad) / Ts; B from Bd = (P1 - P2 + Ad P2) B and D = Dd - C P2 B, where
+///           [Phi P1 P2] is the first block row of exp([A Ts, Ts I, 0; 0 0 I; 0 0 0]).
 ///   tustin: the inverse of c2d's tustin, with W = I + Ad: A = (2/h)(I - 2 W^-1), B = 2 W^-1 Bd / h,
 ///           C = 2 Cd W^-1, D = Dd - C Bd / 2.
-/// @throws std::invalid_argument if `sys` is continuous or the method is not zoh or tustin;
-///         std::domain_error for zoh when Ad has an eigenvalue at 0 or on the negative real axis
+/// @throws std::invalid_argument if `sys` is continuous or the method is not zoh, foh or tustin;
+///         std::domain_error for zoh and foh when Ad has an eigenvalue at 0 or on the negative real axis
 ///         (no real logarithm: the model is not the zoh sampling of a real continuous one), for
 ///         tustin when Ad has an eigenvalue at -1.
 StateSpace d2c(const StateSpace& sys, Discretization method = Discretization::zoh, double prewarp = 0.0);
