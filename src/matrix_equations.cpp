@@ -937,23 +937,33 @@ LyapunovFactor lyap_cholesky(const Eigen::Ref<const MatrixXd>& A, const Eigen::R
       }
     }
     // T Y + Y T^H + C C^H = 0 with Y = U U^H, C = Q^H B. With T = [T1 t; 0 tau], U = [U1 u; 0 nu],
-    // C = [C1; beta]: nu = |beta| / sqrt(-2 Re tau), (T1 + conj(tau) I) u = -t nu - C1 beta^H / nu,
-    // and the leading part is the same equation with C1 - u beta / nu.
+    // C = [C1; beta]: nu = |beta| / sqrt(-2 Re tau), and with g = beta / nu,
+    // (T1 + conj(tau) I) u = -t nu - C1 g^H, and the leading part is the same equation with
+    // C1 - u g. The update keeps the leading equation exact for any g with |g|^2 = -2 Re tau, which
+    // it takes whatever |beta| is: g is beta's direction times sqrt(-2 Re tau), from beta scaled by
+    // a power of 2. (|beta| from the squares of its entries underflowed below 1e-154, where the rows
+    // of C of a long, spread spectrum end up: A = -diag(1, ..., 400), B = ones, whose X is
+    // 1 / (i + j), came out 1.4e-2 off entries of 0.5 with a relative residual of 3e-6, as a
+    // success; MatrixEquations.jl's test of the FOM benchmark, n = 408, 27 % off.)
     MatrixXcd C = s.U.adjoint() * in_units(fn, B, d, Eigen::VectorXd::Ones(B.cols())).cast<cd>();
     MatrixXcd U = MatrixXcd::Zero(n, n);
     for (Index k = n - 1; k >= 0; --k) {
       const cd tau = s.T(k, k);
-      const Eigen::RowVectorXcd beta = C.row(k);
-      const double alpha = beta.norm();
-      const double nu = alpha / std::sqrt(-2.0 * tau.real());
+      const double big = C.row(k).cwiseAbs().maxCoeff();
+      if (big == 0.0) continue;  // nu = 0: u = 0 and C1 as it is solve the leading part
+      const int ex = std::ilogb(big);
+      const Eigen::RowVectorXcd beta = C.row(k) * std::ldexp(1.0, -ex);  // exact
+      const double alpha = beta.norm(), root = std::sqrt(-2.0 * tau.real());
+      const double nu = std::ldexp(alpha / root, ex);
       U(k, k) = nu;
-      if (k == 0 || nu == 0.0) continue;
+      if (k == 0) continue;
+      const Eigen::RowVectorXcd g = beta * (root / alpha);
       MatrixXcd M = s.T.topLeftCorner(k, k);
       M.diagonal().array() += std::conj(tau);
-      const Eigen::VectorXcd rhs = -s.T.col(k).head(k) * nu - C.topRows(k) * beta.adjoint() / nu;
+      const Eigen::VectorXcd rhs = -s.T.col(k).head(k) * nu - C.topRows(k) * g.adjoint();
       const Eigen::VectorXcd uk = M.triangularView<Eigen::Upper>().solve(rhs);
       U.col(k).head(k) = uk;
-      C.topRows(k) -= uk * beta / nu;
+      C.topRows(k) -= uk * g;
     }
     // X = (Q U)(Q U)^H = R^H R with (Q U)^H = Z R: R is the real Cholesky factor up to the phases of
     // its rows (X is real), which are removed.

@@ -757,6 +757,31 @@ TEST_CASE("lyap_cholesky: Hammarling's factor is the Cholesky factor of lyap's s
   CHECK(failure_of([&] { lyap_cholesky(-A, B); }) == ControlFailure::not_stable);
 }
 
+TEST_CASE("lyap_cholesky: a long, spread spectrum (A = -diag(1, ..., 400)) against X = B B' / (i + j)", "[control][lyapunov]") {
+  // The rows of Q' B shrink through the recursion (by (lambda_i - tau) / (lambda_i + tau) per step)
+  // to below 1e-154, where |beta| from its squares underflowed: the factor came out 1.4e-2 off
+  // entries of 0.5, returned as a success (MatrixEquations.jl's FOM benchmark, n = 408: 27 %).
+  const Eigen::Index n = 400;
+  for (const bool reversed : {false, true}) {
+    for (const Eigen::Index m : {1, 2}) {
+      MatrixXd A = MatrixXd::Zero(n, n), B(n, m);
+      for (Eigen::Index i = 0; i < n; ++i) {
+        const Eigen::Index k = reversed ? n - 1 - i : i;  // the state's eigenvalue is -(k + 1)
+        A(i, i) = -static_cast<double>(k + 1);
+        B(i, 0) = 1.0;
+        if (m == 2) B(i, 1) = k % 2 ? -0.5 : 0.5;
+      }
+      MatrixXd X(n, n);
+      for (Eigen::Index i = 0; i < n; ++i)
+        for (Eigen::Index j = 0; j < n; ++j) X(i, j) = B.row(i).dot(B.row(j)) / (-A(i, i) - A(j, j));
+      INFO("reversed " << reversed << ", " << m << " inputs");
+      const LyapunovFactor f = lyap_cholesky(A, B);
+      CHECK((f.L * f.L.transpose() - X).cwiseAbs().maxCoeff() <= 1e-13);
+      CHECK(f.residual <= 1e-14);
+    }
+  }
+}
+
 TEST_CASE("lqe and dlqe: the duals of lqr and dlqr", "[control][kalman]") {
   Random rnd(5);
   for (int trial = 0; trial < 10; ++trial) {
