@@ -952,7 +952,8 @@ LyapunovFactor lyap_cholesky(const Eigen::Ref<const MatrixXd>& A, const Eigen::R
       const double big = C.row(k).cwiseAbs().maxCoeff();
       if (big == 0.0) continue;  // nu = 0: u = 0 and C1 as it is solve the leading part
       const int ex = std::ilogb(big);
-      const Eigen::RowVectorXcd beta = C.row(k) * std::ldexp(1.0, -ex);  // exact
+      // beta scaled exactly by 2^-ex, entry by entry (2^-ex itself overflows for a subnormal row)
+      const Eigen::RowVectorXcd beta = C.row(k).unaryExpr([ex](const cd& z) { return cd(std::ldexp(z.real(), -ex), std::ldexp(z.imag(), -ex)); });
       const double alpha = beta.norm(), root = std::sqrt(-2.0 * tau.real());
       const double nu = std::ldexp(alpha / root, ex);
       U(k, k) = nu;
@@ -965,17 +966,22 @@ LyapunovFactor lyap_cholesky(const Eigen::Ref<const MatrixXd>& A, const Eigen::R
       U.col(k).head(k) = uk;
       C.topRows(k) -= uk * g;
     }
-    // X = (Q U)(Q U)^H = R^H R with (Q U)^H = Z R: R is the real Cholesky factor up to the phases of
-    // its rows (X is real), which are removed.
+    // X = (Q U)(Q U)^H = W^H W with W = (Q U)^H = Wr + i Wi, and X real: X = Wr' Wr + Wi' Wi, so
+    // the real QR [Wr; Wi] = Z R gives X = R' R, each row's sign then making the diagonal
+    // nonnegative. (Until 2026-12-24 R came from the QR of the complex W, with each row's phase
+    // removed and the imaginary part dropped: that R is real up to the rows' phases only where X
+    // is well conditioned, and a lightly damped pair beside A = -diag(1, ..., 20), B = ones, whose X
+    // has condition 1e21, came out 3e-6 off X, 50 % with the pair first: both as a success.)
     const MatrixXcd W = (s.U * U).adjoint();
-    const Eigen::HouseholderQR<MatrixXcd> qr(W);
-    MatrixXcd R = qr.matrixQR().triangularView<Eigen::Upper>();
-    for (Index i = 0; i < n; ++i) {
-      const cd r = R(i, i);
-      if (std::abs(r) > 0.0) R.row(i) *= std::conj(r) / std::abs(r);
-    }
+    MatrixXd S(2 * n, n);
+    S.topRows(n) = W.real();
+    S.bottomRows(n) = W.imag();
+    const Eigen::HouseholderQR<MatrixXd> qr(S);
+    MatrixXd R = qr.matrixQR().topRows(n).triangularView<Eigen::Upper>();
+    for (Index i = 0; i < n; ++i)
+      if (R(i, i) < 0.0) R.row(i) *= -1.0;
     LyapunovFactor f;
-    f.L = d.asDiagonal() * R.real().transpose();
+    f.L = d.asDiagonal() * R.transpose();
     if (!f.L.allFinite()) throw_singular(fn, "the factor overflows");
     const MatrixXd X = f.L * f.L.transpose(), AX = A * X, BB = B * B.transpose();
     f.residual = lyapunov_residual(AX + AX.transpose() + BB, 2.0 * fro(AX) + fro(BB));

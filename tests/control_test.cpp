@@ -780,6 +780,24 @@ TEST_CASE("lyap_cholesky: a long, spread spectrum (A = -diag(1, ..., 400)) again
       CHECK(f.residual <= 1e-14);
     }
   }
+  // A lightly damped pair beside -diag(1, ..., 20), B = ones: X has condition 1e21, and the
+  // factor taken from the QR of the complex (Q U)^H, its rows' phases removed, was 3e-6 off lyap's
+  // X (50 % with the pair first), as a success; so was MatrixEquations.jl's FOM benchmark
+  // (n = 408, 27 %; four such pairs, then -diag(1, ..., 400)).
+  for (const bool pair_first : {false, true}) {
+    const Eigen::Index m = 22, o = pair_first ? 0 : 20, d0 = pair_first ? 2 : 0;
+    MatrixXd A = MatrixXd::Zero(m, m);
+    for (Eigen::Index i = 0; i < 20; ++i) A(d0 + i, d0 + i) = -static_cast<double>(i + 1);
+    A.block(o, o, 2, 2) << -0.01, -200, 200, 0.001;
+    const MatrixXd B = MatrixXd::Ones(m, 1);
+    INFO("pair first " << pair_first);
+    const LyapunovFactor f = lyap_cholesky(A, B);
+    const LyapunovSolution x = lyap(A, B * B.transpose());
+    CHECK(rel(f.L * f.L.transpose(), x.X) <= 1e-10);  // |X| = 111 (1 / 0.009), condition 7e2 for lyap
+    CHECK(f.residual <= 1e-14);
+    CHECK(f.L.isLowerTriangular(0.0));
+    CHECK((f.L.diagonal().array() >= 0.0).all());
+  }
 }
 
 TEST_CASE("lqe and dlqe: the duals of lqr and dlqr", "[control][kalman]") {
