@@ -1146,6 +1146,28 @@ LoopMargins margins_from(const StateSpace& loop, bool stable, const LoopResponse
     }
   }
 
+  // Each phase crossover is checked on a second evaluation of L, through the dual realisation
+  // (A', C', B', D: the same transfer function, rounded differently). Where L is evaluated only to
+  // rounding noise (|L| of 1e-23 at high frequency from a cascade realisation, where C (sI - A)^-1 B
+  // cancels), the noise's sign changes of Im L were taken for crossings: Scilab's bug_9285 loop,
+  // (s - 859.64) / (s^2 (s + 1.36) (s + 4)^2 ((s + 7.07)^2 + 7.07^2)) in a cascade realisation,
+  // listed 26 crossovers where the one at 3.474 rad/s is the only one (the phase at 8620 rad/s is
+  // -174 degrees).
+  if (!r.phase_crossovers.empty() && loop.nx() > 0) {
+    const FrequencyEvaluator dual(StateSpace(loop.A().transpose(), loop.C().transpose(), loop.B().transpose(), loop.D(), loop.sample_time()));
+    Eigen::MatrixXcd G, work;
+    std::vector<PhaseCrossover> kept;
+    for (const PhaseCrossover& p : r.phase_crossovers) {
+      const std::optional<cd> l = L(p.frequency);
+      if (!l || !dual.try_evaluate(p.frequency, G, work)) {
+        kept.push_back(p);  // at a pole of either: left as found
+        continue;
+      }
+      const cd ld = G(0, 0);
+      if (std::abs(ld - *l) <= 1e-6 * std::abs(*l) && ld.real() < 0.0) kept.push_back(p);
+    }
+    r.phase_crossovers = std::move(kept);
+  }
   for (const PhaseCrossover& p : r.phase_crossovers) {
     if (!r.gain_margin || std::abs(p.gain_margin_db) < std::abs(r.gain_margin->gain_margin_db)) r.gain_margin = p;
   }

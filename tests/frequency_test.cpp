@@ -452,6 +452,29 @@ TEST_CASE("H2 norm: closed forms, the impulse response's energy and refusals", "
   CHECK_THROWS_AS(h2_norm(second_order(1.0, -0.2)), ControlError);
 }
 
+TEST_CASE("margins: no phase crossover where L is evaluated only to rounding noise (Scilab's bug_9285, a cascade realisation)", "[frequency]") {
+  // L = (s - 859.64) / (s^2 (s + 1.36) (s + 4)^2 ((s + 7.07)^2 + 7.07^2)), realised as a cascade:
+  // at high frequency C (sI - A)^-1 B cancels to |L| = 1e-23, and the noise's sign changes of
+  // Im L were listed as 25 more crossovers (at 8620 rad/s the phase is -174 degrees). The one
+  // crossover, from a 60-digit evaluation: 3.47403554198 rad/s, gain margin 148.040830091.
+  const Eigen::MatrixXd A = M({{0, 1, 0, 0, 0, 0, 0},
+                               {-99.9698, -14.14, 0, 0, 0, 0, 0},
+                               {-859.64, 1, 0, 0, 0, 0, 0},
+                               {0, 0, 1, 0, 0, 0, 0},
+                               {0, 0, 0, 1, -1.36, 0, 0},
+                               {0, 0, 0, 0, 1, -4, 0},
+                               {0, 0, 0, 0, 0, 1, -4}});
+  Eigen::MatrixXd B = Eigen::MatrixXd::Zero(7, 1), C = Eigen::MatrixXd::Zero(1, 7);
+  B(1, 0) = 1.0;
+  C(0, 6) = 1.0;
+  const LoopMargins m = margins(StateSpace(A, B, C, Eigen::MatrixXd::Zero(1, 1)));
+  REQUIRE(m.phase_crossovers.size() == 1);
+  CHECK(m.phase_crossovers[0].frequency == Approx(3.47403554198).epsilon(1e-10));
+  CHECK(m.phase_crossovers[0].gain_margin == Approx(148.040830091).epsilon(1e-10));
+  REQUIRE(m.gain_margin);
+  CHECK(m.gain_margin->frequency == m.phase_crossovers[0].frequency);
+}
+
 TEST_CASE("margins: closed forms, every crossing, and the LQR loop's guarantees", "[frequency]") {
   SECTION("k / (s (s + 1) (s + 2)): the phase crossover at sqrt 2, GM = 6 / k") {
     // (s^3 + 3 s^2 + 2 s) in companion form, numerator k = 2.
