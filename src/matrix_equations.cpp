@@ -1010,23 +1010,40 @@ LyapunovSolution dlyap(const Eigen::Ref<const MatrixXd>& A, const Eigen::Ref<con
                                  " of A have lambda_i conj(lambda_j) = 1");
         }
       }
+    // A X A' - X + Q = 0 for a right-hand side Q in the given units: on the Schur form,
     // T Y T^H - Y = -C column by column from the last: with r = sum_{l > j} y_l conj(T_jl),
     // (conj(T_jj) T - I) y_j = -c_j - T r, an upper triangular system.
-    const MatrixXcd C = s.U.adjoint() * in_units(fn, Q, d, u.right).cast<cd>() * s.U;
-    MatrixXcd Y = MatrixXcd::Zero(n, n);
-    for (Index j = n - 1; j >= 0; --j) {
-      Eigen::VectorXcd r = Eigen::VectorXcd::Zero(n);
-      for (Index l = j + 1; l < n; ++l) r += Y.col(l) * std::conj(s.T(j, l));
-      Eigen::VectorXcd rhs = -C.col(j) - s.T * r;
-      MatrixXcd M = std::conj(s.T(j, j)) * s.T;
-      M.diagonal().array() -= 1.0;
-      Y.col(j) = M.triangularView<Eigen::Upper>().solve(rhs);
-    }
-    const MatrixXd X = d.asDiagonal() * (s.U * Y * s.U.adjoint()).real() * d.asDiagonal();
-    sol.X = 0.5 * (X + X.transpose());
+    const auto solve = [&](const MatrixXd& rhs_q) -> MatrixXd {
+      const MatrixXcd C = s.U.adjoint() * in_units(fn, rhs_q, d, u.right).cast<cd>() * s.U;
+      MatrixXcd Y = MatrixXcd::Zero(n, n);
+      for (Index j = n - 1; j >= 0; --j) {
+        Eigen::VectorXcd r = Eigen::VectorXcd::Zero(n);
+        for (Index l = j + 1; l < n; ++l) r += Y.col(l) * std::conj(s.T(j, l));
+        Eigen::VectorXcd rhs = -C.col(j) - s.T * r;
+        MatrixXcd M = std::conj(s.T(j, j)) * s.T;
+        M.diagonal().array() -= 1.0;
+        Y.col(j) = M.triangularView<Eigen::Upper>().solve(rhs);
+      }
+      const MatrixXd X = d.asDiagonal() * (s.U * Y * s.U.adjoint()).real() * d.asDiagonal();
+      return 0.5 * (X + X.transpose());
+    };
+    const auto residual_of = [&](const MatrixXd& X, MatrixXd* R) {
+      const MatrixXd AXA = A * X * A.transpose();
+      if (R) *R = AXA - X + Q;
+      return lyapunov_residual(AXA - X + Q, fro(AXA) + fro(X) + fro(Q));
+    };
+    sol.X = solve(Q);
     if (!sol.X.allFinite()) throw_singular(fn, "the solution overflows");
-    const MatrixXd AXA = A * sol.X * A.transpose();
-    sol.residual = lyapunov_residual(AXA - sol.X + Q, fro(AXA) + fro(sol.X) + fro(Q));
+    MatrixXd R;
+    sol.residual = residual_of(sol.X, &R);
+    // One step of iterative refinement on the same Schur form, kept where it lowers the residual:
+    // the complex Schur form's rounding left residuals 20 times scipy's (drake's 3 x 3 test:
+    // 8.2e-14 against its bound of 7.2e-14 and scipy's 1.1e-14).
+    if (R.allFinite() && sol.residual > 0.0) {
+      const MatrixXd X1 = sol.X + solve(R);
+      const double r1 = X1.allFinite() ? residual_of(X1, nullptr) : std::numeric_limits<double>::infinity();
+      if (r1 < sol.residual) sol.X = X1, sol.residual = r1;
+    }
     return sol;
   });
 }

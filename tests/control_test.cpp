@@ -686,6 +686,28 @@ static MatrixXd kronecker_solution(const MatrixXd& A, const MatrixXd& B, const M
   return Eigen::Map<const MatrixXd>(x.data(), m, n);
 }
 
+TEST_CASE("dlyap: the residual of drake's 3 x 3 test within its bound (one step of refinement on the Schur form)", "[control][lyapunov]") {
+  // drake's RealDiscreteLyapunovEquation Solve3by3Test3: A' X A - X + Q = 0 within 25 eps |Q|_F
+  // in every entry. The complex Schur form's rounding left 8.2e-14 against the bound's 7.2e-14
+  // (scipy: 1.1e-14; the exact X rounded to doubles: 3.6e-15).
+  const MatrixXd A = (MatrixXd(3, 3) << 0.5, 1, -1, 1, 0, 0.5, 0, -0.5, 2).finished();
+  const MatrixXd Q = (MatrixXd(3, 3) << 10, 2, 3, 2, 4, 1, 3, 1, 5).finished();
+  const LyapunovSolution s = dlyap(A.transpose(), Q);
+  const MatrixXd R = A.transpose() * s.X * A - s.X + Q;
+  CHECK(R.cwiseAbs().maxCoeff() <= 25.0 * std::numeric_limits<double>::epsilon() * Q.norm());
+  CHECK(s.X == s.X.transpose());
+  Random rnd(23);
+  for (int trial = 0; trial < 40; ++trial) {
+    const Eigen::Index n = 1 + trial % 8;
+    MatrixXd Ar = rnd.matrix(n, n);
+    Ar *= 0.9 / Ar.eigenvalues().cwiseAbs().maxCoeff();  // stable, well away from lambda_i lambda_j = 1
+    const MatrixXd G = rnd.matrix(n, n), Qr = G * G.transpose();
+    const LyapunovSolution r = dlyap(Ar, Qr);
+    INFO("trial " << trial);
+    CHECK(r.residual <= 1e-14);
+  }
+}
+
 TEST_CASE("lyap, dlyap, sylvester, lyap_cholesky: the states' and time units change neither the answer nor whether there is one",
           "[control][lyapunov][units]") {
   // Units 10^-5..10^5 (decimal, so the balancing's powers of 2 do not undo them exactly) made A's
