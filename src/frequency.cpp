@@ -737,6 +737,208 @@ void check_rtol(double rtol, const char* who) {
   }
 }
 
+/// The point of [a, b] where the golden-section search on f, maximised, ends: to `resolution`
+/// of the interval (f is flat at a smooth peak, so at 1e-6 of an interval as wide as the peak f
+/// there is within about 1e-12 of the peak, relative).
+template <class F>
+double golden_section(F&& f, double a, double b, double resolution = 1e-6) {
+  const double g = 0.5 * (std::sqrt(5.0) - 1.0), width = b - a;
+  double x1 = b - g * (b - a), x2 = a + g * (b - a), f1 = f(x1), f2 = f(x2);
+  for (int k = 0; k < 80 && b - a > resolution * width; ++k) {
+    if (f1 > f2) {
+      b = x2, x2 = x1, f2 = f1, x1 = b - g * (b - a), f1 = f(x1);
+    } else {
+      a = x1, x1 = x2, f1 = f2, x2 = a + g * (b - a), f2 = f(x2);
+    }
+  }
+  return f1 > f2 ? x1 : x2;
+}
+
+/// A bracket [a, b] (a >= 0) of a local maximum of f beside x (fx = f(x)): [x - h, x + h], or
+/// where f rises on one side, the last three points of a walk uphill by doubling steps.
+template <class F>
+std::pair<double, double> bracket_peak(F&& f, double x, double fx, double h) {
+  const double a = std::max(0.0, x - h), b = x + h, fa = f(a), fb = f(b);
+  if (!(fa > fx) && !(fb > fx)) return {a, b};
+  const double dir = fb >= fa ? 1.0 : -1.0;
+  double before = x, at = dir > 0 ? b : a, f_at = std::max(fa, fb), step = h;
+  for (int k = 0; k < 60 && at > 0.0; ++k) {
+    step *= 2.0;
+    const double next = std::max(0.0, at + dir * step), f_next = f(next);
+    if (!(f_next > f_at)) return {std::min(before, next), std::max(before, next)};
+    before = at, at = next, f_at = f_next;
+  }
+  return {std::min(before, at), std::max(before, at)};
+}
+
+/// A sum carried as an unevaluated pair hi + lo of doubles (about 106 bits), to which products of
+/// doubles are added exactly (the product's rounding error by fma) and whose own rounding errors
+/// are gathered in lo (Ogita, Rump and Oishi's Sum2 and Dot2, SIAM J. Sci. Comput. 26, 2005).
+struct TwoSum {
+  double hi = 0.0, lo = 0.0;
+  void add(double a) {
+    const double s = hi + a, t = s - hi;
+    lo += (hi - (s - t)) + (a - t);
+    hi = s;
+  }
+  /// += a (xh + xl)
+  void add_product(double a, double xh, double xl) {
+    const double p = a * xh;
+    add(p);
+    lo += std::fma(a, xh, -p) + a * xl;
+  }
+  double value() const { return hi + lo; }
+};
+
+/// G at a point to about a unit roundoff whatever the conditioning of the realisation (below
+/// 1/eps): x = (z I - A)^-1 B from M x = beta B, M = alpha I - beta A, z = alpha / beta, by a
+/// dense LU of M in double refined with residuals beta B - alpha x + beta A x summed in twice the
+/// working precision against A itself, x kept as a pair of doubles (mixed-precision iterative
+/// refinement; Higham, Accuracy and Stability of Numerical Algorithms, 2nd ed., section 12.1), and
+/// C x + D summed the same way. The point is alpha = jw, beta = 1 (continuous) or alpha = 1 + jt,
+/// beta = 1 - jt (discrete: z = e^{jw Ts} with t = tan(w Ts / 2), on the unit circle exactly,
+/// where a rounded e^{jw Ts} would move G by eps over the distance of a pole from the circle).
+/// The Hessenberg solve of FrequencyEvaluator is backward stable: its relative error is
+/// cond(s I - A) eps, 3e-7 at the peak of a lightly damped model with entries of 1e3, far above
+/// the rtol of a norm. The matrices must be the model's up to exact scalings (powers of 2).
+class RefinedResponse {
+ public:
+  RefinedResponse(const Eigen::MatrixXd& A, const Eigen::MatrixXd& B, const Eigen::MatrixXd& C, const Eigen::MatrixXd& D)
+      : A_(A), B_(B), C_(C), D_(D) {}
+
+  /// sigma_max(G(alpha / beta)); empty where the refinement does not contract to a unit roundoff
+  /// (the point within the rounding of a pole).
+  std::optional<double> sigma_max_at(cd alpha, cd beta) const {
+    const Eigen::Index n = A_.rows(), m = B_.cols(), p = C_.rows();
+    Eigen::MatrixXcd M = -beta * A_.cast<cd>();
+    M.diagonal().array() += alpha;
+    // M = P L U by Gaussian elimination with partial pivoting, in place (with Eigen's PartialPivLU
+    // and its blocked triangular solves a refined point cost twice as much).
+    Eigen::VectorXi swaps(n);
+    for (Eigen::Index k = 0; k < n; ++k) {
+      Eigen::Index r = k;
+      for (Eigen::Index i = k + 1; i < n; ++i) {
+        if (abs1(M(i, k)) > abs1(M(r, k))) r = i;
+      }
+      swaps[k] = static_cast<int>(r);
+      if (r != k) M.row(k).swap(M.row(r));
+      if (M(k, k) == 0.0) return std::nullopt;  // singular: the point is a pole
+      const cd inv = recip(M(k, k));
+      for (Eigen::Index i = k + 1; i < n; ++i) M(i, k) = mul(M(i, k), inv);
+      for (Eigen::Index j = k + 1; j < n; ++j) {
+        for (Eigen::Index i = k + 1; i < n; ++i) M(i, j) -= mul(M(i, k), M(k, j));
+      }
+    }
+    const auto solve = [&](Eigen::MatrixXcd& X) {  // X := M^-1 X
+      for (Eigen::Index q = 0; q < X.cols(); ++q) {
+        cd* x = X.col(q).data();
+        for (Eigen::Index k = 0; k < n; ++k) std::swap(x[k], x[swaps[k]]);
+        for (Eigen::Index k = 0; k < n; ++k) {
+          for (Eigen::Index i = k + 1; i < n; ++i) x[i] -= mul(M(i, k), x[k]);
+        }
+        for (Eigen::Index k = n - 1; k >= 0; --k) {
+          x[k] = x[k] / M(k, k);
+          for (Eigen::Index i = 0; i < k; ++i) x[i] -= mul(M(i, k), x[k]);
+        }
+      }
+    };
+    Eigen::MatrixXcd R = beta * B_.cast<cd>();
+    solve(R);
+    // x = (xr + xr_lo) + j (xi + xi_lo)
+    Eigen::MatrixXd xr = R.real(), xi = R.imag(), xr_lo = Eigen::MatrixXd::Zero(n, m), xi_lo = Eigen::MatrixXd::Zero(n, m);
+    const double ar = alpha.real(), ai = alpha.imag(), br = beta.real(), bi = beta.imag();
+    const bool unit_beta = beta == 1.0;
+    double step = std::numeric_limits<double>::infinity(), error = step;
+    double size = std::max(xr.cwiseAbs().maxCoeff(), xi.cwiseAbs().maxCoeff());
+    for (int it = 0; it < 10; ++it) {
+      for (Eigen::Index q = 0; q < m; ++q) {
+        for (Eigen::Index i = 0; i < n; ++i) {
+          TwoSum yr, yi;  // (A x)_i, or with beta = 1 the whole residual
+          if (unit_beta) yr.add(B_(i, q));
+          for (Eigen::Index j = 0; j < n; ++j) {
+            yr.add_product(A_(i, j), xr(j, q), xr_lo(j, q)), yi.add_product(A_(i, j), xi(j, q), xi_lo(j, q));
+          }
+          if (unit_beta) {
+            yr.add_product(-ar, xr(i, q), xr_lo(i, q)), yr.add_product(ai, xi(i, q), xi_lo(i, q));
+            yi.add_product(-ar, xi(i, q), xi_lo(i, q)), yi.add_product(-ai, xr(i, q), xr_lo(i, q));
+            R(i, q) = cd(yr.value(), yi.value());
+            continue;
+          }
+          const double yr_hi = yr.value(), yi_hi = yi.value();
+          const double yr_lo = yr.lo - (yr_hi - yr.hi), yi_lo = yi.lo - (yi_hi - yi.hi);
+          TwoSum rr, ri;  // beta b - alpha x + beta y
+          rr.add_product(br, B_(i, q), 0.0), ri.add_product(bi, B_(i, q), 0.0);
+          rr.add_product(-ar, xr(i, q), xr_lo(i, q)), rr.add_product(ai, xi(i, q), xi_lo(i, q));
+          ri.add_product(-ar, xi(i, q), xi_lo(i, q)), ri.add_product(-ai, xr(i, q), xr_lo(i, q));
+          rr.add_product(br, yr_hi, yr_lo), rr.add_product(-bi, yi_hi, yi_lo);
+          ri.add_product(br, yi_hi, yi_lo), ri.add_product(bi, yr_hi, yr_lo);
+          R(i, q) = cd(rr.value(), ri.value());
+        }
+      }
+      solve(R);
+      const Eigen::MatrixXcd& dx = R;
+      const double next = dx.cwiseAbs().maxCoeff();
+      if (!std::isfinite(next) || !(next < 0.5 * step)) {  // not contracting: x is as good as it gets
+        error = next;
+        break;
+      }
+      const double ratio = next / (it == 0 ? size : step);  // the contraction, estimated
+      step = next;
+      for (Eigen::Index e = 0; e < n * m; ++e) {
+        TwoSum r{xr(e), xr_lo(e)}, i{xi(e), xi_lo(e)};
+        r.add(dx(e).real()), i.add(dx(e).imag());
+        xr(e) = r.value(), xr_lo(e) = r.lo - (xr(e) - r.hi);
+        xi(e) = i.value(), xi_lo(e) = i.lo - (xi(e) - i.hi);
+      }
+      size = std::max(xr.cwiseAbs().maxCoeff(), xi.cwiseAbs().maxCoeff());
+      error = step * ratio;  // the next correction, estimated
+      if (!(error > 0x1p-70 * size)) break;
+    }
+    if (!(error <= kEps * size)) return std::nullopt;
+    Eigen::MatrixXcd G(p, m);
+    for (Eigen::Index q = 0; q < m; ++q) {
+      for (Eigen::Index i = 0; i < p; ++i) {
+        TwoSum gr, gi;
+        gr.add(D_(i, q));
+        for (Eigen::Index j = 0; j < n; ++j) gr.add_product(C_(i, j), xr(j, q), xr_lo(j, q)), gi.add_product(C_(i, j), xi(j, q), xi_lo(j, q));
+        G(i, q) = cd(gr.value(), gi.value());
+      }
+    }
+    const double g = sigma_max(G);
+    return std::isfinite(g) ? std::optional<double>(g) : std::nullopt;
+  }
+
+ private:
+  Eigen::MatrixXd A_, B_, C_, D_;
+};
+
+/// The RefinedResponse of the image's G_b at w_b: for a continuous model the image itself (an
+/// exact scaling of the model) at jw_b; for a discrete one the model balanced, at the point of
+/// the unit circle that the Tustin map takes to jw_b (t = 2^e w_b Ts / 2), divided by the image's
+/// gain.
+struct RefinedImage {
+  const ContinuousImage& im;
+  std::optional<RefinedResponse> r;
+  double gain = 1.0;
+  RefinedImage(const StateSpace& sys, const ContinuousImage& image) : im(image) {
+    if (!sys.is_discrete()) {
+      r.emplace(im.A, im.B, im.C, im.D);
+      return;
+    }
+    const BalancedSystem b = balance(sys);
+    r.emplace(b.system.A(), b.system.B() * b.scaling.input.cwiseInverse().asDiagonal(),
+              b.scaling.output.asDiagonal() * b.system.C(), sys.D());
+    gain = im.gain;
+  }
+  std::optional<double> sigma_max_at(double wb) const {
+    if (im.Ts == 0.0) return r->sigma_max_at(cd(0.0, wb), 1.0);
+    const double t = 0.5 * im.scale * wb * im.Ts;
+    const std::optional<double> g = std::isfinite(t) ? r->sigma_max_at(cd(1.0, t), cd(1.0, -t)) : r->sigma_max_at(-1.0, 1.0);
+    if (!g) return g;
+    return *g / gain;
+  }
+};
+
 // The peak of sigma_max(G) over frequency by the level-set iteration (hinf_norm's and
 // linf_norm's); the caller has checked rtol and that no pole of A lies on the imaginary axis
 // (unit circle).
@@ -751,68 +953,102 @@ PeakGain peak_gain(const StateSpace& sys, double rtol, const char* who) {
   const ContinuousImage im(sys);
   const FrequencyEvaluator ev(im.system());
   Eigen::MatrixXcd G, work;
-  const auto sigma = [&](double wb) {
+  const std::function<double(double)> fast = [&](double wb) {
     ev.evaluate(wb, G, work);
     return sigma_max(G);
   };
-  double best_wb = std::numeric_limits<double>::infinity();  // D's gain is reached at infinity
   const double d_gain = sigma_max(im.D.cast<cd>());
-  peak.gain = d_gain;
-  const auto consider = [&](double wb) {
-    const double s = sigma(wb);
-    if (s > peak.gain) peak.gain = s, best_wb = wb;
-  };
-  consider(0.0);
-  for (const cd& p : eigenvalues(im.A)) {
-    consider(std::abs(p));
-    if (p.imag() != 0.0) consider(std::abs(p.imag()));
-  }
-  if (peak.gain == 0.0) {
-    peak.frequency = 0.0;  // G is 0 at every point tried, and the Hamiltonian at level 0 is not defined
-    return peak;
-  }
+  double best_wb = std::numeric_limits<double>::infinity();  // D's gain is reached at infinity
   // The interval between two crossings whose midpoint gave the best gain so far: sigma_max is
   // above the level there, and the peak is inside it.
   double lo = 0.0, hi = 0.0;
-  for (peak.iterations = 1; peak.iterations <= 50; ++peak.iterations) {
-    // A candidate off the axis by more than kOnAxis is taken where sigma_max is within 1e-3 of the
-    // level at it (a crossing missed would end the search early; a mode off the axis taken would
-    // put midpoints off the centres of the intervals above the level, and slow the iteration).
-    const double level = (1.0 + 2.0 * rtol) * peak.gain;
-    std::vector<double> w;
-    for (const Crossing& c : level_set_crossings(im, level, d_gain)) {
-      if (c.on_axis || std::abs(sigma(c.w) - level) <= 1e-3 * level) w.push_back(c.w);
-    }
-    if (w.empty()) break;
-    if (w.size() == 1) consider(w[0]);
-    for (std::size_t i = 0; i + 1 < w.size(); ++i) {
-      const double was = peak.gain;
-      consider(0.5 * (w[i] + w[i + 1]));
-      if (peak.gain > was) lo = w[i], hi = w[i + 1];
-    }
-    // No midpoint reached the level: the candidates bound no interval above it, and the peak is
-    // within 2 rtol (or they are rounding noise at the peak). A rise below the level is a
-    // candidate's, not a crossing's, and is not worth another eigenvalue problem.
-    if (!(peak.gain >= level)) break;
+  const Eigen::VectorXcd poles = eigenvalues(im.A);
+  double pole_scale = std::numeric_limits<double>::infinity();
+  for (const cd& p : poles) {
+    if (std::abs(p) > 0.0) pole_scale = std::min(pole_scale, std::abs(p));
   }
-  // The iteration ends where the Hamiltonian has no imaginary eigenvalue at the next level; where
-  // it is badly conditioned, a crossing is lost before the peak is reached (the sensitivity of a
-  // discrete loop with poles at 0.9995 +- 0.00087j, python-control's margin_test: 2.4576146 at
-  // 2.5688 rad/s against the peak's 2.4579609 at 2.5599 rad/s). So the peak is also sought in the
-  // last interval above a level by golden-section search on sigma_max itself.
-  if (hi > lo && std::isfinite(hi)) {
-    const double g = 0.5 * (std::sqrt(5.0) - 1.0);
-    double a = lo, b = hi, x1 = b - g * (b - a), x2 = a + g * (b - a), f1 = sigma(x1), f2 = sigma(x2);
-    // To 1e-6 of the interval: sigma_max is flat at the peak, so the gain is then within about
-    // 1e-12 of it (relative), below rtol.
-    for (int k = 0; k < 60 && b - a > 1e-6 * (hi - lo); ++k) {
-      if (f1 > f2) {
-        b = x2, x2 = x1, f2 = f1, x1 = b - g * (b - a), f1 = sigma(x1);
+  if (!std::isfinite(pole_scale)) pole_scale = 1.0;
+  // The level-set search with sigma_max evaluated by `sigma`; best_wb and peak.gain its result.
+  const auto search = [&](const std::function<double(double)>& sigma) {
+    best_wb = std::numeric_limits<double>::infinity();
+    peak.gain = d_gain;
+    const auto consider = [&](double wb) {
+      const double s = sigma(wb);
+      if (s > peak.gain) peak.gain = s, best_wb = wb;
+    };
+    consider(0.0);
+    for (const cd& p : poles) {
+      consider(std::abs(p));
+      if (p.imag() != 0.0) consider(std::abs(p.imag()));
+    }
+    if (peak.gain == 0.0) return;  // G is 0 at every point tried, and the Hamiltonian at level 0 is not defined
+    lo = 0.0, hi = 0.0;
+    for (int k = 1; k <= 50; ++k) {
+      ++peak.iterations;
+      // A candidate off the axis by more than kOnAxis is taken where sigma_max is within 1e-3 of
+      // the level at it (a crossing missed would end the search early; a mode off the axis taken
+      // would put midpoints off the centres of the intervals above the level, and slow the
+      // iteration).
+      const double level = (1.0 + 2.0 * rtol) * peak.gain;
+      std::vector<double> w;
+      for (const Crossing& c : level_set_crossings(im, level, d_gain)) {
+        if (c.on_axis || std::abs(sigma(c.w) - level) <= 1e-3 * level) w.push_back(c.w);
+      }
+      if (w.empty()) break;
+      if (w.size() == 1) consider(w[0]);
+      for (std::size_t i = 0; i + 1 < w.size(); ++i) {
+        const double was = peak.gain;
+        consider(0.5 * (w[i] + w[i + 1]));
+        if (peak.gain > was) lo = w[i], hi = w[i + 1];
+      }
+      // No midpoint reached the level: the candidates bound no interval above it, and the peak is
+      // within 2 rtol (or they are rounding noise at the peak). A rise below the level is a
+      // candidate's, not a crossing's, and is not worth another eigenvalue problem.
+      if (!(peak.gain >= level)) break;
+    }
+    // The iteration ends where the Hamiltonian has no imaginary eigenvalue at the next level;
+    // where it is badly conditioned, a crossing is lost before the peak is reached (the
+    // sensitivity of a discrete loop with poles at 0.9995 +- 0.00087j, python-control's
+    // margin_test: 2.4576146 at 2.5688 rad/s against the peak's 2.4579609 at 2.5599 rad/s). So the
+    // peak is also sought in the last interval above a level by golden-section search on
+    // sigma_max itself.
+    if (hi > lo && std::isfinite(hi)) consider(golden_section(sigma, lo, hi));
+  };
+  search(fast);
+  if (peak.gain == 0.0) {
+    peak.frequency = 0.0;
+    return peak;
+  }
+  // The gain at the peak found, by the refined evaluation. Where the Hessenberg solve was off by
+  // more than rtol / 10 there (an ill-conditioned realisation or a lightly damped peak), its
+  // values may have put the peak anywhere within that error, above the norm too: the search is
+  // run again on refined values. A point within the rounding of a pole keeps the solve's value.
+  if (std::isfinite(best_wb)) {
+    const RefinedImage refined(sys, im);
+    if (const std::optional<double> g = refined.sigma_max_at(best_wb)) {
+      if (std::abs(*g - peak.gain) <= 0.1 * rtol * peak.gain) {
+        peak.gain = *g;
+        if (!(*g > d_gain)) peak.gain = d_gain, best_wb = std::numeric_limits<double>::infinity();
       } else {
-        a = x1, x1 = x2, f1 = f2, x2 = a + g * (b - a), f2 = sigma(x2);
+        const auto exact = [&](double wb) {
+          const std::optional<double> r = refined.sigma_max_at(wb);
+          return r ? *r : fast(wb);
+        };
+        search(exact);
+        // The crossings come from the Hamiltonian of the image, whose own rounding (of a discrete
+        // model's Tustin map above all) may have moved a lightly damped peak by more than its
+        // width: the peak of the refined values is sought beside the best point, from the last
+        // interval's width (or 1e-3 of the frequency or of the smallest pole), by a bracket grown
+        // uphill and a golden-section search inside it.
+        if (std::isfinite(best_wb)) {
+          const double h = 1e-3 * std::max(best_wb, pole_scale);
+          const auto [a, b] = bracket_peak(exact, best_wb, peak.gain, hi > lo && std::isfinite(hi) ? hi - lo : h);
+          const double w = golden_section(exact, a, b, 1e-9);  // the bracket may be far wider than the peak
+          const double gw = exact(w);
+          if (gw > peak.gain) peak.gain = gw, best_wb = w;
+        }
       }
     }
-    consider(f1 > f2 ? x1 : x2);
   }
   if (std::isfinite(best_wb) || sys.is_discrete()) peak.frequency = im.frequency(best_wb);
   peak.gain *= im.gain;

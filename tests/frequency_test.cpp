@@ -406,7 +406,9 @@ TEST_CASE("H-infinity norm and gain crossings where sigma_max is flat (RobustAnd
     const PeakGain p = hinf_norm(loop, rtol);
     CHECK(std::abs(p.gain - peak) <= p.relative_accuracy * peak);
     REQUIRE(p.frequency);
-    CHECK(FrequencyEvaluator(loop)(*p.frequency).jacobiSvd().singularValues()(0) == Approx(p.gain).epsilon(1e-15));
+    // The gain is the (refined) value at the frequency returned; the Hessenberg solve agrees to its
+    // rounding.
+    CHECK(FrequencyEvaluator(loop)(*p.frequency).jacobiSvd().singularValues()(0) == Approx(p.gain).epsilon(1e-13));
   }
   // The channel do -> e alone: its peak 0.31483447062667393 at 1.00614 rad/s, and at the level
   // 0.31483447 the crossings 0.996007911 and 1.015975402 rad/s (ill-conditioned: |G| - level is
@@ -418,6 +420,61 @@ TEST_CASE("H-infinity norm and gain crossings where sigma_max is flat (RobustAnd
   REQUIRE(w.size() == 2);
   CHECK(w[0] == Approx(0.996007911).epsilon(1e-6));
   CHECK(w[1] == Approx(1.015975402).epsilon(1e-6));
+}
+
+TEST_CASE("H-infinity norm: a change of state basis exact in doubles leaves the norm, whatever its conditioning", "[frequency]") {
+  // A = T L T^-1, B = T eb, C = ec' T^-1 with T an integer matrix of determinant 1 (its inverse is
+  // an integer matrix too), so that every entry is exact in doubles and G = ec' (sI - L)^-1 eb
+  // exactly. L has a mode damped by 2^-12 at 1 rad/s. The Hessenberg solve is backward stable,
+  // and its error at the peak grows with cond(T): the gain came out 2.8e-8 high for T1
+  // (cond 6e4) and 6.4e-5 low for T2 (cond 2.5e7), at every rtol, claiming 2e-12; the discrete
+  // model through T2 was 1.2 % low. References: 50-digit golden-section searches on L's form.
+  const Eigen::MatrixXd T1 = M({{9, 10, 81, -85, -2, 9}, {-29, -34, -9, 141, 7, -1}, {0, 0, 1, 9, 0, 0},
+                                {0, 0, 0, 1, 0, 0}, {54, 63, 9, -248, -13, 1}, {0, 0, 9, -5, 0, 1}});
+  const Eigen::MatrixXd T1i = M({{1, 4, 0, -18, 2, -7}, {1, -9, 0, 49, -5, -13}, {0, 0, 1, -9, 0, 0},
+                                 {0, 0, 0, 1, 0, 0}, {9, -27, 0, 144, -16, -92}, {0, 0, -9, 86, 0, 1}});
+  const Eigen::MatrixXd T2 = M({{1, 210, 0, -157, 38, 1687}, {0, 1, 0, 0, 0, 8}, {0, 233, 1, -132, 32, 1864},
+                                {0, -56, 0, 33, -8, -448}, {0, -329, 0, 194, -47, -2632}, {9, 1927, -9, -1485, 360, 15480}});
+  const Eigen::MatrixXd T2i = M({{64, 0, -63, -1015, 128, -7}, {72, -63, -72, -1152, 144, -8}, {0, -9, 1, 4, 0, 0},
+                                 {0, 0, 0, -47, 8, 0}, {0, -7, 0, -194, 33, 0}, {-9, 8, 9, 144, -18, 1}});
+  const Eigen::VectorXd eb = (Eigen::VectorXd(6) << 1, 0, 1, 0, 1, 1).finished();
+  const Eigen::RowVectorXd ec = (Eigen::RowVectorXd(6) << 1, 0, 1, 1, 1, 0).finished();
+  const auto in_basis = [&](const Eigen::MatrixXd& L, const Eigen::MatrixXd& T, const Eigen::MatrixXd& Ti, double Ts) {
+    REQUIRE(T * Ti == Eigen::MatrixXd::Identity(6, 6));
+    const Eigen::MatrixXd A = T * L * Ti;
+    REQUIRE(A * T == T * L);  // no rounding
+    return StateSpace(A, T * eb, ec * Ti, Eigen::MatrixXd::Zero(1, 1), Ts);
+  };
+  SECTION("continuous") {
+    const double z1 = 0x1p-12, z2 = 0x1p-10;
+    const Eigen::MatrixXd L = M({{-z1, 1, 0, 0, 0, 0}, {-1, -z1, 0, 0, 0, 0}, {0, 0, -z2, 3, 0, 0},
+                                 {0, 0, -3, -z2, 0, 0}, {0, 0, 0, 0, -0.5, 0}, {0, 0, 0, 0, 0, -2}});
+    const double peak = 2048.025600784166975;  // at 1.0000001102335682 rad/s
+    for (const StateSpace& sys : {StateSpace(L, eb, ec, Eigen::MatrixXd::Zero(1, 1)), in_basis(L, T1, T1i, 0.0), in_basis(L, T2, T2i, 0.0)}) {
+      for (const double rtol : {1e-6, 1e-9, 1e-12}) {
+        const PeakGain p = hinf_norm(sys, rtol);
+        CHECK(std::abs(p.gain - peak) <= p.relative_accuracy * peak);
+        REQUIRE(p.frequency);
+        CHECK(*p.frequency == Approx(1.0000001102335682).epsilon(1e-5));
+      }
+    }
+  }
+  SECTION("discrete, Ts = 1/4") {
+    const double b = 14188.0 / 16384.0;  // sqrt(3)/2 to 14 bits: |z| = 1 - 5.1e-5
+    const Eigen::MatrixXd L = M({{0.5, b, 0, 0, 0, 0}, {-b, 0.5, 0, 0, 0, 0}, {0, 0, -0.5, 0.75, 0, 0},
+                                 {0, 0, -0.75, -0.5, 0, 0}, {0, 0, 0, 0, 0.5, 0}, {0, 0, 0, 0, 0, -0.25}});
+    const double peak = 9852.7341300728541491;  // at 4.1886729908225507 rad/s
+    // A rounded exp(j w Ts) would move G by about eps / 5e-5 = 4e-12 (relative) so close to the
+    // pole: the refined value is taken at (1 + jt) / (1 - jt), on the unit circle exactly.
+    for (const StateSpace& sys : {StateSpace(L, eb, ec, Eigen::MatrixXd::Zero(1, 1), 0.25), in_basis(L, T1, T1i, 0.25), in_basis(L, T2, T2i, 0.25)}) {
+      for (const double rtol : {1e-6, 1e-9, 1e-12}) {
+        const PeakGain p = hinf_norm(sys, rtol);
+        CHECK(std::abs(p.gain - peak) <= p.relative_accuracy * peak);
+        REQUIRE(p.frequency);
+        CHECK(*p.frequency == Approx(4.1886729908225507).epsilon(1e-5));
+      }
+    }
+  }
 }
 
 TEST_CASE("L-infinity norm: the peak gain of unstable models, python-control's and MATLAB's values", "[frequency]") {

@@ -132,7 +132,10 @@ struct PeakGain {
 
 /// The H-infinity norm: Bruinsma-Steinbuch's level-set iteration on the Hamiltonian of the
 /// balanced model, from a lower bound at 0, infinity and the poles' frequencies, until the
-/// Hamiltonian at (1 + 2 rtol) times the bound has no imaginary eigenvalue.
+/// Hamiltonian at (1 + 2 rtol) times the bound has no imaginary eigenvalue. The gain returned is
+/// sigma_max at the peak found by iterative refinement with residuals in twice the working
+/// precision, so that it holds whatever the conditioning of the realisation (below 1/eps); where
+/// the plain solve was off by more than rtol / 10 there, the search is run on refined values.
 /// @throws ControlError: not_stable (a pole on or beyond the imaginary axis or unit circle: the
 ///         norm is infinite or not the peak of a stable system); std::invalid_argument if rtol is
 ///         not in [1e-14, 0.1]; std::overflow_error if the norm is outside the range of doubles.
