@@ -147,6 +147,12 @@ struct Crossing {
 };
 constexpr double kCandidate = 1e-3, kOnAxis = 1e-7;
 
+/// Appends the eigenvalue l to `w` if it is a candidate crossing (see Crossing).
+void add_candidate(cd l, double floor, std::vector<Crossing>& w) {
+  const double re = std::abs(l.real());
+  if (l.imag() >= 0.0 && re <= kCandidate * std::abs(l) + floor) w.push_back({l.imag(), re, re <= kOnAxis * std::abs(l) + floor});
+}
+
 std::vector<Crossing> hamiltonian_crossings(const ContinuousImage& im, double gamma) {
   const Eigen::Index n = im.A.rows(), m = im.B.cols(), p = im.C.rows();
   if (n == 0) return {};
@@ -171,11 +177,7 @@ std::vector<Crossing> hamiltonian_crossings(const ContinuousImage& im, double ga
   detail::balance_matrix(H);  // a similarity by powers of 2: the same eigenvalues
   const double floor = 1e3 * kEps * H.cwiseAbs().rowwise().sum().maxCoeff();
   std::vector<Crossing> w;
-  if (!for_each_eigenvalue(H, [&](cd l) {
-        if (l.imag() >= 0.0 && std::abs(l.real()) <= kCandidate * std::abs(l) + floor) {
-          w.push_back({l.imag(), std::abs(l.real()), std::abs(l.real()) <= kOnAxis * std::abs(l) + floor});
-        }
-      })) {
+  if (!for_each_eigenvalue(H, [&](cd l) { add_candidate(l, floor, w); })) {
     throw std::runtime_error("the Hamiltonian eigenvalue problem did not converge");
   }
   std::sort(w.begin(), w.end());
@@ -213,10 +215,7 @@ std::vector<Crossing> pencil_crossings(const ContinuousImage& im, double gamma) 
   for (Eigen::Index k = 0; k < N; ++k) {
     if (!(e.beta(k) > 0.0)) continue;  // infinite
     const cd l(e.alphar(k) / e.beta(k), e.alphai(k) / e.beta(k));
-    if (!detail::is_finite(l)) continue;
-    if (l.imag() >= 0.0 && std::abs(l.real()) <= kCandidate * std::abs(l) + floor) {
-      w.push_back({l.imag(), std::abs(l.real()), std::abs(l.real()) <= kOnAxis * std::abs(l) + floor});
-    }
+    if (detail::is_finite(l)) add_candidate(l, floor, w);
   }
   std::sort(w.begin(), w.end());
   return w;
