@@ -297,7 +297,12 @@ StepInfo step_info(const StateSpace& sys, double settling, double rise_low, doub
   Eigen::RowVectorXd y;
   for (int tries = 0;; ++tries) {
     y = step_response(sys, t).y[0].row(0);
-    if (std::abs(y[y.size() - 1] - yss) <= 0.25 * band || tries == 6) break;
+    // Settled where the whole last 1/16 of the grid (several periods of any oscillation on it) is
+    // inside a quarter of the band, not only its last point: an oscillating discrete response had
+    // its last sample near yss by chance, and its settling time came out at 5312 samples against
+    // 6226. (1/16: a lag is at 6.6 time constants there, inside the quarter band, and keeps its grid.)
+    const Eigen::Index tail = std::max<Eigen::Index>(1, y.size() / 16);
+    if ((y.tail(tail).array() - yss).abs().maxCoeff() <= 0.25 * band || tries == 6) break;
     if (sys.is_discrete()) {
       // Every sample to twice the end (at most 10^6 of them): doubling the times would keep every
       // other sample only, and nothing between them is looked at, so the swings on odd samples

@@ -239,6 +239,37 @@ TEST_CASE("step_info: a discrete model keeps every sample when its horizon grows
   }
 }
 
+TEST_CASE("step_info: a discrete response settles only where the whole end of its grid is in the band", "[time_response][discrete]") {
+  // Poles -0.986417 +- 0.156044j (|z| = 0.99869) and -0.933357, a zero at -0.340607, Ts = 1: the
+  // horizon stopped growing where its last sample happened to lie within a quarter of the band,
+  // and the settling time came out at 5312 samples; the response leaves the 2 % band until 6225
+  // (a helper's differential test). Reference: step_info's definitions on the recursion run in
+  // long double for 20000 samples (|z|^20000 = 4e-12, and the first swing is 93 times y_ss).
+  const StateSpace sys(M({{-2.9061910824924269, -2.8387268788831919, -0.93090075474102318}, {1, 0, 0}, {0, 1, 0}}), M({{1}, {0}, {0}}),
+                       M({{0, 0.035380398095981841, 0.01205082798363746}}), M({{0}}), 1.0);
+  using L = long double;
+  L x[3] = {0, 0, 0};
+  std::vector<L> y;
+  for (int k = 0; k < 20000; ++k) {
+    y.push_back(L(sys.C()(0, 1)) * x[1] + L(sys.C()(0, 2)) * x[2]);
+    const L n0 = L(sys.A()(0, 0)) * x[0] + L(sys.A()(0, 1)) * x[1] + L(sys.A()(0, 2)) * x[2] + 1;
+    x[2] = x[1], x[1] = x[0], x[0] = n0;
+  }
+  const L yss = 0.0061793051443528304L;  // C (I - A)^-1 B in 40-digit mpmath
+  std::size_t last_out = 0;
+  L high = y[0];
+  for (std::size_t k = 0; k < y.size(); ++k) {
+    if (std::abs(y[k] - yss) > 0.02L * std::abs(yss)) last_out = k;
+    high = std::max(high, y[k]);
+  }
+  const StepInfo info = step_info(sys);
+  CHECK(info.steady_state == Approx(static_cast<double>(yss)).epsilon(1e-14));
+  REQUIRE(info.settling_time);
+  CHECK(*info.settling_time == static_cast<double>(last_out + 1));
+  CHECK(last_out + 1 == 6226);
+  CHECK(info.overshoot_percent == Approx(static_cast<double>((high - yss) / yss * 100)).epsilon(1e-9));
+}
+
 TEST_CASE("time responses: refusals", "[time_response]") {
   const StateSpace lag(M({{-1}}), M({{1}}), M({{1}}), M({{0}}));
   CHECK_THROWS_WITH(step_response(lag, {0.0, 1.0, 0.5}), Contains("time 2 = 0.5"));
