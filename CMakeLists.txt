@@ -57,6 +57,7 @@ add_library(plantkit
   src/matrix_equations.cpp
   src/matrix_exponential.cpp
   src/polynomial.cpp
+  src/refined_response.cpp
   src/simulation.cpp
   src/stability.cpp
   src/structure.cpp
@@ -67,6 +68,9 @@ add_library(plantkit
   src/version.cpp
   src/zeros.cpp)
 add_library(plantkit::plantkit ALIAS plantkit)
+# Its sums of products carry their rounding errors exactly (fma, two-sums): a multiply-add
+# contracted by the compiler would break them.
+set_source_files_properties(src/refined_response.cpp PROPERTIES COMPILE_OPTIONS -ffp-contract=off)
 target_compile_features(plantkit PUBLIC cxx_std_20)
 set_target_properties(plantkit PROPERTIES CXX_EXTENSIONS OFF POSITION_INDEPENDENT_CODE ON
                                           VERSION ${PROJECT_VERSION} SOVERSION ${PROJECT_VERSION_MAJOR})

@@ -21,6 +21,7 @@
 #include "plantkit/format.hpp"
 #include "plantkit/matrix_equations.hpp"
 #include "numeric.hpp"
+#include "refined_response.hpp"
 #include "zeros.hpp"
 
 namespace plantkit {
@@ -400,31 +401,9 @@ FrequencyEvaluator::FrequencyEvaluator(const StateSpace& sys, const BalancedSyst
 }
 
 namespace {
-
-// Complex products and reciprocals written out: std::complex's operators guard against NaN and
-// infinities through library calls (__muldc3, __divdc3) that cost more than the arithmetic here,
-// where every operand is finite. The reciprocal is conj(a) / |a|^2 (one division) where |a|^2 is
-// a normal double, else Smith's, which neither overflows nor underflows where the result is
-// representable.
-inline cd mul(cd a, cd b) {
-  return {a.real() * b.real() - a.imag() * b.imag(), a.real() * b.imag() + a.imag() * b.real()};
-}
-inline cd recip(cd a) {
-  const double ar = a.real(), ai = a.imag();
-  const double n2 = ar * ar + ai * ai;
-  if (n2 >= 0x1p-1000 && n2 <= 0x1p+1000) {
-    const double inv = 1.0 / n2;
-    return {ar * inv, -ai * inv};
-  }
-  if (std::abs(ar) >= std::abs(ai)) {
-    const double r = ai / ar, d = ar + ai * r;
-    return {1.0 / d, -r / d};
-  }
-  const double r = ar / ai, d = ai + ar * r;
-  return {r / d, -1.0 / d};
-}
-inline double abs1(cd a) { return std::abs(a.real()) + std::abs(a.imag()); }
-
+using detail::abs1;
+using detail::mul;
+using detail::recip;
 }  // namespace
 
 FrequencyEvaluator::Outcome FrequencyEvaluator::solve_at(cd s, Eigen::MatrixXcd& out, Eigen::MatrixXcd& work) const {
@@ -770,154 +749,13 @@ std::pair<double, double> bracket_peak(F&& f, double x, double fx, double h) {
   return {std::min(before, at), std::max(before, at)};
 }
 
-/// A sum carried as an unevaluated pair hi + lo of doubles (about 106 bits), to which products of
-/// doubles are added exactly (the product's rounding error by fma) and whose own rounding errors
-/// are gathered in lo (Ogita, Rump and Oishi's Sum2 and Dot2, SIAM J. Sci. Comput. 26, 2005).
-struct TwoSum {
-  double hi = 0.0, lo = 0.0;
-  void add(double a) {
-    const double s = hi + a, t = s - hi;
-    lo += (hi - (s - t)) + (a - t);
-    hi = s;
-  }
-  /// += a (xh + xl)
-  void add_product(double a, double xh, double xl) {
-    const double p = a * xh;
-    add(p);
-    lo += std::fma(a, xh, -p) + a * xl;
-  }
-  double value() const { return hi + lo; }
-};
-
-/// G at a point to about a unit roundoff whatever the conditioning of the realisation (below
-/// 1/eps): x = (z I - A)^-1 B from M x = beta B, M = alpha I - beta A, z = alpha / beta, by a
-/// dense LU of M in double refined with residuals beta B - alpha x + beta A x summed in twice the
-/// working precision against A itself, x kept as a pair of doubles (mixed-precision iterative
-/// refinement; Higham, Accuracy and Stability of Numerical Algorithms, 2nd ed., section 12.1), and
-/// C x + D summed the same way. The point is alpha = jw, beta = 1 (continuous) or alpha = 1 + jt,
-/// beta = 1 - jt (discrete: z = e^{jw Ts} with t = tan(w Ts / 2), on the unit circle exactly,
-/// where a rounded e^{jw Ts} would move G by eps over the distance of a pole from the circle).
-/// The Hessenberg solve of FrequencyEvaluator is backward stable: its relative error is
-/// cond(s I - A) eps, 3e-7 at the peak of a lightly damped model with entries of 1e3, far above
-/// the rtol of a norm. The matrices must be the model's up to exact scalings (powers of 2).
-class RefinedResponse {
- public:
-  RefinedResponse(const Eigen::MatrixXd& A, const Eigen::MatrixXd& B, const Eigen::MatrixXd& C, const Eigen::MatrixXd& D)
-      : A_(A), B_(B), C_(C), D_(D) {}
-
-  /// sigma_max(G(alpha / beta)); empty where the refinement does not contract to a unit roundoff
-  /// (the point within the rounding of a pole).
-  std::optional<double> sigma_max_at(cd alpha, cd beta) const {
-    const Eigen::Index n = A_.rows(), m = B_.cols(), p = C_.rows();
-    Eigen::MatrixXcd M = -beta * A_.cast<cd>();
-    M.diagonal().array() += alpha;
-    // M = P L U by Gaussian elimination with partial pivoting, in place (with Eigen's PartialPivLU
-    // and its blocked triangular solves a refined point cost twice as much).
-    Eigen::VectorXi swaps(n);
-    for (Eigen::Index k = 0; k < n; ++k) {
-      Eigen::Index r = k;
-      for (Eigen::Index i = k + 1; i < n; ++i) {
-        if (abs1(M(i, k)) > abs1(M(r, k))) r = i;
-      }
-      swaps[k] = static_cast<int>(r);
-      if (r != k) M.row(k).swap(M.row(r));
-      if (M(k, k) == 0.0) return std::nullopt;  // singular: the point is a pole
-      const cd inv = recip(M(k, k));
-      for (Eigen::Index i = k + 1; i < n; ++i) M(i, k) = mul(M(i, k), inv);
-      for (Eigen::Index j = k + 1; j < n; ++j) {
-        for (Eigen::Index i = k + 1; i < n; ++i) M(i, j) -= mul(M(i, k), M(k, j));
-      }
-    }
-    const auto solve = [&](Eigen::MatrixXcd& X) {  // X := M^-1 X
-      for (Eigen::Index q = 0; q < X.cols(); ++q) {
-        cd* x = X.col(q).data();
-        for (Eigen::Index k = 0; k < n; ++k) std::swap(x[k], x[swaps[k]]);
-        for (Eigen::Index k = 0; k < n; ++k) {
-          for (Eigen::Index i = k + 1; i < n; ++i) x[i] -= mul(M(i, k), x[k]);
-        }
-        for (Eigen::Index k = n - 1; k >= 0; --k) {
-          x[k] = x[k] / M(k, k);
-          for (Eigen::Index i = 0; i < k; ++i) x[i] -= mul(M(i, k), x[k]);
-        }
-      }
-    };
-    Eigen::MatrixXcd R = beta * B_.cast<cd>();
-    solve(R);
-    // x = (xr + xr_lo) + j (xi + xi_lo)
-    Eigen::MatrixXd xr = R.real(), xi = R.imag(), xr_lo = Eigen::MatrixXd::Zero(n, m), xi_lo = Eigen::MatrixXd::Zero(n, m);
-    const double ar = alpha.real(), ai = alpha.imag(), br = beta.real(), bi = beta.imag();
-    const bool unit_beta = beta == 1.0;
-    double step = std::numeric_limits<double>::infinity(), error = step;
-    double size = std::max(xr.cwiseAbs().maxCoeff(), xi.cwiseAbs().maxCoeff());
-    for (int it = 0; it < 10; ++it) {
-      for (Eigen::Index q = 0; q < m; ++q) {
-        for (Eigen::Index i = 0; i < n; ++i) {
-          TwoSum yr, yi;  // (A x)_i, or with beta = 1 the whole residual
-          if (unit_beta) yr.add(B_(i, q));
-          for (Eigen::Index j = 0; j < n; ++j) {
-            yr.add_product(A_(i, j), xr(j, q), xr_lo(j, q)), yi.add_product(A_(i, j), xi(j, q), xi_lo(j, q));
-          }
-          if (unit_beta) {
-            yr.add_product(-ar, xr(i, q), xr_lo(i, q)), yr.add_product(ai, xi(i, q), xi_lo(i, q));
-            yi.add_product(-ar, xi(i, q), xi_lo(i, q)), yi.add_product(-ai, xr(i, q), xr_lo(i, q));
-            R(i, q) = cd(yr.value(), yi.value());
-            continue;
-          }
-          const double yr_hi = yr.value(), yi_hi = yi.value();
-          const double yr_lo = yr.lo - (yr_hi - yr.hi), yi_lo = yi.lo - (yi_hi - yi.hi);
-          TwoSum rr, ri;  // beta b - alpha x + beta y
-          rr.add_product(br, B_(i, q), 0.0), ri.add_product(bi, B_(i, q), 0.0);
-          rr.add_product(-ar, xr(i, q), xr_lo(i, q)), rr.add_product(ai, xi(i, q), xi_lo(i, q));
-          ri.add_product(-ar, xi(i, q), xi_lo(i, q)), ri.add_product(-ai, xr(i, q), xr_lo(i, q));
-          rr.add_product(br, yr_hi, yr_lo), rr.add_product(-bi, yi_hi, yi_lo);
-          ri.add_product(br, yi_hi, yi_lo), ri.add_product(bi, yr_hi, yr_lo);
-          R(i, q) = cd(rr.value(), ri.value());
-        }
-      }
-      solve(R);
-      const Eigen::MatrixXcd& dx = R;
-      const double next = dx.cwiseAbs().maxCoeff();
-      if (!std::isfinite(next) || !(next < 0.5 * step)) {  // not contracting: x is as good as it gets
-        error = next;
-        break;
-      }
-      const double ratio = next / (it == 0 ? size : step);  // the contraction, estimated
-      step = next;
-      for (Eigen::Index e = 0; e < n * m; ++e) {
-        TwoSum r{xr(e), xr_lo(e)}, i{xi(e), xi_lo(e)};
-        r.add(dx(e).real()), i.add(dx(e).imag());
-        xr(e) = r.value(), xr_lo(e) = r.lo - (xr(e) - r.hi);
-        xi(e) = i.value(), xi_lo(e) = i.lo - (xi(e) - i.hi);
-      }
-      size = std::max(xr.cwiseAbs().maxCoeff(), xi.cwiseAbs().maxCoeff());
-      error = step * ratio;  // the next correction, estimated
-      if (!(error > 0x1p-70 * size)) break;
-    }
-    if (!(error <= kEps * size)) return std::nullopt;
-    Eigen::MatrixXcd G(p, m);
-    for (Eigen::Index q = 0; q < m; ++q) {
-      for (Eigen::Index i = 0; i < p; ++i) {
-        TwoSum gr, gi;
-        gr.add(D_(i, q));
-        for (Eigen::Index j = 0; j < n; ++j) gr.add_product(C_(i, j), xr(j, q), xr_lo(j, q)), gi.add_product(C_(i, j), xi(j, q), xi_lo(j, q));
-        G(i, q) = cd(gr.value(), gi.value());
-      }
-    }
-    const double g = sigma_max(G);
-    return std::isfinite(g) ? std::optional<double>(g) : std::nullopt;
-  }
-
- private:
-  Eigen::MatrixXd A_, B_, C_, D_;
-};
-
 /// The RefinedResponse of the image's G_b at w_b: for a continuous model the image itself (an
 /// exact scaling of the model) at jw_b; for a discrete one the model balanced, at the point of
 /// the unit circle that the Tustin map takes to jw_b (t = 2^e w_b Ts / 2), divided by the image's
 /// gain.
 struct RefinedImage {
   const ContinuousImage& im;
-  std::optional<RefinedResponse> r;
+  std::optional<detail::RefinedResponse> r;
   double gain = 1.0;
   RefinedImage(const StateSpace& sys, const ContinuousImage& image) : im(image) {
     if (!sys.is_discrete()) {
@@ -930,11 +768,14 @@ struct RefinedImage {
     gain = im.gain;
   }
   std::optional<double> sigma_max_at(double wb) const {
-    if (im.Ts == 0.0) return r->sigma_max_at(cd(0.0, wb), 1.0);
     const double t = 0.5 * im.scale * wb * im.Ts;
-    const std::optional<double> g = std::isfinite(t) ? r->sigma_max_at(cd(1.0, t), cd(1.0, -t)) : r->sigma_max_at(-1.0, 1.0);
-    if (!g) return g;
-    return *g / gain;
+    const std::optional<Eigen::MatrixXcd> G = im.Ts == 0.0    ? r->at(cd(0.0, wb), 1.0)
+                                              : std::isfinite(t) ? r->at(cd(1.0, t), cd(1.0, -t))
+                                                                 : r->at(-1.0, 1.0);
+    if (!G) return std::nullopt;
+    const double g = sigma_max(*G) / gain;
+    if (!std::isfinite(g)) return std::nullopt;
+    return g;
   }
 };
 

@@ -19,6 +19,30 @@
 
 namespace plantkit::detail {
 
+// Complex products and reciprocals written out: std::complex's operators guard against NaN and
+// infinities through library calls (__muldc3, __divdc3) that cost more than the arithmetic here,
+// where every operand is finite. The reciprocal is conj(a) / |a|^2 (one division) where |a|^2 is
+// a normal double, else Smith's, which neither overflows nor underflows where the result is
+// representable.
+inline std::complex<double> mul(std::complex<double> a, std::complex<double> b) {
+  return {a.real() * b.real() - a.imag() * b.imag(), a.real() * b.imag() + a.imag() * b.real()};
+}
+inline std::complex<double> recip(std::complex<double> a) {
+  const double ar = a.real(), ai = a.imag();
+  const double n2 = ar * ar + ai * ai;
+  if (n2 >= 0x1p-1000 && n2 <= 0x1p+1000) {
+    const double inv = 1.0 / n2;
+    return {ar * inv, -ai * inv};
+  }
+  if (std::abs(ar) >= std::abs(ai)) {
+    const double r = ai / ar, d = ar + ai * r;
+    return {1.0 / d, -r / d};
+  }
+  const double r = ar / ai, d = ai + ar * r;
+  return {r / d, -1.0 / d};
+}
+inline double abs1(std::complex<double> a) { return std::abs(a.real()) + std::abs(a.imag()); }
+
 /// The element of `range` whose value(element) is nearest to z; null for an empty range.
 template <class Range, class Value = std::identity>
 auto nearest(const Range& range, std::complex<double> z, Value value = {}) {

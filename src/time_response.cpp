@@ -13,6 +13,7 @@
 #include "plantkit/format.hpp"
 #include "plantkit/matrix_equations.hpp"
 #include "plantkit/transfer_function.hpp"
+#include "refined_response.hpp"
 
 namespace plantkit {
 namespace {
@@ -132,6 +133,23 @@ TimeResponse assemble(const StateSpace& sys, const std::vector<double>& t, const
   return r;
 }
 
+/// The steady state of the step, G(0) (G(1) in z), from the model itself by iterative refinement
+/// on its exactly balanced matrices (detail::RefinedResponse): the transfer function's gain times
+/// its zeros over its poles loses digits where poles cluster near DC (three poles within 3e-3 of
+/// z = 1 came out 9.7e-7 off, and every time read against it). The transfer function's value is
+/// kept where the refinement does not contract (a mode at DC that the channel cannot see) or
+/// disagrees with it by more than 1e-3 (not a rounding difference).
+double steady_state(const StateSpace& sys, const TransferFunction& tf) {
+  const double from_tf = tf.dc_gain.value_or(0.0);
+  if (sys.nx() == 0) return from_tf;
+  const BalancedSystem b = balance(sys);
+  const detail::RefinedResponse refined(b.system.A(), b.system.B() * b.scaling.input.cwiseInverse().asDiagonal(),
+                                        b.scaling.output.asDiagonal() * b.system.C(), sys.D());
+  const std::optional<Eigen::MatrixXcd> G = refined.at(sys.is_discrete() ? 1.0 : 0.0, 1.0);
+  if (!G || !(std::abs((*G)(0, 0).real() - from_tf) <= 1e-3 * std::abs(from_tf))) return from_tf;
+  return (*G)(0, 0).real();
+}
+
 }  // namespace
 
 TimeResponse step_response(const StateSpace& sys, const std::vector<double>& t) {
@@ -222,7 +240,7 @@ StepInfo step_info(const StateSpace& sys, double settling, double rise_low, doub
   bool dc_zero = false;
   for (const auto& z : tf.zeros) dc_zero = dc_zero || std::abs(sys.is_discrete() ? z - 1.0 : z) <= 1e3 * std::numeric_limits<double>::epsilon() * scale;
   StepInfo info;
-  info.steady_state = dc_zero ? 0.0 : tf.dc_gain.value_or(0.0);
+  info.steady_state = dc_zero ? 0.0 : steady_state(sys, tf);
   const double yss = info.steady_state;
   if (!(yss != 0.0)) throw std::domain_error("step_info: the steady state is 0 (a zero at DC): no rise or settling to measure");
   const double sgn = yss > 0.0 ? 1.0 : -1.0, band = settling * std::abs(yss);

@@ -270,6 +270,23 @@ TEST_CASE("step_info: a discrete response settles only where the whole end of it
   CHECK(info.overshoot_percent == Approx(static_cast<double>((high - yss) / yss * 100)).epsilon(1e-9));
 }
 
+TEST_CASE("step_info: the steady state where poles cluster near z = 1 is the model's DC gain to rounding", "[time_response][discrete]") {
+  // Poles 0.999425, 0.999664, 0.997863 and -0.605379, zeros 0.743946 and 0.861062, Ts = 0.1: the
+  // transfer function's gain times (1 - z_i) / (1 - p_i) came out 9.7e-7 off C (I - A)^-1 B, and
+  // the rise and settling levels with it (a helper's differential test: 12 of 600 random discrete
+  // models with poles near 1). Reference: C (I - A)^-1 B in 40-digit mpmath.
+  const StateSpace sys(M({{2.3915735856005758, -1.1796153605649626, -0.81549346901932029, 0.60353524332197794},
+                          {1, 0, 0, 0}, {0, 1, 0, 0}, {0, 0, 1, 0}}),
+                       M({{1}, {0}, {0}, {0}}), M({{0, 0.12023979607708386, -0.192985851385089, 0.077023664592104357}}), M({{0}}), 0.1);
+  CHECK(step_info(sys).steady_state == Approx(6464289.4854278341).epsilon(1e-14));
+  // The same model in other units of its states (powers of 2 from 2^-20 to 2^30, exact): the
+  // same value.
+  const Eigen::Vector4d d(0x1p-20, 1.0, 0x1p+30, 0x1p-7);
+  const StateSpace scaled(d.asDiagonal().inverse() * sys.A() * d.asDiagonal(), d.asDiagonal().inverse() * sys.B(),
+                          sys.C() * d.asDiagonal(), sys.D(), 0.1);
+  CHECK(step_info(scaled).steady_state == Approx(6464289.4854278341).epsilon(1e-14));
+}
+
 TEST_CASE("time responses: refusals", "[time_response]") {
   const StateSpace lag(M({{-1}}), M({{1}}), M({{1}}), M({{0}}));
   CHECK_THROWS_WITH(step_response(lag, {0.0, 1.0, 0.5}), Contains("time 2 = 0.5"));

@@ -1,0 +1,35 @@
+#pragma once
+// G(s) of a state-space model to about a unit roundoff by iterative refinement. Internal.
+
+#include <complex>
+#include <optional>
+
+#include <Eigen/Core>
+
+namespace plantkit::detail {
+
+/// G at a point to about a unit roundoff whatever the conditioning of the realisation (below
+/// 1/eps): x = (z I - A)^-1 B from M x = beta B, M = alpha I - beta A, z = alpha / beta, by a
+/// dense LU of M in double refined with residuals beta B - alpha x + beta A x summed in twice the
+/// working precision against A itself, x kept as a pair of doubles (mixed-precision iterative
+/// refinement; Higham, Accuracy and Stability of Numerical Algorithms, 2nd ed., section 12.1), and
+/// C x + D summed the same way. The point is alpha = jw, beta = 1 (continuous) or alpha = 1 + jt,
+/// beta = 1 - jt (discrete: z = e^{jw Ts} with t = tan(w Ts / 2), on the unit circle exactly,
+/// where a rounded e^{jw Ts} would move G by eps over the distance of a pole from the circle).
+/// The Hessenberg solve of FrequencyEvaluator is backward stable: its relative error is
+/// cond(s I - A) eps, 3e-7 at the peak of a lightly damped model with entries of 1e3, far above
+/// the rtol of a norm. The matrices must be the model's up to exact scalings (powers of 2).
+class RefinedResponse {
+ public:
+  RefinedResponse(const Eigen::MatrixXd& A, const Eigen::MatrixXd& B, const Eigen::MatrixXd& C, const Eigen::MatrixXd& D)
+      : A_(A), B_(B), C_(C), D_(D) {}
+
+  /// G(alpha / beta); empty where the refinement does not contract to a unit roundoff (the point
+  /// within the rounding of a pole).
+  std::optional<Eigen::MatrixXcd> at(std::complex<double> alpha, std::complex<double> beta) const;
+
+ private:
+  Eigen::MatrixXd A_, B_, C_, D_;
+};
+
+}  // namespace plantkit::detail
