@@ -793,7 +793,7 @@ PeakGain peak_gain(const StateSpace& sys, double rtol, const char* who) {
   const ContinuousImage im(sys);
   const FrequencyEvaluator ev(im.system());
   Eigen::MatrixXcd G, work;
-  const std::function<double(double)> fast = [&](double wb) {
+  const auto fast = [&](double wb) {
     ev.evaluate(wb, G, work);
     return sigma_max(G);
   };
@@ -809,7 +809,7 @@ PeakGain peak_gain(const StateSpace& sys, double rtol, const char* who) {
   }
   if (!std::isfinite(pole_scale)) pole_scale = 1.0;
   // The level-set search with sigma_max evaluated by `sigma`; best_wb and peak.gain its result.
-  const auto search = [&](const std::function<double(double)>& sigma) {
+  const auto search = [&](const auto& sigma) {
     best_wb = std::numeric_limits<double>::infinity();
     peak.gain = d_gain;
     const auto consider = [&](double wb) {
