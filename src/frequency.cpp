@@ -762,9 +762,7 @@ struct RefinedImage {
       r.emplace(im.A, im.B, im.C, im.D);
       return;
     }
-    const BalancedSystem b = balance(sys);
-    r.emplace(b.system.A(), b.system.B() * b.scaling.input.cwiseInverse().asDiagonal(),
-              b.scaling.output.asDiagonal() * b.system.C(), sys.D());
+    r = detail::RefinedResponse::balanced(sys);
     gain = im.gain;
   }
   std::optional<double> sigma_max_at(double wb) const {

@@ -5,6 +5,7 @@
 #include <limits>
 
 #include "numeric.hpp"
+#include "plantkit/balance.hpp"
 
 namespace plantkit::detail {
 namespace {
@@ -32,6 +33,12 @@ struct TwoSum {
 };
 
 }  // namespace
+
+RefinedResponse RefinedResponse::balanced(const StateSpace& sys) {
+  const BalancedSystem b = balance(sys);
+  return RefinedResponse(b.system.A(), b.system.B() * b.scaling.input.cwiseInverse().asDiagonal(),
+                         b.scaling.output.asDiagonal() * b.system.C(), sys.D());
+}
 
 std::optional<Eigen::MatrixXcd> RefinedResponse::at(cd alpha, cd beta) const {
   const Eigen::Index n = A_.rows(), m = B_.cols(), p = C_.rows();

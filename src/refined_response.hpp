@@ -6,6 +6,8 @@
 
 #include <Eigen/Core>
 
+#include "plantkit/linear_model.hpp"
+
 namespace plantkit::detail {
 
 /// G at a point to about a unit roundoff whatever the conditioning of the realisation (below
@@ -26,6 +28,11 @@ class RefinedResponse {
 
   /// G(alpha / beta); empty where the refinement does not contract to a unit roundoff (the point
   /// within the rounding of a pole).
+  /// Of `sys` balanced (exactly: balance()), its input and output scales folded into B and C,
+  /// so that at() gives G itself; the balancing's time unit is 2^e, and a point s of the model is
+  /// s / 2^e here (e = 0 for a discrete model).
+  static RefinedResponse balanced(const StateSpace& sys);
+
   std::optional<Eigen::MatrixXcd> at(std::complex<double> alpha, std::complex<double> beta) const;
 
  private:

@@ -142,10 +142,7 @@ TimeResponse assemble(const StateSpace& sys, const std::vector<double>& t, const
 double steady_state(const StateSpace& sys, const TransferFunction& tf) {
   const double from_tf = tf.dc_gain.value_or(0.0);
   if (sys.nx() == 0) return from_tf;
-  const BalancedSystem b = balance(sys);
-  const detail::RefinedResponse refined(b.system.A(), b.system.B() * b.scaling.input.cwiseInverse().asDiagonal(),
-                                        b.scaling.output.asDiagonal() * b.system.C(), sys.D());
-  const std::optional<Eigen::MatrixXcd> G = refined.at(sys.is_discrete() ? 1.0 : 0.0, 1.0);
+  const std::optional<Eigen::MatrixXcd> G = detail::RefinedResponse::balanced(sys).at(sys.is_discrete() ? 1.0 : 0.0, 1.0);
   if (!G || !(std::abs((*G)(0, 0).real() - from_tf) <= 1e-3 * std::abs(from_tf))) return from_tf;
   return (*G)(0, 0).real();
 }
