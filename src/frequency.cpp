@@ -12,6 +12,7 @@
 
 #include <Eigen/Eigenvalues>
 #include <Eigen/LU>
+#include <Eigen/SVD>
 
 #include "jacobi_svd.hpp"
 #include "lapack.hpp"
@@ -775,7 +776,72 @@ struct RefinedImage {
     if (!std::isfinite(g)) return std::nullopt;
     return g;
   }
+  /// The slope d sigma_max / dp at w_b (p = w_b, or for a discrete model t, which grows with w_b):
+  /// Re(u' dG v) with u, v the singular vectors of sigma_max. Empty where the refinement does not
+  /// contract or sigma_max is not well separated from the next singular value (then it is not
+  /// smooth there).
+  std::optional<double> slope_at(double wb) const {
+    const double t = 0.5 * im.scale * wb * im.Ts;
+    if (!std::isfinite(wb) || !std::isfinite(t)) return std::nullopt;
+    const cd j(0.0, 1.0);
+    const auto d = im.Ts == 0.0 ? r->derivative_at(cd(0.0, wb), 1.0, j, 0.0) : r->derivative_at(cd(1.0, t), cd(1.0, -t), j, -j);
+    if (!d) return std::nullopt;
+    double slope = 0.0;
+    if (d->G.size() == 1) {
+      const double g = std::abs(d->G(0, 0));
+      if (!(g > 0.0)) return std::nullopt;
+      slope = (std::conj(d->G(0, 0)) * d->dG(0, 0)).real() / g;
+    } else {
+      const Eigen::JacobiSVD<Eigen::MatrixXcd> svd(d->G, Eigen::ComputeThinU | Eigen::ComputeThinV);
+      const Eigen::VectorXd& sv = svd.singularValues();
+      if (!(sv(0) > 0.0) || (sv.size() > 1 && !(sv(0) - sv(1) > 1e-6 * sv(0)))) return std::nullopt;
+      slope = (svd.matrixU().col(0).adjoint() * d->dG * svd.matrixV().col(0))(0, 0).real();
+    }
+    if (!std::isfinite(slope)) return std::nullopt;
+    return slope;
+  }
 };
+
+/// The frequency of a smooth peak of sigma_max beside w0 to the rounding of its slope, where the
+/// slope changes sign: a golden-section search ends within about sqrt(eps) of the width of the
+/// peak (sigma_max is flat there, to second order), the root of the slope within about eps
+/// cond(jw I - A) of it. The bracket grows from 1e-9 w0 by factors of 8 (to 2e-3 w0) on the side
+/// the slope rises to; inside it, the Illinois variant of regula falsi, until its step is at the
+/// resolution of doubles. Empty where no sign change is found or a slope is not defined.
+std::optional<double> peak_frequency(const RefinedImage& refined, double w0) {
+  if (!(w0 > 0.0) || !std::isfinite(w0)) return std::nullopt;
+  const std::optional<double> s0 = refined.slope_at(w0);
+  if (!s0) return std::nullopt;
+  if (*s0 == 0.0) return w0;
+  const double dir = *s0 > 0.0 ? 1.0 : -1.0;
+  double a = w0, ga = *s0, b = w0, gb = ga, h = 1e-9 * w0;
+  for (int k = 0;; ++k, h *= 8.0) {
+    if (k == 8) return std::nullopt;
+    b = w0 + dir * h;
+    if (!(b > 0.0)) return std::nullopt;
+    const std::optional<double> s = refined.slope_at(b);
+    if (!s) return std::nullopt;
+    gb = *s;
+    if (gb == 0.0) return b;
+    if ((gb > 0.0) != (ga > 0.0)) break;
+    a = b, ga = gb;
+  }
+  for (int k = 0; k < 40; ++k) {
+    double c = (a * gb - b * ga) / (gb - ga);
+    if (!(c > std::min(a, b) && c < std::max(a, b))) c = 0.5 * (a + b);
+    if (std::abs(c - b) <= 2.0 * kEps * b || std::abs(b - a) <= 4.0 * kEps * std::max(a, b)) return c;
+    const std::optional<double> s = refined.slope_at(c);
+    if (!s) return std::nullopt;
+    if (*s == 0.0) return c;
+    if ((*s > 0.0) != (gb > 0.0)) {
+      a = b, ga = gb;
+    } else {
+      ga *= 0.5;
+    }
+    b = c, gb = *s;
+  }
+  return b;
+}
 
 // The peak of sigma_max(G) over frequency by the level-set iteration (hinf_norm's and
 // linf_norm's); the caller has checked rtol and that no pole of A lies on the imaginary axis
@@ -861,8 +927,8 @@ PeakGain peak_gain(const StateSpace& sys, double rtol, const char* who) {
   // more than rtol / 10 there (an ill-conditioned realisation or a lightly damped peak), its
   // values may have put the peak anywhere within that error, above the norm too: the search is
   // run again on refined values. A point within the rounding of a pole keeps the solve's value.
+  const RefinedImage refined(sys, im);
   if (std::isfinite(best_wb)) {
-    const RefinedImage refined(sys, im);
     if (const std::optional<double> g = refined.sigma_max_at(best_wb)) {
       if (std::abs(*g - peak.gain) <= 0.1 * rtol * peak.gain) {
         peak.gain = *g;
@@ -885,6 +951,16 @@ PeakGain peak_gain(const StateSpace& sys, double rtol, const char* who) {
           const double gw = exact(w);
           if (gw > peak.gain) peak.gain = gw, best_wb = w;
         }
+      }
+    }
+  }
+  // The frequency of the peak to the rounding of sigma_max's slope (where the peak is smooth), and
+  // the gain there if it is higher.
+  if (std::isfinite(best_wb) && best_wb > 0.0) {
+    if (const std::optional<double> w = peak_frequency(refined, best_wb)) {
+      if (const std::optional<double> g = refined.sigma_max_at(*w); g && *g >= peak.gain * (1.0 - 8.0 * kEps)) {
+        best_wb = *w;
+        peak.gain = std::max(peak.gain, *g);
       }
     }
   }

@@ -30,84 +30,119 @@ struct TwoSum {
     lo += std::fma(a, xh, -p) + a * xl;
   }
   double value() const { return hi + lo; }
+  /// value() and the part of the sum it leaves out
+  void split(double& h, double& l) const {
+    h = value();
+    l = lo - (h - hi);
+  }
 };
 
-}  // namespace
-
-RefinedResponse RefinedResponse::balanced(const StateSpace& sys) {
-  const BalancedSystem b = balance(sys);
-  return RefinedResponse(b.system.A(), b.system.B() * b.scaling.input.cwiseInverse().asDiagonal(),
-                         b.scaling.output.asDiagonal() * b.system.C(), sys.D());
-}
-
-std::optional<Eigen::MatrixXcd> RefinedResponse::at(cd alpha, cd beta) const {
-  const Eigen::Index n = A_.rows(), m = B_.cols(), p = C_.rows();
-  Eigen::MatrixXcd M = -beta * A_.cast<cd>();
-  M.diagonal().array() += alpha;
-  // M = P L U by Gaussian elimination with partial pivoting, in place (with Eigen's PartialPivLU
-  // and its blocked triangular solves a refined point cost twice as much).
-  Eigen::VectorXi swaps(n);
-  for (Eigen::Index k = 0; k < n; ++k) {
-    Eigen::Index r = k;
-    for (Eigen::Index i = k + 1; i < n; ++i) {
-      if (abs1(M(i, k)) > abs1(M(r, k))) r = i;
-    }
-    swaps[k] = static_cast<int>(r);
-    if (r != k) M.row(k).swap(M.row(r));
-    if (M(k, k) == 0.0) return std::nullopt;  // singular: the point is a pole
-    const cd inv = recip(M(k, k));
-    for (Eigen::Index i = k + 1; i < n; ++i) M(i, k) = mul(M(i, k), inv);
-    for (Eigen::Index j = k + 1; j < n; ++j) {
-      for (Eigen::Index i = k + 1; i < n; ++i) M(i, j) -= mul(M(i, k), M(k, j));
+/// M = alpha I - beta A = P L U by Gaussian elimination with partial pivoting, in place (with
+/// Eigen's PartialPivLU and its blocked triangular solves a refined point cost twice as much).
+class Lu {
+ public:
+  Lu(const Eigen::MatrixXd& A, cd alpha, cd beta) : M_(-beta * A.cast<cd>()), swaps_(A.rows()) {
+    const Eigen::Index n = A.rows();
+    M_.diagonal().array() += alpha;
+    for (Eigen::Index k = 0; k < n; ++k) {
+      Eigen::Index r = k;
+      for (Eigen::Index i = k + 1; i < n; ++i) {
+        if (abs1(M_(i, k)) > abs1(M_(r, k))) r = i;
+      }
+      swaps_[k] = static_cast<int>(r);
+      if (r != k) M_.row(k).swap(M_.row(r));
+      if (M_(k, k) == 0.0) {  // singular: the point is a pole
+        singular_ = true;
+        return;
+      }
+      const cd inv = recip(M_(k, k));
+      for (Eigen::Index i = k + 1; i < n; ++i) M_(i, k) = mul(M_(i, k), inv);
+      for (Eigen::Index j = k + 1; j < n; ++j) {
+        for (Eigen::Index i = k + 1; i < n; ++i) M_(i, j) -= mul(M_(i, k), M_(k, j));
+      }
     }
   }
-  const auto solve = [&](Eigen::MatrixXcd& X) {  // X := M^-1 X
+  bool singular() const { return singular_; }
+  void solve(Eigen::MatrixXcd& X) const {  // X := M^-1 X
+    const Eigen::Index n = M_.rows();
     for (Eigen::Index q = 0; q < X.cols(); ++q) {
       cd* x = X.col(q).data();
-      for (Eigen::Index k = 0; k < n; ++k) std::swap(x[k], x[swaps[k]]);
+      for (Eigen::Index k = 0; k < n; ++k) std::swap(x[k], x[swaps_[k]]);
       for (Eigen::Index k = 0; k < n; ++k) {
-        for (Eigen::Index i = k + 1; i < n; ++i) x[i] -= mul(M(i, k), x[k]);
+        for (Eigen::Index i = k + 1; i < n; ++i) x[i] -= mul(M_(i, k), x[k]);
       }
       for (Eigen::Index k = n - 1; k >= 0; --k) {
-        x[k] = x[k] / M(k, k);
-        for (Eigen::Index i = 0; i < k; ++i) x[i] -= mul(M(i, k), x[k]);
+        x[k] = x[k] / M_(k, k);
+        for (Eigen::Index i = 0; i < k; ++i) x[i] -= mul(M_(i, k), x[k]);
       }
     }
-  };
-  Eigen::MatrixXcd R = beta * B_.cast<cd>();
-  solve(R);
-  // x = (xr + xr_lo) + j (xi + xi_lo)
-  Eigen::MatrixXd xr = R.real(), xi = R.imag(), xr_lo = Eigen::MatrixXd::Zero(n, m), xi_lo = Eigen::MatrixXd::Zero(n, m);
+  }
+
+ private:
+  Eigen::MatrixXcd M_;
+  Eigen::VectorXi swaps_;
+  bool singular_ = false;
+};
+
+/// A solution x = (xr + xr_lo) + j (xi + xi_lo), each part a pair of doubles.
+struct Solution {
+  Eigen::MatrixXd xr, xi, xr_lo, xi_lo;
+};
+
+/// f(i, q) - alpha x(i, q) + beta (A x)(i, q) into the sums re and im, the products of A x
+/// summed first; `add_f(i, q, re, im)` adds f(i, q).
+template <class AddF>
+void residual(const Eigen::MatrixXd& A, const Solution& x, Eigen::Index i, Eigen::Index q, cd alpha, cd beta, AddF&& add_f, TwoSum& re,
+              TwoSum& im) {
   const double ar = alpha.real(), ai = alpha.imag(), br = beta.real(), bi = beta.imag();
+  TwoSum yr, yi;  // (A x)_i
+  for (Eigen::Index j = 0; j < A.cols(); ++j) {
+    yr.add_product(A(i, j), x.xr(j, q), x.xr_lo(j, q)), yi.add_product(A(i, j), x.xi(j, q), x.xi_lo(j, q));
+  }
+  double yr_hi, yr_lo, yi_hi, yi_lo;
+  yr.split(yr_hi, yr_lo), yi.split(yi_hi, yi_lo);
+  add_f(i, q, re, im);
+  re.add_product(-ar, x.xr(i, q), x.xr_lo(i, q)), re.add_product(ai, x.xi(i, q), x.xi_lo(i, q));
+  im.add_product(-ar, x.xi(i, q), x.xi_lo(i, q)), im.add_product(-ai, x.xr(i, q), x.xr_lo(i, q));
+  re.add_product(br, yr_hi, yr_lo), re.add_product(-bi, yi_hi, yi_lo);
+  im.add_product(br, yi_hi, yi_lo), im.add_product(bi, yr_hi, yr_lo);
+}
+
+/// x with M x = f (M = alpha I - beta A, factored in `lu`) by iterative refinement from
+/// x0 = M^-1 f (in double: R on entry holds f rounded, and is overwritten), with the residuals
+/// f - alpha x + beta A x summed in twice the working precision. `add_f(i, q, re, im)` adds f(i, q)
+/// itself to a residual's real and imaginary sums (with beta = 1, before A x). Empty where the
+/// refinement does not contract to a unit roundoff.
+template <class AddF>
+std::optional<Solution> refine(const Eigen::MatrixXd& A, const Lu& lu, cd alpha, cd beta, Eigen::MatrixXcd& R, AddF&& add_f) {
+  const Eigen::Index n = A.rows(), m = R.cols();
+  lu.solve(R);
+  Solution s{R.real(), R.imag(), Eigen::MatrixXd::Zero(n, m), Eigen::MatrixXd::Zero(n, m)};
+  Eigen::MatrixXd &xr = s.xr, &xi = s.xi, &xr_lo = s.xr_lo, &xi_lo = s.xi_lo;
+  const double ar = alpha.real(), ai = alpha.imag();
   const bool unit_beta = beta == 1.0;
   double step = std::numeric_limits<double>::infinity(), error = step;
   double size = std::max(xr.cwiseAbs().maxCoeff(), xi.cwiseAbs().maxCoeff());
   for (int it = 0; it < 10; ++it) {
     for (Eigen::Index q = 0; q < m; ++q) {
       for (Eigen::Index i = 0; i < n; ++i) {
-        TwoSum yr, yi;  // (A x)_i, or with beta = 1 the whole residual
-        if (unit_beta) yr.add(B_(i, q));
-        for (Eigen::Index j = 0; j < n; ++j) {
-          yr.add_product(A_(i, j), xr(j, q), xr_lo(j, q)), yi.add_product(A_(i, j), xi(j, q), xi_lo(j, q));
-        }
-        if (unit_beta) {
+        if (unit_beta) {  // f + A x - alpha x, in one sum
+          TwoSum yr, yi;
+          add_f(i, q, yr, yi);
+          for (Eigen::Index j = 0; j < n; ++j) {
+            yr.add_product(A(i, j), xr(j, q), xr_lo(j, q)), yi.add_product(A(i, j), xi(j, q), xi_lo(j, q));
+          }
           yr.add_product(-ar, xr(i, q), xr_lo(i, q)), yr.add_product(ai, xi(i, q), xi_lo(i, q));
           yi.add_product(-ar, xi(i, q), xi_lo(i, q)), yi.add_product(-ai, xr(i, q), xr_lo(i, q));
           R(i, q) = cd(yr.value(), yi.value());
           continue;
         }
-        const double yr_hi = yr.value(), yi_hi = yi.value();
-        const double yr_lo = yr.lo - (yr_hi - yr.hi), yi_lo = yi.lo - (yi_hi - yi.hi);
-        TwoSum rr, ri;  // beta b - alpha x + beta y
-        rr.add_product(br, B_(i, q), 0.0), ri.add_product(bi, B_(i, q), 0.0);
-        rr.add_product(-ar, xr(i, q), xr_lo(i, q)), rr.add_product(ai, xi(i, q), xi_lo(i, q));
-        ri.add_product(-ar, xi(i, q), xi_lo(i, q)), ri.add_product(-ai, xr(i, q), xr_lo(i, q));
-        rr.add_product(br, yr_hi, yr_lo), rr.add_product(-bi, yi_hi, yi_lo);
-        ri.add_product(br, yi_hi, yi_lo), ri.add_product(bi, yr_hi, yr_lo);
+        TwoSum rr, ri;  // f - alpha x + beta A x
+        residual(A, s, i, q, alpha, beta, add_f, rr, ri);
         R(i, q) = cd(rr.value(), ri.value());
       }
     }
-    solve(R);
+    lu.solve(R);
     const Eigen::MatrixXcd& dx = R;
     const double next = dx.cwiseAbs().maxCoeff();
     if (!std::isfinite(next) || !(next < 0.5 * step)) {  // not contracting: x is as good as it gets
@@ -127,17 +162,80 @@ std::optional<Eigen::MatrixXcd> RefinedResponse::at(cd alpha, cd beta) const {
     if (!(error > 0x1p-70 * size)) break;
   }
   if (!(error <= kEps * size)) return std::nullopt;
+  return s;
+}
+
+/// C x (+ D), each entry summed in twice the working precision and rounded once.
+Eigen::MatrixXcd times(const Eigen::MatrixXd& C, const Solution& s, const Eigen::MatrixXd* D) {
+  const Eigen::Index n = C.cols(), p = C.rows(), m = s.xr.cols();
   Eigen::MatrixXcd G(p, m);
   for (Eigen::Index q = 0; q < m; ++q) {
     for (Eigen::Index i = 0; i < p; ++i) {
       TwoSum gr, gi;
-      gr.add(D_(i, q));
-      for (Eigen::Index j = 0; j < n; ++j) gr.add_product(C_(i, j), xr(j, q), xr_lo(j, q)), gi.add_product(C_(i, j), xi(j, q), xi_lo(j, q));
+      if (D) gr.add((*D)(i, q));
+      for (Eigen::Index j = 0; j < n; ++j) gr.add_product(C(i, j), s.xr(j, q), s.xr_lo(j, q)), gi.add_product(C(i, j), s.xi(j, q), s.xi_lo(j, q));
       G(i, q) = cd(gr.value(), gi.value());
     }
   }
+  return G;
+}
+
+/// x = (alpha I - beta A)^-1 beta B, refined.
+std::optional<Solution> solution(const Eigen::MatrixXd& A, const Eigen::MatrixXd& B, const Lu& lu, cd alpha, cd beta) {
+  const double br = beta.real(), bi = beta.imag();
+  Eigen::MatrixXcd R = beta * B.cast<cd>();
+  return refine(A, lu, alpha, beta, R, [&](Eigen::Index i, Eigen::Index q, TwoSum& re, TwoSum& im) {
+    if (beta == 1.0) return re.add(B(i, q));  // f = B
+    re.add_product(br, B(i, q), 0.0), im.add_product(bi, B(i, q), 0.0);  // f = beta B
+  });
+}
+
+}  // namespace
+
+RefinedResponse RefinedResponse::balanced(const StateSpace& sys) {
+  const BalancedSystem b = balance(sys);
+  return RefinedResponse(b.system.A(), b.system.B() * b.scaling.input.cwiseInverse().asDiagonal(),
+                         b.scaling.output.asDiagonal() * b.system.C(), sys.D());
+}
+
+std::optional<Eigen::MatrixXcd> RefinedResponse::at(cd alpha, cd beta) const {
+  const Lu lu(A_, alpha, beta);
+  if (lu.singular()) return std::nullopt;
+  const std::optional<Solution> x = solution(A_, B_, lu, alpha, beta);
+  if (!x) return std::nullopt;
+  Eigen::MatrixXcd G = times(C_, *x, &D_);
   if (!G.allFinite()) return std::nullopt;
   return G;
+}
+
+std::optional<RefinedResponse::WithDerivative> RefinedResponse::derivative_at(cd alpha, cd beta, cd dalpha, cd dbeta) const {
+  const Lu lu(A_, alpha, beta);
+  if (lu.singular()) return std::nullopt;
+  const std::optional<Solution> x = solution(A_, B_, lu, alpha, beta);
+  if (!x) return std::nullopt;
+  const Eigen::Index n = A_.rows(), m = B_.cols();
+  // f = dbeta B - dalpha x + dbeta A x, in twice the working precision from the refined x.
+  Eigen::MatrixXd fr(n, m), fr_lo(n, m), fi(n, m), fi_lo(n, m);
+  const double dbr = dbeta.real(), dbi = dbeta.imag();
+  const auto dbeta_b = [&](Eigen::Index i, Eigen::Index q, TwoSum& re, TwoSum& im) {
+    re.add_product(dbr, B_(i, q), 0.0), im.add_product(dbi, B_(i, q), 0.0);
+  };
+  for (Eigen::Index q = 0; q < m; ++q) {
+    for (Eigen::Index i = 0; i < n; ++i) {
+      TwoSum rr, ri;
+      residual(A_, *x, i, q, dalpha, dbeta, dbeta_b, rr, ri);
+      rr.split(fr(i, q), fr_lo(i, q)), ri.split(fi(i, q), fi_lo(i, q));
+    }
+  }
+  Eigen::MatrixXcd F(n, m);
+  F.real() = fr, F.imag() = fi;
+  const std::optional<Solution> dx = refine(A_, lu, alpha, beta, F, [&](Eigen::Index i, Eigen::Index q, TwoSum& re, TwoSum& im) {
+    re.add(fr(i, q)), re.add(fr_lo(i, q)), im.add(fi(i, q)), im.add(fi_lo(i, q));
+  });
+  if (!dx) return std::nullopt;
+  WithDerivative out{times(C_, *x, &D_), times(C_, *dx, nullptr)};
+  if (!out.G.allFinite() || !out.dG.allFinite()) return std::nullopt;
+  return out;
 }
 
 }  // namespace plantkit::detail

@@ -35,6 +35,16 @@ class RefinedResponse {
 
   std::optional<Eigen::MatrixXcd> at(std::complex<double> alpha, std::complex<double> beta) const;
 
+  /// G and dG/dp at the point alpha(p) / beta(p), alpha and beta moving at the rates dalpha and
+  /// dbeta: x' = dx/dp from M x' = dbeta B - dalpha x + dbeta A x (the derivative of M x = beta B),
+  /// its right side summed in twice the working precision from the refined x and x' refined as x
+  /// is. dG/dp = C x'. Empty as at().
+  struct WithDerivative {
+    Eigen::MatrixXcd G, dG;
+  };
+  std::optional<WithDerivative> derivative_at(std::complex<double> alpha, std::complex<double> beta, std::complex<double> dalpha,
+                                              std::complex<double> dbeta) const;
+
  private:
   Eigen::MatrixXd A_, B_, C_, D_;
 };

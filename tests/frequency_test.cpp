@@ -261,11 +261,18 @@ TEST_CASE("frequency grid: a discrete model's reaches Nyquist's frequency withou
 
 TEST_CASE("H-infinity norm: closed forms, bases, units and a dense grid", "[frequency]") {
   SECTION("second order: 1 / (2 zeta sqrt(1 - zeta^2)) at wn sqrt(1 - 2 zeta^2)") {
-    for (const double z : {0.005, 0.05, 0.3, 0.6}) {
+    // The frequency to the rounding of the slope of |G| (a search on |G| alone, flat at its peak,
+    // ended 1.8e-11 away, and 1.3e-10 for the Tustin image below).
+    for (const double z : {1e-4, 0.005, 0.05, 0.3, 0.6}) {
       const PeakGain p = hinf_norm(second_order(7.0, z), 1e-12);
       CHECK(p.gain == Approx(1.0 / (2 * z * std::sqrt(1 - z * z))).epsilon(1e-10));
       REQUIRE(p.frequency);
-      CHECK(*p.frequency == Approx(7.0 * std::sqrt(1 - 2 * z * z)).epsilon(1e-5));
+      const double w = 7.0 * std::sqrt(1 - 2 * z * z);
+      CHECK(*p.frequency == Approx(w).epsilon(1e-14));
+      // Tustin's map keeps the peak's height and moves it to (2 / Ts) atan(w Ts / 2).
+      const PeakGain d = hinf_norm(c2d(second_order(7.0, z), 0.05, Discretization::tustin), 1e-12);
+      REQUIRE(d.frequency);
+      CHECK(*d.frequency == Approx(2.0 / 0.05 * std::atan(w * 0.05 / 2.0)).epsilon(1e-14));
     }
     const PeakGain p = hinf_norm(second_order(7.0, 0.9));  // no resonance: the peak is the DC gain
     CHECK(p.gain == Approx(1.0).epsilon(1e-8));
@@ -302,8 +309,23 @@ TEST_CASE("H-infinity norm: closed forms, bases, units and a dense grid", "[freq
       const double b = std::pow(10.0, e(rng));
       const StateSpace t = transform(transform(s, R, Eigen::VectorXd::Ones(2), Eigen::VectorXd::Ones(2)), tx.asDiagonal(),
                                      Eigen::VectorXd::Constant(2, a), Eigen::VectorXd::Constant(2, b));
-      CHECK(hinf_norm(t).gain == Approx(p.gain * a / b).epsilon(1e-7));
+      const PeakGain q = hinf_norm(t);
+      CHECK(q.gain == Approx(p.gain * a / b).epsilon(1e-7));
+      CHECK(q.frequency.has_value() == p.frequency.has_value());
+      if (p.frequency && q.frequency) CHECK(*q.frequency == Approx(*p.frequency).epsilon(1e-10));
     }
+  }
+  SECTION("two channels mixed by rotations: the stronger resonance's peak and frequency") {
+    // G = U diag(g1, g2) V' with g1 = 9 / (s^2 + 0.3 s + 9) (zeta 0.05), g2 half a second order
+    // of 10 rad/s: sigma_max = |g1| about g1's peak, at 3 sqrt(1 - 2 zeta^2).
+    const Eigen::MatrixXd A = M({{0, 1, 0, 0}, {-9, -0.3, 0, 0}, {0, 0, 0, 1}, {0, 0, -100, -6}});
+    const Eigen::MatrixXd B0 = M({{0, 0}, {9, 0}, {0, 0}, {0, 50}}), C0 = M({{1, 0, 0, 0}, {0, 0, 1, 0}});
+    const Eigen::MatrixXd U = M({{0.6, -0.8}, {0.8, 0.6}}), V = M({{0.28, 0.96}, {-0.96, 0.28}});
+    const PeakGain p = hinf_norm(StateSpace(A, B0 * V.transpose(), U * C0, Eigen::MatrixXd::Zero(2, 2)), 1e-12);
+    const double z = 0.05;
+    CHECK(p.gain == Approx(1.0 / (2 * z * std::sqrt(1 - z * z))).epsilon(1e-13));
+    REQUIRE(p.frequency);
+    CHECK(*p.frequency == Approx(3.0 * std::sqrt(1 - 2 * z * z)).epsilon(1e-14));
   }
   SECTION("a peak just above the gain at infinity, in any basis (python-control's and SLICOT's value)") {
     // G = 1 + ((a1 - b1) s + a0 - b0) / (s^2 + b1 s + b0): |G(jw)|^2 = f(x), x = w^2, with
@@ -352,7 +374,7 @@ TEST_CASE("H-infinity norm: closed forms, bases, units and a dense grid", "[freq
     const PeakGain ms = sensitivity_peak(L);
     CHECK(ms.gain == Approx(2.0 / std::sqrt(3.0)).epsilon(1e-9));
     REQUIRE(ms.frequency);
-    CHECK(*ms.frequency == Approx(std::sqrt(2.0)).epsilon(1e-4));
+    CHECK(*ms.frequency == Approx(std::sqrt(2.0)).epsilon(1e-14));
     const StateSpace Lc(M({{0, 1}, {0, 0}}), M({{0}, {1}}), M({{1, 1}}), M({{0}}));
     CHECK(sensitivity_peak(Lc).gain == Approx(2.0 / std::sqrt(3.0)).epsilon(1e-9));
   }
@@ -360,7 +382,8 @@ TEST_CASE("H-infinity norm: closed forms, bases, units and a dense grid", "[freq
     // L = 5e4 / (s^4 + 101 s^3 + 10101 s^2 + 10100 s + 10000) sampled (zoh) at Ts = 1e-3, in
     // python-control's realisation; S = 1 / (1 + L). Its Hamiltonian (of the Tustin image) lost
     // the crossings before the peak: 2.4576146 at 2.5688 rad/s was returned. The peak is
-    // 2.45796093661014 at 2.55985698 rad/s (mpmath, 50 digits, on these matrices).
+    // 2.45796093661014 at 2.559856982214974 rad/s (mpmath, 60 digits, on these matrices: the root
+    // of the slope of |S|^2; a search on |S| itself ended at 2.5598569889950005).
     const Eigen::MatrixXd A = M({{3.894328586424322, -0.5692599813932453, -0.37022042508904296, 0.9039330328858655},
                                  {10.000000000000004, 2.1299615942274592e-16, -2.6493715765003385e-15, 1.0972079670447865e-15},
                                  {0.0, -1.0000000000000004, 1.283584334815892e-15, 2.8651692399395803e-16},
@@ -371,8 +394,11 @@ TEST_CASE("H-infinity norm: closed forms, bases, units and a dense grid", "[freq
     const PeakGain p = hinf_norm(S);
     CHECK(p.gain == Approx(2.45796093661014).epsilon(2e-9));
     REQUIRE(p.frequency);
-    CHECK(*p.frequency == Approx(2.55985698221).epsilon(1e-4));
-    CHECK(sensitivity_peak(StateSpace(A, B, C, M({{0.0}}), 1e-3)).gain == Approx(2.45796093661014).epsilon(2e-9));
+    CHECK(*p.frequency == Approx(2.559856982214974).epsilon(1e-14));
+    const PeakGain ms = sensitivity_peak(StateSpace(A, B, C, M({{0.0}}), 1e-3));
+    CHECK(ms.gain == Approx(2.45796093661014).epsilon(2e-9));
+    REQUIRE(ms.frequency);
+    CHECK(*ms.frequency == Approx(2.559856982214974).epsilon(1e-14));
   }
   SECTION("refusals") {
     CHECK_THROWS_MATCHES(hinf_norm(second_order(1.0, -0.1)), ControlError,
@@ -455,7 +481,7 @@ TEST_CASE("H-infinity norm: a change of state basis exact in doubles leaves the 
         const PeakGain p = hinf_norm(sys, rtol);
         CHECK(std::abs(p.gain - peak) <= p.relative_accuracy * peak);
         REQUIRE(p.frequency);
-        CHECK(*p.frequency == Approx(1.0000001102335682).epsilon(1e-5));
+        CHECK(*p.frequency == Approx(1.0000001102335682).epsilon(1e-14));
       }
     }
   }
@@ -471,7 +497,7 @@ TEST_CASE("H-infinity norm: a change of state basis exact in doubles leaves the 
         const PeakGain p = hinf_norm(sys, rtol);
         CHECK(std::abs(p.gain - peak) <= p.relative_accuracy * peak);
         REQUIRE(p.frequency);
-        CHECK(*p.frequency == Approx(4.1886729908225507).epsilon(1e-5));
+        CHECK(*p.frequency == Approx(4.1886729908225507).epsilon(1e-14));
       }
     }
   }

@@ -136,6 +136,8 @@ struct PeakGain {
 /// sigma_max at the peak found by iterative refinement with residuals in twice the working
 /// precision, so that it holds whatever the conditioning of the realisation (below 1/eps); where
 /// the plain solve was off by more than rtol / 10 there, the search is run on refined values.
+/// The frequency returned is where the slope of sigma_max (from G and dG/dw, refined the same
+/// way) changes sign, to the resolution of doubles, where the peak is smooth and not at w = 0.
 /// @throws ControlError: not_stable (a pole on or beyond the imaginary axis or unit circle: the
 ///         norm is infinite or not the peak of a stable system); std::invalid_argument if rtol is
 ///         not in [1e-14, 0.1]; std::overflow_error if the norm is outside the range of doubles.
