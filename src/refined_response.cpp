@@ -5,6 +5,7 @@
 #include <limits>
 
 #include "numeric.hpp"
+#include "small_vector.hpp"
 #include "plantkit/balance.hpp"
 
 namespace plantkit::detail {
@@ -191,6 +192,25 @@ std::optional<Solution> solution(const Eigen::MatrixXd& A, const Eigen::MatrixXd
 }
 
 }  // namespace
+
+double markov_parameter(const Eigen::MatrixXd& A, const Eigen::Ref<const Eigen::VectorXd>& b, const Eigen::Ref<const Eigen::RowVectorXd>& c,
+                        int r) {
+  const auto n = static_cast<std::size_t>(A.rows());
+  SmallVector<double, 4 * 16> store(4 * n, 0.0);  // v and w, each as hi and lo parts
+  double *v = store.begin(), *v_lo = v + n, *w = v_lo + n, *w_lo = w + n;
+  for (std::size_t i = 0; i < n; ++i) v[i] = b(static_cast<Eigen::Index>(i));
+  for (int k = 1; k < r; ++k) {
+    for (std::size_t i = 0; i < n; ++i) {
+      TwoSum s;
+      for (std::size_t j = 0; j < n; ++j) s.add_product(A(static_cast<Eigen::Index>(i), static_cast<Eigen::Index>(j)), v[j], v_lo[j]);
+      s.split(w[i], w_lo[i]);
+    }
+    std::swap(v, w), std::swap(v_lo, w_lo);
+  }
+  TwoSum s;
+  for (std::size_t j = 0; j < n; ++j) s.add_product(c(static_cast<Eigen::Index>(j)), v[j], v_lo[j]);
+  return s.value();
+}
 
 RefinedResponse RefinedResponse::balanced(const StateSpace& sys) {
   const BalancedSystem b = balance(sys);

@@ -49,4 +49,11 @@ class RefinedResponse {
   Eigen::MatrixXd A_, B_, C_, D_;
 };
 
+/// c A^(r-1) b (r >= 1), the r-th Markov parameter of a channel (its gain k when r is its
+/// relative degree), each product A v summed in twice the working precision with v kept as a
+/// pair of doubles, rounded once at the end: exact where the entries are small integers, and
+/// within a unit roundoff unless the terms cancel by more than about 2^50.
+double markov_parameter(const Eigen::MatrixXd& A, const Eigen::Ref<const Eigen::VectorXd>& b, const Eigen::Ref<const Eigen::RowVectorXd>& c,
+                        int r);
+
 }  // namespace plantkit::detail

@@ -6,6 +6,7 @@
 #include <stdexcept>
 
 #include "numeric.hpp"
+#include "refined_response.hpp"
 #include "plantkit/balance.hpp"
 #include "plantkit/eigenvalues.hpp"
 #include "plantkit/polynomial.hpp"
@@ -101,7 +102,16 @@ TransferFunction channel_tf(const BalancedSystem& b, Index output, Index input, 
   int ey = 0, eu = 0;
   std::frexp(b.scaling.output(output), &ey);
   std::frexp(b.scaling.input(input), &eu);
-  tf.gain = detail::ldexp(r.gain * r.D(0, 0), e * tf.relative_degree + ey - eu);
+  // k_b is the channel's first Markov parameter that is not zero, c A^(r-1) b (r >= 1): in twice
+  // the working precision from the balanced model's own entries it is exact where they are small
+  // integers (the reduction's rotations left 3 as 2.9999999999999982), and it is kept where it
+  // agrees with the reduction's to 1e-8 (a cancellation beyond 2^50 would not).
+  double kb = r.gain * r.D(0, 0);
+  if (tf.relative_degree > 0) {
+    const double markov = detail::markov_parameter(sys.A(), sys.B().col(input), sys.C().row(output), tf.relative_degree);
+    if (std::abs(markov - kb) <= 1e-8 * std::abs(kb)) kb = markov;
+  }
+  tf.gain = detail::ldexp(kb, e * tf.relative_degree + ey - eu);
   if (!std::isfinite(tf.gain)) throw std::overflow_error("transfer_function: the gain is outside the double range");
   tf.num = poly_from_roots(tf.zeros, tf.gain);
   tf.den = poly_from_roots(tf.poles);

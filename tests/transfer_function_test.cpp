@@ -16,10 +16,12 @@
 #include "plantkit/plants/dc_motor.hpp"
 #include "plantkit/plants/manipulator.hpp"
 #include "plantkit/trim.hpp"
+#include "linear_models.hpp"
 #include "test_utils.hpp"
 
 using namespace plantkit;
 using namespace plantkit::test;
+using plantkit::test::M;
 using Eigen::MatrixXd;
 using Eigen::VectorXd;
 using cd = std::complex<double>;
@@ -141,6 +143,31 @@ TEST_CASE("transfer functions: known zeros, poles and gain come back from a hidd
   // DC gain from the factors: 2.5 * (1)(-3)(5) / ((2)(4)(10)(0.5)(-1)).
   REQUIRE(tf.dc_gain);
   CHECK(*tf.dc_gain == Approx(2.5 * 1 * -3 * 5 / (2 * 4 * 10 * 0.5 * -1)).epsilon(1e-10));
+}
+
+TEST_CASE("transfer functions: the gain is the first Markov parameter, exact where the entries are integers (ControlSystems.jl's zpkdata)",
+          "[transfer_function]") {
+  // ControlSystems.jl's test_analysis: G = [0, 3 s / (s^2 + s + 10); (s + 1) / (s + 5), 2 / (s + 6)].
+  // The gain of G[1, 2] is c b = 3; the reduction's rotations left it 2.9999999999999982.
+  const MatrixXd A = M({{-5, 0, 0, 0}, {0, -1, -2.5, 0}, {0, 4, 0, 0}, {0, 0, 0, -6}});
+  const MatrixXd B = M({{2, 0}, {0, 1}, {0, 0}, {0, 2}}), C = M({{0, 3, 0, 0}, {-2, 0, 0, 1}}), D = M({{0, 0}, {1, 0}});
+  const MatrixXd k = M({{0, 3}, {1, 2}});
+  // The same in state units of powers of 2 (exact) and of 10 (not).
+  for (const VectorXd& t : {VectorXd::Ones(4).eval(), (VectorXd(4) << 0x1p-20, 0x1p10, 0x1p3, 0x1p-7).finished(),
+                            (VectorXd(4) << 1e-3, 1e5, 10, 0.1).finished()}) {
+    const StateSpace sys(t.cwiseInverse().asDiagonal() * A * t.asDiagonal(), t.cwiseInverse().asDiagonal() * B, C * t.asDiagonal(), D);
+    const bool exact = std::all_of(t.data(), t.data() + t.size(), [](double v) { return std::exp2(std::round(std::log2(v))) == v; });
+    for (const TransferFunction& tf : transfer_functions(sys)) {
+      INFO("G[" << tf.output << ", " << tf.input << "], state units " << t.transpose());
+      if (exact) CHECK(tf.gain == k(tf.output, tf.input));
+      else CHECK(tf.gain == Approx(k(tf.output, tf.input)).epsilon(4e-16));
+    }
+  }
+  // A relative degree of 3 through a chain: c A^2 b = 2 * 3 * 5 * 7.
+  const StateSpace chain(M({{-1, 0, 0}, {3, -2, 0}, {0, 5, -3}}), M({{2}, {0}, {0}}), M({{0, 0, 7}}), M({{0}}));
+  const TransferFunction tf = transfer_function(chain, 0, 0);
+  CHECK(tf.relative_degree == 3);
+  CHECK(tf.gain == 210.0);
 }
 
 TEST_CASE("transfer functions: the cases the usual tools get wrong", "[transfer_function][regression]") {
