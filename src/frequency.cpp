@@ -267,9 +267,11 @@ double bisect(G&& g, double a, double b, double ga) {
 /// eigenvalues at the origin drop out with the others there.
 struct Feature {
   double wn, zeta;
+  bool pole;  ///< else a zero
 };
 std::vector<Feature> features(const StateSpace& sys, const BalancedSystem& bs) {
   std::vector<cd> roots;
+  std::size_t poles = 0;  // the first roots
   const Eigen::Index n = sys.nx();
   if (n > 0) {
     const Eigen::MatrixXd& A = bs.system.A();
@@ -279,6 +281,7 @@ std::vector<Feature> features(const StateSpace& sys, const BalancedSystem& bs) {
       for_each_eigenvalue(M, [&](cd l) { roots.push_back(sys.is_discrete() ? l : l * scale); });
     };
     add(A);
+    poles = roots.size();
     const double normA = A.cwiseAbs().rowwise().sum().maxCoeff();
     for (Eigen::Index i = 0; i < sys.ny(); ++i) {
       for (Eigen::Index j = 0; j < sys.nu(); ++j) {
@@ -316,10 +319,10 @@ std::vector<Feature> features(const StateSpace& sys, const BalancedSystem& bs) {
                      : sys.is_discrete() ? 1.0 / sys.sample_time()
                                          : detail::ldexp(1.0, bs.scaling.frequency_exponent);
   const double origin = std::max(1e-8 * largest, 1e3 * std::numeric_limits<double>::epsilon() * ref);
-  for (const cd& r : roots) {
-    const double wn = std::abs(r);
+  for (std::size_t k = 0; k < roots.size(); ++k) {
+    const double wn = std::abs(roots[k]);
     if (!(wn > origin) || !std::isfinite(wn)) continue;
-    out.push_back({wn, -r.real() / wn});
+    out.push_back({wn, -roots[k].real() / wn, k < poles});
   }
   return out;
 }
@@ -355,11 +358,21 @@ std::vector<double> make_grid(const StateSpace& sys, const BalancedSystem& balan
   for (int k = 0; k < n; ++k) w.push_back(std::pow(10.0, a + (b - a) * k / (n - 1)));
   if (sys.is_discrete()) w.back() = nyquist(sys);
   const double first = w.front(), last = w.back();
+  // The natural frequency itself is a point, but not where a pole is on the axis (jw or the unit
+  // circle): an undamped zero's notch is in the grid (|G| = 0 to rounding there; harold's test of
+  // 0.2 (s^2 + 1) / s^2 wants min |G| < 1e-6 in a band around 1 rad/s, and the points 5e-5 to
+  // either side gave 2e-5), unless it shares its frequency with such a pole.
+  const auto on_axis_pole_at = [&](double wn) {
+    return std::any_of(fs.begin(), fs.end(), [&](const Feature& p) {
+      return p.pole && std::abs(p.zeta) <= 1e-8 && std::abs(p.wn - wn) <= 1e-8 * wn;
+    });
+  };
   for (const Feature& f : fs) {
     if (!(f.zeta < 0.5) || f.zeta < -0.5) continue;
     const double z = std::max(std::abs(f.zeta), 1e-4);
+    const bool centre = f.pole ? f.zeta != 0.0 : !on_axis_pole_at(f.wn);
     for (const double k : {-4.0, -2.0, -1.0, -0.5, 0.0, 0.5, 1.0, 2.0, 4.0}) {
-      if (k == 0.0 && f.zeta == 0.0) continue;  // exactly on the pole
+      if (k == 0.0 && !centre) continue;
       const double wk = f.wn * (1.0 + k * z);
       if (wk > 0.0 && wk >= first && wk <= last) w.push_back(wk);
     }

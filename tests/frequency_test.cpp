@@ -220,6 +220,33 @@ TEST_CASE("frequency grid: the decades around every pole and zero, and every res
   CHECK(wd.back() == kPi / 0.5);
 }
 
+TEST_CASE("frequency grid: an undamped zero's notch is a point of the grid, an undamped pole's frequency is not (harold's all_integrators)", "[frequency]") {
+  // harold's test_frequency_response_all_integrators: 0.2 (s^2 + 1) / s^2, and 0.2 (z^2 + 1) /
+  // (z - 1)^2 at Ts = 1 ms, whose zeros are at 1 rad/s and pi / (2 Ts): min |G| on the grid in a
+  // band around them must be below 1e-6. The points 5e-5 to either side gave 2e-5.
+  const Eigen::MatrixXd zero = Eigen::MatrixXd::Zero(1, 1);
+  const StateSpace c(M({{0, 0}, {1, 0}}), M({{1}, {0}}), M({{0, 0.2}}), M({{0.2}}));  // 0.2 + 0.2 / s^2
+  const StateSpace d(M({{2, -1}, {1, 0}}), M({{1}, {0}}), M({{0.4, 0}}), M({{0.2}}), 1e-3);  // 0.2 + (0.4 z) / (z - 1)^2
+  for (const auto& [sys, notch] : {std::pair{c, 1.0}, std::pair{d, kPi / 2e-3}}) {
+    const std::vector<double> w = frequency_grid(sys, 200);
+    const FrequencyResponse r = frequency_response(sys, w);
+    double least = std::numeric_limits<double>::infinity(), at = 0.0;
+    for (std::size_t k = 0; k < w.size(); ++k)
+      if (std::abs(r.channel(0, 0)(static_cast<Eigen::Index>(k))) < least) least = std::abs(r.channel(0, 0)(static_cast<Eigen::Index>(k))), at = w[k];
+    CHECK(least < 1e-12);
+    CHECK(at == Approx(notch).epsilon(1e-12));
+  }
+  // A zero that shares its frequency with an undamped pole (s^2 + 1) / (s^2 + 1), not minimal:
+  // that frequency is a pole of the model, and stays out of the grid.
+  const StateSpace pair(M({{0, 1}, {-1, 0}}), M({{0}, {1}}), M({{1, 0}}), M({{1}}));  // 1 + 1 / (s^2 + 1) has zeros at +-j sqrt(2)
+  const StateSpace cancelled(M({{0, 1, 0}, {-1, 0, 0}, {0, 0, -1}}), M({{0}, {0}, {1}}), M({{1, 0, 1}}), zero);  // 1 / (s + 1), a mode at +-j unreached
+  for (const StateSpace& sys : {pair, cancelled}) {
+    const std::vector<double> w = frequency_grid(sys, 200);
+    CHECK(std::none_of(w.begin(), w.end(), [](double x) { return x == 1.0; }));
+    CHECK(frequency_response(sys, w).values.allFinite());
+  }
+}
+
 TEST_CASE("frequency grid: a discrete model's reaches Nyquist's frequency without a gap, and a pair that cancels at z = 1 is no feature", "[frequency][discrete]") {
   // The widest step between neighbours: the even logarithmic spacing of the grid's ends (points
   // added at resonances only make it denser).
