@@ -110,10 +110,11 @@ double frobenius_norm(const Eigen::MatrixBase<Derived>& M) {
   for (Eigen::Index j = 0; j < M.cols(); ++j)
     for (Eigen::Index i = 0; i < M.rows(); ++i) plain += M(i, j) * M(i, j);
   if (plain >= 0x1p-900 && plain <= 0x1p+900) return std::sqrt(plain);
+  if (std::isnan(plain)) return plain;  // a NaN entry (a sum of squares has no inf - inf)
   double big = 0.0;
   for (Eigen::Index j = 0; j < M.cols(); ++j)
     for (Eigen::Index i = 0; i < M.rows(); ++i) big = std::max(big, std::abs(M(i, j)));
-  if (!(big > 0.0) || !std::isfinite(big)) return M.hasNaN() ? std::numeric_limits<double>::quiet_NaN() : big;
+  if (!(big > 0.0) || !std::isfinite(big)) return big;  // a zero block, or an infinite entry
   double sum = 0.0;
   for (Eigen::Index j = 0; j < M.cols(); ++j)
     for (Eigen::Index i = 0; i < M.rows(); ++i) {
