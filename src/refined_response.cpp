@@ -193,7 +193,7 @@ std::optional<Solution> solution(const Eigen::MatrixXd& A, const Eigen::MatrixXd
 
 }  // namespace
 
-double markov_parameter(const Eigen::MatrixXd& A, const Eigen::Ref<const Eigen::VectorXd>& b, const Eigen::Ref<const Eigen::RowVectorXd>& c,
+double markov_parameter(const Eigen::MatrixXd& A, const Eigen::Ref<const Eigen::VectorXd>& b, const Eigen::Ref<const Eigen::RowVectorXd, 0, Eigen::InnerStride<>>& c,
                         int r) {
   const auto n = static_cast<std::size_t>(A.rows());
   SmallVector<double, 4 * 16> store(4 * n, 0.0);  // v and w, each as hi and lo parts
@@ -212,8 +212,9 @@ double markov_parameter(const Eigen::MatrixXd& A, const Eigen::Ref<const Eigen::
   return s.value();
 }
 
-RefinedResponse RefinedResponse::balanced(const StateSpace& sys) {
-  const BalancedSystem b = balance(sys);
+RefinedResponse RefinedResponse::balanced(const StateSpace& sys) { return balanced(sys, balance(sys)); }
+
+RefinedResponse RefinedResponse::balanced(const StateSpace& sys, const BalancedSystem& b) {
   return RefinedResponse(b.system.A(), b.system.B() * b.scaling.input.cwiseInverse().asDiagonal(),
                          b.scaling.output.asDiagonal() * b.system.C(), sys.D());
 }

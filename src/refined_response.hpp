@@ -6,6 +6,7 @@
 
 #include <Eigen/Core>
 
+#include "plantkit/balance.hpp"
 #include "plantkit/linear_model.hpp"
 
 namespace plantkit::detail {
@@ -32,6 +33,8 @@ class RefinedResponse {
   /// so that at() gives G itself; the balancing's time unit is 2^e, and a point s of the model is
   /// s / 2^e here (e = 0 for a discrete model).
   static RefinedResponse balanced(const StateSpace& sys);
+  /// The same from `b`, balance(sys) when the caller has it.
+  static RefinedResponse balanced(const StateSpace& sys, const BalancedSystem& b);
 
   std::optional<Eigen::MatrixXcd> at(std::complex<double> alpha, std::complex<double> beta) const;
 
@@ -53,7 +56,7 @@ class RefinedResponse {
 /// relative degree), each product A v summed in twice the working precision with v kept as a
 /// pair of doubles, rounded once at the end: exact where the entries are small integers, and
 /// within a unit roundoff unless the terms cancel by more than about 2^50.
-double markov_parameter(const Eigen::MatrixXd& A, const Eigen::Ref<const Eigen::VectorXd>& b, const Eigen::Ref<const Eigen::RowVectorXd>& c,
+double markov_parameter(const Eigen::MatrixXd& A, const Eigen::Ref<const Eigen::VectorXd>& b, const Eigen::Ref<const Eigen::RowVectorXd, 0, Eigen::InnerStride<>>& c,
                         int r);
 
 }  // namespace plantkit::detail

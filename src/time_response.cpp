@@ -139,10 +139,11 @@ TimeResponse assemble(const StateSpace& sys, const std::vector<double>& t, const
 /// z = 1 came out 9.7e-7 off, and every time read against it). The transfer function's value is
 /// kept where the refinement does not contract (a mode at DC that the channel cannot see) or
 /// disagrees with it by more than 1e-3 (not a rounding difference).
-double steady_state(const StateSpace& sys, const TransferFunction& tf) {
+/// `b` is balance(sys).
+double steady_state(const StateSpace& sys, const BalancedSystem& b, const TransferFunction& tf) {
   const double from_tf = tf.dc_gain.value_or(0.0);
   if (sys.nx() == 0) return from_tf;
-  const std::optional<Eigen::MatrixXcd> G = detail::RefinedResponse::balanced(sys).at(sys.is_discrete() ? 1.0 : 0.0, 1.0);
+  const std::optional<Eigen::MatrixXcd> G = detail::RefinedResponse::balanced(sys, b).at(sys.is_discrete() ? 1.0 : 0.0, 1.0);
   if (!G || !(std::abs((*G)(0, 0).real() - from_tf) <= 1e-3 * std::abs(from_tf))) return from_tf;
   return (*G)(0, 0).real();
 }
@@ -236,8 +237,10 @@ StepInfo step_info(const StateSpace& sys, double settling, double rise_low, doub
   for (const auto& z : tf.zeros) scale = std::max(scale, std::abs(z));
   bool dc_zero = false;
   for (const auto& z : tf.zeros) dc_zero = dc_zero || std::abs(sys.is_discrete() ? z - 1.0 : z) <= 1e3 * std::numeric_limits<double>::epsilon() * scale;
+  // One balancing for the steady state and the exponential's state units.
+  const BalancedSystem balanced = balance(sys);
   StepInfo info;
-  info.steady_state = dc_zero ? 0.0 : steady_state(sys, tf);
+  info.steady_state = dc_zero ? 0.0 : steady_state(sys, balanced, tf);
   const double yss = info.steady_state;
   if (!(yss != 0.0)) throw std::domain_error("step_info: the steady state is 0 (a zero at DC): no rise or settling to measure");
   const double sgn = yss > 0.0 ? 1.0 : -1.0, band = settling * std::abs(yss);
@@ -336,7 +339,7 @@ StepInfo step_info(const StateSpace& sys, double settling, double rise_low, doub
   const Eigen::Index N = y.size();
   // The exact response at any time (continuous): one exponential per evaluation, in the state
   // units of one balancing.
-  const Eigen::VectorXd units = sys.is_discrete() || sys.nx() == 0 ? Eigen::VectorXd() : balance(sys).scaling.state;
+  const Eigen::VectorXd& units = balanced.scaling.state;
   const auto exact = [&](double ti) {
     if (sys.is_discrete()) return std::numeric_limits<double>::quiet_NaN();
     const Eigen::MatrixXd x = propagate(sys, {ti}, Eigen::MatrixXd::Zero(sys.nx(), 1), Eigen::MatrixXd::Ones(1, 1), &units).back();

@@ -340,6 +340,14 @@ TEST_CASE("H-infinity norm: closed forms, bases, units and a dense grid", "[freq
       CHECK(q.gain == Approx(p.gain * a / b).epsilon(1e-7));
       CHECK(q.frequency.has_value() == p.frequency.has_value());
       if (p.frequency && q.frequency) CHECK(*q.frequency == Approx(*p.frequency).epsilon(1e-10));
+      // Time in units 2^10 and 1000 times longer: A and B times c, the peak at c times the
+      // frequency (exactly, for a power of 2: the balancing takes the same model).
+      for (const double c : {1024.0, 1000.0}) {
+        const PeakGain r = hinf_norm(StateSpace(c * s.A(), c * s.B(), s.C(), s.D()));
+        CHECK(r.gain == Approx(p.gain).epsilon(c == 1024.0 ? 0.0 : 1e-12));
+        REQUIRE(r.frequency.has_value() == p.frequency.has_value());
+        if (p.frequency) CHECK(*r.frequency == Approx(c * *p.frequency).epsilon(c == 1024.0 ? 0.0 : 1e-12));
+      }
     }
   }
   SECTION("two channels mixed by rotations: the stronger resonance's peak and frequency") {
