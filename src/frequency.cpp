@@ -819,41 +819,35 @@ struct RefinedImage {
 /// slope changes sign: a golden-section search ends within about sqrt(eps) of the width of the
 /// peak (sigma_max is flat there, to second order), the root of the slope within about eps
 /// cond(jw I - A) of it. The bracket grows from 1e-9 w0 by factors of 8 (to 2e-3 w0) on the side
-/// the slope rises to; inside it, the Illinois variant of regula falsi, until its step is at the
-/// resolution of doubles. Empty where no sign change is found or a slope is not defined.
+/// the slope rises to; inside it, bisect (the Illinois variant of regula falsi) to the resolution
+/// of doubles. Empty where no sign change is found or a slope is not defined.
 std::optional<double> peak_frequency(const RefinedImage& refined, double w0) {
   if (!(w0 > 0.0) || !std::isfinite(w0)) return std::nullopt;
   const std::optional<double> s0 = refined.slope_at(w0);
   if (!s0) return std::nullopt;
   if (*s0 == 0.0) return w0;
   const double dir = *s0 > 0.0 ? 1.0 : -1.0;
-  double a = w0, ga = *s0, b = w0, gb = ga, h = 1e-9 * w0;
-  for (int k = 0;; ++k, h *= 8.0) {
-    if (k == 8) return std::nullopt;
-    b = w0 + dir * h;
+  bool undefined = false;  // a slope met on the way is not defined
+  const auto slope = [&](double w) {
+    const std::optional<double> s = refined.slope_at(w);
+    undefined = undefined || !s;
+    return s ? *s : std::numeric_limits<double>::quiet_NaN();
+  };
+  double a = w0, ga = *s0, h = 1e-9 * w0;
+  for (int k = 0; k < 8; ++k, h *= 8.0) {
+    const double b = w0 + dir * h;
     if (!(b > 0.0)) return std::nullopt;
-    const std::optional<double> s = refined.slope_at(b);
-    if (!s) return std::nullopt;
-    gb = *s;
+    const double gb = slope(b);
+    if (undefined) return std::nullopt;
     if (gb == 0.0) return b;
-    if ((gb > 0.0) != (ga > 0.0)) break;
+    if ((gb > 0.0) != (ga > 0.0)) {
+      const double w = bisect(slope, a, b, ga);
+      if (undefined) return std::nullopt;
+      return w;
+    }
     a = b, ga = gb;
   }
-  for (int k = 0; k < 40; ++k) {
-    double c = (a * gb - b * ga) / (gb - ga);
-    if (!(c > std::min(a, b) && c < std::max(a, b))) c = 0.5 * (a + b);
-    if (std::abs(c - b) <= 2.0 * kEps * b || std::abs(b - a) <= 4.0 * kEps * std::max(a, b)) return c;
-    const std::optional<double> s = refined.slope_at(c);
-    if (!s) return std::nullopt;
-    if (*s == 0.0) return c;
-    if ((*s > 0.0) != (gb > 0.0)) {
-      a = b, ga = gb;
-    } else {
-      ga *= 0.5;
-    }
-    b = c, gb = *s;
-  }
-  return b;
+  return std::nullopt;
 }
 
 // The peak of sigma_max(G) over frequency by the level-set iteration (hinf_norm's and
