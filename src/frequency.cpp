@@ -235,12 +235,11 @@ double sigma_max(const Eigen::MatrixXcd& G) {
   return detail::largest_singular_value(G);
 }
 
-/// A root of g in [a, b] where g changes sign (g(a) = ga): the Illinois variant of regula
-/// falsi (superlinear, and never leaves the bracket), to the resolution of doubles. A NaN of g
-/// (a pole met inside) ends the search at the bracket's midpoint.
+/// A root of g in [a, b] where g changes sign (g(a) = ga, g(b) = gb): the Illinois variant of
+/// regula falsi (superlinear, and never leaves the bracket), to the resolution of doubles. A NaN
+/// of g (a pole met inside) ends the search at the bracket's midpoint.
 template <class G>
-double bisect(G&& g, double a, double b, double ga) {
-  double gb = g(b);
+double bisect(G&& g, double a, double b, double ga, double gb) {
   if (ga == 0.0) return a;
   if (gb == 0.0) return b;
   for (int i = 0; i < 100 && std::abs(b - a) > 4 * kEps * std::max(std::abs(a), std::abs(b)); ++i) {
@@ -841,7 +840,7 @@ std::optional<double> peak_frequency(const RefinedImage& refined, double w0) {
     if (undefined) return std::nullopt;
     if (gb == 0.0) return b;
     if ((gb > 0.0) != (ga > 0.0)) {
-      const double w = bisect(slope, a, b, ga);
+      const double w = bisect(slope, a, b, ga, gb);
       if (undefined) return std::nullopt;
       return w;
     }
@@ -1040,6 +1039,93 @@ double h2_norm(const StateSpace& sys) {
 
 namespace {
 
+/// The crossings of a single channel polished on its refined response (RefinedResponse of the
+/// model balanced exactly, built on first use). A crossing is found as a root of |L| - level or
+/// of Im L on the Hessenberg solve, whose relative error is cond(sI - A) eps: 9e-10 in the gain
+/// crossover and 1.5e-8 in the phase margin of python-control's gh-523 loop (poles 5e-4 inside
+/// the unit circle), 2e-7 in the crossings through a state basis of condition 2.5e7. From it,
+/// Newton steps on the refined L and dL/dp (p = w, or t = tan(w Ts / 2) for a
+/// discrete loop, with z = (1 + jt) / (1 - jt) on the unit circle exactly), until a step is below
+/// 1e-10 p; L at the root is then L + dp dL, whose error (of order dp^2) is below a unit roundoff.
+/// Usually one refined evaluation a crossover. Empty where the refinement does not contract, the
+/// slope vanishes, or a step would leave 1e-4 of the start (then the crossover stands as found).
+class RefinedLoop {
+ public:
+  enum class Root { gain, phase };
+  struct Crossing {
+    double w;
+    cd l;
+  };
+  /// `balanced`, when given, is the balancing (balance()) of a model whose channel (output,
+  /// input) is `loop`, which the caller has: the loop itself, or all the channels of a Bode
+  /// diagram (it must outlive this).
+  explicit RefinedLoop(const StateSpace& loop, const BalancedSystem* balanced = nullptr, Eigen::Index output = 0, Eigen::Index input = 0)
+      : loop_(loop), balanced_(balanced), output_(output), input_(input) {}
+
+  /// L at w (0 <= w <= the Nyquist frequency, where z = -1 exactly); empty as RefinedResponse::at.
+  std::optional<cd> value(double w) {
+    const double Ts = loop_.sample_time();
+    const detail::RefinedResponse& r = response();
+    std::optional<Eigen::MatrixXcd> l;
+    if (Ts == 0.0) {
+      l = r.at(cd(0.0, w * unit_), 1.0);
+    } else if (w == nyquist(loop_)) {
+      l = r.at(-1.0, 1.0);
+    } else {
+      const double t = std::tan(0.5 * w * Ts);
+      l = r.at(cd(1.0, t), cd(1.0, -t));
+    }
+    if (!l) return std::nullopt;
+    return (*l)(0, 0);
+  }
+
+  std::optional<Crossing> polish(double w0, Root root, double level = 1.0) {
+    const double Ts = loop_.sample_time();
+    if (!(w0 > 0.0) || !std::isfinite(w0) || (Ts > 0.0 && !(w0 < 0.999 * kPi / Ts))) return std::nullopt;
+    const detail::RefinedResponse& r = response();
+    const cd j(0.0, 1.0);
+    const double p0 = Ts > 0.0 ? std::tan(0.5 * w0 * Ts) : w0;
+    double p = p0;
+    for (int k = 0; k < 4; ++k) {
+      const auto d = Ts > 0.0 ? r.derivative_at(cd(1.0, p), cd(1.0, -p), j, -j) : r.derivative_at(cd(0.0, p * unit_), 1.0, j * unit_, 0.0);
+      if (!d) return std::nullopt;
+      const cd l = d->G(0, 0), dl = d->dG(0, 0);
+      const double a = std::abs(l);
+      const double f = root == Root::gain ? a - level : l.imag();
+      const double df = root == Root::gain ? (std::conj(l) * dl).real() / a : dl.imag();
+      const double dp = -f / df;
+      if (!std::isfinite(dp) || std::abs(p + dp - p0) > 1e-4 * p0 || !(p + dp > 0.0)) return std::nullopt;
+      if (std::abs(dp) <= 1e-10 * p) {
+        const double w = Ts > 0.0 ? 2.0 / Ts * std::atan(p + dp) : p + dp;
+        return Crossing{w, l + dp * dl};
+      }
+      p += dp;
+    }
+    return std::nullopt;
+  }
+
+ private:
+  const detail::RefinedResponse& response() {
+    if (!r_) {
+      std::optional<BalancedSystem> own;
+      if (!balanced_) own = balance(loop_), output_ = input_ = 0;
+      const BalancedSystem& b = balanced_ ? *balanced_ : *own;
+      // The channel of the balanced model, its input and output scales folded in (exact: powers
+      // of 2), as RefinedResponse::balanced.
+      r_.emplace(b.system.A(), b.system.B().col(input_) / b.scaling.input(input_),
+                 b.scaling.output(output_) * b.system.C().row(output_), loop_.D());
+      unit_ = detail::ldexp(1.0, -b.scaling.frequency_exponent);
+    }
+    return *r_;
+  }
+
+  const StateSpace& loop_;
+  const BalancedSystem* balanced_;
+  Eigen::Index output_, input_;
+  std::optional<detail::RefinedResponse> r_;
+  double unit_ = 1.0;  // 2^-e: a frequency of the loop in the balanced time unit
+};
+
 /// gain_crossings, with each crossing refined on `response` (the channel's response in the
 /// original frequencies, from an evaluator the caller already has) or, when it is null, on an
 /// evaluator of the balanced image; `image`, when given, is ContinuousImage(sys).
@@ -1088,7 +1174,7 @@ std::vector<double> level_crossings(const StateSpace& sys, double level, const L
       const double ga = g(a), gb = g(b);
       bool bracketed = !on_pole && (ga < 0.0) != (gb < 0.0);
       if (bracketed) {
-        w = bisect(g, a, b, ga);
+        w = bisect(g, a, b, ga, gb);
       } else if (!on_pole) {
         // No sign change that near: where |G| is flat the eigenvalue can be further off than its
         // real part (a crossing at 0.99601 rad/s came out at 0.99333, with a real part of 1e-5),
@@ -1100,12 +1186,33 @@ std::vector<double> level_crossings(const StateSpace& sys, double level, const L
           const double lo = std::max(0.0, wb - e), hi = wb + e, glo = g(lo), ghi = g(hi);
           if (on_pole) break;
           if ((glo < 0.0) != (g0 < 0.0)) {
-            w = bisect(g, lo, wb, glo), bracketed = true;
+            w = bisect(g, lo, wb, glo, g0), bracketed = true;
             break;
           }
           if ((ghi < 0.0) != (g0 < 0.0)) {
-            w = bisect(g, wb, hi, g0), bracketed = true;
+            w = bisect(g, wb, hi, g0, ghi), bracketed = true;
             break;
+          }
+        }
+        // The eigenvalue can also be moved along the axis by far more than its real part says:
+        // through an exact change of state basis of condition 2.5e7, the crossings' eigenvalues
+        // were 5e-7 to 4.4e-5 (relative) from them with real parts of 1e-11, and three of five
+        // crossings were lost. Where the secant of |G| - level through the two ends beside the
+        // candidate meets the level within 1e-3 of it (kCandidate), a bracket around that point,
+        // grown by doubling, is tried (a mode off the axis gives no sign change there, or a
+        // crossing that another candidate finds too).
+        if (!bracketed && !on_pole && std::abs(g0) > 1e-6 * level_b) {
+          const double step = -g0 * (b - a) / (gb - ga);
+          if (std::isfinite(step) && std::abs(step) > d && std::abs(step) <= kCandidate * wb) {
+            const double wn = wb + step;
+            for (double e = std::max(1e-6 * wn, 0.05 * std::abs(step)); !on_pole && e <= 4.0 * std::abs(step); e *= 2.0) {
+              const double lo = std::max(0.0, wn - e), hi = wn + e, glo = g(lo), ghi = g(hi);
+              if (on_pole) break;
+              if ((glo < 0.0) != (ghi < 0.0)) {
+                w = bisect(g, lo, hi, glo, ghi), bracketed = true;
+                break;
+              }
+            }
           }
         }
       }
@@ -1136,7 +1243,15 @@ std::vector<double> level_crossings(const StateSpace& sys, double level, const L
 
 }  // namespace
 
-std::vector<double> gain_crossings(const StateSpace& sys, double level) { return level_crossings(sys, level, nullptr); }
+std::vector<double> gain_crossings(const StateSpace& sys, double level) {
+  std::vector<double> out;
+  RefinedLoop refined(sys);
+  for (double w : level_crossings(sys, level, nullptr)) {
+    if (const std::optional<RefinedLoop::Crossing> c = refined.polish(w, RefinedLoop::Root::gain, level)) w = c->w;
+    if (out.empty() || w - out.back() > 1e-9 * w) out.push_back(w);
+  }
+  return out;
+}
 
 namespace {
 
@@ -1205,16 +1320,26 @@ bool closed_loop_stable(const StateSpace& S) {
 /// The margins of a single loop from its response L and L on an ascending grid (grid_l[k] NaN
 /// where grid_w[k] is a pole): gain crossovers from the Hamiltonian; phase crossovers from the
 /// grid, refined wherever the phase turns by more than 20 degrees between neighbours (so that no
-/// pair of crossings hides between two points), each then refined on L itself.
+/// pair of crossings hides between two points), each then refined on L itself and polished on
+/// the refined response (RefinedLoop; `balanced`, when given, is the balancing of a model whose
+/// channel (output, input) is the loop).
 LoopMargins margins_from(const StateSpace& loop, bool stable, const LoopResponse& L, const std::vector<double>& grid_w,
-                         const std::vector<cd>& grid_l) {
+                         const std::vector<cd>& grid_l, const BalancedSystem* balanced = nullptr, Eigen::Index output = 0,
+                         Eigen::Index input = 0) {
   LoopMargins r;
   r.closed_loop_stable = stable;
   const ContinuousImage image(loop);
-  for (const double w : level_crossings(loop, 1.0, &L, &image)) {
+  RefinedLoop refined(loop, balanced, output, input);
+  for (double w : level_crossings(loop, 1.0, &L, &image)) {
     if (!(w > 0.0)) continue;  // |L(0)| = 1: no phase to speak of at a single point
-    const std::optional<cd> l = L(w);
+    std::optional<cd> l;
+    if (const std::optional<RefinedLoop::Crossing> c = refined.polish(w, RefinedLoop::Root::gain)) {
+      w = c->w, l = c->l;
+    } else {
+      l = L(w);
+    }
     if (!l) continue;
+    if (!r.gain_crossovers.empty() && w - r.gain_crossovers.back().frequency <= 1e-9 * w) continue;
     const double arg = std::arg(*l) * 180.0 / kPi;
     double pm = 180.0 + arg;  // in (0, 360]
     if (pm > 180.0) pm -= 360.0;
@@ -1232,11 +1357,19 @@ LoopMargins margins_from(const StateSpace& loop, bool stable, const LoopResponse
     if (!r.phase_crossovers.empty() && w - r.phase_crossovers.back().frequency <= 1e-9 * w) return;
     if (const std::optional<PhaseCrossover> p = phase_at(w, l)) r.phase_crossovers.push_back(*p);
   };
+  // A sign change of Im L, found on L: polished on the refined response.
+  const auto add_polished_phase = [&](double w, cd l) {
+    if (const std::optional<RefinedLoop::Crossing> c = refined.polish(w, RefinedLoop::Root::phase)) {
+      add_phase(c->w, c->l);
+    } else {
+      add_phase(w, l);
+    }
+  };
   std::vector<double> wk;
   std::vector<cd> lk;
   wk.reserve(grid_w.size() + 16);
   lk.reserve(grid_w.size() + 16);
-  if (const std::optional<cd> l0 = L(0.0); l0 && l0->real() < 0.0) add_phase(0.0, *l0);  // empty: a pole at s = 0 (z = 1)
+  if (const std::optional<cd> l0 = L(0.0); l0 && l0->real() < 0.0) add_phase(0.0, refined.value(0.0).value_or(*l0));  // empty: a pole at s = 0 (z = 1)
   // Whether the phase turns by more than 20 degrees from a to b: cos(angle) < cos(20 deg), on
   // b conj(a) scaled by the sum of its parts' moduli (no overflow, no atan2).
   const double cos_max_turn = std::cos(20.0 * kPi / 180.0);
@@ -1297,9 +1430,10 @@ LoopMargins margins_from(const StateSpace& loop, bool stable, const LoopResponse
         for (const GainCrossover& g : r.gain_crossovers) {
           if (g.frequency >= wk[k] && g.frequency <= wk[e]) w = g.frequency;
         }
-        if (w != wk[best]) {
-          const std::optional<cd> lw = L(w);
-          if (lw) l = *lw;
+        if (const std::optional<cd> lw = refined.value(w)) {
+          l = *lw;
+        } else if (w != wk[best]) {
+          if (const std::optional<cd> lf = L(w)) l = *lf;
         }
         add_phase(w, l);
       }
@@ -1307,14 +1441,14 @@ LoopMargins margins_from(const StateSpace& loop, bool stable, const LoopResponse
       continue;
     }
     if (k + 1 < wk.size() && !on_axis(lk[k + 1]) && (lk[k].imag() < 0.0) != (lk[k + 1].imag() < 0.0)) {
-      const double w = bisect(im_of, wk[k], wk[k + 1], lk[k].imag());
+      const double w = bisect(im_of, wk[k], wk[k + 1], lk[k].imag(), lk[k + 1].imag());
       const std::optional<cd> l = L(w);
-      if (l && l->real() < 0.0 && std::abs(l->imag()) <= 1e-6 * std::abs(*l)) add_phase(w, *l);
+      if (l && l->real() < 0.0 && std::abs(l->imag()) <= 1e-6 * std::abs(*l)) add_polished_phase(w, *l);
     }
     ++k;
   }
   if (loop.is_discrete() && !wk.empty() && wk.back() == nyquist(loop) && lk.back().real() < 0.0) {
-    add_phase(wk.back(), lk.back());
+    add_phase(wk.back(), refined.value(wk.back()).value_or(lk.back()));
   }
   // The crossings the grid cannot see: Im L turning twice between two of its points (a lightly
   // damped pair of poles beside a pair of zeros). Each zero of F (phase_crossing_candidates) that
@@ -1333,10 +1467,11 @@ LoopMargins margins_from(const StateSpace& loop, bool stable, const LoopResponse
       if (!la || !lb) break;  // at a pole
       // Both ends clearly off the axis (not rounding noise, as inside a band where L stays real).
       if (on_axis(*la) || on_axis(*lb) || (la->imag() < 0.0) == (lb->imag() < 0.0)) continue;
-      const double w = bisect(im_of, a, b, la->imag());
+      const double w = bisect(im_of, a, b, la->imag(), lb->imag());
       const std::optional<cd> l = L(w);
       if (l && l->real() < 0.0 && std::abs(l->imag()) <= 1e-6 * std::abs(*l)) {
-        if (const std::optional<PhaseCrossover> p = phase_at(w, *l)) found.push_back(*p);
+        const std::optional<RefinedLoop::Crossing> x = refined.polish(w, RefinedLoop::Root::phase);
+        if (const std::optional<PhaseCrossover> p = x ? phase_at(x->w, x->l) : phase_at(w, *l)) found.push_back(*p);
       }
       break;
     }
@@ -1401,7 +1536,7 @@ LoopMargins margins(const StateSpace& loop) {
   Eigen::MatrixXcd on_grid;  // NaN at a pole
   ev.try_evaluate_many(grid, on_grid);
   const std::vector<cd> values(on_grid.data(), on_grid.data() + on_grid.size());
-  return margins_from(loop, closed_loop_stable(S), L, grid, values);
+  return margins_from(loop, closed_loop_stable(S), L, grid, values, &balanced);
 }
 
 BodeDiagram bode(const StateSpace& sys, int points) {
@@ -1452,7 +1587,7 @@ BodeDiagram bode(const StateSpace& sys, int points) {
         const bool inside = k >= first && k < first + w.size();
         values.push_back(inside ? d.response.values(row, static_cast<Eigen::Index>(k - first)) : outside(row, o++));
       }
-      d.margins.emplace_back(margins_from(loop, closed_loop_stable(*S), L, grid, values));
+      d.margins.emplace_back(margins_from(loop, closed_loop_stable(*S), L, grid, values, &balanced, i, j));
     }
   }
   return d;

@@ -286,6 +286,22 @@ TEST_CASE("frequency grid: a discrete model's reaches Nyquist's frequency withou
   CHECK(frequency_grid(cases[0].sys, 200) == frequency_grid(cases[1].sys, 200));
 }
 
+namespace {
+
+/// python-control's gh-523 loop, L = 5e4 / (s^4 + 101 s^3 + 10101 s^2 + 10100 s + 10000) sampled
+/// (zoh) at Ts = 1e-3, in python-control's realisation: poles 5e-4 inside the unit circle.
+StateSpace gh523_loop() {
+  const Eigen::MatrixXd A = M({{3.894328586424322, -0.5692599813932453, -0.37022042508904296, 0.9039330328858655},
+                               {10.000000000000004, 2.1299615942274592e-16, -2.6493715765003385e-15, 1.0972079670447865e-15},
+                               {0.0, -1.0000000000000004, 1.283584334815892e-15, 2.8651692399395803e-16},
+                               {0.0, 0.0, 0.10000000000000128, 3.7816971776294395e-16}});
+  const Eigen::MatrixXd B = M({{0.10000000000000003}, {0.0}, {0.0}, {0.0}});
+  const Eigen::MatrixXd C = M({{2.0412649348600098e-08, 2.199772364264163e-08, -2.1557671647798352e-08, -1.921232950508055e-08}});
+  return StateSpace(A, B, C, M({{0.0}}), 1e-3);
+}
+
+}  // namespace
+
 TEST_CASE("H-infinity norm: closed forms, bases, units and a dense grid", "[frequency]") {
   SECTION("second order: 1 / (2 zeta sqrt(1 - zeta^2)) at wn sqrt(1 - 2 zeta^2)") {
     // The frequency to the rounding of the slope of |G| (a search on |G| alone, flat at its peak,
@@ -414,23 +430,18 @@ TEST_CASE("H-infinity norm: closed forms, bases, units and a dense grid", "[freq
     CHECK(sensitivity_peak(Lc).gain == Approx(2.0 / std::sqrt(3.0)).epsilon(1e-9));
   }
   SECTION("python-control gh-523: a discrete sensitivity with poles at 0.9995 +- 0.00087j") {
-    // L = 5e4 / (s^4 + 101 s^3 + 10101 s^2 + 10100 s + 10000) sampled (zoh) at Ts = 1e-3, in
-    // python-control's realisation; S = 1 / (1 + L). Its Hamiltonian (of the Tustin image) lost
+    // S = 1 / (1 + L) of gh523_loop(). Its Hamiltonian (of the Tustin image) lost
     // the crossings before the peak: 2.4576146 at 2.5688 rad/s was returned. The peak is
     // 2.45796093661014 at 2.559856982214974 rad/s (mpmath, 60 digits, on these matrices: the root
     // of the slope of |S|^2; a search on |S| itself ended at 2.5598569889950005).
-    const Eigen::MatrixXd A = M({{3.894328586424322, -0.5692599813932453, -0.37022042508904296, 0.9039330328858655},
-                                 {10.000000000000004, 2.1299615942274592e-16, -2.6493715765003385e-15, 1.0972079670447865e-15},
-                                 {0.0, -1.0000000000000004, 1.283584334815892e-15, 2.8651692399395803e-16},
-                                 {0.0, 0.0, 0.10000000000000128, 3.7816971776294395e-16}});
-    const Eigen::MatrixXd B = M({{0.10000000000000003}, {0.0}, {0.0}, {0.0}});
-    const Eigen::MatrixXd C = M({{2.0412649348600098e-08, 2.199772364264163e-08, -2.1557671647798352e-08, -1.921232950508055e-08}});
+    const StateSpace L = gh523_loop();
+    const Eigen::MatrixXd &A = L.A(), &B = L.B(), &C = L.C();
     const StateSpace S(A - B * C, B, -C, M({{1.0}}), 1e-3);
     const PeakGain p = hinf_norm(S);
     CHECK(p.gain == Approx(2.45796093661014).epsilon(2e-9));
     REQUIRE(p.frequency);
     CHECK(*p.frequency == Approx(2.559856982214974).epsilon(1e-14));
-    const PeakGain ms = sensitivity_peak(StateSpace(A, B, C, M({{0.0}}), 1e-3));
+    const PeakGain ms = sensitivity_peak(L);
     CHECK(ms.gain == Approx(2.45796093661014).epsilon(2e-9));
     REQUIRE(ms.frequency);
     CHECK(*ms.frequency == Approx(2.559856982214974).epsilon(1e-14));
@@ -483,6 +494,41 @@ TEST_CASE("H-infinity norm and gain crossings where sigma_max is flat (RobustAnd
   CHECK(w[1] == Approx(1.015975402).epsilon(1e-6));
 }
 
+namespace {
+
+/// Changes of state basis exact in doubles: integer matrices T of determinant 1, whose inverses
+/// are integer matrices too, of condition 6e4 (T1) and 2.5e7 (T2).
+struct ExactBasis {
+  Eigen::MatrixXd T, Ti;
+};
+ExactBasis exact_basis(int k) {
+  if (k == 1) {
+    return {M({{9, 10, 81, -85, -2, 9}, {-29, -34, -9, 141, 7, -1}, {0, 0, 1, 9, 0, 0},
+               {0, 0, 0, 1, 0, 0}, {54, 63, 9, -248, -13, 1}, {0, 0, 9, -5, 0, 1}}),
+            M({{1, 4, 0, -18, 2, -7}, {1, -9, 0, 49, -5, -13}, {0, 0, 1, -9, 0, 0},
+               {0, 0, 0, 1, 0, 0}, {9, -27, 0, 144, -16, -92}, {0, 0, -9, 86, 0, 1}})};
+  }
+  return {M({{1, 210, 0, -157, 38, 1687}, {0, 1, 0, 0, 0, 8}, {0, 233, 1, -132, 32, 1864},
+             {0, -56, 0, 33, -8, -448}, {0, -329, 0, 194, -47, -2632}, {9, 1927, -9, -1485, 360, 15480}}),
+          M({{64, 0, -63, -1015, 128, -7}, {72, -63, -72, -1152, 144, -8}, {0, -9, 1, 4, 0, 0},
+             {0, 0, 0, -47, 8, 0}, {0, -7, 0, -194, 33, 0}, {-9, 8, 9, 144, -18, 1}})};
+}
+
+/// (T L T^-1, T eb, ec' T^-1, 0) with eb = (1, 0, 1, 0, 1, 1), ec = (1, 0, 1, 1, 1, 0): every entry
+/// exact, so that G = ec' (sI - L)^-1 eb exactly; basis 0 is L itself.
+StateSpace in_exact_basis(const Eigen::MatrixXd& L, int basis, double Ts) {
+  const Eigen::VectorXd eb = (Eigen::VectorXd(6) << 1, 0, 1, 0, 1, 1).finished();
+  const Eigen::RowVectorXd ec = (Eigen::RowVectorXd(6) << 1, 0, 1, 1, 1, 0).finished();
+  if (basis == 0) return StateSpace(L, eb, ec, Eigen::MatrixXd::Zero(1, 1), Ts);
+  const ExactBasis t = exact_basis(basis);
+  REQUIRE(t.T * t.Ti == Eigen::MatrixXd::Identity(6, 6));
+  const Eigen::MatrixXd A = t.T * L * t.Ti;
+  REQUIRE(A * t.T == t.T * L);  // no rounding
+  return StateSpace(A, t.T * eb, ec * t.Ti, Eigen::MatrixXd::Zero(1, 1), Ts);
+}
+
+}  // namespace
+
 TEST_CASE("H-infinity norm: a change of state basis exact in doubles leaves the norm, whatever its conditioning", "[frequency]") {
   // A = T L T^-1, B = T eb, C = ec' T^-1 with T an integer matrix of determinant 1 (its inverse is
   // an integer matrix too), so that every entry is exact in doubles and G = ec' (sI - L)^-1 eb
@@ -490,28 +536,12 @@ TEST_CASE("H-infinity norm: a change of state basis exact in doubles leaves the 
   // and its error at the peak grows with cond(T): the gain came out 2.8e-8 high for T1
   // (cond 6e4) and 6.4e-5 low for T2 (cond 2.5e7), at every rtol, claiming 2e-12; the discrete
   // model through T2 was 1.2 % low. References: 50-digit golden-section searches on L's form.
-  const Eigen::MatrixXd T1 = M({{9, 10, 81, -85, -2, 9}, {-29, -34, -9, 141, 7, -1}, {0, 0, 1, 9, 0, 0},
-                                {0, 0, 0, 1, 0, 0}, {54, 63, 9, -248, -13, 1}, {0, 0, 9, -5, 0, 1}});
-  const Eigen::MatrixXd T1i = M({{1, 4, 0, -18, 2, -7}, {1, -9, 0, 49, -5, -13}, {0, 0, 1, -9, 0, 0},
-                                 {0, 0, 0, 1, 0, 0}, {9, -27, 0, 144, -16, -92}, {0, 0, -9, 86, 0, 1}});
-  const Eigen::MatrixXd T2 = M({{1, 210, 0, -157, 38, 1687}, {0, 1, 0, 0, 0, 8}, {0, 233, 1, -132, 32, 1864},
-                                {0, -56, 0, 33, -8, -448}, {0, -329, 0, 194, -47, -2632}, {9, 1927, -9, -1485, 360, 15480}});
-  const Eigen::MatrixXd T2i = M({{64, 0, -63, -1015, 128, -7}, {72, -63, -72, -1152, 144, -8}, {0, -9, 1, 4, 0, 0},
-                                 {0, 0, 0, -47, 8, 0}, {0, -7, 0, -194, 33, 0}, {-9, 8, 9, 144, -18, 1}});
-  const Eigen::VectorXd eb = (Eigen::VectorXd(6) << 1, 0, 1, 0, 1, 1).finished();
-  const Eigen::RowVectorXd ec = (Eigen::RowVectorXd(6) << 1, 0, 1, 1, 1, 0).finished();
-  const auto in_basis = [&](const Eigen::MatrixXd& L, const Eigen::MatrixXd& T, const Eigen::MatrixXd& Ti, double Ts) {
-    REQUIRE(T * Ti == Eigen::MatrixXd::Identity(6, 6));
-    const Eigen::MatrixXd A = T * L * Ti;
-    REQUIRE(A * T == T * L);  // no rounding
-    return StateSpace(A, T * eb, ec * Ti, Eigen::MatrixXd::Zero(1, 1), Ts);
-  };
   SECTION("continuous") {
     const double z1 = 0x1p-12, z2 = 0x1p-10;
     const Eigen::MatrixXd L = M({{-z1, 1, 0, 0, 0, 0}, {-1, -z1, 0, 0, 0, 0}, {0, 0, -z2, 3, 0, 0},
                                  {0, 0, -3, -z2, 0, 0}, {0, 0, 0, 0, -0.5, 0}, {0, 0, 0, 0, 0, -2}});
     const double peak = 2048.025600784166975;  // at 1.0000001102335682 rad/s
-    for (const StateSpace& sys : {StateSpace(L, eb, ec, Eigen::MatrixXd::Zero(1, 1)), in_basis(L, T1, T1i, 0.0), in_basis(L, T2, T2i, 0.0)}) {
+    for (const StateSpace& sys : {in_exact_basis(L, 0, 0.0), in_exact_basis(L, 1, 0.0), in_exact_basis(L, 2, 0.0)}) {
       for (const double rtol : {1e-6, 1e-9, 1e-12}) {
         const PeakGain p = hinf_norm(sys, rtol);
         CHECK(std::abs(p.gain - peak) <= p.relative_accuracy * peak);
@@ -527,7 +557,7 @@ TEST_CASE("H-infinity norm: a change of state basis exact in doubles leaves the 
     const double peak = 9852.7341300728541491;  // at 4.1886729908225507 rad/s
     // A rounded exp(j w Ts) would move G by about eps / 5e-5 = 4e-12 (relative) so close to the
     // pole: the refined value is taken at (1 + jt) / (1 - jt), on the unit circle exactly.
-    for (const StateSpace& sys : {StateSpace(L, eb, ec, Eigen::MatrixXd::Zero(1, 1), 0.25), in_basis(L, T1, T1i, 0.25), in_basis(L, T2, T2i, 0.25)}) {
+    for (const StateSpace& sys : {in_exact_basis(L, 0, 0.25), in_exact_basis(L, 1, 0.25), in_exact_basis(L, 2, 0.25)}) {
       for (const double rtol : {1e-6, 1e-9, 1e-12}) {
         const PeakGain p = hinf_norm(sys, rtol);
         CHECK(std::abs(p.gain - peak) <= p.relative_accuracy * peak);
@@ -737,7 +767,9 @@ TEST_CASE("margins: closed forms, every crossing, and the LQR loop's guarantees"
         const cd l = ev(p.frequency)(0, 0);
         CHECK(std::abs(l.imag()) <= 1e-9 * std::abs(l));
         CHECK(l.real() < 0);
-        CHECK(p.gain_margin == Approx(1.0 / std::abs(l)).epsilon(1e-12));
+        // The margin is L's refined value; the Hessenberg solve here is 2e-11 off it at 14.40 rad/s
+        // (Ts = 0.002; the refined one agrees with 50 digits to 7e-17).
+        CHECK(p.gain_margin == Approx(1.0 / std::abs(l)).epsilon(1e-10));
         if (p.frequency >= 1.0 && p.frequency <= 100.0) found.push_back(p.frequency);
       }
       REQUIRE(found.size() == brute.size());
@@ -778,6 +810,64 @@ TEST_CASE("margins: closed forms, every crossing, and the LQR loop's guarantees"
     CHECK_THROWS_WITH(margins(StateSpace(M({{-1}}), M({{1, 1}}), M({{1}}), M({{0, 0}}))), Contains("one input and one output"));
     CHECK_THROWS_WITH(margins(StateSpace(M({{-1}}), M({{1}}), M({{1}}), M({{-1}}))), Contains("not well posed"));
     CHECK_THROWS_AS(sensitivity_peak(StateSpace(M({{1}}), M({{1}}), M({{0.5}}), M({{0}}))), ControlError);
+  }
+}
+
+TEST_CASE("margins: every crossover to rounding, whatever the conditioning of the realisation", "[frequency]") {
+  // A crossover is found on the Hessenberg solve (relative error cond(sI - A) eps) and polished by
+  // Newton steps on the refined response. References: 50- and 60-digit roots of |L| - 1 and Im L
+  // on the same matrices (mpmath).
+  SECTION("python-control gh-523: a discrete loop with poles 5e-4 inside the unit circle") {
+    // The gain crossover was 9.3e-10 off and the phase margin 1.5e-8.
+    const LoopMargins m = margins(gh523_loop());
+    REQUIRE(m.gain_crossovers.size() == 1);
+    REQUIRE(m.phase_crossovers.size() == 1);
+    CHECK(m.gain_crossovers[0].frequency == Approx(2.3293358052096052717).epsilon(1e-15));
+    CHECK(m.gain_crossovers[0].phase_margin_deg == Approx(26.356359564840422132).epsilon(1e-14));
+    CHECK(m.phase_crossovers[0].frequency == Approx(9.7635855311966347877).epsilon(1e-15));
+    CHECK(m.phase_crossovers[0].gain_margin == Approx(18.876634894313134111).epsilon(1e-15));
+  }
+  SECTION("an exact change of state basis (integer T, det T = 1) of condition 6e4 and 2.5e7") {
+    // The model of the H-infinity test of exact bases, as a loop: five gain crossovers, two
+    // on each side of the resonance at 1 rad/s (damping 2^-12) and one at 4.28, and a phase
+    // crossover at 2.48. Through T2 the Hamiltonian's eigenvalues came out 5e-7 to 4.4e-5 from
+    // the crossings with real parts of 1e-11, and three of the five were lost.
+    const double z1 = 0x1p-12, z2 = 0x1p-10;
+    const Eigen::MatrixXd L = M({{-z1, 1, 0, 0, 0, 0}, {-1, -z1, 0, 0, 0, 0}, {0, 0, -z2, 3, 0, 0},
+                                 {0, 0, -3, -z2, 0, 0}, {0, 0, 0, 0, -0.5, 0}, {0, 0, 0, 0, 0, -2}});
+    const std::array<double, 5> wc = {0.39661487855093059144, 0.75966750328454577311, 1.8667225162039771593,
+                                      2.4937490721146763988, 4.2792712590851045011};
+    const std::array<double, 5> pm = {152.72727772468147116, -104.51531400584499285, 65.82801349628895814,
+                                      -2.0160409473749845516, 110.45177812975475994};
+    for (int basis = 0; basis < 3; ++basis) {
+      INFO("basis " << basis);
+      const StateSpace loop = in_exact_basis(L, basis, 0.0);
+      const LoopMargins m = margins(loop);
+      REQUIRE(m.gain_crossovers.size() == 5);
+      const std::vector<double> w = gain_crossings(loop, 1.0);
+      REQUIRE(w.size() == 5);
+      for (std::size_t k = 0; k < 5; ++k) {
+        CHECK(m.gain_crossovers[k].frequency == Approx(wc[k]).epsilon(1e-14));
+        CHECK(m.gain_crossovers[k].phase_margin_deg == Approx(pm[k]).epsilon(1e-13));
+        CHECK(w[k] == Approx(wc[k]).epsilon(1e-14));
+      }
+      REQUIRE(m.phase_crossovers.size() == 1);
+      CHECK(m.phase_crossovers[0].frequency == Approx(2.4786449287215465874).epsilon(1e-14));
+      CHECK(m.phase_crossovers[0].gain_margin == Approx(1.0306955842276903814).epsilon(1e-14));
+    }
+    // The discrete twin of the H-infinity test (|z| = 1 - 5.1e-5): its only phase crossover is at
+    // the Nyquist frequency, L(-1) = -2.705145123485656, which the Hessenberg solve through T2
+    // had 1.1e-9 off.
+    const double b = 14188.0 / 16384.0;
+    const Eigen::MatrixXd Ld = M({{0.5, b, 0, 0, 0, 0}, {-b, 0.5, 0, 0, 0, 0}, {0, 0, -0.5, 0.75, 0, 0},
+                                  {0, 0, -0.75, -0.5, 0, 0}, {0, 0, 0, 0, 0.5, 0}, {0, 0, 0, 0, 0, -0.25}});
+    for (const StateSpace& loop : {in_exact_basis(Ld, 0, 0.25), in_exact_basis(Ld, 2, 0.25)}) {
+      const LoopMargins m = margins(loop);
+      CHECK(m.gain_crossovers.empty());
+      REQUIRE(m.phase_crossovers.size() == 1);
+      CHECK(m.phase_crossovers[0].frequency == Approx(4.0 * std::numbers::pi).epsilon(1e-15));
+      CHECK(m.phase_crossovers[0].gain_margin == Approx(0.369665934488376602866733).epsilon(1e-15));
+    }
   }
 }
 
@@ -843,12 +933,12 @@ void check_same_margins(const LoopMargins& a, const LoopMargins& b) {
   REQUIRE(a.gain_crossovers.size() == b.gain_crossovers.size());
   REQUIRE(a.phase_crossovers.size() == b.phase_crossovers.size());
   for (std::size_t k = 0; k < a.gain_crossovers.size(); ++k) {
-    CHECK(a.gain_crossovers[k].frequency == Approx(b.gain_crossovers[k].frequency).epsilon(1e-8));
-    CHECK(a.gain_crossovers[k].phase_margin_deg == Approx(b.gain_crossovers[k].phase_margin_deg).epsilon(1e-8).margin(1e-8));
+    CHECK(a.gain_crossovers[k].frequency == Approx(b.gain_crossovers[k].frequency).epsilon(1e-12));
+    CHECK(a.gain_crossovers[k].phase_margin_deg == Approx(b.gain_crossovers[k].phase_margin_deg).epsilon(1e-12).margin(1e-8));
   }
   for (std::size_t k = 0; k < a.phase_crossovers.size(); ++k) {
-    CHECK(a.phase_crossovers[k].frequency == Approx(b.phase_crossovers[k].frequency).epsilon(1e-8).margin(1e-12));
-    CHECK(a.phase_crossovers[k].gain_margin_db == Approx(b.phase_crossovers[k].gain_margin_db).epsilon(1e-8).margin(1e-8));
+    CHECK(a.phase_crossovers[k].frequency == Approx(b.phase_crossovers[k].frequency).epsilon(1e-12).margin(1e-12));
+    CHECK(a.phase_crossovers[k].gain_margin_db == Approx(b.phase_crossovers[k].gain_margin_db).epsilon(1e-12).margin(1e-8));
   }
 }
 
