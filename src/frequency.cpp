@@ -12,6 +12,7 @@
 
 #include <Eigen/Eigenvalues>
 #include <Eigen/LU>
+#include <Eigen/QR>
 #include <Eigen/SVD>
 
 #include "jacobi_svd.hpp"
@@ -262,8 +263,11 @@ double bisect(G&& g, double a, double b, double ga, double gb) {
 /// model's mapped by s = log(z) / Ts), those at the origin left out: where a frequency grid needs
 /// its points. They place points only, so the cheap way is enough: the eigenvalues of the balanced
 /// A, and each channel's zeros as the eigenvalues of its zero dynamics
-/// A - b (c A^(r-1) b)^-1 c A^r (r the relative degree; A - b c / d when d != 0), whose r extra
-/// eigenvalues at the origin drop out with the others there.
+/// A - b (c A^(r-1) b)^-1 c A^r (r the relative degree; A - b c / d when d != 0) restricted to
+/// the kernel of c, c A, ..., c A^(r-1), which it leaves invariant (its r other eigenvalues are at
+/// the origin: a defective cluster, which rounding spreads by eps^(1/r) of the model's scale, 6e-6
+/// for r = 3, beyond the origin's threshold below: the grid of 1 / (s + 1)^3 began at 8.4e-7 rad/s
+/// instead of 0.1).
 struct Feature {
   double wn, zeta;
   bool pole;  ///< else a zero
@@ -292,11 +296,19 @@ std::vector<Feature> features(const StateSpace& sys, const BalancedSystem& bs) {
           add(A - b * c / d);
           continue;
         }
+        Eigen::MatrixXd O(n, n);  // rows c A^(k-1), each of norm 1
         Eigen::RowVectorXd cAk = c;  // c A^(k-1)
         for (Eigen::Index k = 1; k <= n; ++k) {
-          const double v = cAk.dot(b);
-          if (std::abs(v) > 1e-10 * cAk.norm() * b.norm()) {
-            add(A - b * (cAk * A) / v);
+          const double v = cAk.dot(b), norm = cAk.norm();
+          if (!(norm > 0.0)) break;  // c A^(k-1) = 0: G = 0
+          O.row(k - 1) = cAk / norm;
+          if (std::abs(v) > 1e-10 * norm * b.norm()) {
+            // r = k; Z: an orthonormal basis of the kernel of O's first k rows
+            if (k < n) {
+              const Eigen::MatrixXd Q = Eigen::HouseholderQR<Eigen::MatrixXd>(O.topRows(k).transpose()).householderQ();
+              const auto Z = Q.rightCols(n - k);
+              add(Z.transpose() * (A - b * (cAk * A) / v) * Z);
+            }
             break;
           }
           cAk = cAk * A;
@@ -340,9 +352,10 @@ std::vector<double> make_grid(const StateSpace& sys, const BalancedSystem& balan
     const double scale = sys.is_discrete() ? 1.0 : detail::ldexp(1.0, balanced.scaling.frequency_exponent);
     lo = scale, hi = scale;
   }
-  // Keep the grid inside the doubles (a time unit of 2^±1000 would put it outside).
-  lo = std::clamp(lo, 1e-300, 1e300);
-  hi = std::clamp(hi, lo, 1e300);
+  // Keep the grid inside the doubles (a time unit of 2^±1000 would put it outside), with room for
+  // the `extra` decades (at most 2) above: 1e300 cut the grid of a model in a time unit of 1e300.
+  lo = std::clamp(lo, 1e-300, 1e305);
+  hi = std::clamp(hi, lo, 1e305);
   double a = std::log10(lo) - extra, b = std::log10(hi) + extra;
   if (sys.is_discrete()) {
     // Up to the Nyquist frequency, however slow the model: the grid ended a decade above the
@@ -376,7 +389,12 @@ std::vector<double> make_grid(const StateSpace& sys, const BalancedSystem& balan
       if (wk > 0.0 && wk >= first && wk <= last) w.push_back(wk);
     }
   }
-  std::sort(w.begin(), w.end());
+  // The logarithmic points are in order: only the few added are sorted, then merged with them
+  // (a sort of the whole was 8.6k of the 83k instructions of the cart's grid).
+  const auto added = w.begin() + n;
+  std::sort(added, w.end());
+  std::inplace_merge(w.begin(), added, w.end());
+  if (!std::is_sorted(w.begin(), w.end())) std::sort(w.begin(), w.end());  // never seen: pow is monotone
   w.erase(std::unique(w.begin(), w.end()), w.end());
   return w;
 }
@@ -1382,7 +1400,7 @@ LoopMargins margins_from(const StateSpace& loop, bool stable, const LoopResponse
   };
   const auto fill = [&](const auto& self, double wa, cd la, double wb, cd lb, int depth) -> void {
     if (depth < 12 && turns(la, lb) && wb > wa * (1 + 1e-9)) {
-      const double wm = std::sqrt(wa * wb);
+      const double wm = std::sqrt(wa) * std::sqrt(wb);
       if (const std::optional<cd> lm = L(wm)) {
         self(self, wa, la, wm, *lm, depth + 1);
         wk.push_back(wm);
@@ -1430,7 +1448,14 @@ LoopMargins margins_from(const StateSpace& loop, bool stable, const LoopResponse
         for (const GainCrossover& g : r.gain_crossovers) {
           if (g.frequency >= wk[k] && g.frequency <= wk[e]) w = g.frequency;
         }
-        if (const std::optional<cd> lw = refined.value(w)) {
+        // A point alone on the axis is within 1e-9 of a crossing (a loop in a time unit of 1e150
+        // put a grid point 4.6e-14 from w_180 and its gain margin 2e-13 off): polished as one,
+        // where the root stays between its neighbours.
+        const std::optional<RefinedLoop::Crossing> c =
+            k == e && w == wk[k] ? refined.polish(w, RefinedLoop::Root::phase) : std::nullopt;
+        if (c && (k == 0 || c->w > wk[k - 1]) && (k + 1 == wk.size() || c->w < wk[k + 1])) {
+          w = c->w, l = c->l;
+        } else if (const std::optional<cd> lw = refined.value(w)) {
           l = *lw;
         } else if (w != wk[best]) {
           if (const std::optional<cd> lf = L(w)) l = *lf;

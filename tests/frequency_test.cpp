@@ -6,6 +6,7 @@
 #include <array>
 #include <cmath>
 #include <complex>
+#include <limits>
 #include <numbers>
 #include <random>
 #include <stdexcept>
@@ -218,6 +219,39 @@ TEST_CASE("frequency grid: the decades around every pole and zero, and every res
   // A discrete model's grid ends at the Nyquist frequency.
   const std::vector<double> wd = frequency_grid(c2d(second_order(1.0, 0.5), 0.5), 50);
   CHECK(wd.back() == kPi / 0.5);
+}
+
+TEST_CASE("frequency grid: a channel of relative degree 3 or more has its zeros, not the rounding of its zero dynamics at the origin", "[frequency]") {
+  // The chain 1 / ((s + 1) (s + 2) ... (s + n)), states in series: its zero dynamics have n
+  // eigenvalues at the origin, which rounding spread by eps^(1/n) (6e-6 for n = 3), and the grid
+  // of 1 / (s + 1)^3 began at 8.4e-7 rad/s instead of a decade below the poles; n = 5 also got
+  // eight points around "resonances" of those eigenvalues.
+  const auto chain = [](const std::vector<double>& poles, const Eigen::MatrixXd& C) {
+    const auto n = static_cast<Eigen::Index>(poles.size());
+    Eigen::MatrixXd A = Eigen::MatrixXd::Zero(n, n), B = Eigen::MatrixXd::Zero(n, 1);
+    for (Eigen::Index i = 0; i < n; ++i) {
+      A(i, i) = -poles[static_cast<std::size_t>(i)];
+      if (i + 1 < n) A(i, i + 1) = 1.0;
+    }
+    B(n - 1, 0) = 1.0;
+    return StateSpace(A, B, C, Eigen::MatrixXd::Zero(1, 1));
+  };
+  struct Case {
+    StateSpace sys;
+    double first, last;
+  };
+  const std::vector<Case> cases{
+      {chain({1, 1, 1}, M({{1, 0, 0}})), 0.1, 10.0},
+      {chain({1, 2, 3, 4, 5}, M({{1, 0, 0, 0, 0}})), 0.1, 50.0},
+      {chain({1, 1, 1, 1}, M({{-0.99, 1, 0, 0}})), 1e-3, 10.0},  // (s + 0.01) / (s + 1)^4: a zero, relative degree 3
+      {chain({1, 1, 1, 1}, M({{-1, 1, 0, 0}})), 0.1, 10.0},     // s / (s + 1)^4: the zero at the origin is no feature
+  };
+  for (const Case& c : cases) {
+    const std::vector<double> w = frequency_grid(c.sys, 200);
+    CHECK(w.size() == 200);
+    CHECK(w.front() == Approx(c.first).epsilon(1e-12));
+    CHECK(w.back() == Approx(c.last).epsilon(1e-12));
+  }
 }
 
 TEST_CASE("frequency grid: an undamped zero's notch is a point of the grid, an undamped pole's frequency is not (harold's all_integrators)", "[frequency]") {
@@ -1012,4 +1046,41 @@ TEST_CASE("bode: the margins do not change with the state basis, the units of u 
   check_same_margins(*a.margins[0], scaled);
   CHECK(a.margins[0]->gain_crossovers.size() >= 2);
   CHECK(a.margins[0]->phase_crossovers.size() >= 1);
+}
+
+TEST_CASE("margins, bode and the grid in a time unit from 1e-300 to 1e300: the same crossovers and points, to rounding", "[frequency][units]") {
+  // Time in units of 1/k s: A and B k times as large, every frequency k times. A lightly damped
+  // loop's margins and Bode diagram were refused from k = 1e200 ("the frequency inf is not
+  // finite": the geometric mean of two grid points as sqrt(a b)), as was the discrete loop with
+  // Ts = 1e-201; the integrator loop's gain margin 3 came out 2.9999999999998 from k = 1e150 (a
+  // grid point 4.6e-14 from w_180 was taken as the crossover, unpolished).
+  const StateSpace integrator(M({{0, 1, 0}, {0, -1, 1}, {0, 0, -2}}), M({{0}, {0}, {2}}), M({{1, 0, 0}}), M({{0}}));  // 2 / (s (s + 1) (s + 2))
+  const StateSpace resonant(M({{0, 1, 0}, {-1, -0.02, 1}, {0, 0, -1}}), M({{0}, {0}, {0.5}}), M({{1, 0, 0}}), M({{0}}));
+  const StateSpace discrete(M({{1.5, -0.7}, {1, 0}}), M({{1}, {0}}), M({{0.3, 0.2}}), M({{0}}), 0.1);
+  const auto in_time_unit = [](const StateSpace& s, double k) {
+    return s.is_discrete() ? StateSpace(s.A(), s.B(), s.C(), s.D(), s.sample_time() / k) : StateSpace(k * s.A(), k * s.B(), s.C(), s.D());
+  };
+  for (const StateSpace& s : {integrator, resonant, discrete}) {
+    const LoopMargins reference = margins(s);
+    const std::vector<double> grid = frequency_grid(s, 200);
+    for (const double k : {1e-300, 1e-200, 1e-100, 1e100, 1e150, 1e200, 1e250, 1e300}) {
+      CAPTURE(k, s.nx(), s.sample_time());
+      const StateSpace t = in_time_unit(s, k);
+      LoopMargins m = margins(t);
+      for (auto& g : m.gain_crossovers) g.frequency /= k;
+      for (auto& p : m.phase_crossovers) p.frequency /= k;
+      check_same_margins(reference, m);
+      const BodeDiagram b = bode(t, 200);
+      REQUIRE(b.margins[0]);
+      CHECK(b.margins[0]->phase_crossovers.size() == reference.phase_crossovers.size());
+      const std::vector<double> w = frequency_grid(t, 200);
+      REQUIRE(w.size() == grid.size());
+      for (std::size_t i = 0; i < w.size(); ++i) CHECK(w[i] / k == Approx(grid[i]).epsilon(1e-12));
+      if (&s == &integrator) {
+        REQUIRE(m.gain_margin);
+        CHECK(std::abs(m.gain_margin->gain_margin - 3.0) <= 4 * std::numeric_limits<double>::epsilon() * 3.0);
+        CHECK(std::abs(m.gain_margin->frequency - std::sqrt(2.0)) <= 4 * std::numeric_limits<double>::epsilon() * std::sqrt(2.0));
+      }
+    }
+  }
 }
