@@ -286,28 +286,31 @@ std::vector<Feature> features(const StateSpace& sys, const BalancedSystem& bs) {
     add(A);
     poles = roots.size();
     const double normA = A.cwiseAbs().rowwise().sum().maxCoeff();
+    // Work shared by the channels: the rows c A^(k-1), each of norm 1, their QR and its Q.
+    Eigen::MatrixXd O(n, n), Q;
+    Eigen::HouseholderQR<Eigen::MatrixXd> qr(n, n);
+    Eigen::RowVectorXd cAk(n);  // c A^(k-1)
     for (Eigen::Index i = 0; i < sys.ny(); ++i) {
       for (Eigen::Index j = 0; j < sys.nu(); ++j) {
-        const Eigen::RowVectorXd c = bs.system.C().row(i);
-        const Eigen::VectorXd b = bs.system.B().col(j);
+        const auto c = bs.system.C().row(i);
+        const auto b = bs.system.B().col(j);
         const double d = bs.system.D()(i, j), cb = c.norm() * b.norm();
         if (!(cb > 0.0)) continue;
         if (std::abs(d) > 1e-10 * cb / std::max(normA, 1e-300)) {
           add(A - b * c / d);
           continue;
         }
-        Eigen::MatrixXd O(n, n);  // rows c A^(k-1), each of norm 1
-        Eigen::RowVectorXd cAk = c;  // c A^(k-1)
+        cAk = c;
         for (Eigen::Index k = 1; k <= n; ++k) {
           const double v = cAk.dot(b), norm = cAk.norm();
           if (!(norm > 0.0)) break;  // c A^(k-1) = 0: G = 0
           O.row(k - 1) = cAk / norm;
           if (std::abs(v) > 1e-10 * norm * b.norm()) {
-            // r = k; Z: an orthonormal basis of the kernel of O's first k rows
+            // r = k: the zero dynamics on the kernel of O's first k rows, Q's last n - k columns.
             if (k < n) {
-              const Eigen::MatrixXd Q = Eigen::HouseholderQR<Eigen::MatrixXd>(O.topRows(k).transpose()).householderQ();
-              const auto Z = Q.rightCols(n - k);
-              add(Z.transpose() * (A - b * (cAk * A) / v) * Z);
+              qr.compute(O.topRows(k).transpose());
+              Q = qr.householderQ();
+              add(Q.rightCols(n - k).transpose() * (A - b * (cAk * A) / v) * Q.rightCols(n - k));
             }
             break;
           }
