@@ -8,6 +8,7 @@
 #include <string>
 
 #include "matrix_exponential.hpp"
+#include "numeric.hpp"
 #include "plantkit/balance.hpp"
 #include "plantkit/eigenvalues.hpp"
 #include "plantkit/format.hpp"
@@ -140,8 +141,8 @@ TimeResponse assemble(const StateSpace& sys, const std::vector<double>& t, const
 /// kept where the refinement does not contract (a mode at DC that the channel cannot see) or
 /// disagrees with it by more than 1e-3 (not a rounding difference).
 /// `b` is balance(sys).
-double steady_state(const StateSpace& sys, const BalancedSystem& b, const TransferFunction& tf) {
-  const double from_tf = tf.dc_gain.value_or(0.0);
+double steady_state(const StateSpace& sys, const BalancedSystem& b, std::optional<double> dc_gain) {
+  const double from_tf = dc_gain.value_or(0.0);
   if (sys.nx() == 0) return from_tf;
   const std::optional<Eigen::MatrixXcd> G = detail::RefinedResponse::balanced(sys, b).at(sys.is_discrete() ? 1.0 : 0.0, 1.0);
   if (!G || !(std::abs((*G)(0, 0).real() - from_tf) <= 1e-3 * std::abs(from_tf))) return from_tf;
@@ -223,8 +224,20 @@ StepInfo step_info(const StateSpace& sys, double settling, double rise_low, doub
   }
   // The channel's own poles and DC gain: those of its minimal realisation, so that a mode the
   // output cannot see or the input cannot move (the DC motor's angle, for its speed) is no bar.
-  const TransferFunction tf = transfer_function(sys, 0, 0);
-  for (const std::complex<double>& p : tf.poles) {
+  // They come from the balanced model's transfer function, scaled back exactly (G(s) =
+  // Ty G_b(s / 2^e) / Tu): in the model's own time unit its coefficients can leave the doubles
+  // (in a time unit of 1e200 the gain of a third-order lag overflowed, and step_info refused it;
+  // in one of 1e-200 its DC gain underflowed to 0, and step_info reported a zero at DC).
+  const BalancedSystem balanced = balance(sys);
+  const TransferFunction tf = transfer_function(balanced.system, 0, 0);
+  const double to_model = sys.is_discrete() ? 1.0 : detail::ldexp(1.0, balanced.scaling.frequency_exponent);
+  const Eigen::VectorXcd poles = tf.poles * to_model, zeros = tf.zeros * to_model;
+  std::optional<double> dc_gain;
+  if (tf.dc_gain) dc_gain = *tf.dc_gain * balanced.scaling.output(0) / balanced.scaling.input(0);
+  if (dc_gain && !std::isfinite(*dc_gain)) {
+    throw std::domain_error("step_info: the steady state (the DC gain) is outside the range of doubles");
+  }
+  for (const std::complex<double>& p : poles) {
     if (sys.is_discrete() ? !(std::abs(p) < 1.0) : !(p.real() < 0.0)) {
       throw ControlError(ControlFailure::not_stable, "step_info: the channel is not stable (a pole at " +
                                                          format_double(p.real()) + (p.imag() < 0 ? " - " : " + ") +
@@ -233,14 +246,12 @@ StepInfo step_info(const StateSpace& sys, double settling, double rise_low, doub
   }
   // A zero at DC to rounding (within 1000 eps of the largest pole or zero) makes the steady state 0.
   double scale = 0.0;
-  for (const auto& p : tf.poles) scale = std::max(scale, std::abs(p));
-  for (const auto& z : tf.zeros) scale = std::max(scale, std::abs(z));
+  for (const auto& p : poles) scale = std::max(scale, std::abs(p));
+  for (const auto& z : zeros) scale = std::max(scale, std::abs(z));
   bool dc_zero = false;
-  for (const auto& z : tf.zeros) dc_zero = dc_zero || std::abs(sys.is_discrete() ? z - 1.0 : z) <= 1e3 * std::numeric_limits<double>::epsilon() * scale;
-  // One balancing for the steady state and the exponential's state units.
-  const BalancedSystem balanced = balance(sys);
+  for (const auto& z : zeros) dc_zero = dc_zero || std::abs(sys.is_discrete() ? z - 1.0 : z) <= 1e3 * std::numeric_limits<double>::epsilon() * scale;
   StepInfo info;
-  info.steady_state = dc_zero ? 0.0 : steady_state(sys, balanced, tf);
+  info.steady_state = dc_zero ? 0.0 : steady_state(sys, balanced, dc_gain);
   const double yss = info.steady_state;
   if (!(yss != 0.0)) throw std::domain_error("step_info: the steady state is 0 (a zero at DC): no rise or settling to measure");
   const double sgn = yss > 0.0 ? 1.0 : -1.0, band = settling * std::abs(yss);
@@ -266,7 +277,7 @@ StepInfo step_info(const StateSpace& sys, double settling, double rise_low, doub
       double until, step;
     };
     std::vector<Need> needs;
-    for (const std::complex<double>& p : tf.poles) {
+    for (const std::complex<double>& p : poles) {
       const double step = 2.0 * std::numbers::pi / std::abs(p.imag()) / 16.0;
       if (p.imag() > 0.0 && step < base) needs.push_back({std::min(T, 30.0 / std::abs(p.real())), step});
     }

@@ -123,6 +123,35 @@ TEST_CASE("step_info: closed forms of first and second order, invariant under a 
   CHECK(step_info(nmp).undershoot_percent > 10.0);
 }
 
+TEST_CASE("step_info: the same characteristics in a time unit from 1e-300 to 1e300", "[time_response][units]") {
+  // Time in units of 1/k s: A and B k times as large, every time 1/k as long. In a time unit of
+  // 1e200 the transfer function of a third-order lag has a gain of 1e600, and step_info refused
+  // the model ("the gain is outside the double range"); in one of 1e-200 its DC gain underflowed
+  // to 0, and step_info reported a zero at DC. The poles, zeros and DC gain now come from the
+  // balanced model's transfer function.
+  const std::vector<StateSpace> models{
+      StateSpace(M({{-1, 1, 0}, {0, -2, 1}, {0, 0, -3}}), M({{0}, {0}, {4}}), M({{1, 0.5, 0}}), M({{0}})),  // 2 (s + 3) / ((s + 1) (s + 2) (s + 3))
+      StateSpace(M({{0, 1, 0}, {-1, -0.02, 1}, {0, 0, -1}}), M({{0}, {0}, {0.5}}), M({{1, 0, 0}}), M({{0}})),  // lightly damped
+      StateSpace(M({{0, 1}, {-2, -3}}), M({{0}, {1}}), M({{2, -1}}), M({{0}})),  // (2 - s) / ((s + 1) (s + 2)): an undershoot
+  };
+  for (const StateSpace& s : models) {
+    const StepInfo ref = step_info(s);
+    for (const double k : {1e-300, 1e-200, 1e-100, 1e100, 1e200, 1e300}) {
+      CAPTURE(s.nx(), k);
+      const StepInfo info = step_info(StateSpace(k * s.A(), k * s.B(), s.C(), s.D()));
+      CHECK(info.steady_state == Approx(ref.steady_state).epsilon(1e-14));
+      REQUIRE(info.rise_time);
+      REQUIRE(info.settling_time);
+      CHECK(*info.rise_time * k == Approx(*ref.rise_time).epsilon(1e-12));
+      CHECK(*info.settling_time * k == Approx(*ref.settling_time).epsilon(1e-12));
+      CHECK(info.overshoot_percent == Approx(ref.overshoot_percent).epsilon(1e-12).margin(1e-12));
+      CHECK(info.undershoot_percent == Approx(ref.undershoot_percent).epsilon(1e-12).margin(1e-12));
+      CHECK(info.peak == Approx(ref.peak).epsilon(1e-14));
+      CHECK(info.peak_time * k == Approx(ref.peak_time).epsilon(1e-7));  // a flat peak: its time to sqrt(eps)
+    }
+  }
+}
+
 TEST_CASE("step_info: the undershoot and the peak are refined on the exact response (python-control's and MATLAB's cases)", "[time_response]") {
   // (1 - s) / (s^2 + s + 1) (python-control's timeresp_test, from MATLAB): y = 1 - e^(-t/2) (cos wt +
   // sqrt 3 sin wt), w = sqrt 3 / 2. y' = 0 at w t = pi/6 (the undershoot, 1 - sqrt 3 e^(-pi/(6 sqrt 3)))
