@@ -276,10 +276,12 @@ double line_search(const MatrixXd& res, const MatrixXd& DB, const Eigen::LDLT<Ma
   return f(t) < f(best) ? t : best;
 }
 
-// Units of a Riccati problem (powers of 2): x = state .* xb, u = input .* ub, the cost times 2^cost.
+// Units of a Riccati problem (powers of 2): x = state .* xb, u = input .* ub, the cost times 2^cost,
+// and for the continuous equation the time unit 2^-time (A and B divided by 2^time).
 struct RiccatiUnits {
   Eigen::VectorXd state, input;
   int cost = 0;
+  int time = 0;
 };
 
 // The units of a Riccati problem that weigh Q, N and R with A and B, as Curtis and Reid scaled a
@@ -390,20 +392,24 @@ RiccatiSolution solve_riccati(const char* fn, bool discrete, const Eigen::Ref<co
   }
 
   // The equation solved in the units `units`: the states and inputs scaled by powers of 2
-  // (x = Tx xb, u = Tu ub), the cost by 2^c: exact, and the solution back is
-  // X = Tx^-1 Xb Tx^-1 / 2^c, K = Tu Kb Tx^-1. Then the states' units once more, by the
+  // (x = Tx xb, u = Tu ub), the cost by 2^c and, continuous, A and B divided by 2^t (the equation
+  // is then 2^c Tx (the given one) Tx with Xb = 2^(c + t) Tx X Tx): exact, and the solution back
+  // is X = Tx^-1 Xb Tx^-1 / 2^(c + t), K = Tu Kb Tx^-1, the pencil's eigenvalues 2^t times. Then the states' units once more, by the
   // symplectic balancing of the whole pencil, which weighs Q and R against A and B
   // (symplectic_units).
   const auto solve_in = [&](const RiccatiUnits& units) -> RiccatiSolution {
     Eigen::VectorXd tx = units.state;
     const Eigen::VectorXd& tu = units.input;
-    const int ce = units.cost;
+    const int ce = units.cost, te = discrete ? 0 : units.time;
+    const double time_unit = detail::ldexp(1.0, te);  // an eigenvalue of the balanced pencil to the given units
     MatrixXd Rb = tu.asDiagonal() * (0.5 * (R + R.transpose())) * tu.asDiagonal();
     detail::ldexp_in_place(Rb, ce);
     MatrixXd Ab, Bb, Qb, Nb;
     const auto to_balanced_units = [&] {
       Ab = tx.cwiseInverse().asDiagonal() * A * tx.asDiagonal();
       Bb = tx.cwiseInverse().asDiagonal() * B * tu.asDiagonal();
+      detail::ldexp_in_place(Ab, -te);
+      detail::ldexp_in_place(Bb, -te);
       Qb = tx.asDiagonal() * (0.5 * (Q + Q.transpose())) * tx.asDiagonal();
       Nb = tx.asDiagonal() * N * tu.asDiagonal();
       detail::ldexp_in_place(Qb, ce);
@@ -519,9 +525,9 @@ RiccatiSolution solve_riccati(const char* fn, bool discrete, const Eigen::Ref<co
         // stiff A, has 0.216 within 1e-7 |A|); with an indefinite one (care and dare take it), the
         // cost's negative part can put any mode there. Either way no stabilising solution can be
         // told apart in double precision, and the message gives the distance, not a verdict.
-        const cd z = *at;
+        const cd z = *at * time_unit;  // in the given units, as the distances below
         const double distance = discrete ? std::abs(std::abs(z) - 1.0) : std::abs(z.real());
-        const double reach = discrete ? 1e-7 * std::max(1.0, std::abs(z)) : 1e-7 * (std::abs(z) + scale);
+        const double reach = discrete ? 1e-7 * std::max(1.0, std::abs(z)) : 1e-7 * (std::abs(z) + scale * time_unit);
         bool semidefinite = true;
         try {
           detail::require_weights(fn, "Q", "R", "N", Q, R, N, true, discrete);
@@ -532,7 +538,7 @@ RiccatiSolution solve_riccati(const char* fn, bool discrete, const Eigen::Ref<co
             ControlFailure::mode_on_boundary,
             detail::cat({fn, ": the Hamiltonian pencil has the eigenvalue ", format_short(z), ", ", format_short(distance), " from the ",
                          discrete ? "unit circle" : "imaginary axis", ", within ",
-                         bound >= 0.0 ? detail::cat({"10 times its error bound ", format_short(bound)})
+                         bound >= 0.0 ? detail::cat({"10 times its error bound ", format_short(bound * time_unit)})
                                       : detail::cat({discrete ? "1e-7 max(1, |z|) = " : "1e-7 (|z| + |A|) = ", format_short(reach)}),
                          ", where rounding cannot tell it from one on the boundary, so no stabilising solution can be found ",
                          semidefinite ? "(as where a mode of A there is not weighted by Q: an unobservable mode of (Q, A))"
@@ -636,7 +642,8 @@ RiccatiSolution solve_riccati(const char* fn, bool discrete, const Eigen::Ref<co
       // and so is every Newton step's.
       const double rounding = 16.0 * static_cast<double>(n) * eps;
       Balanced cur = evaluate(Xb);
-      std::optional<cd> unstable = cur.relative > rounding || near_boundary ? unstable_mode(cur.K) : std::nullopt;
+      std::optional<cd> unstable;
+      if (cur.relative > rounding || near_boundary) unstable = unstable_mode(cur.K);
       const bool stabilising_start = !unstable;
       // Continuous time: Newton with Benner and Byers' exact line search ("An exact line search
       // method for solving generalized continuous-time algebraic Riccati equations", IEEE TAC 43(1),
@@ -671,18 +678,18 @@ RiccatiSolution solve_riccati(const char* fn, bool discrete, const Eigen::Ref<co
       }
       if (unstable) {
         throw fail("the solution computed in double precision does not stabilise the closed loop (A - B K has the eigenvalue " +
-                   format_short(*unstable) + "): the stable subspace of the pencil is lost to rounding");
+                   format_short(unstable.value_or(cd(0.0)) * time_unit) + "): the stable subspace of the pencil is lost to rounding");
       }
 
       RiccatiSolution sol;
       sol.X = tx.cwiseInverse().asDiagonal() * Xb * tx.cwiseInverse().asDiagonal();
-      detail::ldexp_in_place(sol.X, -ce);
+      detail::ldexp_in_place(sol.X, -ce - te);
       sol.K = tu.asDiagonal() * Kb * tx.cwiseInverse().asDiagonal();
       if (!sol.X.allFinite() || !sol.K.allFinite()) throw fail("the solution overflows");
 
       // The closed-loop eigenvalues: the stable eigenvalues of the pencil (those of A - B K, computed
       // in balanced units, so that units do not move them), checked above to be off the boundary.
-      sol.closed_loop_eigenvalues = detail::sorted(lambda.head(n));
+      sol.closed_loop_eigenvalues = detail::sorted(lambda.head(n) * time_unit);
 
       // The residual, relative to the terms of the equation, in the original units.
       const MatrixXd& X = sol.X;
@@ -741,6 +748,7 @@ RiccatiSolution solve_riccati(const char* fn, bool discrete, const Eigen::Ref<co
     const BalancedSystem bal = balance(StateSpace(A, B, MatrixXd::Zero(0, n), MatrixXd::Zero(0, m)));
     first.state = bal.scaling.state;
     first.input = bal.scaling.input;
+    first.time = bal.scaling.frequency_exponent;  // 0 for the discrete equation
     first.cost = -detail::exponent_of(MatrixXd(first.input.asDiagonal() * (0.5 * (R + R.transpose())) * first.input.asDiagonal()));
   }
   std::optional<RiccatiSolution> kept;

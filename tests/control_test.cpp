@@ -306,6 +306,33 @@ TEST_CASE("lqr and dlqr: random models in decimal units 1e-6 .. 1e6 give K in th
   }
 }
 
+TEST_CASE("lqr: the time unit changes neither K nor whether there is one (1e-300 to 1e300)", "[control][riccati][units]") {
+  // Time in units of 1/k s: A and B k times as large, with the same Q and R. The equation is then
+  // k (A'X + X A) - k^2 X B R^-1 B' X + Q = 0, solved by X = X1 / k: K = R^-1 (k B)' X is the
+  // same gain and the closed loop's eigenvalues are k times. From k = 1e20 lqr refused the
+  // lightly damped model ("the stable and unstable eigenvalues of the pencil are too close to be
+  // separated", "4 stable eigenvalues, not 3", "not a graph"), from 1e-50 too: the Riccati units
+  // had no time unit. Random models too (stabilizable: B has full rank).
+  Random rnd(2512);
+  std::vector<std::pair<MatrixXd, MatrixXd>> models{
+      {(MatrixXd(3, 3) << 0, 1, 0, -1, -0.02, 1, 0, 0, -1).finished(), (MatrixXd(3, 1) << 0, 0, 0.5).finished()},
+      {cart_A(), cart_B()}};
+  for (int trial = 0; trial < 6; ++trial) models.emplace_back(rnd.matrix(3 + trial % 3, 3 + trial % 3), rnd.matrix(3 + trial % 3, 1 + trial % 2));
+  for (const auto& [A, B] : models) {
+    const Eigen::Index n = A.rows(), m = B.cols();
+    const MatrixXd Q = MatrixXd::Identity(n, n), R = MatrixXd::Identity(m, m);
+    const LqrResult ref = lqr(with_states(A, B), Q, R);
+    for (const double k : {1e-300, 1e-200, 1e-100, 1e-50, 1e-20, 1e20, 1e50, 1e100, 1e200, 1e300}) {
+      INFO("n = " << n << " m = " << m << " k = " << k);
+      const LqrResult r = lqr(with_states(k * A, k * B), Q, R);
+      CHECK(rel(r.K, ref.K) <= 1e-10);
+      CHECK(rel(r.S * k, ref.S) <= 1e-10);
+      CHECK((r.closed_loop_eigenvalues / k - ref.closed_loop_eigenvalues).norm() <= 1e-10 * ref.closed_loop_eigenvalues.norm());
+      CHECK(r.residual <= 1e-12);
+    }
+  }
+}
+
 TEST_CASE("lqr: inputs whose costs span 1e-12 .. 1e12 get the gain of the same problem in the units where R = I",
           "[control][riccati][units]") {
   // R = diag(r) in one set of input units is R = I in the units u = S us, S = diag(r^-1/2)
@@ -609,7 +636,10 @@ TEST_CASE("care and dare: every refusal names its reason", "[control][riccati]")
     CHECK(r.closed_loop_eigenvalues.allFinite());
     CHECK(r.K.allFinite());
   } catch (const ControlError& e) {
-    CHECK(e.reason() == ControlFailure::no_stabilizing_solution);
+    // Either refusal says why: the subspace is lost, or (with the time unit of the Riccati units,
+    // 2026-12-25) the mode at 0, whose closed-loop eigenvalue is 1e-37 of |A| = 1.5e155, cannot be
+    // told from one on the axis.
+    CHECK((e.reason() == ControlFailure::no_stabilizing_solution || e.reason() == ControlFailure::mode_on_boundary));
   }
 }
 
