@@ -115,15 +115,20 @@ StateSpace matched(const StateSpace& sys, double Ts) {
                                 std::to_string(sys.ny()) + " outputs and " + std::to_string(sys.nu()) +
                                 " inputs (take one with StateSpace::channel)");
   }
-  const TransferFunction g = transfer_function(sys, 0, 0);
+  // The balanced model's transfer function (G(s) = (Ty / Tu) G_b(s / 2^e)): in the model's own
+  // time unit the coefficients can leave the doubles (a third-order lag in a time unit of 1e-200
+  // has a gain of 1e-600, which underflowed to 0, and the matched model came out 0).
+  const BalancedSystem bs = balance(sys);
+  const TransferFunction g = transfer_function(bs.system, 0, 0);
+  const double hb = Ts * detail::ldexp(1.0, bs.scaling.frequency_exponent);  // Ts in the balanced time unit
   if (g.is_zero()) return StateSpace(MatrixXd::Zero(0, 0), MatrixXd::Zero(0, 1), MatrixXd::Zero(1, 0), MatrixXd::Zero(1, 1), Ts);
   // z = exp(s Ts) for the poles and finite zeros; the zeros at infinity but one at z = -1 (one
   // sample of delay is kept, so that a strictly proper model stays strictly proper).
   const Index np = g.poles.size(), nzf = g.zeros.size();
   const Index extra = np > nzf ? np - nzf - 1 : 0;
   Eigen::VectorXcd zp(np), zz(nzf + extra);
-  for (Index i = 0; i < np; ++i) zp(i) = std::exp(g.poles(i) * Ts);
-  for (Index i = 0; i < nzf; ++i) zz(i) = std::exp(g.zeros(i) * Ts);
+  for (Index i = 0; i < np; ++i) zp(i) = std::exp(g.poles(i) * hb);
+  for (Index i = 0; i < nzf; ++i) zz(i) = std::exp(g.zeros(i) * hb);
   for (Index i = 0; i < extra; ++i) zz(nzf + i) = -1.0;
   // The low-frequency gain: near s = 0, G(s) ~ k0 s^q with the factors at s = 0 taken out; the
   // discrete model near z = 1 behaves as k0 ((z - 1) / Ts)^q. Both products exclude the factors
@@ -144,7 +149,7 @@ StateSpace matched(const StateSpace& sys, double Ts) {
     if (i < zz.size() && !(i < nzf && g.zeros(i) == cd(0.0, 0.0))) kd_factor *= 1.0 - zz(i);
     if (i < np && g.poles(i) != cd(0.0, 0.0)) kd_factor /= 1.0 - zp(i);
   }
-  const double gain = (k0 / (kd_factor * std::pow(Ts, q))).real();
+  const double gain = bs.scaling.output(0) / bs.scaling.input(0) * (k0 / (kd_factor * std::pow(hb, q))).real();
   if (!std::isfinite(gain) || gain == 0.0) {
     throw std::domain_error("c2d: the matched gain is not representable (a pole or zero maps onto z = 1)");
   }

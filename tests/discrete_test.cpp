@@ -312,6 +312,24 @@ TEST_CASE("matched keeps poles and zeros at exp(s Ts) and the low-frequency gain
     CHECK(gd.zeros.size() == 1);
     CHECK(std::abs(gd.zeros(0) + 1.0) <= 1e-12);  // the zero at infinity but one, at z = -1
   }
+  SECTION("the same discrete model in a time unit from 1e-300 to 1e300") {
+    // A and B k times, Ts 1/k times: the same samples. With k = 1e-200 the gain of the transfer
+    // function of this third-order model, 0.15 k^2, underflowed to 0 and the matched model was 0;
+    // from k = 1e200 it overflowed and c2d refused the model.
+    const StateSpace s(mat(3, 3, {0, 1, 0, -1, -0.02, 1, 0, 0, -1}), mat(3, 1, {0, 0, 0.5}), mat(1, 3, {1, 0.3, 0}), mat(1, 1, {0}));
+    const StateSpace ref = c2d(s, T, Discretization::matched);
+    const TransferFunction gr = transfer_function(ref, 0, 0);
+    for (const double k : {1e-300, 1e-200, 1e-100, 1e100, 1e200, 1e300}) {
+      CAPTURE(k);
+      const StateSpace d = c2d(StateSpace(k * s.A(), k * s.B(), s.C(), s.D()), T / k, Discretization::matched);
+      const TransferFunction gd = transfer_function(d, 0, 0);
+      REQUIRE_FALSE(gd.is_zero());
+      REQUIRE(gd.poles.size() == gr.poles.size());
+      REQUIRE(gd.zeros.size() == gr.zeros.size());
+      CHECK((gd.num - gr.num).norm() <= 1e-12 * gr.num.norm());
+      CHECK((gd.den - gr.den).norm() <= 1e-12 * gr.den.norm());
+    }
+  }
 }
 
 TEST_CASE("c2d is invariant under units: states, inputs, outputs and time", "[discrete][units]") {
