@@ -302,7 +302,9 @@ int robust_eigenvectors(const MatrixXd& A, const MatrixXd& U1, Index r, const st
 }
 
 // Nearest-neighbour matching of b to a: max |a_i - b_j| over the matched pairs, and the
-// matched b per a.
+// matched b per a. The distances are moduli, not their squares: poles of 1e200 placed to
+// rounding are 1e185 apart, whose square overflowed and refused the gain ("miss the requested
+// ones by inf").
 double match_error(const VectorXcd& a, const VectorXcd& b, std::vector<Index>* which = nullptr) {
   std::vector<bool> used(static_cast<std::size_t>(b.size()), false);
   double worst = 0.0;
@@ -312,7 +314,7 @@ double match_error(const VectorXcd& a, const VectorXcd& b, std::vector<Index>* w
     double d = 0.0;
     for (Index j = 0; j < b.size(); ++j) {
       if (used[static_cast<std::size_t>(j)]) continue;
-      const double dj = std::norm(a(i) - b(j));
+      const double dj = std::abs(a(i) - b(j));
       if (best < 0 || dj < d) best = j, d = dj;
     }
     if (best < 0) break;
@@ -320,7 +322,7 @@ double match_error(const VectorXcd& a, const VectorXcd& b, std::vector<Index>* w
     if (which) (*which)[static_cast<std::size_t>(i)] = best;
     worst = std::max(worst, d);
   }
-  return std::sqrt(worst);
+  return worst;
 }
 
 // The achieved poles' check, in the model's units. A gain is refused when its closed loop misses

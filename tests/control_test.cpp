@@ -333,6 +333,23 @@ TEST_CASE("lqr: the time unit changes neither K nor whether there is one (1e-300
   }
 }
 
+TEST_CASE("place: the time unit changes neither K nor whether there is one (1e-300 to 1e300)", "[control][place][units]") {
+  // A and B k times, the poles k times: eig(k (A - B K)) = k p, the same K. From k = 1e200 place
+  // refused the gain: the check of the achieved poles compared squared distances, and poles of
+  // 1e200 placed to rounding are 1e185 apart ("miss the requested ones by inf").
+  const MatrixXd A = (MatrixXd(3, 3) << 0, 1, 0, -1, -0.02, 1, 0, 0, -1).finished(), B = (MatrixXd(3, 1) << 0, 0, 0.5).finished();
+  const std::vector<cd> poles{-1.0, cd(-2.0, 1.0), cd(-2.0, -1.0)};
+  const PlacementResult ref = place(with_states(A, B), poles);
+  for (const double k : {1e-300, 1e-200, 1e-100, 1e100, 1e200, 1e300}) {
+    INFO("k = " << k);
+    std::vector<cd> scaled;
+    for (const cd& p : poles) scaled.push_back(k * p);
+    const PlacementResult r = place(with_states(k * A, k * B), scaled);
+    CHECK(rel(r.K, ref.K) <= 1e-10);
+    CHECK(r.max_error <= 1e-10 * k);
+  }
+}
+
 TEST_CASE("lqr: inputs whose costs span 1e-12 .. 1e12 get the gain of the same problem in the units where R = I",
           "[control][riccati][units]") {
   // R = diag(r) in one set of input units is R = I in the units u = S us, S = diag(r^-1/2)
